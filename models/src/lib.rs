@@ -1,0 +1,27 @@
+//! # hemopinn-models
+//!
+//! The 1-D arterial network model of hemopinn: trees as data ([`tree`]), tube laws
+//! ([`tube_law`]), the inflow waveform ([`inflow`]), the nonlinear forward solver ([`solver`])
+//! and clinical metrics ([`metrics`]). SI units throughout; see [`units`] for the edges.
+//!
+//! ```
+//! use hemopinn_models::{Tree, solver::{Solver, SolverConfig}};
+//! let tree = Tree::named_or_file("boileau_cca").unwrap();
+//! let mut cfg = SolverConfig::default();
+//! cfg.max_cycles = 2;
+//! cfg.tolerance_mmhg = 1e3; // a quick, loose run for the example
+//! let solution = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
+//! assert!(solution.cycles >= 1);
+//! ```
+
+pub mod error;
+pub mod inflow;
+pub mod metrics;
+pub mod solver;
+pub mod tree;
+pub mod tube_law;
+pub mod units;
+
+pub use error::{SolverError, TreeError};
+pub use inflow::Inflow;
+pub use tree::Tree;
