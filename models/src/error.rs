@@ -22,9 +22,7 @@ pub enum TreeError {
         message: String,
     },
     /// The file declares a schema version this build does not read.
-    #[error(
-        "tree file {origin}: schema_version {found} is not supported (this build reads {supported})"
-    )]
+    #[error("tree file {origin}: schema_version {found} is not supported (this build reads {supported})")]
     SchemaVersion {
         /// File name or built-in tree id.
         origin: String,
@@ -112,9 +110,7 @@ pub enum TreeError {
         parent: u32,
     },
     /// A vessel without daughters has no Windkessel outlet.
-    #[error(
-        "vessel {vessel} has no daughters and no [[windkessel]] outlet: its distal end would be closed"
-    )]
+    #[error("vessel {vessel} has no daughters and no [[windkessel]] outlet: its distal end would be closed")]
     OpenEnd {
         /// The vessel.
         vessel: u32,
@@ -143,9 +139,7 @@ pub enum TreeError {
 #[derive(Debug, thiserror::Error)]
 pub enum SolverError {
     /// A state became NaN/inf or the area non-positive.
-    #[error(
-        "non-finite or non-physical state in vessel {vessel} at t = {time_s:.5} s (cycle {cycle}): {what}"
-    )]
+    #[error("non-finite or non-physical state in vessel {vessel} at t = {time_s:.5} s (cycle {cycle}): {what}")]
     NonFinite {
         /// Vessel id.
         vessel: u32,
@@ -172,9 +166,7 @@ pub enum SolverError {
         time_s: f64,
     },
     /// A junction Newton solve did not converge.
-    #[error(
-        "junction at the distal end of vessel {vessel}: pressure solve did not converge at t = {time_s:.5} s"
-    )]
+    #[error("junction at the distal end of vessel {vessel}: pressure solve did not converge at t = {time_s:.5} s")]
     Junction {
         /// A vessel meeting at the junction.
         vessel: u32,

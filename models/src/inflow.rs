@@ -19,11 +19,7 @@ enum Shape {
     /// Samples over [0, T]; first at t = 0, last at t = T (equal to the first).
     Table { t_s: Vec<f64>, q_m3_s: Vec<f64> },
     /// Q(t) = mean + sum_k (a_k cos(k w t) + b_k sin(k w t)).
-    Fourier {
-        mean: f64,
-        cos: Vec<f64>,
-        sin: Vec<f64>,
-    },
+    Fourier { mean: f64, cos: Vec<f64>, sin: Vec<f64> },
 }
 
 impl Inflow {
@@ -42,10 +38,7 @@ impl Inflow {
         }
         for (i, (&t, &q)) in t_s.iter().zip(&q_m3_s).enumerate() {
             if !t.is_finite() || !q.is_finite() {
-                return Err(err(format!(
-                    "row {}: non-finite value (t = {t}, q = {q})",
-                    i + 1
-                )));
+                return Err(err(format!("row {}: non-finite value (t = {t}, q = {q})", i + 1)));
             }
         }
         if t_s[0] != 0.0 {
@@ -84,10 +77,7 @@ impl Inflow {
             origin: origin.to_string(),
             message,
         };
-        let mut lines = text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty());
+        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
         match lines.next() {
             Some((_, h)) if h.trim().replace(' ', "") == "t_s,q_m3_s" => {}
             Some((_, h)) => return Err(err(format!("header must be 't_s,q_m3_s', found '{h}'"))),
@@ -191,10 +181,7 @@ impl Inflow {
         let shape = match &self.shape {
             Shape::Table { t_s, q_m3_s } => Shape::Table {
                 t_s: t_s.clone(),
-                q_m3_s: q_m3_s
-                    .iter()
-                    .map(|q| mean + fraction * (q - mean))
-                    .collect(),
+                q_m3_s: q_m3_s.iter().map(|q| mean + fraction * (q - mean)).collect(),
             },
             Shape::Fourier { mean, cos, sin } => Shape::Fourier {
                 mean: *mean,
@@ -233,8 +220,7 @@ mod tests {
 
     #[test]
     fn table_interpolates_and_integrates_exactly() {
-        let f =
-            Inflow::from_samples("t", vec![0.0, 0.25, 0.5, 1.0], vec![0.0, 2.0, 1.0, 0.0]).unwrap();
+        let f = Inflow::from_samples("t", vec![0.0, 0.25, 0.5, 1.0], vec![0.0, 2.0, 1.0, 0.0]).unwrap();
         assert_eq!(f.at(0.125), 1.0);
         assert_eq!(f.at(1.125), 1.0);
         assert!((f.stroke_volume_m3() - (0.25 + 0.375 + 0.25)).abs() < 1e-15);

@@ -63,9 +63,7 @@ impl ClinicalMetrics {
         let q_mean = root.q_m3_s.iter().sum::<f64>() / n;
         let sv = q_mean * sol.period_s;
         let central = PressureSummary::of(&root.p_pa);
-        let cuff = sol
-            .trace_labelled("cuff")
-            .map(|t| PressureSummary::of(&t.p_pa));
+        let cuff = sol.trace_labelled("cuff").map(|t| PressureSummary::of(&t.p_pa));
         Self {
             co_l_min: m3s_to_lmin(q_mean),
             sv_ml: sv / M3_PER_ML,
@@ -78,14 +76,8 @@ impl ClinicalMetrics {
 }
 
 /// Pressure summary at a named site of the tree.
-pub fn site_pressure(
-    tree: &Tree,
-    sol: &Solution,
-    site: &str,
-) -> Result<PressureSummary, TreeError> {
+pub fn site_pressure(tree: &Tree, sol: &Solution, site: &str) -> Result<PressureSummary, TreeError> {
     let s = tree.site(site)?;
-    let trace: &Trace = sol
-        .trace_labelled(&s.name)
-        .expect("sites are always recorded");
+    let trace: &Trace = sol.trace_labelled(&s.name).expect("sites are always recorded");
     Ok(PressureSummary::of(&trace.p_pa))
 }

@@ -26,10 +26,7 @@ fn compare(case: &str, site: &str, fv: &str, b3d: &str) -> Errors {
         samples_per_cycle: 1000,
         ..Default::default()
     };
-    let sol = Solver::new(&tree, &cfg)
-        .unwrap()
-        .run_periodic(&mut |_| true)
-        .unwrap();
+    let sol = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
     let trace = sol.trace_labelled(site).unwrap();
     let period = sol.period_s;
     let dir = shared_data().join(format!("boileau2015/{case}/{case}_ref"));
@@ -42,10 +39,7 @@ fn compare(case: &str, site: &str, fv: &str, b3d: &str) -> Errors {
             ep += ((p - r[1]) / r[1]).powi(2);
             eq += ((q - r[2]) / qmax).powi(2);
         }
-        (
-            (ep / rows.len() as f64).sqrt(),
-            (eq / rows.len() as f64).sqrt(),
-        )
+        ((ep / rows.len() as f64).sqrt(), (eq / rows.len() as f64).sqrt())
     };
     let fv_rows = read_columns(&dir.join(fv));
     let t_end = fv_rows.last().unwrap()[0];
@@ -83,11 +77,7 @@ fn common_carotid_artery() {
     // The published 1-D reference is itself 5.39% (E_P) from the 3-D solution for this case
     // (computed from the same files), so the 4% target cannot be met by a 1-D model that
     // agrees with it; we require that we are no further from 3-D than the reference 1-D is.
-    assert!(
-        e.p_3d <= 0.0539 + 0.002,
-        "E_P vs 3-D = {:.3}%",
-        e.p_3d * 100.0
-    );
+    assert!(e.p_3d <= 0.0539 + 0.002, "E_P vs 3-D = {:.3}%", e.p_3d * 100.0);
 }
 
 #[test]
@@ -97,22 +87,7 @@ fn upper_thoracic_aorta() {
 
 #[test]
 fn aortic_bifurcation() {
-    check(compare(
-        "ibif",
-        "aorta_mid",
-        "FV_aorta-bif.dat",
-        "B3D_AortaMid.txt",
-    ));
-    check(compare(
-        "ibif",
-        "junction",
-        "FV_aorta_bif-bif.dat",
-        "B3D_Junction.txt",
-    ));
-    check(compare(
-        "ibif",
-        "iliac_mid",
-        "FV_iliac-bif.dat",
-        "B3D_IliacMid.txt",
-    ));
+    check(compare("ibif", "aorta_mid", "FV_aorta-bif.dat", "B3D_AortaMid.txt"));
+    check(compare("ibif", "junction", "FV_aorta_bif-bif.dat", "B3D_Junction.txt"));
+    check(compare("ibif", "iliac_mid", "FV_iliac-bif.dat", "B3D_IliacMid.txt"));
 }

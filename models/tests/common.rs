@@ -10,8 +10,7 @@ pub fn shared_data() -> PathBuf {
 
 /// Reads whitespace-separated numeric columns.
 pub fn read_columns(path: &std::path::Path) -> Vec<Vec<f64>> {
-    let text = std::fs::read_to_string(path)
-        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
     text.lines()
         .filter(|l| !l.trim().is_empty())
         .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())

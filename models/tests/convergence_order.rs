@@ -41,12 +41,7 @@ c_m3_pa = 2.0e-9
 "#;
 
 fn midpoint_pressure(cells: usize) -> (Vec<f64>, Vec<f64>) {
-    let inflow = Inflow::fourier(
-        1.0,
-        1.0e-4,
-        vec![4.0e-5, 1.0e-5, 0.0],
-        vec![6.0e-5, -2.0e-5, 8.0e-6],
-    );
+    let inflow = Inflow::fourier(1.0, 1.0e-4, vec![4.0e-5, 1.0e-5, 0.0], vec![6.0e-5, -2.0e-5, 8.0e-6]);
     let tree = Tree::from_spec(parse_spec("smooth", TREE).unwrap(), inflow).unwrap();
     let cfg = SolverConfig {
         dx_max_m: 0.4 / cells as f64,
@@ -57,10 +52,7 @@ fn midpoint_pressure(cells: usize) -> (Vec<f64>, Vec<f64>) {
         warm_start_coarsening: 1,
         ..Default::default()
     };
-    let sol = Solver::new(&tree, &cfg)
-        .unwrap()
-        .run_periodic(&mut |_| true)
-        .unwrap();
+    let sol = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
     assert_eq!(sol.cells[0], cells);
     (
         sol.trace(0, 0.5).unwrap().p_pa.clone(),

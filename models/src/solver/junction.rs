@@ -117,7 +117,7 @@ fn newton(residual: impl Fn(f64) -> (f64, f64), guess: f64) -> Option<f64> {
         let step = if df < 0.0 { -f / df } else { f64::NAN };
         let limit = 0.5 * (p.abs() + 5000.0);
         let mut next = p + step.clamp(-limit, limit);
-        if !(next > lo && next < hi) || !next.is_finite() {
+        if !(next > lo && next < hi && next.is_finite()) {
             next = if lo.is_finite() && hi.is_finite() {
                 0.5 * (lo + hi)
             } else if lo.is_finite() {

@@ -83,8 +83,7 @@ impl PointLaw for ElasticPoint {
             return 0.0;
         }
         let (s, s0) = (a.sqrt(), a_ref.sqrt());
-        tau * self.beta / self.rho
-            * (2.0 / (3.0 * a_ref) * (a * s - a_ref * s0) - (a - a_ref) / (2.0 * s0))
+        tau * self.beta / self.rho * (2.0 / (3.0 * a_ref) * (a * s - a_ref * s0) - (a - a_ref) / (2.0 * s0))
     }
     #[inline(always)]
     fn area_slope(&self, a: f64, a_ref: f64, tau: f64) -> f64 {

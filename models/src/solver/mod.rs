@@ -75,13 +75,7 @@ impl Default for SolverConfig {
 
 impl SolverConfig {
     fn validate(&self) -> Result<(), SolverError> {
-        let bad = |field, value, expected| {
-            Err(SolverError::Config {
-                field,
-                value,
-                expected,
-            })
-        };
+        let bad = |field, value, expected| Err(SolverError::Config { field, value, expected });
         if !(self.cfl > 0.0 && self.cfl <= 1.0) {
             return bad("cfl", self.cfl, "must lie in (0, 1]");
         }
@@ -92,13 +86,9 @@ impl SolverConfig {
             return bad("min_cells", self.min_cells as f64, "must be at least 1");
         }
         if self.samples_per_cycle < 4 {
-            return bad(
-                "samples_per_cycle",
-                self.samples_per_cycle as f64,
-                "must be at least 4",
-            );
+            return bad("samples_per_cycle", self.samples_per_cycle as f64, "must be at least 4");
         }
-        if !(self.tolerance_mmhg > 0.0) {
+        if self.tolerance_mmhg.is_nan() || self.tolerance_mmhg <= 0.0 {
             return bad("tolerance_mmhg", self.tolerance_mmhg, "must be positive");
         }
         if self.warm_start_coarsening < 1 {
@@ -283,9 +273,7 @@ impl<'t> Solver<'t> {
         let rho = tree.blood.density_kg_m3;
         let (table, p_ext) = match tree.law {
             LawKind::Reymond(c) => (Some(ReymondTable::new(c)), 0.0),
-            LawKind::Elastic {
-                external_pressure_pa,
-            } => (None, external_pressure_pa),
+            LawKind::Elastic { external_pressure_pa } => (None, external_pressure_pa),
         };
         let laws: Vec<VesselLaw> = tree
             .vessels
@@ -298,10 +286,7 @@ impl<'t> Solver<'t> {
                     youngs_modulus_pa,
                     wall_thickness_m,
                 } => VesselLaw::Elastic {
-                    beta: 4.0 / 3.0
-                        * std::f64::consts::PI.sqrt()
-                        * youngs_modulus_pa
-                        * wall_thickness_m,
+                    beta: 4.0 / 3.0 * std::f64::consts::PI.sqrt() * youngs_modulus_pa * wall_thickness_m,
                 },
             })
             .collect();
@@ -395,8 +380,7 @@ impl<'t> Solver<'t> {
                 self.states[i].a[c] = a;
                 self.states[i].q[c] = q_vessel[i];
                 // Initial speed estimate: wave speed 50 mmHg above the mean, plus 1 m/s.
-                speed =
-                    speed.max(s.wave_speed(p + mmhg_to_pa(50.0)) + (q_vessel[i] / a).abs() + 1.0);
+                speed = speed.max(s.wave_speed(p + mmhg_to_pa(50.0)) + (q_vessel[i] / a).abs() + 1.0);
             }
             self.max_speed[i] = speed;
             for (end, (x, p)) in [(0.0, p0), (v.length_m, p1)].into_iter().enumerate() {
@@ -463,10 +447,7 @@ impl<'t> Solver<'t> {
 
     /// Runs cycles until periodic. `on_cycle` is called after every cycle; returning false
     /// interrupts the run.
-    pub fn run_periodic(
-        &mut self,
-        on_cycle: &mut dyn FnMut(&CycleReport) -> bool,
-    ) -> Result<Solution, SolverError> {
+    pub fn run_periodic(&mut self, on_cycle: &mut dyn FnMut(&CycleReport) -> bool) -> Result<Solution, SolverError> {
         let start = Instant::now();
         let period = self.tree.inflow.period_s();
         let samples = self.cfg.samples_per_cycle;
@@ -563,9 +544,7 @@ impl<'t> Solver<'t> {
                     cells,
                     cell_updates,
                     wall_time_s: start.elapsed().as_secs_f64(),
-                    time_s: (0..samples)
-                        .map(|i| i as f64 * period / samples as f64)
-                        .collect(),
+                    time_s: (0..samples).map(|i| i as f64 * period / samples as f64).collect(),
                     probes: self.probes.clone(),
                     traces,
                     budget,
@@ -662,19 +641,12 @@ impl<'t> Solver<'t> {
                 ));
             }
             let inflow = if node.inlet { q_in } else { 0.0 };
-            let p = junction::solve(
-                &self.ends,
-                &self.wk_affine,
-                inflow,
-                self.table.as_ref(),
-                self.node_p[k],
-            )
-            .ok_or(SolverError::Junction {
-                vessel: self.tree.vessels
-                    [*node.incoming.first().or(node.outgoing.first()).unwrap()]
-                .id,
-                time_s: t_half,
-            })?;
+            let p = junction::solve(&self.ends, &self.wk_affine, inflow, self.table.as_ref(), self.node_p[k]).ok_or(
+                SolverError::Junction {
+                    vessel: self.tree.vessels[*node.incoming.first().or(node.outgoing.first()).unwrap()].id,
+                    time_s: t_half,
+                },
+            )?;
             self.node_p[k] = p;
             let (mut vin, mut vout) = (inflow, 0.0);
             let g = self.table.as_ref().map_or(0.0, |t| t.constants().g(p));
@@ -698,8 +670,7 @@ impl<'t> Solver<'t> {
                 }
             }
             for &w in &node.windkessels {
-                let q =
-                    windkessel::advance(&self.tree.windkessels[w], &mut self.wk[w], dt, p_out, p);
+                let q = windkessel::advance(&self.tree.windkessels[w], &mut self.wk[w], dt, p_out, p);
                 budget.windkessel_m3[w] += q * dt;
                 vout += q;
             }
@@ -709,11 +680,7 @@ impl<'t> Solver<'t> {
         budget.inflow_m3 += q_in * dt;
         if let Some(i) = sample {
             for (probe, trace) in self.probes.iter().zip(traces.iter_mut()) {
-                let [a, q, p] = sample_probe(
-                    &self.grids[probe.vessel],
-                    &self.states[probe.vessel],
-                    probe.xi,
-                );
+                let [a, q, p] = sample_probe(&self.grids[probe.vessel], &self.states[probe.vessel], probe.xi);
                 trace.a_m2[i] = a;
                 trace.q_m3_s[i] = q;
                 trace.p_pa[i] = p;
@@ -774,9 +741,7 @@ impl<'t> Solver<'t> {
 pub fn reference_pressure(tree: &Tree) -> f64 {
     match tree.law {
         LawKind::Reymond(c) => c.p_ref_pa,
-        LawKind::Elastic {
-            external_pressure_pa,
-        } => external_pressure_pa,
+        LawKind::Elastic { external_pressure_pa } => external_pressure_pa,
     }
 }
 
@@ -787,11 +752,7 @@ fn sample_probe(g: &VesselGrid, st: &VesselState, xi: f64) -> [f64; 3] {
     let x = xi * g.dx * n as f64;
     let end = |e: usize| {
         let (a, b) = (st.prev_end[e], st.end_state(e));
-        [
-            0.5 * (a[0] + b[0]),
-            0.5 * (a[1] + b[1]),
-            0.5 * (a[2] + b[2]),
-        ]
+        [0.5 * (a[0] + b[0]), 0.5 * (a[1] + b[1]), 0.5 * (a[2] + b[2])]
     };
     let cell = |i: usize| [st.a[i], st.q[i], st.p[i]];
     let lerp = |u: [f64; 3], v: [f64; 3], w: f64| {

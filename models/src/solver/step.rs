@@ -67,13 +67,7 @@ pub(crate) struct Flow {
 }
 
 /// Predictor: cell pressures and fluxes at t^n, interior face states at t^{n+1/2}.
-pub(crate) fn predictor<L: PointLaw>(
-    law: &L,
-    g: &VesselGrid,
-    st: &mut VesselState,
-    flow: Flow,
-    dt: f64,
-) {
+pub(crate) fn predictor<L: PointLaw>(law: &L, g: &VesselGrid, st: &mut VesselState, flow: Flow, dt: f64) {
     let n = g.cells;
     let (a, q) = (&st.a[..n], &st.q[..n]);
     let (p, f2, s) = (&mut st.p[..n], &mut st.f2[..n], &mut st.s[..n]);
@@ -95,21 +89,11 @@ pub(crate) fn predictor<L: PointLaw>(
 }
 
 /// Corrector: advance cells to t^{n+1} from the face states (boundary faces already set).
-pub(crate) fn corrector<L: PointLaw>(
-    law: &L,
-    g: &VesselGrid,
-    st: &mut VesselState,
-    flow: Flow,
-    dt: f64,
-) {
+pub(crate) fn corrector<L: PointLaw>(law: &L, g: &VesselGrid, st: &mut VesselState, flow: Flow, dt: f64) {
     let n = g.cells;
     let (af, qf) = (&st.af[..n + 1], &st.qf[..n + 1]);
     let (ff2, fs) = (&mut st.ff2[..n + 1], &mut st.fs[..n + 1]);
-    let (aref, inv, tau) = (
-        &g.a_ref_face[..n + 1],
-        &g.inv_a_ref_face[..n + 1],
-        &g.tau_face[..n + 1],
-    );
+    let (aref, inv, tau) = (&g.a_ref_face[..n + 1], &g.inv_a_ref_face[..n + 1], &g.tau_face[..n + 1]);
     for j in 0..=n {
         let (_, bj) = law.p_and_b(af[j], aref[j], inv[j]);
         let inv_a = 1.0 / af[j];
@@ -161,11 +145,7 @@ pub(crate) fn end_characteristic<L: PointLaw>(
     // from the end) and i1; the reference area and taper at the foot come from the geometry
     // (between the end face and cell i0), so tapering is exact even with one cell.
     let j_end = if distal { n } else { 0 };
-    let w = if i0 == i1 {
-        0.0
-    } else {
-        (0.5 * g.dx - d) / g.dx
-    };
+    let w = if i0 == i1 { 0.0 } else { (0.5 * g.dx - d) / g.dx };
     let ratio = |i: usize| st.a[i] * g.inv_a_ref_cell[i];
     let we = d / (0.5 * g.dx);
     let aref = g.a_ref_face[j_end] + we * (g.a_ref_cell[i0] - g.a_ref_face[j_end]);

@@ -222,10 +222,7 @@ impl Tree {
         let text = read(path)?;
         let origin = path.display().to_string();
         let spec = parse_spec(&origin, &text)?;
-        let inflow_path = path
-            .parent()
-            .unwrap_or(Path::new("."))
-            .join(&spec.inflow.file);
+        let inflow_path = path.parent().unwrap_or(Path::new(".")).join(&spec.inflow.file);
         let inflow = Inflow::from_csv(&inflow_path.display().to_string(), &read(&inflow_path)?)?;
         Self::from_spec(spec, inflow)
     }
@@ -302,11 +299,7 @@ impl Tree {
                     p_ref_pa,
                 })
             }
-            TubeLawSpec::Elastic {
-                external_pressure_pa,
-            } => LawKind::Elastic {
-                external_pressure_pa,
-            },
+            TubeLawSpec::Elastic { external_pressure_pa } => LawKind::Elastic { external_pressure_pa },
         };
         let mut index = std::collections::HashMap::new();
         for (i, v) in spec.vessels.iter().enumerate() {
@@ -371,12 +364,10 @@ impl Tree {
                 daughters,
             });
         }
-        let inlet_vessel = *index
-            .get(&spec.inlet_vessel)
-            .ok_or(TreeError::UnknownVessel {
-                item: "inlet_vessel".into(),
-                vessel: spec.inlet_vessel,
-            })?;
+        let inlet_vessel = *index.get(&spec.inlet_vessel).ok_or(TreeError::UnknownVessel {
+            item: "inlet_vessel".into(),
+            vessel: spec.inlet_vessel,
+        })?;
         let mut windkessels = Vec::with_capacity(spec.windkessels.len());
         for w in &spec.windkessels {
             let item = format!("windkessel on vessel {}", w.vessel);
@@ -484,9 +475,7 @@ impl Tree {
         if order.len() < n {
             // Walk daughters among the unplaced vessels until one repeats: it lies on a cycle.
             let placed: std::collections::HashSet<usize> = order.iter().copied().collect();
-            let mut v = (0..n)
-                .find(|i| !placed.contains(i))
-                .expect("some vessel unplaced");
+            let mut v = (0..n).find(|i| !placed.contains(i)).expect("some vessel unplaced");
             let mut seen = vec![false; n];
             while !seen[v] {
                 seen[v] = true;
@@ -615,11 +604,7 @@ impl Tree {
                 p_w_pa: c.p_w_pa,
                 p_ref_pa: c.p_ref_pa,
             },
-            LawKind::Elastic {
-                external_pressure_pa,
-            } => TubeLawSpec::Elastic {
-                external_pressure_pa,
-            },
+            LawKind::Elastic { external_pressure_pa } => TubeLawSpec::Elastic { external_pressure_pa },
         };
         let vessels = self
             .vessels

@@ -21,13 +21,7 @@ pub struct ElasticSection {
 
 impl ElasticSection {
     /// Builds the section from Young's modulus E and wall thickness h0.
-    pub fn new(
-        a0_m2: f64,
-        youngs_modulus_pa: f64,
-        wall_thickness_m: f64,
-        p_ext_pa: f64,
-        rho: f64,
-    ) -> Self {
+    pub fn new(a0_m2: f64, youngs_modulus_pa: f64, wall_thickness_m: f64, p_ext_pa: f64, rho: f64) -> Self {
         let beta = 4.0 / 3.0 * std::f64::consts::PI.sqrt() * youngs_modulus_pa * wall_thickness_m;
         Self {
             a0_m2,
@@ -54,8 +48,7 @@ impl TubeLaw for ElasticSection {
     }
     fn pressure_flux(&self, p: f64) -> f64 {
         let a = self.area(p);
-        self.beta_pa_m / (3.0 * self.rho * self.a0_m2)
-            * (a * a.sqrt() - self.a0_m2 * self.a0_m2.sqrt())
+        self.beta_pa_m / (3.0 * self.rho * self.a0_m2) * (a * a.sqrt() - self.a0_m2 * self.a0_m2.sqrt())
     }
 }
 

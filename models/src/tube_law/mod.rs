@@ -49,18 +49,14 @@ impl Section {
         let a_ref = v.area_at(x_m);
         let rho = tree.blood.density_kg_m3;
         match (tree.law, v.wall) {
-            (LawKind::Reymond(consts), Wall::Reymond { pwv_m_s }) => {
-                Section::Reymond(ReymondSection {
-                    consts,
-                    a_ref_m2: a_ref,
-                    pwv_m_s,
-                    rho,
-                })
-            }
+            (LawKind::Reymond(consts), Wall::Reymond { pwv_m_s }) => Section::Reymond(ReymondSection {
+                consts,
+                a_ref_m2: a_ref,
+                pwv_m_s,
+                rho,
+            }),
             (
-                LawKind::Elastic {
-                    external_pressure_pa,
-                },
+                LawKind::Elastic { external_pressure_pa },
                 Wall::Elastic {
                     youngs_modulus_pa,
                     wall_thickness_m,

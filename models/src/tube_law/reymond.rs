@@ -49,10 +49,7 @@ impl ReymondConstants {
         let zr = (self.p_ref_pa - pm) / pw;
         let d = p - self.p_ref_pa;
         0.5 * self.a * d * d
-            + self.b
-                * pw
-                * ((p - pm) * (z.atan() - zr.atan())
-                    - 0.5 * pw * ((1.0 + z * z) / (1.0 + zr * zr)).ln())
+            + self.b * pw * ((p - pm) * (z.atan() - zr.atan()) - 0.5 * pw * ((1.0 + z * z) / (1.0 + zr * zr)).ln())
     }
 
     /// Inverse of g: the P with g(P) = y, by Newton's method safeguarded by bisection.
@@ -116,15 +113,13 @@ impl TubeLaw for ReymondSection {
         self.a_ref_m2 * self.consts.g_prime(p) / self.stiffness_pa()
     }
     fn pressure(&self, a: f64) -> f64 {
-        self.consts
-            .g_inverse((a / self.a_ref_m2 - 1.0) * self.stiffness_pa())
+        self.consts.g_inverse((a / self.a_ref_m2 - 1.0) * self.stiffness_pa())
     }
     fn density(&self) -> f64 {
         self.rho
     }
     fn pressure_flux(&self, p: f64) -> f64 {
-        self.a_ref_m2 / self.rho
-            * ((p - self.consts.p_ref_pa) + self.consts.g_integral(p) / self.stiffness_pa())
+        self.a_ref_m2 / self.rho * ((p - self.consts.p_ref_pa) + self.consts.g_integral(p) / self.stiffness_pa())
     }
 }
 

@@ -1,0 +1,61 @@
+//! Forward-solver benchmark (issue 2): full periodic solves on one thread, with the cells,
+//! steps, cycles and ns per cell update; plus the accuracy of the wave-speed grid against the
+//! uniform dx <= 1 mm grid on `reymond96`.
+//!
+//! `cargo bench -p hemopinn-models --bench forward` (add `-- --quick` to skip the uniform
+//! reymond96 reference solve).
+
+use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
+use hemopinn_models::Tree;
+
+fn solve(tree: &Tree, grid: GridMode) -> Solution {
+    let cfg = SolverConfig { grid, ..Default::default() };
+    Solver::new(tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap()
+}
+
+fn report(name: &str, grid: GridMode, repeats: usize) -> Solution {
+    let tree = Tree::named_or_file(name).unwrap();
+    let mut times = Vec::new();
+    let mut last = None;
+    for _ in 0..repeats {
+        let sol = solve(&tree, grid);
+        times.push(sol.wall_time_s);
+        last = Some(sol);
+    }
+    let sol = last.unwrap();
+    times.sort_by(f64::total_cmp);
+    let median = times[times.len() / 2];
+    let m = ClinicalMetrics::of(&tree, &sol);
+    println!(
+        "{name:14} {grid:?}: median {median:.3} s over {repeats} (min {:.3}); cells {}, steps/cycle {}, cycles {} (+ coarse warm start), \
+         total steps {}, cell updates {:.1}M, {:.1} ns/cell update; cSBP {:.2} mmHg",
+        times[0],
+        sol.total_cells(),
+        sol.steps_per_cycle,
+        sol.cycles,
+        sol.total_steps,
+        sol.cell_updates as f64 / 1e6,
+        median * 1e9 / sol.cell_updates as f64,
+        m.central.sbp_mmhg
+    );
+    sol
+}
+
+fn max_diff_mmhg(a: &Solution, b: &Solution, label: &str) -> f64 {
+    let (ta, tb) = (a.trace_labelled(label).unwrap(), b.trace_labelled(label).unwrap());
+    ta.p_pa.iter().zip(&tb.p_pa).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / 133.322_387_415
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    report("boileau_ibif", GridMode::Uniform, 5);
+    report("boileau_uta", GridMode::Uniform, 5);
+    let ws = report("reymond96", GridMode::WaveSpeed, 3);
+    if !quick {
+        let uni = report("reymond96", GridMode::Uniform, 1);
+        for site in ["aortic_root", "cuff", "radial", "carotid", "femoral"] {
+            println!("  wave-speed vs uniform grid, max |dP| at {site}: {:.3} mmHg", max_diff_mmhg(&ws, &uni, site));
+        }
+    }
+}

@@ -1,0 +1,50 @@
+//! Physics of a converged `reymond96` solve: junction mass conservation, the global volume
+//! budget and physiological pressures (issue 2).
+
+use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::solver::{Solver, SolverConfig};
+use hemopinn_models::Tree;
+
+#[test]
+fn reymond96_conserves_mass_and_is_physiological() {
+    let tree = Tree::named_or_file("reymond96").unwrap();
+    let cfg = SolverConfig { grid: hemopinn_models::solver::GridMode::WaveSpeed, ..Default::default() };
+    let sol = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
+    let b = &sol.budget;
+
+    // Every junction: volume in = volume out over the cycle (Newton tolerance).
+    for (k, (vin, vout)) in b.node_in_m3.iter().zip(&b.node_out_m3).enumerate() {
+        let rel = (vin - vout).abs() / vin.abs().max(1e-12);
+        assert!(rel <= 1e-6, "junction {k}: in {vin:e}, out {vout:e} (relative {rel:e})");
+    }
+    // Exact budget: inflow = outflow + change of the stored volume (round-off).
+    let out: f64 = b.windkessel_m3.iter().sum();
+    let stored = b.stored_end_m3 - b.stored_start_m3;
+    assert!((b.inflow_m3 - out - stored).abs() <= 1e-8 * b.inflow_m3);
+    // Periodic: total inflow = total terminal outflow.
+    let rel = (b.inflow_m3 - out).abs() / b.inflow_m3;
+    println!("inflow {:.6} ml, terminal outflow {:.6} ml, relative {rel:.2e}", b.inflow_m3 * 1e6, out * 1e6);
+    assert!(rel <= 1e-4, "inflow vs terminal outflow: relative {rel:e}");
+
+    let m = ClinicalMetrics::of(&tree, &sol);
+    let cuff = m.cuff.unwrap();
+    println!(
+        "reymond96: cSBP/cDBP {:.1}/{:.1} mmHg, MAP {:.1}, brachial SBP/DBP {:.1}/{:.1}, PP amplification {:.2}, CO {:.2} L/min, {} cycles",
+        m.central.sbp_mmhg,
+        m.central.dbp_mmhg,
+        m.central.map_mmhg,
+        cuff.sbp_mmhg,
+        cuff.dbp_mmhg,
+        m.pp_amplification.unwrap(),
+        m.co_l_min,
+        sol.cycles
+    );
+    // Physiological ranges for a young adult with SV 103 ml at 60 bpm (Reymond 2009 inflow).
+    assert!((110.0..=160.0).contains(&m.central.sbp_mmhg));
+    assert!((55.0..=90.0).contains(&m.central.dbp_mmhg));
+    assert!((85.0..=115.0).contains(&m.central.map_mmhg));
+    assert!(cuff.sbp_mmhg > m.central.sbp_mmhg, "systolic amplification towards the periphery");
+    assert!(cuff.dbp_mmhg < m.central.dbp_mmhg + 1.0);
+    assert!((1.05..=1.6).contains(&m.pp_amplification.unwrap()));
+    assert!((m.co_l_min - 6.197).abs() < 0.01, "CO = SV x HR of the inflow");
+}

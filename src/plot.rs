@@ -1,0 +1,99 @@
+//! PNG line plots (plotters, bitmap backend, with an embedded DejaVu Sans font so that no
+//! system font library is needed).
+
+use std::path::Path;
+
+use anyhow::{anyhow, Result};
+use plotters::prelude::*;
+
+static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // The bytes are a valid TTF shipped with the crate; failure would be a build defect.
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// One curve of a panel.
+pub struct Series<'a> {
+    /// Legend label.
+    pub label: String,
+    /// x values.
+    pub x: &'a [f64],
+    /// y values.
+    pub y: Vec<f64>,
+}
+
+/// A panel: title, axis labels and curves.
+pub struct Panel<'a> {
+    /// Caption.
+    pub title: String,
+    /// x-axis label.
+    pub x_label: String,
+    /// y-axis label.
+    pub y_label: String,
+    /// Curves.
+    pub series: Vec<Series<'a>>,
+}
+
+/// Draws panels stacked vertically into a PNG written atomically to `path`.
+pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
+    register_font();
+    let (w, h) = (1000u32, 380 * panels.len() as u32);
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    // Drawn to a temporary PNG beside the target, then renamed into place (atomic).
+    let tmp = dir.join(format!(".plot.{}.tmp.png", std::process::id()));
+    {
+        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        let areas = root.split_evenly((panels.len(), 1));
+        let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
+        for (area, panel) in areas.iter().zip(panels) {
+            let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+            for s in &panel.series {
+                for (&x, &y) in s.x.iter().zip(&s.y) {
+                    x0 = x0.min(x);
+                    x1 = x1.max(x);
+                    y0 = y0.min(y);
+                    y1 = y1.max(y);
+                }
+            }
+            let pad = 0.05 * (y1 - y0).max(1e-12);
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, ("sans-serif", 20))
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+                .map_err(|e| anyhow!("{e}"))?;
+            chart
+                .configure_mesh()
+                .x_desc(&panel.x_label)
+                .y_desc(&panel.y_label)
+                .label_style(("sans-serif", 14))
+                .draw()
+                .map_err(|e| anyhow!("{e}"))?;
+            for (i, s) in panel.series.iter().enumerate() {
+                let color = colors[i % colors.len()];
+                chart
+                    .draw_series(LineSeries::new(s.x.iter().copied().zip(s.y.iter().copied()), color.stroke_width(2)))
+                    .map_err(|e| anyhow!("{e}"))?
+                    .label(s.label.clone())
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}

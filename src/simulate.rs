@@ -1,0 +1,159 @@
+//! `hemopinn simulate`: forward solve, waveforms CSV, summary JSON and a pressure/flow plot.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
+use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
+use hemopinn_models::Tree;
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+use crate::output::{write_atomic, write_json};
+use crate::plot::{panels_png, Panel, Series};
+
+/// Arguments of `simulate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Built-in tree id (see `hemopinn trees`) or a tree file.
+    #[arg(long, default_value = "reymond96")]
+    tree: String,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+    /// Cell sizes: `uniform` (dx <= dx-max everywhere) or `wave-speed` (same cells per
+    /// wavelength in every vessel).
+    #[arg(long, value_enum, default_value_t = Grid::WaveSpeed)]
+    grid: Grid,
+    /// Largest cell, mm (in the slowest vessel for `wave-speed`).
+    #[arg(long, default_value_t = 1.0)]
+    dx_max_mm: f64,
+    /// Periodicity tolerance (cycle-to-cycle RMS of midpoint pressure), mmHg.
+    #[arg(long, default_value_t = 0.1)]
+    tolerance_mmhg: f64,
+    /// Output samples per cycle.
+    #[arg(long, default_value_t = 500)]
+    samples: usize,
+}
+
+/// Grid choice on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Grid {
+    Uniform,
+    WaveSpeed,
+}
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    tree: &'a str,
+    metrics: ClinicalMetrics,
+    cycles: usize,
+    periodicity_rms_mmhg: f64,
+    dt_s: f64,
+    steps_per_cycle: usize,
+    cells: usize,
+    cell_updates: u64,
+    wall_time_s: f64,
+    ns_per_cell_update: f64,
+    inflow_volume_ml: f64,
+    outflow_volume_ml: f64,
+}
+
+/// Runs the subcommand.
+pub fn run(args: &Args) -> Result<()> {
+    let tree = Tree::named_or_file(&args.tree).with_context(|| format!("loading tree '{}'", args.tree))?;
+    let cfg = SolverConfig {
+        grid: match args.grid {
+            Grid::Uniform => GridMode::Uniform,
+            Grid::WaveSpeed => GridMode::WaveSpeed,
+        },
+        dx_max_m: args.dx_max_mm * 1e-3,
+        tolerance_mmhg: args.tolerance_mmhg,
+        samples_per_cycle: args.samples,
+        ..Default::default()
+    };
+    let mut solver = Solver::new(&tree, &cfg)?;
+    let bar = ProgressBar::new(cfg.max_cycles as u64);
+    bar.set_style(ProgressStyle::with_template("{spinner} cycle {pos} {msg} [{elapsed}]").expect("static template"));
+    bar.set_message("(warm start on a coarse grid)");
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let solution = solver.run_periodic(&mut |r| {
+        bar.set_position(r.cycle as u64);
+        bar.set_message(format!("RMS change {:.4} mmHg", r.rms_mmhg));
+        true
+    });
+    bar.finish_and_clear();
+    let sol = solution?;
+    let metrics = ClinicalMetrics::of(&tree, &sol);
+    write_waveforms(&tree, &sol, &args.out.join("waveforms.csv"))?;
+    plot_pressures(&tree, &sol, &args.out.join("pressure_flow.png"))?;
+    let summary = Summary {
+        tree: &tree.id,
+        cycles: sol.cycles,
+        periodicity_rms_mmhg: sol.rms_mmhg,
+        dt_s: sol.dt_s,
+        steps_per_cycle: sol.steps_per_cycle,
+        cells: sol.total_cells(),
+        cell_updates: sol.cell_updates,
+        wall_time_s: sol.wall_time_s,
+        ns_per_cell_update: sol.wall_time_s * 1e9 / sol.cell_updates as f64,
+        inflow_volume_ml: sol.budget.inflow_m3 * 1e6,
+        outflow_volume_ml: sol.budget.windkessel_m3.iter().sum::<f64>() * 1e6,
+        metrics,
+    };
+    write_json(&args.out.join("summary.json"), &summary)?;
+    let m = &summary.metrics;
+    println!(
+        "{}: periodic after {} cycles ({:.2} s). CO {:.2} L/min, SV {:.1} ml, central {:.1}/{:.1} mmHg (MAP {:.1})",
+        tree.id, sol.cycles, sol.wall_time_s, m.co_l_min, m.sv_ml, m.central.sbp_mmhg, m.central.dbp_mmhg, m.central.map_mmhg
+    );
+    if let Some(c) = m.cuff {
+        println!("cuff site: {:.1}/{:.1} mmHg", c.sbp_mmhg, c.dbp_mmhg);
+    }
+    println!("wrote {}/{{waveforms.csv, summary.json, pressure_flow.png}}", args.out.display());
+    Ok(())
+}
+
+/// Long-format CSV: one row per (vessel, site, sample).
+fn write_waveforms(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Result<()> {
+    let mut s = String::from("vessel_id,vessel_name,site,xi,t_s,p_mmhg,q_ml_s,u_m_s,a_m2\n");
+    for (probe, trace) in sol.probes.iter().zip(&sol.traces) {
+        let v = &tree.vessels[probe.vessel];
+        let name = v.name.replace(',', ";");
+        for (i, t) in sol.time_s.iter().enumerate() {
+            let (p, q, a) = (trace.p_pa[i], trace.q_m3_s[i], trace.a_m2[i]);
+            writeln!(
+                s,
+                "{},{},{},{},{:.6},{:.4},{:.5},{:.5},{:.6e}",
+                v.id,
+                name,
+                probe.label,
+                probe.xi,
+                t,
+                pa_to_mmhg(p),
+                m3s_to_mls(q),
+                q / a,
+                a
+            )?;
+        }
+    }
+    write_atomic(path, s.as_bytes())
+}
+
+fn plot_pressures(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Result<()> {
+    let root = sol.trace(tree.inlet_vessel, 0.0).expect("inlet is recorded");
+    let mut pressure = vec![Series { label: "aortic root".into(), x: &sol.time_s, y: root.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect() }];
+    if let Some(c) = sol.trace_labelled("cuff") {
+        pressure.push(Series { label: "cuff site (brachial)".into(), x: &sol.time_s, y: c.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect() });
+    }
+    let flow = vec![Series { label: "aortic root".into(), x: &sol.time_s, y: root.q_m3_s.iter().map(|&q| m3s_to_mls(q)).collect() }];
+    panels_png(
+        path,
+        &[
+            Panel { title: format!("{}: pressure", tree.id), x_label: "t [s]".into(), y_label: "P [mmHg]".into(), series: pressure },
+            Panel { title: "flow".into(), x_label: "t [s]".into(), y_label: "Q [ml/s]".into(), series: flow },
+        ],
+    )
+}
