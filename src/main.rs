@@ -11,7 +11,11 @@ use clap::{Parser, Subcommand};
 
 /// Command line.
 #[derive(Parser)]
-#[command(name = "hemopinn", version, about = "Central haemodynamics from a brachial cuff reading")]
+#[command(
+    name = "hemopinn",
+    version,
+    about = "Central haemodynamics from a brachial cuff reading"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Result};
+use anyhow::{Result, anyhow};
 use plotters::prelude::*;
 
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
@@ -42,7 +42,10 @@ pub struct Panel<'a> {
 pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
     register_font();
     let (w, h) = (1000u32, 380 * panels.len() as u32);
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir)?;
     // Drawn to a temporary PNG beside the target, then renamed into place (atomic).
     let tmp = dir.join(format!(".plot.{}.tmp.png", std::process::id()));
@@ -79,7 +82,10 @@ pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
             for (i, s) in panel.series.iter().enumerate() {
                 let color = colors[i % colors.len()];
                 chart
-                    .draw_series(LineSeries::new(s.x.iter().copied().zip(s.y.iter().copied()), color.stroke_width(2)))
+                    .draw_series(LineSeries::new(
+                        s.x.iter().copied().zip(s.y.iter().copied()),
+                        color.stroke_width(2),
+                    ))
                     .map_err(|e| anyhow!("{e}"))?
                     .label(s.label.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));

@@ -4,15 +4,15 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
+use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
-use hemopinn_models::Tree;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use crate::output::{write_atomic, write_json};
-use crate::plot::{panels_png, Panel, Series};
+use crate::plot::{Panel, Series, panels_png};
 
 /// Arguments of `simulate`.
 #[derive(clap::Args)]
@@ -107,12 +107,22 @@ pub fn run(args: &Args) -> Result<()> {
     let m = &summary.metrics;
     println!(
         "{}: periodic after {} cycles ({:.2} s). CO {:.2} L/min, SV {:.1} ml, central {:.1}/{:.1} mmHg (MAP {:.1})",
-        tree.id, sol.cycles, sol.wall_time_s, m.co_l_min, m.sv_ml, m.central.sbp_mmhg, m.central.dbp_mmhg, m.central.map_mmhg
+        tree.id,
+        sol.cycles,
+        sol.wall_time_s,
+        m.co_l_min,
+        m.sv_ml,
+        m.central.sbp_mmhg,
+        m.central.dbp_mmhg,
+        m.central.map_mmhg
     );
     if let Some(c) = m.cuff {
         println!("cuff site: {:.1}/{:.1} mmHg", c.sbp_mmhg, c.dbp_mmhg);
     }
-    println!("wrote {}/{{waveforms.csv, summary.json, pressure_flow.png}}", args.out.display());
+    println!(
+        "wrote {}/{{waveforms.csv, summary.json, pressure_flow.png}}",
+        args.out.display()
+    );
     Ok(())
 }
 
@@ -144,16 +154,38 @@ fn write_waveforms(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Resul
 
 fn plot_pressures(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Result<()> {
     let root = sol.trace(tree.inlet_vessel, 0.0).expect("inlet is recorded");
-    let mut pressure = vec![Series { label: "aortic root".into(), x: &sol.time_s, y: root.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect() }];
+    let mut pressure = vec![Series {
+        label: "aortic root".into(),
+        x: &sol.time_s,
+        y: root.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect(),
+    }];
     if let Some(c) = sol.trace_labelled("cuff") {
-        pressure.push(Series { label: "cuff site (brachial)".into(), x: &sol.time_s, y: c.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect() });
+        pressure.push(Series {
+            label: "cuff site (brachial)".into(),
+            x: &sol.time_s,
+            y: c.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect(),
+        });
     }
-    let flow = vec![Series { label: "aortic root".into(), x: &sol.time_s, y: root.q_m3_s.iter().map(|&q| m3s_to_mls(q)).collect() }];
+    let flow = vec![Series {
+        label: "aortic root".into(),
+        x: &sol.time_s,
+        y: root.q_m3_s.iter().map(|&q| m3s_to_mls(q)).collect(),
+    }];
     panels_png(
         path,
         &[
-            Panel { title: format!("{}: pressure", tree.id), x_label: "t [s]".into(), y_label: "P [mmHg]".into(), series: pressure },
-            Panel { title: "flow".into(), x_label: "t [s]".into(), y_label: "Q [ml/s]".into(), series: flow },
+            Panel {
+                title: format!("{}: pressure", tree.id),
+                x_label: "t [s]".into(),
+                y_label: "P [mmHg]".into(),
+                series: pressure,
+            },
+            Panel {
+                title: "flow".into(),
+                x_label: "t [s]".into(),
+                y_label: "Q [ml/s]".into(),
+                series: flow,
+            },
         ],
     )
 }

@@ -5,12 +5,15 @@
 //! `cargo bench -p hemopinn-models --bench forward` (add `-- --quick` to skip the uniform
 //! reymond96 reference solve).
 
+use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
-use hemopinn_models::Tree;
 
 fn solve(tree: &Tree, grid: GridMode) -> Solution {
-    let cfg = SolverConfig { grid, ..Default::default() };
+    let cfg = SolverConfig {
+        grid,
+        ..Default::default()
+    };
     Solver::new(tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap()
 }
 
@@ -44,7 +47,12 @@ fn report(name: &str, grid: GridMode, repeats: usize) -> Solution {
 
 fn max_diff_mmhg(a: &Solution, b: &Solution, label: &str) -> f64 {
     let (ta, tb) = (a.trace_labelled(label).unwrap(), b.trace_labelled(label).unwrap());
-    ta.p_pa.iter().zip(&tb.p_pa).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / 133.322_387_415
+    ta.p_pa
+        .iter()
+        .zip(&tb.p_pa)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+        / 133.322_387_415
 }
 
 fn main() {
@@ -55,7 +63,10 @@ fn main() {
     if !quick {
         let uni = report("reymond96", GridMode::Uniform, 1);
         for site in ["aortic_root", "cuff", "radial", "carotid", "femoral"] {
-            println!("  wave-speed vs uniform grid, max |dP| at {site}: {:.3} mmHg", max_diff_mmhg(&ws, &uni, site));
+            println!(
+                "  wave-speed vs uniform grid, max |dP| at {site}: {:.3} mmHg",
+                max_diff_mmhg(&ws, &uni, site)
+            );
         }
     }
 }

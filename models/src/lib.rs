@@ -7,11 +7,8 @@
 //! ```
 //! use hemopinn_models::{Tree, solver::{Solver, SolverConfig}};
 //! let tree = Tree::named_or_file("boileau_cca").unwrap();
-//! let mut cfg = SolverConfig::default();
-//! cfg.max_cycles = 2;
-//! cfg.tolerance_mmhg = 1e3; // a quick, loose run for the example
-//! let solution = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
-//! assert!(solution.cycles >= 1);
+//! let solution = Solver::new(&tree, &SolverConfig::default()).unwrap().run_periodic(&mut |_| true).unwrap();
+//! assert!(solution.rms_mmhg < 0.1);
 //! ```
 
 pub mod error;

@@ -1,7 +1,7 @@
 //! Bad trees, inflows and solver states give clear errors naming the item (issue 2).
 
 use hemopinn_models::solver::{Solver, SolverConfig};
-use hemopinn_models::tree::{parse_spec, Tree};
+use hemopinn_models::tree::{Tree, parse_spec};
 use hemopinn_models::{Inflow, SolverError, TreeError};
 
 const GOOD: &str = r#"
@@ -89,17 +89,22 @@ fn unknown_field_is_named() {
 
 #[test]
 fn negative_length_is_named() {
-    let e = err(&GOOD.replacen("length_m = 0.1\nradius_proximal_m = 0.005", "length_m = -0.1\nradius_proximal_m = 0.005", 1));
-    assert!(e.contains("vessel 2") && e.contains("length_m") && e.contains("-0.1"), "{e}");
+    let e = err(&GOOD.replacen(
+        "length_m = 0.1\nradius_proximal_m = 0.005",
+        "length_m = -0.1\nradius_proximal_m = 0.005",
+        1,
+    ));
+    assert!(
+        e.contains("vessel 2") && e.contains("length_m") && e.contains("-0.1"),
+        "{e}"
+    );
 }
 
 #[test]
 fn directed_cycle_is_found() {
-    let text = GOOD.replacen("name = \"left\"", "name = \"left\"\ndaughters = [3]", 1).replacen(
-        "name = \"right\"",
-        "name = \"right\"\ndaughters = [2]",
-        1,
-    );
+    let text = GOOD
+        .replacen("name = \"left\"", "name = \"left\"\ndaughters = [3]", 1)
+        .replacen("name = \"right\"", "name = \"right\"\ndaughters = [2]", 1);
     let e = err(&text);
     assert!(e.contains("downstream of itself"), "{e}");
 }
@@ -137,15 +142,24 @@ fn unsupported_schema_version() {
 
 #[test]
 fn non_monotone_inflow_file() {
-    let e = Inflow::from_csv("inflow.csv", "t_s,q_m3_s\n0,1\n0.3,2\n0.2,3\n1.0,1\n").unwrap_err().to_string();
+    let e = Inflow::from_csv("inflow.csv", "t_s,q_m3_s\n0,1\n0.3,2\n0.2,3\n1.0,1\n")
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("inflow.csv") && e.contains("row 3"), "{e}");
 }
 
 #[test]
 fn blow_up_is_an_error_not_a_panic() {
     // A flow reversing at 50 l/s empties the vessels: the area would become negative.
-    let tree = Tree::from_spec(parse_spec("t", GOOD).unwrap(), Inflow::fourier(1.0, 1e-3, vec![5e-2], vec![0.0])).unwrap();
-    let cfg = SolverConfig { max_cycles: 3, ..Default::default() };
+    let tree = Tree::from_spec(
+        parse_spec("t", GOOD).unwrap(),
+        Inflow::fourier(1.0, 1e-3, vec![5e-2], vec![0.0]),
+    )
+    .unwrap();
+    let cfg = SolverConfig {
+        max_cycles: 3,
+        ..Default::default()
+    };
     let r = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true);
     match r {
         Err(SolverError::NonFinite { .. } | SolverError::Cfl { .. } | SolverError::Junction { .. }) => {}
@@ -156,7 +170,10 @@ fn blow_up_is_an_error_not_a_panic() {
 #[test]
 fn bad_solver_setting_is_named() {
     let tree = load(GOOD).unwrap();
-    let cfg = SolverConfig { cfl: 1.5, ..Default::default() };
+    let cfg = SolverConfig {
+        cfl: 1.5,
+        ..Default::default()
+    };
     let e = Solver::new(&tree, &cfg).err().unwrap().to_string();
     assert!(e.contains("cfl"), "{e}");
 }

@@ -1,14 +1,17 @@
 //! Physics of a converged `reymond96` solve: junction mass conservation, the global volume
 //! budget and physiological pressures (issue 2).
 
+use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::solver::{Solver, SolverConfig};
-use hemopinn_models::Tree;
 
 #[test]
 fn reymond96_conserves_mass_and_is_physiological() {
     let tree = Tree::named_or_file("reymond96").unwrap();
-    let cfg = SolverConfig { grid: hemopinn_models::solver::GridMode::WaveSpeed, ..Default::default() };
+    let cfg = SolverConfig {
+        grid: hemopinn_models::solver::GridMode::WaveSpeed,
+        ..Default::default()
+    };
     let sol = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
     let b = &sol.budget;
 
@@ -23,7 +26,11 @@ fn reymond96_conserves_mass_and_is_physiological() {
     assert!((b.inflow_m3 - out - stored).abs() <= 1e-8 * b.inflow_m3);
     // Periodic: total inflow = total terminal outflow.
     let rel = (b.inflow_m3 - out).abs() / b.inflow_m3;
-    println!("inflow {:.6} ml, terminal outflow {:.6} ml, relative {rel:.2e}", b.inflow_m3 * 1e6, out * 1e6);
+    println!(
+        "inflow {:.6} ml, terminal outflow {:.6} ml, relative {rel:.2e}",
+        b.inflow_m3 * 1e6,
+        out * 1e6
+    );
     assert!(rel <= 1e-4, "inflow vs terminal outflow: relative {rel:e}");
 
     let m = ClinicalMetrics::of(&tree, &sol);
@@ -43,7 +50,10 @@ fn reymond96_conserves_mass_and_is_physiological() {
     assert!((110.0..=160.0).contains(&m.central.sbp_mmhg));
     assert!((55.0..=90.0).contains(&m.central.dbp_mmhg));
     assert!((85.0..=115.0).contains(&m.central.map_mmhg));
-    assert!(cuff.sbp_mmhg > m.central.sbp_mmhg, "systolic amplification towards the periphery");
+    assert!(
+        cuff.sbp_mmhg > m.central.sbp_mmhg,
+        "systolic amplification towards the periphery"
+    );
     assert!(cuff.dbp_mmhg < m.central.dbp_mmhg + 1.0);
     assert!((1.05..=1.6).contains(&m.pp_amplification.unwrap()));
     assert!((m.co_l_min - 6.197).abs() < 0.01, "CO = SV x HR of the inflow");

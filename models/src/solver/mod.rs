@@ -563,6 +563,7 @@ impl<'t> Solver<'t> {
         cfg.warm_start_coarsening = 1;
         cfg.tolerance_mmhg = self.cfg.warm_start_tolerance_mmhg;
         cfg.samples_per_cycle = 50;
+        cfg.max_cycles = cfg.max_cycles.max(60);
         let mut coarse = Solver::new(self.tree, &cfg)?;
         let sol = coarse.run_periodic(&mut |_| true)?;
         for v in 0..self.grids.len() {

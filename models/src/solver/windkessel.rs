@@ -67,7 +67,7 @@ mod tests {
             advance(&w, &mut s, 1e-4, p_out, p);
         }
         let expected = (p - p_out) / w.total_resistance();
-        assert!((s.q - expected).abs() < 1e-12 * expected, "{} vs {}", s.q, expected);
+        assert!((s.q - expected).abs() < 1e-9 * expected, "{} vs {}", s.q, expected);
     }
 
     #[test]

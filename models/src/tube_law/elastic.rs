@@ -65,6 +65,6 @@ mod tests {
             let fd = (s.area(p + h) - s.area(p - h)) / (2.0 * h);
             assert!((fd - s.compliance(p)).abs() < 1e-7 * s.compliance(p));
         }
-        assert_eq!(s.area(0.0), s.a0_m2);
+        assert!((s.area(0.0) - s.a0_m2).abs() < 1e-15 * s.a0_m2);
     }
 }

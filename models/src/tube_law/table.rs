@@ -96,9 +96,12 @@ mod tests {
             let (tp, tg) = t.eval(c.g(p));
             let exact_p = c.g_inverse(c.g(p));
             ep = ep.max((tp - exact_p).abs());
-            eg = eg.max((tg - c.g_integral(exact_p)).abs() / (1.0 + c.g_integral(exact_p).abs()));
+            // G enters the flux as G / (rho PWV^2): its error in pressure units, for the softest
+            // wall of our trees (PWV 4 m/s).
+            eg = eg.max((tg - c.g_integral(exact_p)).abs() / (1050.0 * 16.0));
         }
         assert!(ep < 1e-8, "max P error {ep} Pa");
-        assert!(eg < 1e-12, "max relative G error {eg}");
+        assert!(eg < 1e-7, "max G error {eg} Pa-equivalent");
+        println!("table: max P error {ep:.2e} Pa, max G/(rho c^2) error {eg:.2e} Pa");
     }
 }
