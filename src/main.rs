@@ -3,9 +3,11 @@
 //! Subcommands: `simulate` (forward 1-D solve of an arterial tree), `trees` (list the built-in
 //! trees). See README.md.
 
+mod impedance;
 mod output;
 mod plot;
 mod simulate;
+mod truncate_cmd;
 
 use clap::{Parser, Subcommand};
 
@@ -25,6 +27,10 @@ struct Cli {
 enum Command {
     /// Forward 1-D simulation of an arterial tree to its periodic state.
     Simulate(simulate::Args),
+    /// Truncate a network to a kept set of vessels with fitted lumped Windkessel outlets.
+    Truncate(truncate_cmd::Args),
+    /// Input impedance spectrum at a vessel's root (linear transmission-line theory).
+    Impedance(impedance::Args),
     /// List the built-in arterial trees.
     Trees,
 }
@@ -33,6 +39,8 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Simulate(args) => simulate::run(&args),
+        Command::Truncate(args) => truncate_cmd::run(&args),
+        Command::Impedance(args) => impedance::run(&args),
         Command::Trees => {
             for id in hemopinn_models::tree::builtin::builtin_ids() {
                 println!("{id}");

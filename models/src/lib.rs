@@ -13,9 +13,11 @@
 
 pub mod error;
 pub mod inflow;
+pub mod linear;
 pub mod metrics;
 pub mod solver;
 pub mod tree;
+pub mod truncate;
 pub mod tube_law;
 pub mod units;
 

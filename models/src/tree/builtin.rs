@@ -25,6 +25,7 @@ macro_rules! builtin {
 
 const BUILTINS: &[Builtin] = &[
     builtin!("reymond96", "reymond2009"),
+    builtin!("reymond8", "reymond2009"),
     builtin!("boileau_cca", "boileau_cca"),
     builtin!("boileau_uta", "boileau_uta"),
     builtin!("boileau_ibif", "boileau_ibif"),

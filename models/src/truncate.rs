@@ -1,0 +1,250 @@
+//! Truncation of a network to a kept set of vessels, with every removed subtree replaced by a
+//! three-element Windkessel at the junction where it was cut (SPEC section 3).
+//!
+//! For each removed root (a daughter of a kept vessel that is not kept):
+//! - R_T = P_bar / Q_bar at the cut, from the DC (steady, Poiseuille) solution of the *full*
+//!   linear network: this keeps the mean flow split and the mean pressures of the full network.
+//! - R1 and C are fitted (R1 + R2 = R_T held fixed) to the in-situ impedance
+//!   Z_k(w_n) = P_cut(w_n) / Q_root(w_n) over the first harmonics of the full network's linear
+//!   periodic solution, by least squares weighted by |Q_root(w_n)|^2 (so the residual is the
+//!   pressure error each harmonic would make), with Nelder-Mead (argmin). R1 is kept within a
+//!   factor 2 of the removed root's characteristic impedance rho c / A (see `FitProblem`).
+//!
+//! Anastomoses: a removed subnetwork reached from two kept parents (the vertebral-basilar
+//! circle: right vertebral from the right subclavian, left vertebral inside the removed left
+//! subclavian subtree) is split by what actually flows into each cut in the full network. Using
+//! the in-situ P/Q at each cut (rather than the impedance of the subtree in isolation) assigns
+//! the shared beds to the cuts in proportion to the flows that reach them, so the outlets'
+//! mean flows and impedances reproduce the full network at each cut.
+
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+
+use crate::TreeError;
+use crate::linear::{C64, LinearNetwork};
+use crate::tree::Tree;
+use crate::tree::spec::WindkesselSpec;
+
+/// Harmonics used for the R1, C fit.
+pub const FIT_HARMONICS: usize = 15;
+
+/// One lumped outlet as fitted.
+#[derive(Debug, Clone)]
+pub struct LumpedOutlet {
+    /// Kept vessel it hangs from.
+    pub at_vessel: u32,
+    /// Removed root vessel.
+    pub removed_root: u32,
+    /// Its name.
+    pub name: String,
+    /// R_T, R1, C.
+    pub r_total: f64,
+    /// Fitted R1.
+    pub r1: f64,
+    /// Fitted C.
+    pub c: f64,
+    /// Relative weighted RMS misfit of the impedance.
+    pub misfit: f64,
+}
+
+struct FitProblem<'a> {
+    omegas: &'a [f64],
+    z: &'a [C64],
+    w: &'a [f64],
+    r_total: f64,
+    /// Characteristic impedance rho c / A of the removed root.
+    z_root: f64,
+    c0: f64,
+}
+
+impl FitProblem<'_> {
+    /// R1 = z_root 4^(tanh th0 - ...) stays within [z_root / 2, 2 z_root] (and below R_T / 2):
+    /// an outlet whose R1 strays far from the removed root's characteristic impedance reflects
+    /// high frequencies that the removed branch does not (seen for the vertebral cut, where the
+    /// unconstrained fit drives R1 to 0).
+    fn params(&self, th: &[f64]) -> (f64, f64) {
+        let r1 = (self.z_root * 2f64.powf(th[0].tanh())).min(0.5 * self.r_total);
+        (r1, self.c0 * th[1].exp())
+    }
+    fn misfit(&self, th: &[f64]) -> f64 {
+        let (r1, c) = self.params(th);
+        let r2 = self.r_total - r1;
+        let (mut num, mut den) = (0.0, 0.0);
+        for ((&om, &z), &w) in self.omegas.iter().zip(self.z).zip(self.w) {
+            let zw = C64::new(r1, 0.0) + C64::new(r2, 0.0) / C64::new(1.0, om * r2 * c);
+            num += w * (zw - z).norm_sqr();
+            den += w * z.norm_sqr();
+        }
+        (num / den).sqrt()
+    }
+}
+
+impl CostFunction for FitProblem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, th: &Self::Param) -> Result<f64, argmin::core::Error> {
+        Ok(self.misfit(th))
+    }
+}
+
+/// Truncates `tree` to the vessels with ids in `keep`; the result is named `id`.
+pub fn truncate(tree: &Tree, keep: &[u32], id: &str) -> Result<(Tree, Vec<LumpedOutlet>), TreeError> {
+    let mut kept = vec![false; tree.vessels.len()];
+    for &k in keep {
+        let i = tree.vessel_index(k).ok_or(TreeError::UnknownVessel {
+            item: "--keep".into(),
+            vessel: k,
+        })?;
+        kept[i] = true;
+    }
+    if !kept[tree.inlet_vessel] {
+        return Err(TreeError::Value {
+            item: "--keep".into(),
+            field: "inlet_vessel",
+            value: tree.vessels[tree.inlet_vessel].id as f64,
+            expected: "the inlet vessel must be kept",
+        });
+    }
+    for (i, v) in tree.vessels.iter().enumerate() {
+        if kept[i] && i != tree.inlet_vessel && !tree.parents(i).iter().any(|&p| kept[p]) {
+            return Err(TreeError::Orphan {
+                vessel: v.id,
+                inlet: tree.vessels[tree.inlet_vessel].id,
+            });
+        }
+    }
+    let net = LinearNetwork::new(tree, None);
+    let sol = net.periodic(FIT_HARMONICS);
+    let rho = tree.blood.density_kg_m3;
+    let p_out = tree.venous_pressure_pa;
+    let mut spec = tree.to_spec();
+    spec.id = id.to_string();
+    spec.description = format!(
+        "{} truncated to vessels {:?}; removed subtrees lumped into fitted WK3 outlets",
+        tree.id, keep
+    );
+    spec.source = format!("hemopinn truncate --tree {} (models/src/truncate.rs)", tree.id);
+    let kept_ids: Vec<u32> = tree
+        .vessels
+        .iter()
+        .zip(&kept)
+        .filter(|(_, k)| **k)
+        .map(|(v, _)| v.id)
+        .collect();
+    spec.vessels.retain(|v| kept_ids.contains(&v.id));
+    for v in &mut spec.vessels {
+        v.daughters.retain(|d| kept_ids.contains(d));
+    }
+    spec.windkessels.retain(|w| kept_ids.contains(&w.vessel));
+    spec.sites.retain(|s| kept_ids.contains(&s.vessel));
+    let mut outlets = Vec::new();
+    for (p, v) in tree.vessels.iter().enumerate() {
+        if !kept[p] {
+            continue;
+        }
+        for &d in &v.daughters {
+            if kept[d] {
+                continue;
+            }
+            let node = tree.proximal_node(d);
+            let (p0, q0) = sol.node_and_flow(0, node, d);
+            let r_total = (p0.re - p_out) / q0.re;
+            let omegas: Vec<f64> = sol.harmonics[1..].iter().map(|h| h.omega).collect();
+            let z: Vec<C64> = (1..=FIT_HARMONICS)
+                .map(|n| sol.node_and_flow(n, node, d))
+                .map(|(p, q)| p / q)
+                .collect();
+            let w: Vec<f64> = (1..=FIT_HARMONICS)
+                .map(|n| sol.node_and_flow(n, node, d).1.norm_sqr())
+                .collect();
+            // Starting values: R1 = rho c / A at the removed root, C = R_T-scaled compliance
+            // estimate from the impedance at the first harmonic.
+            let s = crate::tube_law::Section::of(tree, d, 0.0);
+            use crate::tube_law::TubeLaw;
+            let p_ref = net.mean_pressure()[d];
+            let z_root = rho * s.wave_speed(p_ref) / s.area(p_ref);
+            let r1_0 = z_root.min(0.5 * r_total);
+            let c0 = {
+                // |Z(w1)| ~ R_T / sqrt(1 + (w1 R2 C)^2): solve for C.
+                let ratio = (r_total / z[0].norm()).powi(2) - 1.0;
+                let r2 = r_total - r1_0;
+                (ratio.max(1e-6).sqrt() / (omegas[0] * r2)).max(1e-14)
+            };
+            let problem = FitProblem {
+                omegas: &omegas,
+                z: &z,
+                w: &w,
+                r_total,
+                z_root: r1_0,
+                c0,
+            };
+            let th0 = vec![0.0, 0.0];
+            let simplex = vec![th0.clone(), vec![th0[0] + 0.5, th0[1]], vec![th0[0], th0[1] + 0.5]];
+            let solver = NelderMead::new(simplex)
+                .with_sd_tolerance(1e-12)
+                .expect("valid tolerance");
+            let res = Executor::new(problem, solver)
+                .configure(|s| s.max_iters(2000))
+                .run()
+                .expect("Nelder-Mead on a finite cost does not fail");
+            let best = res.state().get_best_param().cloned().unwrap_or(th0);
+            let problem = res.problem.problem.as_ref().expect("executor returns the problem");
+            let (r1, c) = problem.params(&best);
+            let name = tree.vessels[d].name.clone();
+            outlets.push(LumpedOutlet {
+                at_vessel: v.id,
+                removed_root: tree.vessels[d].id,
+                name: name.clone(),
+                r_total,
+                r1,
+                c,
+                misfit: problem.misfit(&best),
+            });
+            spec.windkessels.push(WindkesselSpec {
+                vessel: v.id,
+                name: format!("lumped: {name} (removed root {})", tree.vessels[d].id),
+                r1_pa_s_m3: round_sig(r1),
+                r2_pa_s_m3: round_sig(r_total - r1),
+                c_m3_pa: round_sig(c),
+            });
+        }
+    }
+    let out = Tree::from_spec(spec, tree.inflow.clone())?;
+    Ok((out, outlets))
+}
+
+/// Rounds to 12 significant digits so that the written tree file is stable across
+/// last-bit differences of the fit.
+fn round_sig(x: f64) -> f64 {
+    format!("{x:.11e}").parse().expect("formatted float parses")
+}
+
+/// The truncated tree as TOML text with a header listing the fitted outlets (what the
+/// built-in `reymond8` is: `hemopinn truncate` writes exactly this).
+pub fn truncated_toml(tree: &Tree, keep: &[u32], id: &str) -> Result<String, TreeError> {
+    let (cut, outlets) = truncate(tree, keep, id)?;
+    let mut text = format!(
+        "# Generated by `hemopinn truncate --tree {} --keep {} --id {id}`; do not edit.\n\
+         # Lumped outlets: R_T from the full network's DC solution, R1 and C fitted to the in-situ\n\
+         # input impedance over {FIT_HARMONICS} harmonics (models/src/truncate.rs).\n",
+        tree.id,
+        keep.iter().map(u32::to_string).collect::<Vec<_>>().join(","),
+    );
+    for o in &outlets {
+        text.push_str(&format!(
+            "#   at vessel {:>3}: {:<28} R_T {:.4e}  R1 {:.4e}  C {:.4e}  impedance misfit {:.2}%\n",
+            o.at_vessel,
+            o.name,
+            o.r_total,
+            o.r1,
+            o.c,
+            100.0 * o.misfit
+        ));
+    }
+    let body = toml::to_string(&cut.to_spec()).map_err(|e| TreeError::Parse {
+        origin: id.to_string(),
+        message: e.to_string(),
+    })?;
+    text.push_str(&body);
+    Ok(text)
+}

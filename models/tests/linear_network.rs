@@ -1,0 +1,103 @@
+//! Linear network solver and truncation (issue 3).
+
+use hemopinn_models::Inflow;
+use hemopinn_models::linear::{C64, LinearNetwork};
+use hemopinn_models::solver::windkessel::impedance;
+use hemopinn_models::tree::{Tree, builtin, parse_spec};
+use hemopinn_models::truncate::truncated_toml;
+use hemopinn_models::tube_law::{Section, TubeLaw};
+
+const SINGLE: &str = r#"
+schema_version = 1
+id = "uniform"
+description = "uniform vessel with WK3"
+inlet_vessel = 1
+[inflow]
+file = "none"
+[blood]
+density_kg_m3 = 1050.0
+viscosity_pa_s = 0.004
+[profile]
+alpha = 1.0
+gamma = 2.0
+[tube_law]
+kind = "elastic"
+external_pressure_pa = 0.0
+[[vessel]]
+id = 1
+name = "uniform"
+length_m = 0.3
+radius_proximal_m = 0.004
+radius_distal_m = 0.004
+youngs_modulus_pa = 6e5
+wall_thickness_m = 6e-4
+[[windkessel]]
+vessel = 1
+r1_pa_s_m3 = 5e7
+r2_pa_s_m3 = 9e8
+c_m3_pa = 5e-10
+"#;
+
+#[test]
+fn uniform_vessel_matches_transmission_line_formula() {
+    let tree = Tree::from_spec(
+        parse_spec("t", SINGLE).unwrap(),
+        Inflow::fourier(1.0, 1e-5, vec![], vec![]),
+    )
+    .unwrap();
+    let net = LinearNetwork::new(&tree, None);
+    let p = net.mean_pressure()[0];
+    let s = Section::of(&tree, 0, 0.0);
+    let (a, c) = (s.area(p), s.compliance(p));
+    let rho = 1050.0;
+    let kr = tree.profile.friction_m2_s(&tree.blood);
+    for n in 1..=25 {
+        let w = 2.0 * std::f64::consts::PI * n as f64;
+        let zp = C64::new(rho * kr / (a * a), w * rho / a);
+        let yp = C64::new(0.0, w * c);
+        let (g, zc) = ((zp * yp).sqrt(), (zp / yp).sqrt());
+        let (zr, zi) = impedance(&tree.windkessels[0], w);
+        let zl = C64::new(zr, zi);
+        let t = (g * 0.3).tanh();
+        let expected = zc * (zl + zc * t) / (zc + zl * t);
+        let got = net.input_impedance(0, w);
+        let rel = (got - expected).norm() / expected.norm();
+        assert!(rel <= 1e-10, "harmonic {n}: relative error {rel:e}");
+    }
+}
+
+#[test]
+fn dc_input_resistance_is_series_parallel() {
+    let tree = Tree::named_or_file("boileau_ibif").unwrap();
+    let net = LinearNetwork::new(&tree, None);
+    let kr = tree.profile.friction_m2_s(&tree.blood);
+    let r = |v: usize| {
+        let a = Section::of(&tree, v, 0.0).area(net.mean_pressure()[v]);
+        1060.0 * kr * tree.vessels[v].length_m / (a * a)
+    };
+    let rt = |v: usize| {
+        tree.windkessels
+            .iter()
+            .find(|w| w.vessel == v)
+            .unwrap()
+            .total_resistance()
+    };
+    let (b1, b2) = (r(1) + rt(1), r(2) + rt(2));
+    let expected = r(0) + b1 * b2 / (b1 + b2);
+    let got = net.input_impedance(0, 0.0);
+    assert!(
+        ((got.re - expected) / expected).abs() < 1e-12 && got.im.abs() < 1e-6 * expected,
+        "{got} vs {expected}"
+    );
+}
+
+#[test]
+fn builtin_reymond8_is_the_truncation_output() {
+    let full = Tree::named_or_file("reymond96").unwrap();
+    let text = truncated_toml(&full, &[1, 2, 14, 18, 3, 4, 7, 8], "reymond8").unwrap();
+    assert_eq!(
+        text,
+        builtin::builtin_toml("reymond8").unwrap(),
+        "regenerate with `hemopinn truncate --out models/trees/reymond8.toml`"
+    );
+}
