@@ -4,7 +4,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use hemopinn_models::Tree;
-use hemopinn_models::truncate::truncated_toml;
+use hemopinn_models::solver::{GridMode, Solver, SolverConfig};
+use hemopinn_models::truncate::{CutSpectra, truncated_toml};
 
 use crate::output::write_atomic;
 
@@ -23,12 +24,34 @@ pub struct Args {
     /// Output tree file (TOML).
     #[arg(long)]
     out: PathBuf,
+    /// Where the pressure/flow spectra at the cuts come from: the full network's `nonlinear`
+    /// forward solution (default) or its `linear` transmission-line solution.
+    #[arg(long, value_enum, default_value_t = Spectra::Nonlinear)]
+    spectra: Spectra,
+}
+
+/// Source of the cut spectra on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Spectra {
+    Linear,
+    Nonlinear,
 }
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     let tree = Tree::named_or_file(&args.tree).with_context(|| format!("loading tree '{}'", args.tree))?;
-    let text = truncated_toml(&tree, &args.keep, &args.id)?;
+    let text = match args.spectra {
+        Spectra::Linear => truncated_toml(&tree, &args.keep, &args.id, CutSpectra::Linear)?,
+        Spectra::Nonlinear => {
+            println!("solving the full network {} (nonlinear forward solver) ...", tree.id);
+            let cfg = SolverConfig {
+                grid: GridMode::WaveSpeed,
+                ..Default::default()
+            };
+            let sol = Solver::new(&tree, &cfg)?.run_periodic(&mut |_| true)?;
+            truncated_toml(&tree, &args.keep, &args.id, CutSpectra::Nonlinear(&sol))?
+        }
+    };
     write_atomic(&args.out, text.as_bytes())?;
     println!("wrote {}", args.out.display());
     Ok(())

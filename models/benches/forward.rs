@@ -1,6 +1,6 @@
 //! Forward-solver benchmark (issue 2): full periodic solves on one thread, with the cells,
 //! steps, cycles and ns per cell update; plus the accuracy of the wave-speed grid against the
-//! uniform dx <= 1 mm grid on `reymond96`.
+//! uniform dx <= 1 mm grid on `reymond96`; and the linear network solver.
 //!
 //! `cargo bench -p hemopinn-models --bench forward` (add `-- --quick` to skip the uniform
 //! reymond96 reference solve).
@@ -59,7 +59,22 @@ fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     report("boileau_ibif", GridMode::Uniform, 5);
     report("boileau_uta", GridMode::Uniform, 5);
+    report("reymond8", GridMode::WaveSpeed, 5);
     let ws = report("reymond96", GridMode::WaveSpeed, 3);
+    let tree = Tree::named_or_file("reymond96").unwrap();
+    let mut times = Vec::new();
+    for _ in 0..5 {
+        let t0 = std::time::Instant::now();
+        let net = hemopinn_models::linear::LinearNetwork::new(&tree, None);
+        let sol = net.periodic(25);
+        std::hint::black_box(&sol.harmonics);
+        times.push(t0.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    println!(
+        "linear solver, reymond96, 25 harmonics (+ DC): median {:.2} ms over 5",
+        times[2] * 1e3
+    );
     if !quick {
         let uni = report("reymond96", GridMode::Uniform, 1);
         for site in ["aortic_root", "cuff", "radial", "carotid", "femoral"] {

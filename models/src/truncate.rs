@@ -2,13 +2,21 @@
 //! three-element Windkessel at the junction where it was cut (SPEC section 3).
 //!
 //! For each removed root (a daughter of a kept vessel that is not kept):
-//! - R_T = P_bar / Q_bar at the cut, from the DC (steady, Poiseuille) solution of the *full*
-//!   linear network: this keeps the mean flow split and the mean pressures of the full network.
+//! - R_T = P_bar / Q_bar at the cut: the mean pressure at the cut over the mean flow into the
+//!   removed root, in the *full* network. This keeps the mean flow split and the mean pressures.
 //! - R1 and C are fitted (R1 + R2 = R_T held fixed) to the in-situ impedance
-//!   Z_k(w_n) = P_cut(w_n) / Q_root(w_n) over the first harmonics of the full network's linear
-//!   periodic solution, by least squares weighted by |Q_root(w_n)|^2 (so the residual is the
-//!   pressure error each harmonic would make), with Nelder-Mead (argmin). R1 is kept within a
-//!   factor 2 of the removed root's characteristic impedance rho c / A (see `FitProblem`).
+//!   Z_k(w_n) = P_cut(w_n) / Q_root(w_n) over the first 15 harmonics, by least squares weighted
+//!   by n^2 |Q_root(w_n)|^2 (the residual is then the error each harmonic would make in dP/dt,
+//!   which sets the systolic peak), with Nelder-Mead (argmin). R1 is kept within a factor 2 of
+//!   the removed root's characteristic impedance rho c / A (see `FitProblem`).
+//!
+//! The spectra at the cuts come either from the full network's linear transmission-line
+//! solution ([`CutSpectra::Linear`], SPEC section 3) or from its nonlinear forward solution
+//! ([`CutSpectra::Nonlinear`], the default of `hemopinn truncate` and what the built-in
+//! `reymond8` uses). Measured on `reymond96` (BENCHMARKS.md): linear spectra put the truncated
+//! network's cuff SBP 8.9 mmHg below the full network's, because linear theory freezes the
+//! compliance of the removed vessels at the mean pressure while the Reymond law stiffens
+//! them at systolic pressure; nonlinear spectra halve that error and make MAP exact.
 //!
 //! Anastomoses: a removed subnetwork reached from two kept parents (the vertebral-basilar
 //! circle: right vertebral from the right subclavian, left vertebral inside the removed left
@@ -22,6 +30,7 @@ use argmin::solver::neldermead::NelderMead;
 
 use crate::TreeError;
 use crate::linear::{C64, LinearNetwork};
+use crate::solver::Solution;
 use crate::tree::Tree;
 use crate::tree::spec::WindkesselSpec;
 
@@ -87,8 +96,44 @@ impl CostFunction for FitProblem<'_> {
     }
 }
 
-/// Truncates `tree` to the vessels with ids in `keep`; the result is named `id`.
+/// Where the pressure and flow spectra at the cuts come from.
+#[derive(Clone, Copy)]
+pub enum CutSpectra<'a> {
+    /// The full network's linear (transmission-line) periodic solution.
+    Linear,
+    /// A periodic solution of the full network by the nonlinear forward solver (its waveforms
+    /// at the removed roots' inlets). This captures the pressure dependence of the removed
+    /// vessels' compliance, which linear theory misses.
+    Nonlinear(&'a Solution),
+}
+
+/// Harmonics c_0..c_n of a periodic sampled signal (Q(t) = c_0 + 2 Re sum c_k e^{i k w t}).
+fn dft(x: &[f64], harmonics: usize) -> Vec<C64> {
+    let m = x.len();
+    (0..=harmonics)
+        .map(|n| {
+            x.iter()
+                .enumerate()
+                .map(|(i, &v)| v * C64::from_polar(1.0, -2.0 * std::f64::consts::PI * (n * i) as f64 / m as f64))
+                .sum::<C64>()
+                / m as f64
+        })
+        .collect()
+}
+
+/// Truncates `tree` to the vessels with ids in `keep` using linear-theory spectra at the cuts;
+/// the result is named `id`.
 pub fn truncate(tree: &Tree, keep: &[u32], id: &str) -> Result<(Tree, Vec<LumpedOutlet>), TreeError> {
+    truncate_with(tree, keep, id, CutSpectra::Linear)
+}
+
+/// Truncates `tree` with the cut spectra from `source`.
+pub fn truncate_with(
+    tree: &Tree,
+    keep: &[u32],
+    id: &str,
+    source: CutSpectra,
+) -> Result<(Tree, Vec<LumpedOutlet>), TreeError> {
     let mut kept = vec![false; tree.vessels.len()];
     for &k in keep {
         let i = tree.vessel_index(k).ok_or(TreeError::UnknownVessel {
@@ -147,15 +192,18 @@ pub fn truncate(tree: &Tree, keep: &[u32], id: &str) -> Result<(Tree, Vec<Lumped
                 continue;
             }
             let node = tree.proximal_node(d);
-            let (p0, q0) = sol.node_and_flow(0, node, d);
-            let r_total = (p0.re - p_out) / q0.re;
+            let (p_hat, q_hat): (Vec<C64>, Vec<C64>) = match source {
+                CutSpectra::Linear => (0..=FIT_HARMONICS).map(|n| sol.node_and_flow(n, node, d)).unzip(),
+                CutSpectra::Nonlinear(nl) => {
+                    let tr = nl.trace(d, 0.0).expect("vessel inlets are always recorded");
+                    (dft(&tr.p_pa, FIT_HARMONICS), dft(&tr.q_m3_s, FIT_HARMONICS))
+                }
+            };
+            let r_total = (p_hat[0].re - p_out) / q_hat[0].re;
             let omegas: Vec<f64> = sol.harmonics[1..].iter().map(|h| h.omega).collect();
-            let z: Vec<C64> = (1..=FIT_HARMONICS)
-                .map(|n| sol.node_and_flow(n, node, d))
-                .map(|(p, q)| p / q)
-                .collect();
+            let z: Vec<C64> = (1..=FIT_HARMONICS).map(|n| p_hat[n] / q_hat[n]).collect();
             let w: Vec<f64> = (1..=FIT_HARMONICS)
-                .map(|n| sol.node_and_flow(n, node, d).1.norm_sqr())
+                .map(|n| q_hat[n].norm_sqr() * (n * n) as f64)
                 .collect();
             // Starting values: R1 = rho c / A at the removed root, C = R_T-scaled compliance
             // estimate from the impedance at the first harmonic.
@@ -221,14 +269,18 @@ fn round_sig(x: f64) -> f64 {
 
 /// The truncated tree as TOML text with a header listing the fitted outlets (what the
 /// built-in `reymond8` is: `hemopinn truncate` writes exactly this).
-pub fn truncated_toml(tree: &Tree, keep: &[u32], id: &str) -> Result<String, TreeError> {
-    let (cut, outlets) = truncate(tree, keep, id)?;
+pub fn truncated_toml(tree: &Tree, keep: &[u32], id: &str, source: CutSpectra) -> Result<String, TreeError> {
+    let (cut, outlets) = truncate_with(tree, keep, id, source)?;
     let mut text = format!(
-        "# Generated by `hemopinn truncate --tree {} --keep {} --id {id}`; do not edit.\n\
-         # Lumped outlets: R_T from the full network's DC solution, R1 and C fitted to the in-situ\n\
-         # input impedance over {FIT_HARMONICS} harmonics (models/src/truncate.rs).\n",
+        "# Generated by `hemopinn truncate --tree {} --keep {} --id {id} --spectra {}`; do not edit.\n\
+         # Lumped outlets: R_T = mean P / mean Q at each cut of the full network, R1 and C fitted to\n\
+         # the in-situ impedance over {FIT_HARMONICS} harmonics (models/src/truncate.rs).\n",
         tree.id,
         keep.iter().map(u32::to_string).collect::<Vec<_>>().join(","),
+        match source {
+            CutSpectra::Linear => "linear",
+            CutSpectra::Nonlinear(_) => "nonlinear",
+        },
     );
     for o in &outlets {
         text.push_str(&format!(

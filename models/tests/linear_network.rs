@@ -4,7 +4,6 @@ use hemopinn_models::Inflow;
 use hemopinn_models::linear::{C64, LinearNetwork};
 use hemopinn_models::solver::windkessel::impedance;
 use hemopinn_models::tree::{Tree, builtin, parse_spec};
-use hemopinn_models::truncate::truncated_toml;
 use hemopinn_models::tube_law::{Section, TubeLaw};
 
 const SINGLE: &str = r#"
@@ -88,16 +87,5 @@ fn dc_input_resistance_is_series_parallel() {
     assert!(
         ((got.re - expected) / expected).abs() < 1e-12 && got.im.abs() < 1e-6 * expected,
         "{got} vs {expected}"
-    );
-}
-
-#[test]
-fn builtin_reymond8_is_the_truncation_output() {
-    let full = Tree::named_or_file("reymond96").unwrap();
-    let text = truncated_toml(&full, &[1, 2, 14, 18, 3, 4, 7, 8], "reymond8").unwrap();
-    assert_eq!(
-        text,
-        builtin::builtin_toml("reymond8").unwrap(),
-        "regenerate with `hemopinn truncate --out models/trees/reymond8.toml`"
     );
 }
