@@ -3,7 +3,7 @@
 use hemopinn_models::Inflow;
 use hemopinn_models::linear::{C64, LinearNetwork};
 use hemopinn_models::solver::windkessel::impedance;
-use hemopinn_models::tree::{Tree, builtin, parse_spec};
+use hemopinn_models::tree::{Tree, parse_spec};
 use hemopinn_models::tube_law::{Section, TubeLaw};
 
 const SINGLE: &str = r#"
