@@ -150,10 +150,10 @@ fn non_monotone_inflow_file() {
 
 #[test]
 fn blow_up_is_an_error_not_a_panic() {
-    // A flow reversing at 50 l/s empties the vessels: the area would become negative.
+    // A net outflow of 50 l/s through the inlet empties the vessels: the area would become negative.
     let tree = Tree::from_spec(
         parse_spec("t", GOOD).unwrap(),
-        Inflow::fourier(1.0, 1e-3, vec![5e-2], vec![0.0]),
+        Inflow::fourier(1.0, -5e-2, vec![5e-2], vec![0.0]),
     )
     .unwrap();
     let cfg = SolverConfig {

@@ -315,6 +315,78 @@ impl PeriodicSolution<'_, '_> {
         )
     }
 
+    /// Pressure (Pa) and flow (m^3/s) at several xi along vessel `v` at one time `t`.
+    pub fn profile_at(&self, v: usize, xi: &[f64], t: f64) -> (Vec<f64>, Vec<f64>) {
+        let len = self.net.tree.vessels[v].length_m;
+        let (mut p, mut q) = (vec![0.0; xi.len()], vec![0.0; xi.len()]);
+        for (n, h) in self.harmonics.iter().enumerate() {
+            let w = if n == 0 {
+                C64::new(1.0, 0.0)
+            } else {
+                C64::from_polar(2.0, h.omega * t)
+            };
+            // March once through the (uniform) pieces, picking off the positions in order.
+            let pieces = &self.net.pieces[v];
+            let l = pieces[0].len;
+            let mut order: Vec<usize> = (0..xi.len()).collect();
+            order.sort_by(|&a, &b| xi[a].total_cmp(&xi[b]));
+            let (mut x, mut ps, mut qs) = (0.0, h.node_p[self.net.tree.proximal_node(v)], h.vessel_q[v]);
+            for &k in &order {
+                let target = xi[k] * len;
+                while x < target - 1e-12 * len {
+                    let idx = (((x + 1e-12 * len) / l).floor() as usize).min(pieces.len() - 1);
+                    let step = ((idx + 1) as f64 * l).min(len).min(target) - x;
+                    let m = Piece {
+                        len: step,
+                        ..pieces[idx]
+                    }
+                    .abcd(h.omega);
+                    let (p2, q2) = (m.d * ps - m.b * qs, -m.c * ps + m.a * qs);
+                    ps = p2;
+                    qs = q2;
+                    x += step;
+                }
+                p[k] += (ps * w).re;
+                q[k] += (qs * w).re;
+            }
+        }
+        (p, q)
+    }
+
+    /// Pressure at node `k` at time `t`, Pa.
+    pub fn node_value_at(&self, k: usize, t: f64) -> f64 {
+        self.harmonics
+            .iter()
+            .enumerate()
+            .map(|(n, h)| {
+                if n == 0 {
+                    h.node_p[k].re
+                } else {
+                    2.0 * (h.node_p[k] * C64::from_polar(1.0, h.omega * t)).re
+                }
+            })
+            .sum()
+    }
+
+    /// Flow through Windkessel `w` (index in the tree) at time `t`, m^3/s.
+    pub fn windkessel_flow_at(&self, w: usize, t: f64) -> f64 {
+        let tree = self.net.tree;
+        let wk = &tree.windkessels[w];
+        let k = tree.distal_node(wk.vessel);
+        self.harmonics
+            .iter()
+            .enumerate()
+            .map(|(n, h)| {
+                let (zr, zi) = crate::solver::windkessel::impedance(wk, h.omega);
+                if n == 0 {
+                    (h.node_p[k].re - tree.venous_pressure_pa) / zr
+                } else {
+                    2.0 * (h.node_p[k] / C64::new(zr, zi) * C64::from_polar(1.0, h.omega * t)).re
+                }
+            })
+            .sum()
+    }
+
     /// Complex pressure at node `k` and flow into vessel `v` for harmonic `n`.
     pub fn node_and_flow(&self, n: usize, node: usize, v: usize) -> (C64, C64) {
         (self.harmonics[n].node_p[node], self.harmonics[n].vessel_q[v])

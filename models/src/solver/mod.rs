@@ -54,7 +54,29 @@ pub struct SolverConfig {
     pub warm_start_coarsening: usize,
     /// Periodicity tolerance of the coarse warm-start run, mmHg.
     pub warm_start_tolerance_mmhg: f64,
+    /// Where the first cycle starts from.
+    pub initial_state: InitialState,
+    /// Accelerate convergence by extrapolating the slowest transient between cycles.
+    pub extrapolate: bool,
 }
+
+/// The state the first cycle starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialState {
+    /// The linear transmission-line periodic solution at t = 0 (close to the nonlinear
+    /// periodic state: fewer cycles to converge).
+    #[default]
+    Linear,
+    /// The steady mean-flow (Poiseuille) solution.
+    Steady,
+}
+
+/// Fraction of a cycle the fine grid runs after a warm start before its first cycle.
+const BURN_IN: f64 = 0.25;
+
+/// Harmonics of the linear solution used for the initial state.
+const LINEAR_INIT_HARMONICS: usize = 25;
 
 impl Default for SolverConfig {
     fn default() -> Self {
@@ -69,6 +91,8 @@ impl Default for SolverConfig {
             max_cycles: 40,
             warm_start_coarsening: 4,
             warm_start_tolerance_mmhg: 0.5,
+            initial_state: InitialState::Linear,
+            extrapolate: true,
         }
     }
 }
@@ -364,39 +388,64 @@ impl<'t> Solver<'t> {
         Ok(solver)
     }
 
-    /// Sets the state to the steady solution for the mean inflow.
+    /// Sets the initial state: the linear (transmission-line) periodic solution at t = 0, or
+    /// the steady mean-flow solution (see [`InitialState`]).
     fn initialise(&mut self) {
         let tree = self.tree;
-        let (p_node, q_vessel) = steady::steady_state(tree, tree.inflow.mean_m3_s());
+        let (p_steady, q_steady) = steady::steady_state(tree, tree.inflow.mean_m3_s());
+        let net = crate::linear::LinearNetwork::new(tree, None);
+        let linear = (self.cfg.initial_state == InitialState::Linear).then(|| net.periodic(LINEAR_INIT_HARMONICS));
+        let node_p: Vec<f64> = match &linear {
+            Some(sol) => (0..tree.nodes().len()).map(|k| sol.node_value_at(k, 0.0)).collect(),
+            None => p_steady.clone(),
+        };
         for (i, v) in tree.vessels.iter().enumerate() {
-            let (p0, p1) = (p_node[tree.proximal_node(i)], p_node[tree.distal_node(i)]);
             let g = &self.grids[i];
+            let xs: Vec<f64> = (0..g.cells).map(|c| (c as f64 + 0.5) / g.cells as f64).collect();
+            let (ps, qs) = match &linear {
+                Some(sol) => sol.profile_at(i, &xs, 0.0),
+                None => {
+                    let (p0, p1) = (p_steady[tree.proximal_node(i)], p_steady[tree.distal_node(i)]);
+                    (
+                        xs.iter().map(|xi| p0 + (p1 - p0) * xi).collect(),
+                        vec![q_steady[i]; g.cells],
+                    )
+                }
+            };
             let mut speed: f64 = 0.0;
             for c in 0..g.cells {
-                let x = (c as f64 + 0.5) * g.dx;
-                let p = p0 + (p1 - p0) * x / v.length_m;
-                let s = Section::of(tree, i, x);
-                let a = s.area(p);
+                let s = Section::of(tree, i, xs[c] * v.length_m);
+                let a = s.area(ps[c]);
                 self.states[i].a[c] = a;
-                self.states[i].q[c] = q_vessel[i];
-                // Initial speed estimate: wave speed 50 mmHg above the mean, plus 1 m/s.
-                speed = speed.max(s.wave_speed(p + mmhg_to_pa(50.0)) + (q_vessel[i] / a).abs() + 1.0);
+                self.states[i].q[c] = qs[c];
+                // Initial speed estimate: wave speed 50 mmHg above, plus 1 m/s.
+                speed = speed.max(s.wave_speed(ps[c] + mmhg_to_pa(50.0)) + (qs[c] / a).abs() + 1.0);
             }
             self.max_speed[i] = speed;
-            for (end, (x, p)) in [(0.0, p0), (v.length_m, p1)].into_iter().enumerate() {
-                let a = Section::of(tree, i, x).area(p);
-                self.states[i].prev_end[end] = [a, q_vessel[i], p];
+            let (pe, qe) = match &linear {
+                Some(sol) => sol.profile_at(i, &[0.0, 1.0], 0.0),
+                None => (
+                    vec![p_steady[tree.proximal_node(i)], p_steady[tree.distal_node(i)]],
+                    vec![q_steady[i]; 2],
+                ),
+            };
+            for (end, x) in [0.0, v.length_m].into_iter().enumerate() {
+                let a = Section::of(tree, i, x).area(pe[end]);
+                self.states[i].prev_end[end] = [a, qe[end], pe[end]];
             }
         }
         for (k, w) in tree.windkessels.iter().enumerate() {
-            let p = p_node[tree.distal_node(w.vessel)];
-            let q = (p - tree.venous_pressure_pa) / w.total_resistance();
+            let p = node_p[tree.distal_node(w.vessel)];
+            let q = match &linear {
+                Some(sol) => sol.windkessel_flow_at(k, 0.0),
+                None => (p - tree.venous_pressure_pa) / w.total_resistance(),
+            };
             self.wk[k] = WindkesselState {
                 p_c: p - w.r1_pa_s_m3 * q,
                 q,
             };
         }
-        self.node_p = p_node;
+        self.node_p = node_p;
     }
 
     /// Grids of all vessels.
@@ -470,8 +519,14 @@ impl<'t> Solver<'t> {
         let cells: Vec<usize> = self.grids.iter().map(|g| g.cells).collect();
         let total_cells: usize = cells.iter().sum();
         let mut cycle = 0;
+        let mut starts: Vec<Vec<f64>> = Vec::new();
         loop {
             cycle += 1;
+            // Extrapolation pays off over many cycles (the coarse warm start, or a run without
+            // one); after a warm start the fine run needs only two or three cycles.
+            if self.cfg.extrapolate && self.cfg.warm_start_coarsening == 1 {
+                self.extrapolate_slow_mode(&mut starts);
+            }
             let (dt, m) = self.choose_dt(period);
             let steps = m * samples;
             let mut traces = vec![
@@ -553,6 +608,67 @@ impl<'t> Solver<'t> {
         }
     }
 
+    /// The state as one vector (cells, boundary faces, junctions, Windkessels).
+    fn state_vector(&self) -> Vec<f64> {
+        let mut v = Vec::new();
+        for st in &self.states {
+            v.extend_from_slice(&st.a);
+            v.extend_from_slice(&st.q);
+            v.extend(st.prev_end.iter().flatten());
+        }
+        v.extend_from_slice(&self.node_p);
+        v.extend(self.wk.iter().flat_map(|w| [w.p_c, w.q]));
+        v
+    }
+
+    fn set_state_vector(&mut self, v: &[f64]) {
+        let mut it = v.iter().copied();
+        for st in &mut self.states {
+            st.a.iter_mut()
+                .chain(st.q.iter_mut())
+                .chain(st.prev_end.iter_mut().flatten())
+                .for_each(|x| *x = it.next().expect("state vector length"));
+        }
+        self.node_p
+            .iter_mut()
+            .for_each(|x| *x = it.next().expect("state vector length"));
+        for w in &mut self.wk {
+            w.p_c = it.next().expect("state vector length");
+            w.q = it.next().expect("state vector length");
+        }
+    }
+
+    /// Cycle-start extrapolation of the slowest transient. The periodic state x* is the fixed
+    /// point of the one-cycle map; near it the changes d_k = x_k - x_{k-1} of the cycle-start
+    /// states shrink by a nearly constant ratio r (the slow Windkessel-charging mode, r ~
+    /// exp(-T / tau) with tau ~ R_total C_total ~ 1 s). Given three consecutive starts, r is
+    /// estimated by least squares and the state jumps to x_k + d_k r / (1 - r) (Aitken /
+    /// minimal-polynomial extrapolation of order one). Applied once per three cycles, only
+    /// when 0 < r < 0.95.
+    fn extrapolate_slow_mode(&mut self, starts: &mut Vec<Vec<f64>>) {
+        starts.push(self.state_vector());
+        if starts.len() < 3 {
+            return;
+        }
+        let (x0, x1, x2) = (&starts[0], &starts[1], &starts[2]);
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..x2.len() {
+            let (d1, d2) = (x1[i] - x0[i], x2[i] - x1[i]);
+            num += d1 * d2;
+            den += d1 * d1;
+        }
+        let r = num / den;
+        if r > 0.0 && r < 0.95 {
+            let f = r / (1.0 - r);
+            let next: Vec<f64> = x2.iter().zip(x1).map(|(b, a)| b + f * (b - a)).collect();
+            if next.iter().all(|x| x.is_finite()) {
+                self.set_state_vector(&next);
+            }
+        }
+        starts.clear();
+        starts.push(self.state_vector());
+    }
+
     /// Converges the same tree on a coarser grid and interpolates its periodic state onto this
     /// grid (cells, junction pressures, Windkessel states, wave speeds). Returns the coarse
     /// run's (steps, cell updates).
@@ -564,22 +680,79 @@ impl<'t> Solver<'t> {
         cfg.tolerance_mmhg = self.cfg.warm_start_tolerance_mmhg;
         cfg.samples_per_cycle = 50;
         cfg.max_cycles = cfg.max_cycles.max(60);
-        let mut coarse = Solver::new(self.tree, &cfg)?;
+        // On the coarse grid the shortest vessels (2 mm cerebral segments) would set the time
+        // step. The warm start only has to be close to the periodic state, so they are
+        // lengthened to one coarse cell, with the radius scaled by (L'/L)^(1/4) to keep their
+        // Poiseuille resistance; the fine run then corrects them within a few transit times.
+        let mut coarse_tree = self.tree.clone();
+        let c_ref: Vec<f64> = (0..self.tree.vessels.len())
+            .map(|i| Section::of(self.tree, i, 0.0).wave_speed(reference_pressure(self.tree)))
+            .collect();
+        let c_min = c_ref.iter().cloned().fold(f64::INFINITY, f64::min);
+        for (i, v) in coarse_tree.vessels.iter_mut().enumerate() {
+            let dx = match cfg.grid {
+                GridMode::Uniform => cfg.dx_max_m,
+                GridMode::WaveSpeed => cfg.dx_max_m * c_ref[i] / c_min,
+            };
+            if v.length_m < dx {
+                let f = (dx / v.length_m).powf(0.25);
+                v.length_m = dx;
+                v.radius_proximal_m *= f;
+                v.radius_distal_m *= f;
+            }
+        }
+        let mut coarse = Solver::new(&coarse_tree, &cfg)?;
         let sol = coarse.run_periodic(&mut |_| true)?;
+        // Hand over at t = (1 - BURN_IN) T: the fine grid then relaxes its own start-up
+        // transient during the quiet end of diastole, before the cycles it is judged on.
+        let (cdt, cm) = coarse.choose_dt(sol.period_s);
+        let coarse_burn = ((1.0 - BURN_IN) * (cm * cfg.samples_per_cycle) as f64).round() as usize;
+        coarse.advance(0.0, cdt, coarse_burn)?;
+        // Transfer pressure and flow (areas follow from this grid's own geometry).
         for v in 0..self.grids.len() {
             let (g, cg, cs) = (&self.grids[v], &coarse.grids[v], &coarse.states[v]);
+            let len = self.tree.vessels[v].length_m;
             for i in 0..g.cells {
                 let xi = (i as f64 + 0.5) / g.cells as f64;
-                let [a, q, _] = sample_probe(cg, cs, xi);
-                self.states[v].a[i] = a;
+                let [_, q, p] = sample_probe(cg, cs, xi);
+                self.states[v].a[i] = Section::of(self.tree, v, xi * len).area(p);
                 self.states[v].q[i] = q;
             }
-            self.states[v].prev_end = cs.prev_end;
+            for end in 0..2 {
+                let [_, q, p] = cs.prev_end[end];
+                let a = Section::of(self.tree, v, end as f64 * len).area(p);
+                self.states[v].prev_end[end] = [a, q, p];
+            }
         }
         self.node_p.clone_from(&coarse.node_p);
         self.wk.clone_from(&coarse.wk);
         self.max_speed.clone_from(&coarse.max_speed);
-        Ok((sol.total_steps, sol.cell_updates))
+        let period = sol.period_s;
+        let (dt, m) = self.choose_dt(period);
+        let steps = m * self.cfg.samples_per_cycle;
+        let burn = steps - ((1.0 - BURN_IN) * steps as f64).round() as usize;
+        self.advance((steps - burn) as f64 * dt, dt, burn)?;
+        let total_cells: usize = self.grids.iter().map(|g| g.cells).sum();
+        let coarse_cells: usize = coarse.grids.iter().map(|g| g.cells).sum();
+        Ok((
+            sol.total_steps + coarse_burn + burn,
+            sol.cell_updates + (coarse_burn * coarse_cells + burn * total_cells) as u64,
+        ))
+    }
+
+    /// Runs `n` steps from time `t0` without recording.
+    fn advance(&mut self, t0: f64, dt: f64, n: usize) -> Result<(), SolverError> {
+        let mut traces = Vec::new();
+        let mut budget = VolumeBudget {
+            windkessel_m3: vec![0.0; self.tree.windkessels.len()],
+            node_in_m3: vec![0.0; self.tree.nodes().len()],
+            node_out_m3: vec![0.0; self.tree.nodes().len()],
+            ..Default::default()
+        };
+        for k in 0..n {
+            self.step(t0 + k as f64 * dt, dt, 0, None, &mut traces, &mut budget)?;
+        }
+        Ok(())
     }
 
     /// One time step t^n -> t^{n+1}.
