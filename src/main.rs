@@ -3,6 +3,7 @@
 //! Subcommands: `simulate` (forward 1-D solve of an arterial tree), `trees` (list the built-in
 //! trees). See README.md.
 
+mod cohort_cmd;
 mod impedance;
 mod output;
 mod plot;
@@ -31,6 +32,9 @@ enum Command {
     Truncate(truncate_cmd::Args),
     /// Input impedance spectrum at a vessel's root (linear transmission-line theory).
     Impedance(impedance::Args),
+    /// Virtual cohorts.
+    #[command(subcommand)]
+    Cohort(cohort_cmd::Command),
     /// List the built-in arterial trees.
     Trees,
 }
@@ -41,6 +45,7 @@ fn main() {
         Command::Simulate(args) => simulate::run(&args),
         Command::Truncate(args) => truncate_cmd::run(&args),
         Command::Impedance(args) => impedance::run(&args),
+        Command::Cohort(cmd) => cohort_cmd::run(&cmd),
         Command::Trees => {
             for id in hemopinn_models::tree::builtin::builtin_ids() {
                 println!("{id}");

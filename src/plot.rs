@@ -103,3 +103,71 @@ pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
     std::fs::rename(&tmp, path)?;
     Ok(())
 }
+
+/// A scatter-plot matrix of named variables (one point per subject): off-diagonal panels are
+/// pairwise scatters, diagonal panels carry the variable name and range.
+pub fn scatter_matrix_png(path: &Path, title: &str, vars: &[(&str, &[f64])]) -> Result<()> {
+    register_font();
+    let n = vars.len();
+    let size = 260 * n as u32;
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let tmp = dir.join(format!(".pairs.{}.tmp.png", std::process::id()));
+    {
+        let root = BitMapBackend::new(&tmp, (size, size + 40)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        let (top, body) = root.split_vertically(40);
+        top.titled(title, ("sans-serif", 22)).map_err(|e| anyhow!("{e}"))?;
+        let cells = body.split_evenly((n, n));
+        let range = |v: &[f64]| {
+            let (lo, hi) = v
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+            let pad = 0.05 * (hi - lo).max(1e-9);
+            (lo - pad)..(hi + pad)
+        };
+        for (k, cell) in cells.iter().enumerate() {
+            let (i, j) = (k / n, k % n);
+            let (xn, xv) = vars[j];
+            let (yn, yv) = vars[i];
+            if i == j {
+                let (lo, hi) = xv
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                cell.draw(&Text::new(xn.to_string(), (20, 100), ("sans-serif", 20)))
+                    .map_err(|e| anyhow!("{e}"))?;
+                cell.draw(&Text::new(
+                    format!("range {lo:.2} .. {hi:.2}"),
+                    (20, 130),
+                    ("sans-serif", 14),
+                ))
+                .map_err(|e| anyhow!("{e}"))?;
+                continue;
+            }
+            let mut chart = ChartBuilder::on(cell)
+                .margin(6)
+                .x_label_area_size(28)
+                .y_label_area_size(40)
+                .build_cartesian_2d(range(xv), range(yv))
+                .map_err(|e| anyhow!("{e}"))?;
+            chart
+                .configure_mesh()
+                .x_desc(xn)
+                .y_desc(yn)
+                .x_labels(4)
+                .y_labels(4)
+                .label_style(("sans-serif", 11))
+                .draw()
+                .map_err(|e| anyhow!("{e}"))?;
+            chart
+                .draw_series(xv.iter().zip(yv).map(|(&x, &y)| Circle::new((x, y), 3, BLUE.filled())))
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}

@@ -6,6 +6,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::patient::Patient;
+use hemopinn_models::patient::scaling::{Scaling, patient_tree};
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -36,6 +38,14 @@ pub struct Args {
     /// Output samples per cycle.
     #[arg(long, default_value_t = 500)]
     samples: usize,
+    /// Patient file; the tree (reymond96 or reymond8) is scaled to this patient. Without it
+    /// the embedded default patient is used.
+    #[arg(long, conflicts_with = "unscaled")]
+    patient: Option<PathBuf>,
+    /// Run the tree as it is (no patient scaling, the tree's own inflow). Trees other than
+    /// reymond96 / reymond8 always run unscaled.
+    #[arg(long)]
+    unscaled: bool,
 }
 
 /// Grid choice on the command line.
@@ -48,6 +58,8 @@ enum Grid {
 #[derive(Serialize)]
 struct Summary<'a> {
     tree: &'a str,
+    patient: Option<&'a Patient>,
+    scaling: Option<&'a Scaling>,
     metrics: ClinicalMetrics,
     cycles: usize,
     periodicity_rms_mmhg: f64,
@@ -63,7 +75,36 @@ struct Summary<'a> {
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
-    let tree = Tree::named_or_file(&args.tree).with_context(|| format!("loading tree '{}'", args.tree))?;
+    let base = Tree::named_or_file(&args.tree).with_context(|| format!("loading tree '{}'", args.tree))?;
+    let scalable = matches!(base.id.as_str(), "reymond96" | "reymond8");
+    let (tree, patient, scaling) = if args.unscaled || !scalable {
+        if !scalable && args.patient.is_some() {
+            anyhow::bail!(
+                "--patient: tree {} is not a Reymond network and cannot be patient-scaled; drop --patient",
+                base.id
+            );
+        }
+        (base, None, None)
+    } else {
+        let patient = match &args.patient {
+            Some(path) => Patient::load(path)?,
+            None => Patient::default_patient(),
+        };
+        let full = Tree::named_or_file("reymond96")?;
+        let sv = patient.known.as_ref().and_then(|k| k.sv_ml);
+        let (tree, scaling) = patient_tree(&full, &base, &patient, 1.0, 1.0, sv)?;
+        println!(
+            "patient {}: {} y, HR {} bpm, cfPWV {} m/s -> stiffness x{:.3}, resistance x{:.3}, SV {:.1} ml",
+            patient.id,
+            patient.age_years,
+            patient.heart_rate_bpm,
+            patient.cfpwv_m_s,
+            scaling.stiffness,
+            scaling.resistance,
+            sv.unwrap_or(scaling.sv_prior_ml)
+        );
+        (tree, Some(patient), Some(scaling))
+    };
     let cfg = SolverConfig {
         grid: match args.grid {
             Grid::Uniform => GridMode::Uniform,
@@ -91,6 +132,8 @@ pub fn run(args: &Args) -> Result<()> {
     plot_pressures(&tree, &sol, &args.out.join("pressure_flow.png"))?;
     let summary = Summary {
         tree: &tree.id,
+        patient: patient.as_ref(),
+        scaling: scaling.as_ref(),
         cycles: sol.cycles,
         periodicity_rms_mmhg: sol.rms_mmhg,
         dt_s: sol.dt_s,

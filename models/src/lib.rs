@@ -11,10 +11,12 @@
 //! assert!(solution.rms_mmhg < 0.1);
 //! ```
 
+pub mod cohort;
 pub mod error;
 pub mod inflow;
 pub mod linear;
 pub mod metrics;
+pub mod patient;
 pub mod solver;
 pub mod tree;
 pub mod truncate;

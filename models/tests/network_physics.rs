@@ -57,4 +57,10 @@ fn reymond96_conserves_mass_and_is_physiological() {
     assert!(cuff.dbp_mmhg < m.central.dbp_mmhg + 1.0);
     assert!((1.05..=1.6).contains(&m.pp_amplification.unwrap()));
     assert!((m.co_l_min - 6.197).abs() < 0.01, "CO = SV x HR of the inflow");
+    // The reference cuff pressures that patient scaling relies on.
+    let (s, d) = hemopinn_models::patient::scaling::REFERENCE_CUFF_MMHG;
+    assert!(
+        (cuff.sbp_mmhg - s).abs() < 0.1 && (cuff.dbp_mmhg - d).abs() < 0.1,
+        "update REFERENCE_CUFF_MMHG"
+    );
 }

@@ -41,6 +41,11 @@ pub struct SolverConfig {
     pub grid: GridMode,
     /// Fewest cells in a vessel.
     pub min_cells: usize,
+    /// For [`GridMode::WaveSpeed`]: the wave speed at which a cell is `dx_max_m` long, m/s.
+    /// `None` takes the slowest vessel of the tree (dx_max there). A fixed value keeps the
+    /// number of cells per wavelength of a reference network when a patient's arteries are
+    /// stiffer or softer (the cohort uses the reference `reymond96`'s slowest speed).
+    pub wave_speed_reference_m_s: Option<f64>,
     /// Output samples per cycle.
     pub samples_per_cycle: usize,
     /// Periodicity tolerance: cycle-to-cycle RMS of midpoint pressure, mmHg.
@@ -85,12 +90,13 @@ impl Default for SolverConfig {
             dx_max_m: 1e-3,
             grid: GridMode::Uniform,
             min_cells: 1,
+            wave_speed_reference_m_s: None,
             samples_per_cycle: 500,
             tolerance_mmhg: 0.1,
             min_cycles: 2,
             max_cycles: 40,
             warm_start_coarsening: 4,
-            warm_start_tolerance_mmhg: 0.5,
+            warm_start_tolerance_mmhg: 0.2,
             initial_state: InitialState::Linear,
             extrapolate: true,
         }
@@ -102,6 +108,11 @@ impl SolverConfig {
         let bad = |field, value, expected| Err(SolverError::Config { field, value, expected });
         if !(self.cfl > 0.0 && self.cfl <= 1.0) {
             return bad("cfl", self.cfl, "must lie in (0, 1]");
+        }
+        if let Some(c) = self.wave_speed_reference_m_s
+            && !(c > 0.0 && c.is_finite())
+        {
+            return bad("wave_speed_reference_m_s", c, "must be positive");
         }
         if !(self.dx_max_m > 0.0 && self.dx_max_m.is_finite()) {
             return bad("dx_max_m", self.dx_max_m, "must be positive");
@@ -321,7 +332,9 @@ impl<'t> Solver<'t> {
                 s.wave_speed(reference_pressure(tree))
             })
             .collect();
-        let c_min = c_ref.iter().cloned().fold(f64::INFINITY, f64::min);
+        let c_min = cfg
+            .wave_speed_reference_m_s
+            .unwrap_or_else(|| c_ref.iter().cloned().fold(f64::INFINITY, f64::min));
         let grids: Vec<VesselGrid> = tree
             .vessels
             .iter()
@@ -527,29 +540,55 @@ impl<'t> Solver<'t> {
             if self.cfg.extrapolate && self.cfg.warm_start_coarsening == 1 {
                 self.extrapolate_slow_mode(&mut starts);
             }
-            let (dt, m) = self.choose_dt(period);
-            let steps = m * samples;
-            let mut traces = vec![
-                Trace {
-                    p_pa: vec![0.0; samples],
-                    q_m3_s: vec![0.0; samples],
-                    a_m2: vec![0.0; samples]
+            // A cycle whose Courant number exceeds 1, or that fails numerically (an instability
+            // between two CFL checks), is rerun from its start with a 20% smaller time step
+            // (the step is chosen from the speeds seen so far, which a stiffer systole can
+            // exceed); after three retries the error is returned.
+            let snapshot = self.state_vector();
+            let mut retries = 0;
+            let (dt, steps, traces, mut budget, speeds_before) = loop {
+                let (dt, m) = self.choose_dt(period);
+                let steps = m * samples;
+                let mut traces = vec![
+                    Trace {
+                        p_pa: vec![0.0; samples],
+                        q_m3_s: vec![0.0; samples],
+                        a_m2: vec![0.0; samples]
+                    };
+                    n_probes
+                ];
+                let mut budget = VolumeBudget {
+                    windkessel_m3: vec![0.0; self.tree.windkessels.len()],
+                    node_in_m3: vec![0.0; self.tree.nodes().len()],
+                    node_out_m3: vec![0.0; self.tree.nodes().len()],
+                    stored_start_m3: self.stored_volume(),
+                    ..Default::default()
                 };
-                n_probes
-            ];
-            let mut budget = VolumeBudget {
-                windkessel_m3: vec![0.0; self.tree.windkessels.len()],
-                node_in_m3: vec![0.0; self.tree.nodes().len()],
-                node_out_m3: vec![0.0; self.tree.nodes().len()],
-                stored_start_m3: self.stored_volume(),
-                ..Default::default()
+                let speeds_before = std::mem::replace(&mut self.max_speed, vec![0.0; self.grids.len()]);
+                let mut result = Ok(());
+                for step in 0..steps {
+                    let t = step as f64 * dt;
+                    let sample = (step % m == 0).then_some(step / m);
+                    result = self.step(t, dt, cycle, sample, &mut traces, &mut budget);
+                    if result.is_err() {
+                        break;
+                    }
+                }
+                match result {
+                    Ok(()) => break (dt, steps, traces, budget, speeds_before),
+                    Err(SolverError::Cfl { .. } | SolverError::Junction { .. } | SolverError::NonFinite { .. })
+                        if retries < 3 =>
+                    {
+                        retries += 1;
+                        total_steps += steps;
+                        self.set_state_vector(&snapshot);
+                        self.max_speed = speeds_before.iter().map(|c| c / 0.8).collect();
+                        let fresh = self.fresh_dt(period);
+                        self.dt = Some(fresh);
+                    }
+                    Err(e) => return Err(e),
+                }
             };
-            let speeds_before = std::mem::replace(&mut self.max_speed, vec![0.0; self.grids.len()]);
-            for step in 0..steps {
-                let t = step as f64 * dt;
-                let sample = (step % m == 0).then_some(step / m);
-                self.step(t, dt, cycle, sample, &mut traces, &mut budget)?;
-            }
             if cycle == 1 && self.cfg.warm_start_coarsening == 1 {
                 // The first cycle's speeds include the start-up transient; keep the estimate.
                 self.max_speed
@@ -688,7 +727,9 @@ impl<'t> Solver<'t> {
         let c_ref: Vec<f64> = (0..self.tree.vessels.len())
             .map(|i| Section::of(self.tree, i, 0.0).wave_speed(reference_pressure(self.tree)))
             .collect();
-        let c_min = c_ref.iter().cloned().fold(f64::INFINITY, f64::min);
+        let c_min = cfg
+            .wave_speed_reference_m_s
+            .unwrap_or_else(|| c_ref.iter().cloned().fold(f64::INFINITY, f64::min));
         for (i, v) in coarse_tree.vessels.iter_mut().enumerate() {
             let dx = match cfg.grid {
                 GridMode::Uniform => cfg.dx_max_m,

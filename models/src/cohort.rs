@@ -1,0 +1,221 @@
+//! The virtual cohort: patients drawn by Latin hypercube sampling from population ranges,
+//! forward-solved on their patient-scaled `reymond96` tree.
+//!
+//! Variables and ranges (each stratum of the hypercube maps through the quantile function):
+//! - age: uniform 25-75 years (the range of the population tables);
+//! - sex: male / female, half each;
+//! - height: normal, men 1.77 +- 0.07 m, women 1.64 +- 0.065 m (European adults, NCD-RisC
+//!   2016), clipped at +-2 SD;
+//! - heart rate: normal 70 +- 10 bpm, clipped at +-2 SD (PWDB row `hr_bpm`: Yashin 2006 means
+//!   66-72 bpm, pooled SD 11);
+//! - cfPWV: log-normal through the age category's median, 10th and 90th percentile for normal
+//!   blood pressure (Reference Values for Arterial Stiffness' Collaboration 2010, Table 5),
+//!   limited to the 10th-90th percentile range (beyond it the scaled network, whose every
+//!   artery stiffens with the global multiplier, gives pulse pressures above 150 mmHg);
+//! - cardiac output: 70 bpm x Poppe 2015's median SV(age) x (1 + 0.2 z), z clipped at +-1.5,
+//!   and SV = CO / HR (drawing CO rather than SV keeps independent HR and SV draws from
+//!   combining into implausible resting outputs; 2.8-6.0 L/min at 56 years);
+//! - mean arterial pressure: normal with McEniery 2005's mean and SD for the age, clipped at
+//!   +-2 SD; the terminal resistances are set so that the network carries the drawn CO at that
+//!   MAP, and lambda_RT is recorded relative to the prior the simulated cuff reading implies
+//!   (so lambda_RT is an outcome, typically 0.7-1.5, not a draw: independent draws of CO and
+//!   resistance would spread MAP over 50-160 mmHg);
+//! - lambda_CT: log-uniform 0.7-1.4 (inside the PINN's arctan bounds [0.4, 2.265]).
+//!
+//! The same seed gives the same cohort (ChaCha8 generator).
+
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use statrs::distribution::{ContinuousCDF, Normal};
+
+use crate::Tree;
+use crate::metrics::ClinicalMetrics;
+use crate::patient::population::{cfpwv_reference, mceniery_map_mmhg, poppe_sv_ml};
+use crate::patient::scaling::Scaling;
+use crate::patient::template;
+use crate::patient::{Known, PATIENT_SCHEMA_VERSION, Patient, Sex};
+use crate::solver::{GridMode, Solution, Solver, SolverConfig};
+use crate::tube_law::TubeLaw;
+use crate::units::M3_PER_ML;
+
+/// One subject's drawn characteristics.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Draw {
+    /// Subject id, e.g. `subject_007`.
+    pub id: String,
+    /// Age, years.
+    pub age_years: f64,
+    /// Sex.
+    pub sex: Sex,
+    /// Height, m.
+    pub height_m: f64,
+    /// Heart rate, bpm.
+    pub heart_rate_bpm: f64,
+    /// cfPWV, m/s.
+    pub cfpwv_m_s: f64,
+    /// Stroke volume, ml.
+    pub sv_ml: f64,
+    /// Target mean arterial pressure, mmHg.
+    pub map_mmhg: f64,
+    /// Terminal compliance multiplier relative to the prior.
+    pub lambda_ct: f64,
+}
+
+/// Latin hypercube sample of `n` subjects.
+pub fn draw(n: usize, seed: u64) -> Vec<Draw> {
+    const DIMS: usize = 8;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    // u[d][i] in stratum perm_d(i) of [0, 1).
+    let u: Vec<Vec<f64>> = (0..DIMS)
+        .map(|_| {
+            let mut strata: Vec<usize> = (0..n).collect();
+            strata.shuffle(&mut rng);
+            strata
+                .iter()
+                .map(|&s| (s as f64 + rng.random::<f64>()) / n as f64)
+                .collect()
+        })
+        .collect();
+    let std_normal = Normal::new(0.0, 1.0).expect("valid normal");
+    let z = |p: f64, clip: f64| std_normal.inverse_cdf(p.clamp(1e-9, 1.0 - 1e-9)).clamp(-clip, clip);
+    let log_uniform = |p: f64, lo: f64, hi: f64| (lo.ln() + p * (hi.ln() - lo.ln())).exp();
+    (0..n)
+        .map(|i| {
+            let age = 25.0 + 50.0 * u[0][i];
+            let sex = if u[1][i] < 0.5 { Sex::Male } else { Sex::Female };
+            let (hm, hs) = match sex {
+                Sex::Male => (1.77, 0.07),
+                Sex::Female => (1.64, 0.065),
+            };
+            let (map_mean, map_sd) = mceniery_map_mmhg(age);
+            let (med, p10, p90) = cfpwv_reference(age);
+            let zp = z(u[4][i], 1.281_551_565_545);
+            let sigma = if zp < 0.0 { (med / p10).ln() } else { (p90 / med).ln() } / 1.281_551_565_545;
+            let hr = 70.0 + 10.0 * z(u[3][i], 2.0);
+            let co_ml_min = 70.0 * poppe_sv_ml(age) * (1.0 + 0.2 * z(u[5][i], 1.5));
+            Draw {
+                id: format!("subject_{:03}", i + 1),
+                age_years: age,
+                sex,
+                height_m: hm + hs * z(u[2][i], 2.0),
+                heart_rate_bpm: hr,
+                cfpwv_m_s: med * (sigma * zp).exp(),
+                sv_ml: co_ml_min / hr,
+                map_mmhg: map_mean + map_sd * z(u[6][i], 2.0),
+                lambda_ct: log_uniform(u[7][i], 0.7, 1.4),
+            }
+        })
+        .collect()
+}
+
+/// A simulated subject: its patient file (cuff values from the simulation, truth in `known`).
+#[derive(Debug, Clone)]
+pub struct Subject {
+    /// The draw.
+    pub draw: Draw,
+    /// Patient file contents.
+    pub patient: Patient,
+    /// Scaling used.
+    pub scaling: Scaling,
+    /// Metrics of the forward solution.
+    pub metrics: ClinicalMetrics,
+    /// Forward solution.
+    pub solution: Solution,
+}
+
+/// Failure of one subject.
+#[derive(Debug, thiserror::Error)]
+pub enum SubjectError {
+    /// Scaling failed.
+    #[error(transparent)]
+    Tree(#[from] crate::TreeError),
+    /// The forward solve failed.
+    #[error(transparent)]
+    Solver(#[from] crate::SolverError),
+}
+
+/// Scales `reference_full` for the draw, forward-solves it, and records the cuff pressures
+/// and the truth.
+pub fn simulate(reference_full: &Tree, d: &Draw, cfg: &SolverConfig) -> Result<Subject, SubjectError> {
+    // The network is built for the drawn MAP and CO: a provisional cuff reading with that MAP
+    // (pulse pressure 40 mmHg; only the MAP enters the scaling) and the drawn SV as the prior.
+    let mut patient = Patient {
+        schema_version: PATIENT_SCHEMA_VERSION,
+        id: d.id.clone(),
+        age_years: d.age_years,
+        sex: d.sex,
+        height_m: d.height_m,
+        weight_kg: None,
+        heart_rate_bpm: d.heart_rate_bpm,
+        cfpwv_m_s: d.cfpwv_m_s,
+        cuff_sbp_mmhg: d.map_mmhg + 80.0 / 3.0,
+        cuff_dbp_mmhg: d.map_mmhg - 40.0 / 3.0,
+        known: None,
+    };
+    let scaling = Scaling::for_patient_with_sv(reference_full, &patient, d.sv_ml, 1.0, d.lambda_ct)?;
+    let mut tree = scaling.apply(reference_full)?;
+    tree.inflow = template::inflow_template(&reference_full.inflow, d.heart_rate_bpm, d.sv_ml * M3_PER_ML);
+    tree.id = format!("{}@{}", reference_full.id, d.id);
+    let solution = Solver::new(&tree, cfg)?.run_periodic(&mut |_| true)?;
+    let metrics = ClinicalMetrics::of(&tree, &solution);
+    let cuff = metrics.cuff.expect("reymond96 has a cuff site");
+    patient.cuff_sbp_mmhg = cuff.sbp_mmhg;
+    patient.cuff_dbp_mmhg = cuff.dbp_mmhg;
+    // lambda_RT relative to the prior that the patient's own cuff MAP implies.
+    let prior = Scaling::for_patient(reference_full, &patient, 1.0, 1.0)?;
+    patient.known = Some(Known {
+        co_l_min: Some(metrics.co_l_min),
+        sv_ml: Some(metrics.sv_ml),
+        csbp_mmhg: Some(metrics.central.sbp_mmhg),
+        cdbp_mmhg: Some(metrics.central.dbp_mmhg),
+        lambda_rt: Some(scaling.resistance / prior.resistance),
+        lambda_ct: Some(d.lambda_ct),
+    });
+    Ok(Subject {
+        draw: d.clone(),
+        patient,
+        scaling,
+        metrics,
+        solution,
+    })
+}
+
+/// Solver settings for cohort subjects: the wave-speed grid with the cells per wavelength of
+/// the reference `reymond96` at dx = 1 mm in its slowest vessel, so that a stiffer patient gets
+/// proportionally longer cells (the same resolution of each wave) rather than more of them.
+pub fn solver_config(reference_full: &Tree) -> SolverConfig {
+    let p_ref = crate::solver::reference_pressure(reference_full);
+    let c_min = (0..reference_full.vessels.len())
+        .map(|i| crate::tube_law::Section::of(reference_full, i, 0.0).wave_speed(p_ref))
+        .fold(f64::INFINITY, f64::min);
+    SolverConfig {
+        grid: GridMode::WaveSpeed,
+        wave_speed_reference_m_s: Some(c_min),
+        ..Default::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_seed_same_cohort_and_strata_are_covered() {
+        let (a, b, c) = (draw(20, 7), draw(20, 7), draw(20, 8));
+        assert_eq!(a, b);
+        assert_ne!(a, c);
+        // Latin hypercube: exactly one subject per age decile-stratum of width 50/20 years.
+        let mut strata: Vec<usize> = a
+            .iter()
+            .map(|d| ((d.age_years - 25.0) / 50.0 * 20.0) as usize)
+            .collect();
+        strata.sort();
+        assert_eq!(strata, (0..20).collect::<Vec<_>>());
+        for d in &a {
+            assert!((1.4..=2.0).contains(&d.height_m) && (50.0..=90.0).contains(&d.heart_rate_bpm));
+            assert!((4.0..=20.0).contains(&d.cfpwv_m_s) && (0.7..=1.4).contains(&d.lambda_ct));
+            assert!((70.0..=115.0).contains(&d.map_mmhg));
+        }
+    }
+}

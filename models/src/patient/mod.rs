@@ -1,0 +1,274 @@
+//! Patients: the file format (TOML, `schema_version = 1`), validation, the embedded default
+//! patient, population relations ([`population`]), patient-specific scaling of the reference
+//! tree ([`scaling`]) and the inflow template ([`template`]).
+
+pub mod population;
+pub mod scaling;
+pub mod template;
+
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+
+/// Schema version of patient files.
+pub const PATIENT_SCHEMA_VERSION: u32 = 1;
+
+/// Sex, as used by the population relations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Sex {
+    /// Male.
+    Male,
+    /// Female.
+    Female,
+}
+
+/// Values known for a patient (virtual cohort truth, or a clinical reference), used for
+/// validation only; the inverse solve never reads them.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Known {
+    /// Cardiac output, L/min.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub co_l_min: Option<f64>,
+    /// Stroke volume, ml.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sv_ml: Option<f64>,
+    /// Central (aortic root) systolic pressure, mmHg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub csbp_mmhg: Option<f64>,
+    /// Central diastolic pressure, mmHg.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cdbp_mmhg: Option<f64>,
+    /// Multiplier of all terminal resistances relative to the population prior.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda_rt: Option<f64>,
+    /// Multiplier of all terminal compliances relative to the population prior.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lambda_ct: Option<f64>,
+}
+
+/// A patient file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Patient {
+    /// File format version.
+    pub schema_version: u32,
+    /// Identifier.
+    pub id: String,
+    /// Age, years.
+    pub age_years: f64,
+    /// Sex.
+    pub sex: Sex,
+    /// Height, m.
+    pub height_m: f64,
+    /// Weight, kg (optional; not used by the scaling).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weight_kg: Option<f64>,
+    /// Heart rate, beats/min.
+    pub heart_rate_bpm: f64,
+    /// Carotid-femoral pulse wave velocity, m/s.
+    pub cfpwv_m_s: f64,
+    /// Brachial cuff systolic pressure, mmHg.
+    pub cuff_sbp_mmhg: f64,
+    /// Brachial cuff diastolic pressure, mmHg.
+    pub cuff_dbp_mmhg: f64,
+    /// Known values for validation.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub known: Option<Known>,
+}
+
+/// Invalid patient data.
+#[derive(Debug, thiserror::Error)]
+pub enum PatientError {
+    /// Unreadable file.
+    #[error("cannot read patient file {path}: {source}")]
+    Io {
+        /// File.
+        path: std::path::PathBuf,
+        /// Cause.
+        source: std::io::Error,
+    },
+    /// Parse error (missing or unknown field, wrong type): the message names the field.
+    #[error("patient file {origin}: {message}")]
+    Parse {
+        /// File.
+        origin: String,
+        /// Parser message.
+        message: String,
+    },
+    /// A field outside its accepted range.
+    #[error("patient {patient}: {field} = {value} is outside the accepted range [{min}, {max}]")]
+    OutOfRange {
+        /// Patient id.
+        patient: String,
+        /// Field name.
+        field: &'static str,
+        /// Value.
+        value: f64,
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// Fields inconsistent with each other.
+    #[error("patient {patient}: {message}")]
+    Inconsistent {
+        /// Patient id.
+        patient: String,
+        /// What is wrong and how to fix it.
+        message: String,
+    },
+    /// Wrong schema version.
+    #[error("patient file {origin}: schema_version {found} is not supported (this build reads {supported})")]
+    SchemaVersion {
+        /// File.
+        origin: String,
+        /// Found.
+        found: u32,
+        /// Supported.
+        supported: u32,
+    },
+}
+
+impl Patient {
+    /// The embedded default patient (`models/patients/default.toml`).
+    pub fn default_patient() -> Self {
+        Self::from_toml("default patient", include_str!("../../patients/default.toml"))
+            .expect("the embedded default patient is valid")
+    }
+
+    /// Loads and validates a patient file.
+    pub fn load(path: &Path) -> Result<Self, PatientError> {
+        let text = std::fs::read_to_string(path).map_err(|source| PatientError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::from_toml(&path.display().to_string(), &text)
+    }
+
+    /// Parses and validates TOML text.
+    pub fn from_toml(origin: &str, text: &str) -> Result<Self, PatientError> {
+        let p: Patient = toml::from_str(text).map_err(|e| PatientError::Parse {
+            origin: origin.into(),
+            message: e.to_string(),
+        })?;
+        if p.schema_version != PATIENT_SCHEMA_VERSION {
+            return Err(PatientError::SchemaVersion {
+                origin: origin.into(),
+                found: p.schema_version,
+                supported: PATIENT_SCHEMA_VERSION,
+            });
+        }
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// The patient as TOML text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a patient always serialises")
+    }
+
+    /// Checks every field against its physiological range.
+    pub fn validate(&self) -> Result<(), PatientError> {
+        let check = |field: &'static str, value: f64, min: f64, max: f64| {
+            if value.is_finite() && value >= min && value <= max {
+                Ok(())
+            } else {
+                Err(PatientError::OutOfRange {
+                    patient: self.id.clone(),
+                    field,
+                    value,
+                    min,
+                    max,
+                })
+            }
+        };
+        check("age_years", self.age_years, 18.0, 100.0)?;
+        check("height_m", self.height_m, 1.2, 2.3)?;
+        if let Some(w) = self.weight_kg {
+            check("weight_kg", w, 30.0, 250.0)?;
+        }
+        check("heart_rate_bpm", self.heart_rate_bpm, 30.0, 220.0)?;
+        check("cfpwv_m_s", self.cfpwv_m_s, 3.0, 25.0)?;
+        check("cuff_sbp_mmhg", self.cuff_sbp_mmhg, 60.0, 260.0)?;
+        check("cuff_dbp_mmhg", self.cuff_dbp_mmhg, 30.0, 160.0)?;
+        if self.cuff_sbp_mmhg <= self.cuff_dbp_mmhg {
+            return Err(PatientError::Inconsistent {
+                patient: self.id.clone(),
+                message: format!(
+                    "cuff_sbp_mmhg ({}) must be greater than cuff_dbp_mmhg ({}); are they swapped?",
+                    self.cuff_sbp_mmhg, self.cuff_dbp_mmhg
+                ),
+            });
+        }
+        if let Some(k) = &self.known {
+            let opt = |field, v: Option<f64>, min, max| v.map_or(Ok(()), |v| check(field, v, min, max));
+            opt("known.co_l_min", k.co_l_min, 1.0, 20.0)?;
+            opt("known.sv_ml", k.sv_ml, 10.0, 250.0)?;
+            opt("known.csbp_mmhg", k.csbp_mmhg, 50.0, 260.0)?;
+            opt("known.cdbp_mmhg", k.cdbp_mmhg, 20.0, 160.0)?;
+            opt("known.lambda_rt", k.lambda_rt, 0.2, 3.255)?;
+            opt("known.lambda_ct", k.lambda_ct, 0.4, 2.265)?;
+        }
+        Ok(())
+    }
+
+    /// Cardiac period T = 60 / HR, s.
+    pub fn period_s(&self) -> f64 {
+        60.0 / self.heart_rate_bpm
+    }
+
+    /// Mean arterial pressure from the cuff, one-third rule: DBP + (SBP - DBP) / 3, mmHg.
+    pub fn cuff_map_mmhg(&self) -> f64 {
+        self.cuff_dbp_mmhg + (self.cuff_sbp_mmhg - self.cuff_dbp_mmhg) / 3.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with(line: &str, replacement: &str) -> Result<Patient, PatientError> {
+        let text = include_str!("../../patients/default.toml").replacen(line, replacement, 1);
+        Patient::from_toml("test.toml", &text)
+    }
+
+    #[test]
+    fn default_patient_is_valid() {
+        let p = Patient::default_patient();
+        assert_eq!(p.id, "default");
+        assert!((p.period_s() - 60.0 / 68.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn errors_name_field_value_and_range() {
+        let e = with("heart_rate_bpm = 68.0", "heart_rate_bpm = 250.0")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("heart_rate_bpm") && e.contains("250") && e.contains("[30, 220]"),
+            "{e}"
+        );
+        let e = with("cfpwv_m_s = 7.6", "cfpwv_m_s = 2.0").unwrap_err().to_string();
+        assert!(e.contains("cfpwv_m_s") && e.contains("[3, 25]"), "{e}");
+        let e = with("cuff_sbp_mmhg = 128.0", "cuff_sbp_mmhg = 70.0")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cuff_sbp_mmhg") && e.contains("swapped"), "{e}");
+        let e = with("height_m = 1.78\n", "").unwrap_err().to_string();
+        assert!(e.contains("height_m"), "missing field: {e}");
+        let e = with("height_m = 1.78", "height_m = 1.78\nshoe_size = 44")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("shoe_size"), "unknown field: {e}");
+        let e = with("sex = \"male\"", "sex = \"other\"").unwrap_err().to_string();
+        assert!(e.contains("sex") || e.contains("male"), "{e}");
+    }
+
+    #[test]
+    fn round_trip() {
+        let p = Patient::default_patient();
+        assert_eq!(Patient::from_toml("rt", &p.to_toml()).unwrap(), p);
+    }
+}

@@ -1,0 +1,325 @@
+//! Patient-specific scaling of the reference tree (SPEC section 4).
+//!
+//! From the reference (Reymond 2009) network, built for a young adult, to a patient:
+//! - lengths x height / 1.75 m (SPEC; the reference height);
+//! - diameters of the aorta by region (Hickson 2010) and of the common carotids (Hansen 1995)
+//!   x D(age) / D(25); other vessels keep their diameters (no relation in our data). The data
+//!   are for men; women get the same relations (documented limitation);
+//! - aortic segments' PWV x an age factor of proximal stiffening
+//!   ([`population::aortic_stiffening_factor`]), then every PWV x one global multiplier chosen
+//!   so that the full tree's carotid-to-femoral PWV equals the measured cfPWV;
+//! - terminal resistances x (MAP / CO)_prior / (MAP / CO)_reference, with MAP from the cuff
+//!   (one-third rule) and the prior CO = HR x SV_prior(age), SV_prior = Poppe 2015's median
+//!   ([`population::poppe_sv_ml`]); the reference is the network with its own inflow (CO
+//!   6.2 L/min) and its simulated cuff pressures. R1 follows the terminal vessel's
+//!   characteristic impedance rho c / A; terminal compliances x McVeigh's age factor;
+//! - the period from HR (the inflow template, [`super::template`]).
+//!
+//! Optional cohort multipliers lambda_RT, lambda_CT act on top of the prior.
+
+use super::population::{
+    AorticRegion, aortic_stiffening_factor, hansen_carotid_diameter_mm, hickson_aortic_diameter_mm,
+    mcveigh_compliance_factor, poppe_sv_ml,
+};
+use super::{Patient, Sex, template};
+use crate::TreeError;
+use crate::tree::{Tree, Wall};
+use crate::tube_law::{Section, TubeLaw};
+use crate::units::M3_PER_ML;
+
+/// Age of the reference network, years (a young adult; PWDB's baseline subject 1).
+pub const REFERENCE_AGE: f64 = 25.0;
+/// Height of the reference network, m (SPEC section 4).
+pub const REFERENCE_HEIGHT_M: f64 = 1.75;
+/// Heart rate of the reference inflow, beats/min (period 1 s).
+pub const REFERENCE_HR_BPM: f64 = 60.0;
+/// Stroke volume of the reference inflow, ml.
+pub const REFERENCE_SV_ML: f64 = 103.28895;
+/// Brachial (cuff site) SBP and DBP of the reference network with its own inflow, mmHg, from
+/// the forward solver (`hemopinn simulate --tree reymond96`; checked by a test).
+pub const REFERENCE_CUFF_MMHG: (f64, f64) = (157.61, 67.85);
+
+/// What the scaling did, for reports.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Scaling {
+    /// Length multiplier.
+    pub length: f64,
+    /// Diameter multipliers of the ascending aorta/arch, descending thoracic, abdominal aorta
+    /// and common carotids.
+    pub diameter: [f64; 4],
+    /// Age factor on aortic PWV.
+    pub aortic_stiffening: f64,
+    /// Global PWV multiplier.
+    pub stiffness: f64,
+    /// Terminal resistance multiplier (prior x lambda_RT).
+    pub resistance: f64,
+    /// Terminal compliance multiplier (prior x lambda_CT).
+    pub compliance: f64,
+    /// Prior stroke volume, ml.
+    pub sv_prior_ml: f64,
+    /// Model cfPWV after scaling, m/s.
+    pub cfpwv_m_s: f64,
+}
+
+/// Which diameter relation a vessel follows, by its name.
+fn diameter_class(name: &str) -> Option<usize> {
+    let n = name.to_lowercase();
+    if n.contains("ascending aorta") || n.contains("aortic arch") {
+        Some(0)
+    } else if n.contains("thoracic aorta") {
+        Some(1)
+    } else if n.contains("abdominal aorta") {
+        Some(2)
+    } else if n.contains("common carotid") {
+        Some(3)
+    } else {
+        None
+    }
+}
+
+fn is_aortic(name: &str) -> bool {
+    let n = name.to_lowercase();
+    n.contains("aorta") || n.contains("aortic")
+}
+
+/// Carotid-to-femoral PWV of a tree with sites `carotid` and `femoral`: path length over the
+/// sum of L_i / c_i (c at the reference pressure) along the path between the two sites.
+pub fn cfpwv(tree: &Tree) -> Result<f64, TreeError> {
+    let (a, b) = (tree.site("carotid")?, tree.site("femoral")?);
+    let chain = |mut v: usize| {
+        let mut c = vec![v];
+        while let Some(&p) = tree.parents(v).first() {
+            c.push(p);
+            v = p;
+        }
+        c
+    };
+    let (ca, cb) = (chain(a.vessel), chain(b.vessel));
+    let common = ca
+        .iter()
+        .position(|v| cb.contains(v))
+        .expect("both chains reach the inlet");
+    let junction = ca[common];
+    let p_ref = crate::solver::reference_pressure(tree);
+    let c = |v: usize| Section::of(tree, v, 0.5 * tree.vessels[v].length_m).wave_speed(p_ref);
+    let (mut length, mut time) = (0.0, 0.0);
+    let mut add = |v: usize, fraction: f64| {
+        let l = fraction * tree.vessels[v].length_m;
+        length += l;
+        time += l / c(v);
+    };
+    for (chain, site) in [(&ca, a), (&cb, b)] {
+        for (k, &v) in chain.iter().enumerate() {
+            if v == junction {
+                break;
+            }
+            add(v, if k == 0 { site.xi } else { 1.0 });
+        }
+    }
+    Ok(length / time)
+}
+
+impl Scaling {
+    /// The multipliers for `patient`, computed on the full reference tree (which must have the
+    /// `carotid` and `femoral` sites), with cohort multipliers lambda_RT, lambda_CT and the
+    /// population prior stroke volume.
+    pub fn for_patient(
+        reference_full: &Tree,
+        patient: &Patient,
+        lambda_rt: f64,
+        lambda_ct: f64,
+    ) -> Result<Self, TreeError> {
+        Self::for_patient_with_sv(
+            reference_full,
+            patient,
+            poppe_sv_ml(patient.age_years),
+            lambda_rt,
+            lambda_ct,
+        )
+    }
+
+    /// As [`Scaling::for_patient`] with the prior stroke volume given (ml).
+    pub fn for_patient_with_sv(
+        reference_full: &Tree,
+        patient: &Patient,
+        sv_prior_ml: f64,
+        lambda_rt: f64,
+        lambda_ct: f64,
+    ) -> Result<Self, TreeError> {
+        let d_rel = |f: &dyn Fn(f64) -> f64| f(patient.age_years) / f(REFERENCE_AGE);
+        let _ = Sex::Male; // the relations are for men; see the module doc.
+        let diameter = [
+            d_rel(&|a| hickson_aortic_diameter_mm(AorticRegion::Ascending, a)),
+            d_rel(&|a| hickson_aortic_diameter_mm(AorticRegion::DescendingThoracic, a)),
+            d_rel(&|a| hickson_aortic_diameter_mm(AorticRegion::Abdominal, a)),
+            d_rel(&hansen_carotid_diameter_mm),
+        ];
+        let co_prior = patient.heart_rate_bpm * sv_prior_ml;
+        let co_ref = REFERENCE_HR_BPM * REFERENCE_SV_ML;
+        let (rs, rd) = REFERENCE_CUFF_MMHG;
+        let map_ref = rd + (rs - rd) / 3.0;
+        let resistance = (patient.cuff_map_mmhg() / co_prior) / (map_ref / co_ref) * lambda_rt;
+        let mut s = Self {
+            length: patient.height_m / REFERENCE_HEIGHT_M,
+            diameter,
+            aortic_stiffening: aortic_stiffening_factor(patient.age_years),
+            stiffness: 1.0,
+            resistance,
+            compliance: mcveigh_compliance_factor(patient.age_years) * lambda_ct,
+            sv_prior_ml,
+            cfpwv_m_s: 0.0,
+        };
+        // PWV enters the wave speed linearly, so one evaluation fixes the global multiplier.
+        let trial = s.apply(reference_full)?;
+        s.stiffness = patient.cfpwv_m_s / cfpwv(&trial)?;
+        s.cfpwv_m_s = cfpwv(&s.apply(reference_full)?)?;
+        Ok(s)
+    }
+
+    /// Applies the multipliers to a tree (the full reference or a truncation of it).
+    pub fn apply(&self, tree: &Tree) -> Result<Tree, TreeError> {
+        let mut spec = tree.to_spec();
+        let mut factors = std::collections::HashMap::new();
+        for v in &mut spec.vessels {
+            let d = diameter_class(&v.name).map_or(1.0, |k| self.diameter[k]);
+            let c = self.stiffness
+                * if is_aortic(&v.name) {
+                    self.aortic_stiffening
+                } else {
+                    1.0
+                };
+            v.length_m *= self.length;
+            v.radius_proximal_m *= d;
+            v.radius_distal_m *= d;
+            if let Some(p) = v.pwv_m_s.as_mut() {
+                *p *= c;
+            }
+            factors.insert(v.id, c / (d * d));
+        }
+        for w in &mut spec.windkessels {
+            let rt = (w.r1_pa_s_m3 + w.r2_pa_s_m3) * self.resistance;
+            // R1 tracks rho c / A of the vessel it terminates (capped as in the source data).
+            let r1 = (w.r1_pa_s_m3 * factors[&w.vessel]).min(0.9 * rt);
+            w.r1_pa_s_m3 = r1;
+            w.r2_pa_s_m3 = rt - r1;
+            w.c_m3_pa *= self.compliance;
+        }
+        let inflow = tree.inflow.clone();
+        let out = Tree::from_spec(spec, inflow)?;
+        debug_assert!(
+            out.vessels
+                .iter()
+                .all(|v| matches!(v.wall, Wall::Reymond { .. } | Wall::Elastic { .. }))
+        );
+        Ok(out)
+    }
+}
+
+/// The patient's tree: `reference` scaled with multipliers computed on `reference_full`,
+/// with the inflow template for the patient's heart rate and stroke volume `sv_ml` (the
+/// known SV if given, else the prior).
+pub fn patient_tree(
+    reference_full: &Tree,
+    reference: &Tree,
+    patient: &Patient,
+    lambda_rt: f64,
+    lambda_ct: f64,
+    sv_ml: Option<f64>,
+) -> Result<(Tree, Scaling), TreeError> {
+    let s = Scaling::for_patient(reference_full, patient, lambda_rt, lambda_ct)?;
+    let mut tree = s.apply(reference)?;
+    let sv = sv_ml.unwrap_or(s.sv_prior_ml) * M3_PER_ML;
+    tree.inflow = template::inflow_template(&reference_full.inflow, patient.heart_rate_bpm, sv);
+    tree.id = format!("{}@{}", reference.id, patient.id);
+    Ok((tree, s))
+}
+
+/// A patient with the reference network's own characteristics (for tests): scaling it
+/// reproduces the reference tree.
+pub fn reference_patient(reference_full: &Tree) -> Patient {
+    let (sbp, dbp) = REFERENCE_CUFF_MMHG;
+    let mut p = Patient {
+        schema_version: super::PATIENT_SCHEMA_VERSION,
+        id: "reference".into(),
+        age_years: REFERENCE_AGE,
+        sex: Sex::Male,
+        height_m: REFERENCE_HEIGHT_M,
+        weight_kg: None,
+        heart_rate_bpm: REFERENCE_HR_BPM,
+        cfpwv_m_s: 0.0,
+        cuff_sbp_mmhg: sbp,
+        cuff_dbp_mmhg: dbp,
+        known: None,
+    };
+    p.cfpwv_m_s = cfpwv(reference_full).expect("reference tree has carotid and femoral sites");
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn full() -> Tree {
+        Tree::named_or_file("reymond96").unwrap()
+    }
+
+    #[test]
+    fn reference_patient_reproduces_reference_tree() {
+        let t = full();
+        let p = reference_patient(&t);
+        let s = Scaling::for_patient_with_sv(&t, &p, REFERENCE_SV_ML, 1.0, 1.0).unwrap();
+        assert!(
+            (s.stiffness - 1.0).abs() < 1e-12 && (s.resistance - 1.0).abs() < 1e-12,
+            "{s:?}"
+        );
+        let scaled = s.apply(&t).unwrap();
+        for (a, b) in scaled.vessels.iter().zip(&t.vessels) {
+            assert!(
+                (a.length_m - b.length_m).abs() < 1e-15 && (a.radius_proximal_m - b.radius_proximal_m).abs() < 1e-15
+            );
+            assert_eq!(a.wall, b.wall);
+        }
+        for (a, b) in scaled.windkessels.iter().zip(&t.windkessels) {
+            assert!((a.total_resistance() / b.total_resistance() - 1.0).abs() < 1e-12);
+            assert!((a.c_m3_pa / b.c_m3_pa - 1.0).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn doubling_stiffness_doubles_every_pwv() {
+        let t = full();
+        let p = reference_patient(&t);
+        let mut s = Scaling::for_patient_with_sv(&t, &p, REFERENCE_SV_ML, 1.0, 1.0).unwrap();
+        let p_ref = crate::solver::reference_pressure(&t);
+        let base = s.apply(&t).unwrap();
+        s.stiffness *= 2.0;
+        let stiff = s.apply(&t).unwrap();
+        for v in 0..t.vessels.len() {
+            let (c0, c1) = (
+                Section::of(&base, v, 0.0).wave_speed(p_ref),
+                Section::of(&stiff, v, 0.0).wave_speed(p_ref),
+            );
+            assert!((c1 / c0 - 2.0).abs() < 1e-12, "vessel {}", t.vessels[v].id);
+            // Compliance goes as 1 / PWV^2.
+            let (k0, k1) = (
+                Section::of(&base, v, 0.0).compliance(p_ref),
+                Section::of(&stiff, v, 0.0).compliance(p_ref),
+            );
+            assert!((k0 / k1 - 4.0).abs() < 1e-12);
+        }
+        assert!((cfpwv(&stiff).unwrap() / cfpwv(&base).unwrap() - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn scaled_tree_has_the_requested_cfpwv() {
+        let t = full();
+        for (age, pwv) in [(30.0, 6.0), (50.0, 8.5), (70.0, 12.0)] {
+            let mut p = Patient::default_patient();
+            p.age_years = age;
+            p.cfpwv_m_s = pwv;
+            let s = Scaling::for_patient(&t, &p, 1.0, 1.0).unwrap();
+            let got = cfpwv(&s.apply(&t).unwrap()).unwrap();
+            assert!((got / pwv - 1.0).abs() < 0.01, "age {age}: {got} vs {pwv}");
+        }
+    }
+}

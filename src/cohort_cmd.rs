@@ -1,0 +1,139 @@
+//! `hemopinn cohort generate`: the virtual cohort (Latin hypercube draws, forward solves on
+//! patient-scaled `reymond96`, patient files, `cohort.csv`, a pair plot).
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::sync::Mutex;
+
+use anyhow::{Context, Result};
+use hemopinn_models::Tree;
+use hemopinn_models::cohort::{Subject, draw, simulate, solver_config};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::output::write_atomic;
+use crate::plot::scatter_matrix_png;
+
+/// `cohort` subcommands.
+#[derive(clap::Subcommand)]
+pub enum Command {
+    /// Draw and simulate a virtual cohort.
+    Generate(Args),
+}
+
+/// Arguments of `cohort generate`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Number of subjects.
+    #[arg(long, default_value_t = 50)]
+    n: usize,
+    /// Random seed (the same seed gives the same cohort).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Output folder.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Runs the subcommand.
+pub fn run(cmd: &Command) -> Result<()> {
+    let Command::Generate(args) = cmd;
+    anyhow::ensure!(args.n >= 1, "--n must be at least 1");
+    let full = Tree::named_or_file("reymond96")?;
+    let draws = draw(args.n, args.seed);
+    let cfg = solver_config(&full);
+    let bar = ProgressBar::new(args.n as u64);
+    bar.set_style(ProgressStyle::with_template(
+        "{bar:40} {pos}/{len} subjects [{elapsed} < {eta}] {msg}",
+    )?);
+    let failures = Mutex::new(Vec::new());
+    let start = std::time::Instant::now();
+    let results: Vec<Option<(Subject, f64)>> = draws
+        .par_iter()
+        .map(|d| {
+            let t0 = std::time::Instant::now();
+            let r = simulate(&full, d, &cfg);
+            bar.inc(1);
+            match r {
+                Ok(s) => Some((s, t0.elapsed().as_secs_f64())),
+                Err(e) => {
+                    bar.println(format!("{}: failed, skipped: {e}", d.id));
+                    failures
+                        .lock()
+                        .expect("no panics while holding the lock")
+                        .push((d.id.clone(), e.to_string()));
+                    None
+                }
+            }
+        })
+        .collect();
+    bar.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let dir = args.out.join("patients");
+    let mut csv = String::from(
+        "id,status,age_years,sex,height_m,heart_rate_bpm,cfpwv_m_s,sv_ml,co_l_min,lambda_rt,lambda_ct,\
+         cuff_sbp_mmhg,cuff_dbp_mmhg,csbp_mmhg,cdbp_mmhg,cycles,solve_s\n",
+    );
+    let (mut age, mut pwv, mut co, mut csbp) = (vec![], vec![], vec![], vec![]);
+    for (d, r) in draws.iter().zip(&results) {
+        match r {
+            Some((s, secs)) => {
+                let p = &s.patient;
+                let k = p.known.as_ref().expect("cohort subjects carry their truth");
+                write_atomic(&dir.join(format!("{}.toml", p.id)), p.to_toml().as_bytes())?;
+                writeln!(
+                    csv,
+                    "{},ok,{:.2},{:?},{:.4},{:.2},{:.3},{:.2},{:.4},{:.4},{:.4},{:.2},{:.2},{:.2},{:.2},{},{:.2}",
+                    p.id,
+                    p.age_years,
+                    p.sex,
+                    p.height_m,
+                    p.heart_rate_bpm,
+                    p.cfpwv_m_s,
+                    s.metrics.sv_ml,
+                    s.metrics.co_l_min,
+                    k.lambda_rt.unwrap_or(f64::NAN),
+                    k.lambda_ct.unwrap_or(f64::NAN),
+                    p.cuff_sbp_mmhg,
+                    p.cuff_dbp_mmhg,
+                    s.metrics.central.sbp_mmhg,
+                    s.metrics.central.dbp_mmhg,
+                    s.solution.cycles,
+                    secs
+                )?;
+                age.push(p.age_years);
+                pwv.push(p.cfpwv_m_s);
+                co.push(s.metrics.co_l_min);
+                csbp.push(s.metrics.central.sbp_mmhg);
+            }
+            None => writeln!(csv, "{},failed,{:.2},{:?},,,,,,,,,,,,,", d.id, d.age_years, d.sex)?,
+        }
+    }
+    write_atomic(&args.out.join("cohort.csv"), csv.as_bytes())?;
+    if !age.is_empty() {
+        scatter_matrix_png(
+            &args.out.join("pairplot.png"),
+            &format!("virtual cohort (n = {}, seed {})", age.len(), args.seed),
+            &[
+                ("age [y]", &age),
+                ("cfPWV [m/s]", &pwv),
+                ("CO [L/min]", &co),
+                ("cSBP [mmHg]", &csbp),
+            ],
+        )
+        .context("writing the pair plot")?;
+    }
+    let failures = failures.into_inner().expect("lock not poisoned");
+    println!(
+        "cohort: {} of {} subjects simulated in {:.1} s ({} threads); wrote {}/{{cohort.csv, pairplot.png, patients/}}",
+        age.len(),
+        args.n,
+        wall,
+        rayon::current_num_threads(),
+        args.out.display()
+    );
+    for (id, e) in &failures {
+        println!("  failed: {id}: {e}");
+    }
+    Ok(())
+}

@@ -1,0 +1,79 @@
+//! End-to-end checks of the `hemopinn` command line.
+
+use std::process::Command;
+
+fn hemopinn(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_hemopinn"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("hemopinn-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn simulate_default_patient_writes_outputs() {
+    let out = tmp("sim");
+    let o = hemopinn(&["simulate", "--tree", "reymond8", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["patient"]["id"], "default");
+    let co = summary["metrics"]["co_l_min"].as_f64().unwrap();
+    assert!(co > 3.0 && co < 8.0, "CO {co}");
+    assert!(std::fs::metadata(out.join("pressure_flow.png")).unwrap().len() > 10_000);
+    let csv = std::fs::read_to_string(out.join("waveforms.csv")).unwrap();
+    assert!(csv.starts_with("vessel_id,vessel_name,site,xi,t_s,p_mmhg,q_ml_s,u_m_s,a_m2"));
+}
+
+#[test]
+fn bad_patient_file_is_a_clear_error() {
+    let dir = tmp("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("p.toml");
+    std::fs::write(
+        &f,
+        "schema_version = 1\nid = \"x\"\nage_years = 40.0\nsex = \"male\"\nheight_m = 1.8\nheart_rate_bpm = 20.0\n\
+         cfpwv_m_s = 8.0\ncuff_sbp_mmhg = 120.0\ncuff_dbp_mmhg = 80.0\n",
+    )
+    .unwrap();
+    let o = hemopinn(&[
+        "simulate",
+        "--patient",
+        f.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("heart_rate_bpm") && err.contains("[30, 220]"), "{err}");
+    assert!(!dir.join("o/summary.json").exists(), "no output on error");
+}
+
+#[test]
+fn cohort_generate_writes_patients_table_and_plot() {
+    let out = tmp("cohort");
+    let o = hemopinn(&[
+        "cohort",
+        "generate",
+        "--n",
+        "2",
+        "--seed",
+        "5",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("cohort.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    assert!(csv.lines().skip(1).all(|l| l.contains(",ok,")));
+    for id in ["subject_001", "subject_002"] {
+        let p = hemopinn_models::patient::Patient::load(&out.join(format!("patients/{id}.toml"))).unwrap();
+        assert!(p.known.unwrap().co_l_min.is_some());
+    }
+    assert!(out.join("pairplot.png").exists());
+}
