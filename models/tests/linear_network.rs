@@ -38,14 +38,15 @@ c_m3_pa = 5e-10
 "#;
 
 #[test]
+/// Without mean flow the linearised model is the classical transmission line.
 fn uniform_vessel_matches_transmission_line_formula() {
     let tree = Tree::from_spec(
         parse_spec("t", SINGLE).unwrap(),
-        Inflow::fourier(1.0, 1e-5, vec![], vec![]),
+        Inflow::fourier(1.0, 0.0, vec![], vec![]),
     )
     .unwrap();
-    let net = LinearNetwork::new(&tree, None);
-    let p = net.mean_pressure()[0];
+    let p = 12000.0;
+    let net = LinearNetwork::new(&tree, Some(vec![[p; 3]]));
     let s = Section::of(&tree, 0, 0.0);
     let (a, c) = (s.area(p), s.compliance(p));
     let rho = 1050.0;
@@ -68,7 +69,7 @@ fn uniform_vessel_matches_transmission_line_formula() {
 #[test]
 fn dc_input_resistance_is_series_parallel() {
     let tree = Tree::named_or_file("boileau_ibif").unwrap();
-    let net = LinearNetwork::new(&tree, None);
+    let net = LinearNetwork::new(&tree, Some(vec![[13000.0; 3]; 3]));
     let kr = tree.profile.friction_m2_s(&tree.blood);
     let r = |v: usize| {
         let a = Section::of(&tree, v, 0.0).area(net.mean_pressure()[v]);

@@ -1,20 +1,24 @@
 //! At small pulse amplitude (inflow = mean + 1% of its pulsatile part) the nonlinear forward
-//! solver and linear transmission-line theory (linearised about the nonlinear run's mean
-//! midpoint pressures) must give the same oscillatory pressure at every vessel midpoint, to 1%
-//! of the pulse pressure (issue 3). The means differ by design (the linear DC solution uses
-//! Poiseuille resistances at the mean area) and are removed before comparing.
+//! solver and linear theory (linearised about the nonlinear run's mean state) must give the
+//! same oscillatory pressure at every vessel midpoint, to 1% of the pulse pressure (issue 3).
+//! The means differ by design (the linear DC solution is the Poiseuille network, without the
+//! convective pressure loss of tapering vessels) and are removed before comparing.
 //!
-//! Measured (BENCHMARKS.md): ibif 0.11%, CCA 0.32%, UTA 1.66%, reymond8 1.17% (radial),
-//! reymond96 up to 10% (ophthalmic; 1.3-5% elsewhere): linear theory about a fluid at rest
-//! leaves out advection by the mean flow (u/c of a few % in the aorta), and the remainder on
-//! reymond96 is not yet explained. The tests below pin the cases that meet 1%, and reymond8
-//! at its measured 1.2%.
+//! The linear model includes the mean-flow (convective) terms of the linearised equations
+//! (`models/src/linear/mod.rs`); without them reymond96 differed by 1.3-5% in all 96 vessels.
+//! Measured (BENCHMARKS.md): ibif 0.08%, CCA 0.10%, reymond8 0.19%, reymond96 <= 1% in 94 of 96
+//! vessels; the two ophthalmic arteries differ by 10%, an under-resolution of the nonlinear
+//! solver there (4 cells for a 4:1 area taper; 16 cells bring an isolated copy to 0.06%).
 
 use hemopinn_models::Tree;
 use hemopinn_models::linear::LinearNetwork;
 use hemopinn_models::solver::{GridMode, Solver, SolverConfig};
 
-fn worst_relative_error(name: &str) -> f64 {
+/// (vessel id, max oscillatory difference / pulse pressure).
+type VesselError = (u32, f64);
+
+/// The difference at every vessel midpoint.
+fn relative_errors(name: &str) -> Vec<VesselError> {
     let mut tree = Tree::named_or_file(name).unwrap();
     tree.inflow = tree.inflow.with_pulsatility(0.01);
     let cfg = SolverConfig {
@@ -25,12 +29,12 @@ fn worst_relative_error(name: &str) -> f64 {
     };
     let sol = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
     let mean = |p: &[f64]| p.iter().sum::<f64>() / p.len() as f64;
-    let means: Vec<f64> = (0..tree.vessels.len())
-        .map(|v| mean(&sol.trace(v, 0.5).unwrap().p_pa))
+    let means: Vec<[f64; 3]> = (0..tree.vessels.len())
+        .map(|v| [0.0, 0.5, 1.0].map(|xi| mean(&sol.trace(v, xi).unwrap().p_pa)))
         .collect();
     let net = LinearNetwork::new(&tree, Some(means));
     let lin = net.periodic(60);
-    let mut worst: f64 = 0.0;
+    let mut errors = Vec::new();
     for v in 0..tree.vessels.len() {
         let p = &sol.trace(v, 0.5).unwrap().p_pa;
         let (pl, _) = lin.waveform(v, 0.5, &sol.time_s);
@@ -42,8 +46,21 @@ fn worst_relative_error(name: &str) -> f64 {
             .map(|(a, b)| ((a - mn) - (b - ml)).abs())
             .fold(0.0, f64::max)
             / pp;
-        worst = worst.max(e);
+        if e > 0.01 {
+            println!(
+                "  {name} vessel {} ({}): {:.2}%",
+                tree.vessels[v].id,
+                tree.vessels[v].name,
+                e * 100.0
+            );
+        }
+        errors.push((tree.vessels[v].id, e));
     }
+    errors
+}
+
+fn worst_relative_error(name: &str) -> f64 {
+    let worst = relative_errors(name).iter().map(|e| e.1).fold(0.0, f64::max);
     println!(
         "{name}: worst oscillatory difference {:.3}% of pulse pressure",
         worst * 100.0
@@ -62,6 +79,24 @@ fn carotid_linear_limit() {
 }
 
 #[test]
+fn thoracic_aorta_linear_limit() {
+    assert!(worst_relative_error("boileau_uta") <= 0.01);
+}
+
+#[test]
 fn reymond8_linear_limit() {
-    assert!(worst_relative_error("reymond8") <= 0.012);
+    assert!(worst_relative_error("reymond8") <= 0.01);
+}
+
+#[test]
+fn reymond96_linear_limit() {
+    let errors = relative_errors("reymond96");
+    let (ophthalmic, rest): (Vec<VesselError>, Vec<VesselError>) =
+        errors.into_iter().partition(|(id, _)| *id == 80 || *id == 82);
+    let worst_rest = rest.iter().map(|e| e.1).fold(0.0, f64::max);
+    println!("reymond96: worst over the 94 other vessels {:.3}%", worst_rest * 100.0);
+    assert!(worst_rest <= 0.01, "{worst_rest}");
+    // Measured shortfall: the two ophthalmic arteries (11 mm, area tapering 4:1, 4 cells on the
+    // wave-speed grid) are under-resolved by the nonlinear solver; see BENCHMARKS.md.
+    assert!(ophthalmic.iter().all(|e| e.1 <= 0.12), "{ophthalmic:?}");
 }

@@ -21,35 +21,36 @@ pub type C64 = Complex<f64>;
 /// Length of the uniform pieces a tapered vessel is cut into, m.
 pub const PIECE_LENGTH_M: f64 = 2e-3;
 
+/// One short piece of a vessel with the mean state at its centre.
 #[derive(Debug, Clone, Copy)]
 struct Piece {
     len: f64,
-    r: f64,
-    l: f64,
+    /// Mean area, compliance dA/dP, and their x-derivatives along the mean state.
+    a: f64,
     c: f64,
+    dadx: f64,
+    dcdx: f64,
+    /// Mean pressure gradient, Pa/m.
+    dpdx: f64,
 }
 
-/// ABCD matrix [[a, b], [c, d]]: (P1, Q1) = M (P2, Q2), flows in +x.
+/// Transfer matrix T: (P, Q)(x + l) = T (P, Q)(x), flows in +x.
 #[derive(Debug, Clone, Copy)]
-struct Abcd {
-    a: C64,
-    b: C64,
-    c: C64,
-    d: C64,
-}
+struct Transfer([[C64; 2]; 2]);
 
-impl Abcd {
+impl Transfer {
     fn identity() -> Self {
         let (o, z) = (C64::new(1.0, 0.0), C64::new(0.0, 0.0));
-        Self { a: o, b: z, c: z, d: o }
+        Self([[o, z], [z, o]])
     }
-    fn mul(&self, o: &Abcd) -> Abcd {
-        Abcd {
-            a: self.a * o.a + self.b * o.c,
-            b: self.a * o.b + self.b * o.d,
-            c: self.c * o.a + self.d * o.c,
-            d: self.c * o.b + self.d * o.d,
-        }
+    /// `self` applied after `first`.
+    fn after(&self, first: &Transfer) -> Transfer {
+        let (a, b) = (&self.0, &first.0);
+        let m = |i: usize, j: usize| a[i][0] * b[0][j] + a[i][1] * b[1][j];
+        Transfer([[m(0, 0), m(0, 1)], [m(1, 0), m(1, 1)]])
+    }
+    fn apply(&self, p: C64, q: C64) -> (C64, C64) {
+        (self.0[0][0] * p + self.0[0][1] * q, self.0[1][0] * p + self.0[1][1] * q)
     }
 }
 
@@ -63,20 +64,45 @@ fn sinhc(x: C64) -> C64 {
     }
 }
 
+/// Flow constants for the piece matrices.
+#[derive(Debug, Clone, Copy)]
+struct FlowConsts {
+    rho: f64,
+    alpha: f64,
+    kr: f64,
+}
+
 impl Piece {
-    /// Transmission matrix of the piece at angular frequency `omega`.
-    fn abcd(&self, omega: f64) -> Abcd {
-        let zs = C64::new(self.r, omega * self.l) * self.len;
-        let ys = C64::new(0.0, omega * self.c) * self.len;
-        let g = (zs * ys).sqrt();
-        let ch = g.cosh();
-        let sc = sinhc(g);
-        Abcd {
-            a: ch,
-            b: zs * sc,
-            c: ys * sc,
-            d: ch,
-        }
+    /// Transfer matrix of the piece at angular frequency `omega` about mean flow `q` (m^3/s).
+    ///
+    /// Linearising continuity and momentum about the mean state (P_bar(x), A_bar(x), Q_bar)
+    /// gives d/dx (dP, dQ) = M (dP, dQ) with
+    ///   dQ' = -i w C dP,
+    ///   K dP' = -(i w - 2 alpha Q A'/A^2 + K_R/A) dQ
+    ///           - (-2 i w alpha Q C/A - alpha Q^2 C'/A^2 + 2 alpha Q^2 C A'/A^3 + C P'/rho - K_R Q C/A^2) dP,
+    ///   K = A/rho - alpha Q^2 C / A^2.
+    /// With Q = 0 this is the classical transmission line (Z' = R' + i w L', Y' = i w C').
+    /// M is frozen at the piece centre and exponentiated exactly (2 x 2).
+    fn transfer(&self, omega: f64, q: f64, k: FlowConsts) -> Transfer {
+        let (a, c, al) = (self.a, self.c, k.alpha);
+        let iw = C64::new(0.0, omega);
+        let kk = a / k.rho - al * q * q * c / (a * a);
+        let m12 = -(iw - 2.0 * al * q * self.dadx / (a * a) + k.kr / a) / kk;
+        let m11 = -(-2.0 * iw * al * q * c / a - al * q * q * self.dcdx / (a * a)
+            + 2.0 * al * q * q * c * self.dadx / (a * a * a)
+            + c * self.dpdx / k.rho
+            - k.kr * q * c / (a * a))
+            / kk;
+        let m21 = -iw * c;
+        // exp(M l) = e^{tau l} (cosh(s l) I + sinh(s l)/s N), N = M - tau I (traceless),
+        // s^2 = n^2 + m12 m21.
+        let tau = 0.5 * m11;
+        let n = m11 - tau;
+        let l = self.len;
+        let sl = ((n * n + m12 * m21) * l * l).sqrt();
+        let (ch, sc) = (sl.cosh(), sinhc(sl) * l);
+        let e = (tau * l).exp();
+        Transfer([[e * (ch + sc * n), e * sc * m12], [e * sc * m21, e * (ch - sc * n)]])
     }
 }
 
@@ -86,6 +112,9 @@ pub struct LinearNetwork<'t> {
     tree: &'t Tree,
     pieces: Vec<Vec<Piece>>,
     mean_p: Vec<f64>,
+    /// Mean flow through each vessel (from the DC solution), m^3/s.
+    mean_q: Vec<f64>,
+    consts: FlowConsts,
 }
 
 /// Node pressures and vessel-end flows at one harmonic.
@@ -100,17 +129,29 @@ pub struct Harmonic {
 }
 
 impl<'t> LinearNetwork<'t> {
-    /// Linearises about the steady mean-flow solution (vessel mean pressure = mean of its end
-    /// node pressures), or about the given per-vessel mean pressures (Pa).
-    pub fn new(tree: &'t Tree, mean_pressure: Option<Vec<f64>>) -> Self {
-        let mean_p = mean_pressure.unwrap_or_else(|| {
+    /// Linearises about the steady mean-flow solution (pressure linear between the vessel's end
+    /// nodes), or about given mean pressures (Pa) at xi = 0, 1/2 and 1 of every vessel.
+    pub fn new(tree: &'t Tree, mean_pressure: Option<Vec<[f64; 3]>>) -> Self {
+        let profile = mean_pressure.unwrap_or_else(|| {
             let (p, _) = steady::steady_state(tree, tree.inflow.mean_m3_s());
             (0..tree.vessels.len())
-                .map(|i| 0.5 * (p[tree.proximal_node(i)] + p[tree.distal_node(i)]))
+                .map(|i| {
+                    let (a, b) = (p[tree.proximal_node(i)], p[tree.distal_node(i)]);
+                    [a, 0.5 * (a + b), b]
+                })
                 .collect()
         });
-        let rho = tree.blood.density_kg_m3;
-        let kr = tree.profile.friction_m2_s(&tree.blood);
+        // Quadratic through the mean pressures at xi = 0, 1/2, 1: small arteries lose tens of
+        // mmHg along their length, and their compliance and resistance follow it.
+        let at = |m: &[f64; 3], xi: f64| {
+            m[0] * (1.0 - xi) * (1.0 - 2.0 * xi) + m[1] * 4.0 * xi * (1.0 - xi) + m[2] * xi * (2.0 * xi - 1.0)
+        };
+        let mean_p: Vec<f64> = profile.iter().map(|m| m[1]).collect();
+        let consts = FlowConsts {
+            rho: tree.blood.density_kg_m3,
+            alpha: tree.profile.alpha,
+            kr: tree.profile.friction_m2_s(&tree.blood),
+        };
         let pieces = tree
             .vessels
             .iter()
@@ -118,21 +159,39 @@ impl<'t> LinearNetwork<'t> {
             .map(|(i, v)| {
                 let n = (v.length_m / PIECE_LENGTH_M).ceil().max(1.0) as usize;
                 let len = v.length_m / n as f64;
+                let state = |xi: f64| {
+                    let s = Section::of(tree, i, xi * v.length_m);
+                    let p = at(&profile[i], xi);
+                    (s.area(p), s.compliance(p), p)
+                };
                 (0..n)
                     .map(|k| {
-                        let s = Section::of(tree, i, (k as f64 + 0.5) * len);
-                        let a = s.area(mean_p[i]);
+                        let xi = (k as f64 + 0.5) / n as f64;
+                        let h = 0.25 / n as f64;
+                        let ((a, c, _), (a0, c0, p0), (a1, c1, p1)) = (state(xi), state(xi - h), state(xi + h));
+                        let dx = 2.0 * h * v.length_m;
                         Piece {
                             len,
-                            r: rho * kr / (a * a),
-                            l: rho / a,
-                            c: s.compliance(mean_p[i]),
+                            a,
+                            c,
+                            dadx: (a1 - a0) / dx,
+                            dcdx: (c1 - c0) / dx,
+                            dpdx: (p1 - p0) / dx,
                         }
                     })
                     .collect()
             })
             .collect();
-        Self { tree, pieces, mean_p }
+        let mut net = Self {
+            tree,
+            pieces,
+            mean_p,
+            mean_q: vec![0.0; tree.vessels.len()],
+            consts,
+        };
+        let (_, q) = net.solve(0.0, C64::new(tree.inflow.mean_m3_s(), 0.0), None);
+        net.mean_q = q.iter().map(|q| q.re).collect();
+        net
     }
 
     /// The tree.
@@ -140,15 +199,25 @@ impl<'t> LinearNetwork<'t> {
         self.tree
     }
 
-    /// Mean pressure each vessel is linearised about, Pa.
+    /// Mean pressure at each vessel's midpoint that it is linearised about, Pa.
     pub fn mean_pressure(&self) -> &[f64] {
         &self.mean_p
     }
 
-    fn vessel_abcd(&self, v: usize, omega: f64) -> Abcd {
+    /// Transfer matrix of piece `k` of vessel `v`; the DC (mean) problem is the classical
+    /// Poiseuille network, the harmonics are linearised about the mean flow.
+    fn piece_transfer(&self, v: usize, piece: &Piece, omega: f64) -> Transfer {
+        if omega == 0.0 {
+            Piece { dpdx: 0.0, ..*piece }.transfer(0.0, 0.0, self.consts)
+        } else {
+            piece.transfer(omega, self.mean_q[v], self.consts)
+        }
+    }
+
+    fn vessel_transfer(&self, v: usize, omega: f64) -> Transfer {
         self.pieces[v]
             .iter()
-            .fold(Abcd::identity(), |m, p| m.mul(&p.abcd(omega)))
+            .fold(Transfer::identity(), |t, p| self.piece_transfer(v, p, omega).after(&t))
     }
 
     /// Solves the nodal system at `omega` with flow `q_in` into the inlet node and, when
@@ -160,15 +229,20 @@ impl<'t> LinearNetwork<'t> {
         let k = tree.nodes().len() + usize::from(probe.is_some());
         let mut y = DMatrix::<C64>::zeros(k, k);
         let mut j = DVector::<C64>::zeros(k);
-        let mats: Vec<Abcd> = (0..tree.vessels.len()).map(|v| self.vessel_abcd(v, omega)).collect();
+        let mats: Vec<Transfer> = (0..tree.vessels.len())
+            .map(|v| self.vessel_transfer(v, omega))
+            .collect();
         let prox = |v: usize| if probe == Some(v) { k - 1 } else { tree.proximal_node(v) };
-        for (v, m) in mats.iter().enumerate() {
+        for (v, t) in mats.iter().enumerate() {
+            // P2 = t00 P1 + t01 Q1, Q2 = t10 P1 + t11 Q1: Q1 = (P2 - t00 P1) / t01 leaves node a,
+            // -Q2 leaves node b.
+            let [[t00, t01], [t10, t11]] = t.0;
             let (a, b) = (prox(v), tree.distal_node(v));
-            let inv_b = m.b.inv();
-            y[(a, a)] += m.d * inv_b;
-            y[(a, b)] -= inv_b;
-            y[(b, a)] -= inv_b;
-            y[(b, b)] += m.a * inv_b;
+            let inv = t01.inv();
+            y[(a, a)] -= t00 * inv;
+            y[(a, b)] += inv;
+            y[(b, a)] -= t10 - t11 * t00 * inv;
+            y[(b, b)] -= t11 * inv;
         }
         for w in &tree.windkessels {
             let b = tree.distal_node(w.vessel);
@@ -200,7 +274,7 @@ impl<'t> LinearNetwork<'t> {
         let q = mats
             .iter()
             .enumerate()
-            .map(|(v, m)| (m.d * p[prox(v)] - p[tree.distal_node(v)]) / m.b)
+            .map(|(v, t)| (p[tree.distal_node(v)] - t.0[0][0] * p[prox(v)]) / t.0[0][1])
             .collect();
         (p.iter().copied().collect(), q)
     }
@@ -233,10 +307,9 @@ impl<'t> LinearNetwork<'t> {
             if step <= 0.0 {
                 break;
             }
-            let part = Piece { len: step, ..*piece };
-            let m = part.abcd(h.omega);
-            // Inverse of a reciprocal (det = 1) ABCD: (P2, Q2) = [[d, -b], [-c, a]] (P1, Q1).
-            let (p2, q2) = (m.d * p - m.b * q, -m.c * p + m.a * q);
+            let (p2, q2) = self
+                .piece_transfer(v, &Piece { len: step, ..*piece }, h.omega)
+                .apply(p, q);
             p = p2;
             q = q2;
             x += step;
@@ -336,12 +409,17 @@ impl PeriodicSolution<'_, '_> {
                 while x < target - 1e-12 * len {
                     let idx = (((x + 1e-12 * len) / l).floor() as usize).min(pieces.len() - 1);
                     let step = ((idx + 1) as f64 * l).min(len).min(target) - x;
-                    let m = Piece {
-                        len: step,
-                        ..pieces[idx]
-                    }
-                    .abcd(h.omega);
-                    let (p2, q2) = (m.d * ps - m.b * qs, -m.c * ps + m.a * qs);
+                    let (p2, q2) = self
+                        .net
+                        .piece_transfer(
+                            v,
+                            &Piece {
+                                len: step,
+                                ..pieces[idx]
+                            },
+                            h.omega,
+                        )
+                        .apply(ps, qs);
                     ps = p2;
                     qs = q2;
                     x += step;
