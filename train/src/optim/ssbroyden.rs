@@ -1,0 +1,237 @@
+//! SSBroyden2: the self-scaled Broyden-class quasi-Newton method of Urban, Stefanou & Pons
+//! (J. Comput. Phys. 2025), following Al-Baali & Khalfan, with a dense inverse-Hessian
+//! approximation H and the strong-Wolfe line search — exactly the algorithm of
+//! `../shared/optimizers.md` (step numbers refer to it).
+//!
+//! H is an `n x n` nalgebra matrix; the update is three rank-1 updates (`ger`) and one
+//! matrix-vector product per iteration, O(n^2).
+
+use nalgebra::{DMatrix, DVector};
+
+use super::line_search::strong_wolfe;
+use super::{Objective, Outcome, StopReason, dot, stalled};
+
+/// SSBroyden2 settings.
+#[derive(Debug, Clone, Copy)]
+pub struct SsBroyden {
+    /// Relative loss change over 50 iterations that stops the run.
+    pub tolerance: f64,
+    /// Symmetrise and test H for positive definiteness every this many iterations.
+    pub check_every: usize,
+}
+
+impl Default for SsBroyden {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-15,
+            check_every: 500,
+        }
+    }
+}
+
+/// Step 4: the self-scaled Broyden update of H with s = x_{k+1} - x_k, y = g_{k+1} - g_k,
+/// step length `alpha` and old gradient `g_old`. Returns false (H untouched) when y.s <= eps
+/// or a scalar is not finite.
+pub fn update(h: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>, alpha: f64, g_old: &DVector<f64>) -> bool {
+    let n = s.len() as f64;
+    let ys = y.dot(s);
+    if ys.is_nan() || ys <= f64::EPSILON {
+        return false;
+    }
+    let rho = 1.0 / ys;
+    let hy = &*h * y;
+    let yhy = y.dot(&hy);
+    let hh = yhy * rho;
+    let b = -alpha * rho * s.dot(g_old);
+    let a = (b * hh - 1.0).max(1e-300);
+    let c = (a / (1.0 + a)).sqrt();
+    let rho_m = (hh * (1.0 - c)).min(1.0);
+    let th_m = (rho_m - 1.0) / a;
+    let th_p = 1.0 / rho_m;
+    let theta = th_m.max(th_p.min((1.0 - b) / b));
+    let sigma = 1.0 + theta * a;
+    let rt = (1.0 / b).min(1.0);
+    let pow = sigma.abs().powf(1.0 / (1.0 - n));
+    let tau = if theta <= 0.0 {
+        (rt * pow).min(sigma)
+    } else {
+        rt * pow.min(1.0 / theta)
+    };
+    let phi = (1.0 - theta) / (1.0 + a * theta);
+    if ![yhy, b, a, tau, phi, theta].iter().all(|v| v.is_finite()) || tau <= 0.0 {
+        return false;
+    }
+    let v = s * rho - &hy / yhy;
+    // H <- (1/tau) [H - Hy Hy^T / yHy + phi yHy v v^T] + rho s s^T, in one fused pass over H
+    // (three separate rank-1 updates would read and write the 63 MB matrix three times).
+    rank3_update(
+        h,
+        1.0 / tau,
+        [(-1.0 / (tau * yhy), &hy), (phi * yhy / tau, &v), (rho, s)],
+    );
+    true
+}
+
+/// H <- beta H + sum_k c_k u_k u_k^T in a single column-major pass. Hand-written because
+/// nalgebra offers rank-1 updates (`ger`) only, one pass each.
+fn rank3_update(h: &mut DMatrix<f64>, beta: f64, terms: [(f64, &DVector<f64>); 3]) {
+    let n = h.nrows();
+    let [(c0, u0), (c1, u1), (c2, u2)] = terms;
+    let (u0, u1, u2) = (u0.as_slice(), u1.as_slice(), u2.as_slice());
+    for (j, col) in h.as_mut_slice().chunks_exact_mut(n).enumerate() {
+        let (a0, a1, a2) = (c0 * u0[j], c1 * u1[j], c2 * u2[j]);
+        for i in 0..n {
+            col[i] = beta * col[i] + a0 * u0[i] + a1 * u1[i] + a2 * u2[i];
+        }
+    }
+}
+
+impl SsBroyden {
+    /// Runs up to `iterations` iterations from `x`.
+    pub fn run<O: Objective>(&self, obj: &mut O, x0: &[f64], iterations: usize) -> Outcome {
+        let n = x0.len();
+        let mut x = x0.to_vec();
+        let mut g = vec![0.0; n];
+        let mut f = obj.value_and_gradient(&x, &mut g);
+        let mut evaluations = 1;
+        let mut history = Vec::new();
+        if !f.is_finite() {
+            return Outcome {
+                x,
+                f,
+                iterations: 0,
+                evaluations,
+                reason: StopReason::NonFinite,
+                history,
+            };
+        }
+        let mut h = DMatrix::<f64>::identity(n, n);
+        let norm = |g: &[f64]| dot(g, g).sqrt();
+        // f_{k-1} at a (re)start: f_0 + ||g_0|| / 2, so that alpha0 = min(1, 1.01 / ||g_0||).
+        let mut f_prev = f + 0.5 * norm(&g);
+        let mut reason = StopReason::MaxIterations;
+        let mut failed_once = false;
+        let mut k = 0;
+        while k < iterations {
+            if g.iter().all(|v| *v == 0.0) {
+                reason = StopReason::ZeroGradient;
+                break;
+            }
+            // Step 1: p = -H g, reset when not a descent direction.
+            let gv = DVector::from_column_slice(&g);
+            let mut p: Vec<f64> = (-(&h * &gv)).iter().copied().collect();
+            let mut gp = dot(&g, &p);
+            if gp.is_nan() || gp >= 0.0 {
+                h.fill_with_identity();
+                p = g.iter().map(|v| -v).collect();
+                gp = dot(&g, &p);
+                f_prev = f + 0.5 * norm(&g);
+            }
+            // Step 2: initial trial and the line search.
+            let mut alpha0 = (1.01 * 2.0 * (f - f_prev) / gp).min(1.0);
+            if alpha0.is_nan() || alpha0 <= 0.0 {
+                alpha0 = 1.0;
+            }
+            let Some(acc) = strong_wolfe(obj, &x, f, &g, &p, alpha0, (1e-4, 0.9), &mut evaluations) else {
+                if failed_once {
+                    reason = StopReason::LineSearchFailed;
+                    break;
+                }
+                // Reset H = I and retry once from the same point.
+                failed_once = true;
+                h.fill_with_identity();
+                f_prev = f + 0.5 * norm(&g);
+                continue;
+            };
+            failed_once = false;
+            if !acc.f.is_finite() {
+                reason = StopReason::NonFinite;
+                break;
+            }
+            // Steps 3-4: the update.
+            let s = DVector::from_iterator(n, acc.x.iter().zip(&x).map(|(a, b)| a - b));
+            let y = DVector::from_iterator(n, acc.g.iter().zip(&g).map(|(a, b)| a - b));
+            update(&mut h, &s, &y, acc.alpha, &gv);
+            f_prev = f;
+            (x, f, g) = (acc.x, acc.f, acc.g);
+            history.push(f);
+            k += 1;
+            // Step 5: symmetrise and check positive definiteness.
+            if k % self.check_every == 0 {
+                let ht = h.transpose();
+                h = (&h + ht) * 0.5;
+                if h.clone().cholesky().is_none() {
+                    h.fill_with_identity();
+                    f_prev = f + 0.5 * norm(&g);
+                }
+            }
+            // Step 6: stopping.
+            if stalled(&history, 50, self.tolerance) {
+                reason = StopReason::Converged;
+                break;
+            }
+        }
+        Outcome {
+            x,
+            f,
+            iterations: history.len(),
+            evaluations,
+            reason,
+            history,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optim::test_functions::{quadratic, quadratic_min, rosenbrock};
+
+    #[test]
+    fn ssbroyden_solves_rosenbrock_to_1e10() {
+        let out = SsBroyden::default().run(&mut rosenbrock, &[-1.2, 1.0], 500);
+        assert!(
+            out.f <= 1e-10,
+            "f = {:e} after {} iterations ({:?})",
+            out.f,
+            out.iterations,
+            out.reason
+        );
+    }
+
+    #[test]
+    fn ssbroyden_solves_a_convex_quadratic() {
+        let out = SsBroyden::default().run(&mut quadratic, &[0.0; 50], 500);
+        assert!((out.f - quadratic_min(50)).abs() < 1e-12, "{}", out.f);
+    }
+
+    #[test]
+    fn update_keeps_h_spd_and_satisfies_the_secant_equation() {
+        let n = 12;
+        // A deterministic SPD H and a pair with y.s > 0 from a quadratic with SPD Hessian.
+        let a = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.5);
+        let mut h = &a * a.transpose() + DMatrix::identity(n, n);
+        let hess = DMatrix::from_fn(n, n, |i, j| {
+            if i == j {
+                2.0 + i as f64
+            } else {
+                0.1 / (1.0 + (i + j) as f64)
+            }
+        });
+        for trial in 0..20 {
+            let s = DVector::from_fn(n, |i, _| ((i + trial) as f64 * 0.37).sin());
+            let y = &hess * &s;
+            let g_old = DVector::from_fn(n, |i, _| -((i * trial) as f64 * 0.11).cos()) - &y * 0.3;
+            let alpha = 0.7;
+            assert!(update(&mut h, &s, &y, alpha, &g_old));
+            let secant = (&h * &y - &s).norm() / s.norm();
+            assert!(secant < 1e-10, "trial {trial}: |Hy - s| / |s| = {secant:e}");
+            let sym = (&h - h.transpose()).norm() / h.norm();
+            assert!(sym < 1e-12, "symmetric: {sym:e}");
+            assert!(
+                h.clone().cholesky().is_some(),
+                "trial {trial}: H lost positive definiteness"
+            );
+        }
+    }
+}
