@@ -23,7 +23,7 @@ use super::population::{
 };
 use super::{Patient, Sex, template};
 use crate::TreeError;
-use crate::tree::{Tree, Wall};
+use crate::tree::Tree;
 use crate::tube_law::{Section, TubeLaw};
 use crate::units::M3_PER_ML;
 
@@ -147,7 +147,6 @@ impl Scaling {
         lambda_ct: f64,
     ) -> Result<Self, TreeError> {
         let d_rel = |f: &dyn Fn(f64) -> f64| f(patient.age_years) / f(REFERENCE_AGE);
-        let _ = Sex::Male; // the relations are for men; see the module doc.
         let diameter = [
             d_rel(&|a| hickson_aortic_diameter_mm(AorticRegion::Ascending, a)),
             d_rel(&|a| hickson_aortic_diameter_mm(AorticRegion::DescendingThoracic, a)),
@@ -204,14 +203,7 @@ impl Scaling {
             w.r2_pa_s_m3 = rt - r1;
             w.c_m3_pa *= self.compliance;
         }
-        let inflow = tree.inflow.clone();
-        let out = Tree::from_spec(spec, inflow)?;
-        debug_assert!(
-            out.vessels
-                .iter()
-                .all(|v| matches!(v.wall, Wall::Reymond { .. } | Wall::Elastic { .. }))
-        );
-        Ok(out)
+        Tree::from_spec(spec, tree.inflow.clone())
     }
 }
 
