@@ -1,7 +1,8 @@
 //! # hemopinn-train
 //!
-//! The training core of hemopinn. This first part holds the optimisers of
-//! `../shared/optimizers.md`, acting on one flat f64 parameter vector through the
-//! [`optim::Objective`] trait: Rprop (warm-up), SSBroyden2 (main), L-BFGS and Adam.
+//! The training core of hemopinn: the network on burn with forward-mode space/time tangents
+//! ([`network`]) and the optimisers of `../shared/optimizers.md` ([`optim`]), acting on one flat
+//! f64 parameter vector. The losses, physics parameters and `hemopinn invert` are next.
 
+pub mod network;
 pub mod optim;

@@ -1,0 +1,339 @@
+//! The PINN of SPEC section 5 on burn: one MLP for all vessels with input
+//! `[cos(k w t), sin(k w t) (k = 1..M), xi, e_v]`, tanh hidden layers and two outputs mapped to
+//! u and P by fixed affine scales.
+//!
+//! Space and time derivatives are propagated forward through the layers as tensor ops
+//! (burn's autodiff is first-order only; differentiating a gradient again silently gives zero,
+//! `../shared/STACK.md`): for z = a W + b, a' = tanh z, s = 1 - a'^2, each tangent direction
+//! t becomes (t W) * s. Parameters live in one flat f64 vector (the optimisers' view); each
+//! evaluation builds the parameter tensors from it and returns the gradient flattened the same
+//! way.
+
+use burn::tensor::{DType, Device, FloatDType, Tensor, TensorData};
+
+/// Network shape.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shape {
+    /// Fourier harmonics M (inputs 2M + 2).
+    pub harmonics: usize,
+    /// Hidden layers.
+    pub layers: usize,
+    /// Neurons per hidden layer.
+    pub width: usize,
+    /// Vessels (embedding size).
+    pub vessels: usize,
+}
+
+impl Shape {
+    /// SPEC section 5: M = 4, 4 x 28 tanh, 8 vessels.
+    pub fn spec() -> Self {
+        Self {
+            harmonics: 4,
+            layers: 4,
+            width: 28,
+            vessels: 8,
+        }
+    }
+
+    fn inputs(&self) -> usize {
+        2 * self.harmonics + 2
+    }
+
+    /// (rows, cols) of each weight matrix, input layer first, output layer last.
+    fn weights(&self) -> Vec<(usize, usize)> {
+        let mut w = vec![(self.inputs(), self.width)];
+        w.extend((1..self.layers).map(|_| (self.width, self.width)));
+        w.push((self.width, 2));
+        w
+    }
+
+    /// Number of trainable scalars: weights, biases, embedding.
+    pub fn parameters(&self) -> usize {
+        self.weights().iter().map(|(r, c)| r * c + c).sum::<usize>() + self.vessels
+    }
+}
+
+/// Collocation points of one evaluation.
+#[derive(Debug, Clone)]
+pub struct Points {
+    /// Vessel index of each point.
+    pub vessel: Vec<usize>,
+    /// xi = x / L.
+    pub xi: Vec<f64>,
+    /// Time, s.
+    pub t: Vec<f64>,
+    /// Vessel lengths L, m (indexed by vessel).
+    pub length_m: Vec<f64>,
+    /// Period T, s.
+    pub period_s: f64,
+}
+
+/// Network outputs at the points: raw outputs (u_hat, p_hat) and their x and t derivatives.
+#[derive(Debug, Clone)]
+pub struct Fields {
+    /// Per point [u_hat, p_hat].
+    pub value: Vec<[f64; 2]>,
+    /// d/dx (per metre).
+    pub d_dx: Vec<[f64; 2]>,
+    /// d/dt (per second).
+    pub d_dt: Vec<[f64; 2]>,
+}
+
+/// The f64 autodiff device (burn flex, CPU), configured once.
+pub fn device() -> Device {
+    static DEVICE: std::sync::OnceLock<Device> = std::sync::OnceLock::new();
+    DEVICE
+        .get_or_init(|| {
+            let mut d = Device::flex().autodiff();
+            // Only fails if already configured, which this OnceLock rules out.
+            let _ = d.configure(FloatDType::F64);
+            d
+        })
+        .clone()
+}
+
+fn tensor(values: Vec<f64>, shape: [usize; 2], device: &Device) -> Tensor<2> {
+    Tensor::from_data(TensorData::new(values, shape), (device, DType::F64))
+}
+
+fn values(t: Tensor<2>) -> Vec<f64> {
+    t.into_data().as_slice::<f64>().expect("f64 tensor").to_vec()
+}
+
+/// Inputs and their x/t tangents (constant tensors) and the vessel one-hot matrix.
+fn inputs(shape: &Shape, pts: &Points, device: &Device) -> (Tensor<2>, Tensor<2>, Tensor<2>, Tensor<2>) {
+    let n = pts.t.len();
+    let m = shape.harmonics;
+    let w = 2.0 * std::f64::consts::PI / pts.period_s;
+    let k_in = 2 * m + 1; // Fourier features + xi; the embedding column is appended later.
+    let (mut f, mut fx, mut ft) = (vec![0.0; n * k_in], vec![0.0; n * k_in], vec![0.0; n * k_in]);
+    let mut onehot = vec![0.0; n * shape.vessels];
+    for i in 0..n {
+        for k in 1..=m {
+            let (s, c) = (k as f64 * w * pts.t[i]).sin_cos();
+            f[i * k_in + 2 * (k - 1)] = c;
+            f[i * k_in + 2 * (k - 1) + 1] = s;
+            ft[i * k_in + 2 * (k - 1)] = -(k as f64) * w * s;
+            ft[i * k_in + 2 * (k - 1) + 1] = (k as f64) * w * c;
+        }
+        f[i * k_in + 2 * m] = pts.xi[i];
+        fx[i * k_in + 2 * m] = 1.0 / pts.length_m[pts.vessel[i]];
+        onehot[i * shape.vessels + pts.vessel[i]] = 1.0;
+    }
+    (
+        tensor(f, [n, k_in], device),
+        tensor(fx, [n, k_in], device),
+        tensor(ft, [n, k_in], device),
+        tensor(onehot, [n, shape.vessels], device),
+    )
+}
+
+/// The network with its parameters as tracked tensors.
+struct Tracked {
+    weights: Vec<Tensor<2>>,
+    biases: Vec<Tensor<2>>,
+    embedding: Tensor<2>,
+}
+
+impl Tracked {
+    fn new(shape: &Shape, theta: &[f64], device: &Device) -> Self {
+        assert_eq!(theta.len(), shape.parameters(), "parameter vector length");
+        let mut at = 0;
+        let mut take = |len: usize| {
+            let v = theta[at..at + len].to_vec();
+            at += len;
+            v
+        };
+        let (mut weights, mut biases) = (Vec::new(), Vec::new());
+        for (r, c) in shape.weights() {
+            weights.push(tensor(take(r * c), [r, c], device).require_grad());
+            biases.push(tensor(take(c), [1, c], device).require_grad());
+        }
+        let embedding = tensor(take(shape.vessels), [shape.vessels, 1], device).require_grad();
+        Self {
+            weights,
+            biases,
+            embedding,
+        }
+    }
+
+    /// Outputs and tangents as tensors (N x 2 each).
+    fn forward(&self, x: &(Tensor<2>, Tensor<2>, Tensor<2>, Tensor<2>)) -> (Tensor<2>, Tensor<2>, Tensor<2>) {
+        let (f, fx, ft, onehot) = x;
+        let n = f.dims()[0];
+        let e = onehot.clone().matmul(self.embedding.clone());
+        let zero = Tensor::<2>::zeros([n, 1], (&f.device(), DType::F64));
+        let mut a = Tensor::cat(vec![f.clone(), e], 1);
+        let mut tx = Tensor::cat(vec![fx.clone(), zero.clone()], 1);
+        let mut tt = Tensor::cat(vec![ft.clone(), zero], 1);
+        let last = self.weights.len() - 1;
+        for (l, (w, b)) in self.weights.iter().zip(&self.biases).enumerate() {
+            let z = a.matmul(w.clone()) + b.clone();
+            if l == last {
+                return (z, tx.matmul(w.clone()), tt.matmul(w.clone()));
+            }
+            a = z.tanh();
+            let s = a.clone().mul(a.clone()).neg().add_scalar(1.0);
+            tx = tx.matmul(w.clone()).mul(s.clone());
+            tt = tt.matmul(w.clone()).mul(s);
+        }
+        unreachable!("the network has an output layer")
+    }
+
+    fn gradient(&self, grads: &burn::tensor::Gradients) -> Vec<f64> {
+        let mut g = Vec::new();
+        let grab = |t: &Tensor<2>| {
+            let dims = t.dims();
+            t.grad(grads)
+                .map(values)
+                .unwrap_or_else(|| vec![0.0; dims[0] * dims[1]])
+        };
+        for (w, b) in self.weights.iter().zip(&self.biases) {
+            g.extend(grab(w));
+            g.extend(grab(b));
+        }
+        g.extend(grab(&self.embedding));
+        g
+    }
+}
+
+fn rows(t: Tensor<2>) -> Vec<[f64; 2]> {
+    values(t).chunks_exact(2).map(|c| [c[0], c[1]]).collect()
+}
+
+/// Outputs and derivatives at the points (no gradient).
+pub fn evaluate(shape: &Shape, theta: &[f64], pts: &Points) -> Fields {
+    let device = device();
+    let net = Tracked::new(shape, theta, &device);
+    let (v, dx, dt) = net.forward(&inputs(shape, pts, &device));
+    Fields {
+        value: rows(v),
+        d_dx: rows(dx),
+        d_dt: rows(dt),
+    }
+}
+
+/// A scalar built from the fields (the loss), as tensor ops on (value, d/dx, d/dt).
+pub type LossFn<'a> = dyn Fn(Tensor<2>, Tensor<2>, Tensor<2>) -> Tensor<1> + 'a;
+
+/// Loss and its gradient with respect to every trainable scalar.
+pub fn loss_and_gradient(shape: &Shape, theta: &[f64], pts: &Points, loss: &LossFn) -> (f64, Vec<f64>) {
+    let device = device();
+    let net = Tracked::new(shape, theta, &device);
+    let (v, dx, dt) = net.forward(&inputs(shape, pts, &device));
+    let l = loss(v, dx, dt);
+    let value = l.clone().into_data().as_slice::<f64>().expect("f64 loss")[0];
+    let grads = l.backward();
+    (value, net.gradient(&grads))
+}
+
+/// Xavier (Glorot) uniform initialisation from a seed (ChaCha8); biases start at 0 and the
+/// vessel embedding evenly spread over [-1, 1] so that vessels start distinguishable.
+pub fn xavier(shape: &Shape, seed: u64) -> Vec<f64> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut uniform = move || rng.random::<f64>();
+    let mut theta = Vec::with_capacity(shape.parameters());
+    for (r, c) in shape.weights() {
+        let a = (6.0 / (r + c) as f64).sqrt();
+        theta.extend((0..r * c).map(|_| a * (2.0 * uniform() - 1.0)));
+        theta.extend(std::iter::repeat_n(0.0, c));
+    }
+    let nv = shape.vessels;
+    theta.extend((0..nv).map(|v| {
+        if nv > 1 {
+            -1.0 + 2.0 * v as f64 / (nv - 1) as f64
+        } else {
+            0.0
+        }
+    }));
+    theta
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn points() -> Points {
+        let n = 24;
+        Points {
+            vessel: (0..n).map(|i| i % 3).collect(),
+            xi: (0..n).map(|i| (i as f64 * 0.37).fract()).collect(),
+            t: (0..n).map(|i| 0.8 * (i as f64 * 0.61).fract()).collect(),
+            length_m: vec![0.04, 0.2, 0.42],
+            period_s: 0.8,
+        }
+    }
+
+    fn small() -> Shape {
+        Shape {
+            harmonics: 4,
+            layers: 3,
+            width: 12,
+            vessels: 3,
+        }
+    }
+
+    #[test]
+    fn tangents_match_central_differences() {
+        let shape = small();
+        let theta = xavier(&shape, 3);
+        let pts = points();
+        let f = evaluate(&shape, &theta, &pts);
+        let (hx, ht) = (1e-6, 1e-6);
+        let shifted = |dxi: &dyn Fn(usize) -> f64, dt: f64| {
+            let mut p = pts.clone();
+            for i in 0..p.t.len() {
+                p.xi[i] += dxi(p.vessel[i]);
+                p.t[i] += dt;
+            }
+            evaluate(&shape, &theta, &p).value
+        };
+        let step = |v: usize| hx / pts.length_m[v];
+        let (xp, xm) = (shifted(&step, 0.0), shifted(&|v| -step(v), 0.0));
+        let (tp, tm) = (shifted(&|_| 0.0, ht), shifted(&|_| 0.0, -ht));
+        let mut worst: f64 = 0.0;
+        for i in 0..pts.t.len() {
+            for k in 0..2 {
+                let fdx = (xp[i][k] - xm[i][k]) / (2.0 * hx);
+                let fdt = (tp[i][k] - tm[i][k]) / (2.0 * ht);
+                worst = worst.max((fdx - f.d_dx[i][k]).abs() / f.d_dx[i][k].abs().max(1e-3));
+                worst = worst.max((fdt - f.d_dt[i][k]).abs() / f.d_dt[i][k].abs().max(1e-3));
+            }
+        }
+        assert!(worst <= 1e-7, "worst relative tangent error {worst:e}");
+    }
+
+    #[test]
+    fn parameter_gradient_matches_central_differences() {
+        let shape = small();
+        let theta = xavier(&shape, 5);
+        let pts = points();
+        // A loss that uses values and both tangents, like the PDE residuals.
+        let loss = |v: Tensor<2>, dx: Tensor<2>, dt: Tensor<2>| {
+            (v.clone().mul(v) + dx.clone().mul(dx).mul_scalar(1e-2) + dt.clone().mul(dt).mul_scalar(1e-2)).sum()
+        };
+        let (_, g) = loss_and_gradient(&shape, &theta, &pts, &loss);
+        assert_eq!(g.len(), shape.parameters());
+        let h = 1e-6;
+        let mut worst: f64 = 0.0;
+        for j in (0..theta.len()).step_by(7).chain([theta.len() - 1]) {
+            let (mut a, mut b) = (theta.clone(), theta.clone());
+            a[j] += h;
+            b[j] -= h;
+            let fd = (loss_and_gradient(&shape, &a, &pts, &loss).0 - loss_and_gradient(&shape, &b, &pts, &loss).0)
+                / (2.0 * h);
+            worst = worst.max((fd - g[j]).abs() / g[j].abs().max(1e-3));
+        }
+        assert!(worst <= 1e-7, "worst relative gradient error {worst:e}");
+    }
+
+    #[test]
+    fn spec_network_size_and_seeded_init() {
+        let s = Shape::spec();
+        // 10x28 + 3 x 28x28 + 28x2 weights, 4 x 28 + 2 biases, 8 embeddings.
+        assert_eq!(s.parameters(), 280 + 3 * 784 + 56 + 4 * 28 + 2 + 8);
+        assert_eq!(xavier(&s, 1), xavier(&s, 1));
+        assert_ne!(xavier(&s, 1), xavier(&s, 2));
+    }
+}
