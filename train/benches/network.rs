@@ -3,7 +3,7 @@
 //! network`.
 
 use burn::tensor::Tensor;
-use hemopinn_train::network::{loss_and_gradient, xavier, Points, Shape};
+use hemopinn_train::network::{Points, Shape, loss_and_gradient, xavier};
 
 fn main() {
     let shape = Shape::spec();
@@ -16,7 +16,8 @@ fn main() {
         length_m: vec![0.04, 0.02, 0.039, 0.052, 0.034, 0.034, 0.422, 0.235],
         period_s: 1.0,
     };
-    let loss = |v: Tensor<2>, dx: Tensor<2>, dt: Tensor<2>| (v.clone().mul(v) + dx.clone().mul(dx) + dt.clone().mul(dt)).sum();
+    let loss =
+        |v: Tensor<2>, dx: Tensor<2>, dt: Tensor<2>| (v.clone().mul(v) + dx.clone().mul(dx) + dt.clone().mul(dt)).sum();
     let mut times = Vec::new();
     for _ in 0..12 {
         let t0 = std::time::Instant::now();
