@@ -1,8 +1,10 @@
 //! # hemopinn-train
 //!
 //! The training core of hemopinn: the network on burn with forward-mode space/time tangents
-//! ([`network`]) and the optimisers of `../shared/optimizers.md` ([`optim`]), acting on one flat
-//! f64 parameter vector. The losses, physics parameters and `hemopinn invert` are next.
+//! ([`network`]), the 1-D model's residuals as tensor ops ([`physics`]) and the optimisers of
+//! `../shared/optimizers.md` ([`optim`]), acting on one flat f64 parameter vector. The loss
+//! assembly, physics parameters and `hemopinn invert` are next.
 
 pub mod network;
 pub mod optim;
+pub mod physics;
