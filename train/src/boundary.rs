@@ -1,0 +1,129 @@
+//! Boundary and data terms of the PINN loss (SPEC section 5), as tensor ops: the arctan-bounded
+//! physics multipliers, the three-element Windkessel residual, junction mass and pressure, the
+//! inlet flow and the cuff SBP/DBP misfit. All are made non-dimensional by the caller's scales.
+
+use burn::tensor::Tensor;
+
+/// lambda = c + h (2/pi) atan(theta) with c, h the centre and half-width of [min, max]
+/// (paper, "Patient-specific parameter estimation"): maps any real theta into the bounds.
+pub fn bounded(theta: Tensor<1>, min: f64, max: f64) -> Tensor<1> {
+    let (c, h) = (0.5 * (min + max), 0.5 * (max - min));
+    theta.atan().mul_scalar(h * 2.0 / std::f64::consts::PI).add_scalar(c)
+}
+
+/// Bounds of lambda_CT (paper: [0.4, 2.265]).
+pub const LAMBDA_CT_BOUNDS: (f64, f64) = (0.4, 2.265);
+/// Bounds of lambda_RT (paper: [0.2, 3.255]).
+pub const LAMBDA_RT_BOUNDS: (f64, f64) = (0.2, 3.255);
+
+/// Three-element Windkessel residual at a terminal (SPEC, capacitor form multiplied by R1 C so
+/// that it is well conditioned): R1 C Q_t - C P_t - (P - P_out)/R2 + (1 + R1/R2) Q, in m^3/s.
+/// Q, Q_t, P, P_t are N x 1 tensors at the terminal; r1, r2, c may carry lambda_RT, lambda_CT.
+pub fn windkessel(q: [Tensor<2>; 2], p: [Tensor<2>; 2], r1: f64, r2: f64, c: f64, p_out: f64) -> Tensor<2> {
+    let [q, q_t] = q;
+    let [p, p_t] = p;
+    q_t.mul_scalar(r1 * c) - p_t.mul_scalar(c) - (p - p_out).div_scalar(r2) + q.mul_scalar(1.0 + r1 / r2)
+}
+
+/// Junction residuals: mass (Q_parent - sum of daughter flows) and pressure (P_parent - P_d
+/// for each daughter).
+pub fn junction(
+    q_parent: Tensor<2>,
+    p_parent: Tensor<2>,
+    daughters: &[(Tensor<2>, Tensor<2>)],
+) -> (Tensor<2>, Vec<Tensor<2>>) {
+    let mass = daughters.iter().fold(q_parent, |acc, (q, _)| acc - q.clone());
+    let pressure = daughters.iter().map(|(_, p)| p_parent.clone() - p.clone()).collect();
+    (mass, pressure)
+}
+
+/// Cuff misfit ((max_t P - SBP)^2 + (min_t P - DBP)^2) / 2 over the cuff-site pressures of one
+/// cycle (a 1-D tensor, same units as SBP/DBP).
+pub fn cuff(p: Tensor<1>, sbp: f64, dbp: f64) -> Tensor<1> {
+    let hi = p.clone().max() - sbp;
+    let lo = p.min() - dbp;
+    (hi.square() + lo.square()).mul_scalar(0.5)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network::device;
+    use burn::tensor::{DType, TensorData};
+
+    fn t1(v: Vec<f64>) -> Tensor<1> {
+        let n = v.len();
+        Tensor::from_data(TensorData::new(v, [n]), (&device(), DType::F64))
+    }
+
+    fn t2(v: Vec<f64>) -> Tensor<2> {
+        let n = v.len();
+        Tensor::from_data(TensorData::new(v, [n, 1]), (&device(), DType::F64))
+    }
+
+    fn vals<const D: usize>(t: Tensor<D>) -> Vec<f64> {
+        t.into_data().as_slice::<f64>().unwrap().to_vec()
+    }
+
+    #[test]
+    fn bounded_multipliers_stay_inside_and_start_at_the_centre() {
+        let v = vals(bounded(
+            t1(vec![-1e12, -3.0, 0.0, 3.0, 1e12]),
+            LAMBDA_RT_BOUNDS.0,
+            LAMBDA_RT_BOUNDS.1,
+        ));
+        assert!(v.iter().all(|&x| (0.2..=3.255).contains(&x)), "{v:?}");
+        assert!((v[2] - 0.5 * (0.2 + 3.255)).abs() < 1e-15);
+        assert!((v[0] - 0.2).abs() < 1e-9 && (v[4] - 3.255).abs() < 1e-9);
+    }
+
+    #[test]
+    fn windkessel_residual_vanishes_on_exact_solutions() {
+        let (r1, r2, c, p_out) = (1.2e8, 1.1e9, 1.0e-9, 700.0);
+        // Steady state: Q = (P - P_out)/(R1 + R2).
+        let p = 13000.0;
+        let q = (p - p_out) / (r1 + r2);
+        let r = vals(windkessel(
+            [t2(vec![q]), t2(vec![0.0])],
+            [t2(vec![p]), t2(vec![0.0])],
+            r1,
+            r2,
+            c,
+            p_out,
+        ));
+        assert!(r[0].abs() < 1e-18, "{}", r[0]);
+        // One harmonic: P = P0 + Re(Z Q1 e^{iwt}) with Z = R1 + R2 / (1 + i w R2 C).
+        let w = 2.0 * std::f64::consts::PI * 1.3;
+        let (zr, zi) = {
+            let d = 1.0 + (w * r2 * c).powi(2);
+            (r1 + r2 / d, -r2 * w * r2 * c / d)
+        };
+        let q1 = 5e-5;
+        let ts: Vec<f64> = (0..9).map(|k| k as f64 * 0.07).collect();
+        let qv: Vec<f64> = ts.iter().map(|t| q + q1 * (w * t).cos()).collect();
+        let qt: Vec<f64> = ts.iter().map(|t| -q1 * w * (w * t).sin()).collect();
+        let pv: Vec<f64> = ts
+            .iter()
+            .map(|t| p + q1 * (zr * (w * t).cos() - zi * (w * t).sin()))
+            .collect();
+        let pt: Vec<f64> = ts
+            .iter()
+            .map(|t| -q1 * w * (zr * (w * t).sin() + zi * (w * t).cos()))
+            .collect();
+        let r = vals(windkessel([t2(qv), t2(qt)], [t2(pv), t2(pt)], r1, r2, c, p_out));
+        assert!(r.iter().all(|v| v.abs() < 1e-16), "{r:?}");
+    }
+
+    #[test]
+    fn junction_and_cuff_terms() {
+        let (m, p) = junction(
+            t2(vec![3.0]),
+            t2(vec![10.0]),
+            &[(t2(vec![1.0]), t2(vec![9.5])), (t2(vec![1.5]), t2(vec![10.0]))],
+        );
+        assert_eq!(vals(m), vec![0.5]);
+        assert_eq!(p.into_iter().map(|t| vals(t)[0]).collect::<Vec<_>>(), vec![0.5, 0.0]);
+        let l = vals(cuff(t1(vec![80.0, 95.0, 121.0, 100.0]), 120.0, 78.0));
+        assert!((l[0] - 0.5 * (1.0 + 4.0)).abs() < 1e-12);
+    }
+}
