@@ -20,6 +20,18 @@ fn main() {
             std::hint::black_box(ok);
         }
         times.sort_by(f64::total_cmp);
+        let mut gemv = Vec::new();
+        for _ in 0..15 {
+            let g = DVector::from_fn(n, |i, _| (i as f64).cos());
+            let t0 = std::time::Instant::now();
+            std::hint::black_box(&h * &g);
+            gemv.push(t0.elapsed().as_secs_f64());
+        }
+        gemv.sort_by(f64::total_cmp);
+        println!(
+            "H g (one read of H), n = {n}: median {:.2} ms",
+            gemv[gemv.len() / 2] * 1e3
+        );
         let bytes = (n * n * 8) as f64;
         println!(
             "SSBroyden2 update, n = {n}: median {:.2} ms ({:.0} MB matrix, 3 matrix traversals: {:.1} GB/s)",

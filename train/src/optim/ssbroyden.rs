@@ -3,8 +3,9 @@
 //! approximation H and the strong-Wolfe line search — exactly the algorithm of
 //! `../shared/optimizers.md` (step numbers refer to it).
 //!
-//! H is an `n x n` nalgebra matrix; the update is three rank-1 updates (`ger`) and one
-//! matrix-vector product per iteration, O(n^2).
+//! H is an `n x n` nalgebra matrix. Per iteration H is read once (H g_{k+1}, from which
+//! H y = H g_{k+1} - H g_k) and read and written once (the rank-3 update, which also yields the
+//! next H g): two passes over the matrix, O(n^2).
 
 use nalgebra::{DMatrix, DVector};
 
@@ -33,14 +34,29 @@ impl Default for SsBroyden {
 /// step length `alpha` and old gradient `g_old`. Returns false (H untouched) when y.s <= eps
 /// or a scalar is not finite.
 pub fn update(h: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>, alpha: f64, g_old: &DVector<f64>) -> bool {
+    let hy = &*h * y;
+    update_fused(h, s, y, &hy, alpha, g_old, None)
+}
+
+/// The update with H y given, and optionally `(g, out)`: the product H_new g accumulated into
+/// `out` during the same pass over H (the next iteration's search direction needs it), so an
+/// iteration reads H once for H g_{k+1} and reads and writes it once here.
+fn update_fused(
+    h: &mut DMatrix<f64>,
+    s: &DVector<f64>,
+    y: &DVector<f64>,
+    hy: &DVector<f64>,
+    alpha: f64,
+    g_old: &DVector<f64>,
+    next: Option<(&DVector<f64>, &mut DVector<f64>)>,
+) -> bool {
     let n = s.len() as f64;
     let ys = y.dot(s);
     if ys.is_nan() || ys <= f64::EPSILON {
         return false;
     }
     let rho = 1.0 / ys;
-    let hy = &*h * y;
-    let yhy = y.dot(&hy);
+    let yhy = y.dot(hy);
     let hh = yhy * rho;
     let b = -alpha * rho * s.dot(g_old);
     let a = (b * hh - 1.0).max(1e-300);
@@ -61,27 +77,50 @@ pub fn update(h: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>, alpha: f
     if ![yhy, b, a, tau, phi, theta].iter().all(|v| v.is_finite()) || tau <= 0.0 {
         return false;
     }
-    let v = s * rho - &hy / yhy;
+    let v = s * rho - hy / yhy;
     // H <- (1/tau) [H - Hy Hy^T / yHy + phi yHy v v^T] + rho s s^T, in one fused pass over H
     // (three separate rank-1 updates would read and write the 63 MB matrix three times).
     rank3_update(
         h,
         1.0 / tau,
-        [(-1.0 / (tau * yhy), &hy), (phi * yhy / tau, &v), (rho, s)],
+        [(-1.0 / (tau * yhy), hy), (phi * yhy / tau, &v), (rho, s)],
+        next,
     );
     true
 }
 
-/// H <- beta H + sum_k c_k u_k u_k^T in a single column-major pass. Hand-written because
-/// nalgebra offers rank-1 updates (`ger`) only, one pass each.
-fn rank3_update(h: &mut DMatrix<f64>, beta: f64, terms: [(f64, &DVector<f64>); 3]) {
+/// H <- beta H + sum_k c_k u_k u_k^T in a single column-major pass, optionally accumulating
+/// H_new g into `out`. Hand-written because nalgebra offers rank-1 updates (`ger`) only, one
+/// pass each.
+fn rank3_update(
+    h: &mut DMatrix<f64>,
+    beta: f64,
+    terms: [(f64, &DVector<f64>); 3],
+    next: Option<(&DVector<f64>, &mut DVector<f64>)>,
+) {
     let n = h.nrows();
     let [(c0, u0), (c1, u1), (c2, u2)] = terms;
     let (u0, u1, u2) = (u0.as_slice(), u1.as_slice(), u2.as_slice());
-    for (j, col) in h.as_mut_slice().chunks_exact_mut(n).enumerate() {
-        let (a0, a1, a2) = (c0 * u0[j], c1 * u1[j], c2 * u2[j]);
-        for i in 0..n {
-            col[i] = beta * col[i] + a0 * u0[i] + a1 * u1[i] + a2 * u2[i];
+    match next {
+        None => {
+            for (j, col) in h.as_mut_slice().chunks_exact_mut(n).enumerate() {
+                let (a0, a1, a2) = (c0 * u0[j], c1 * u1[j], c2 * u2[j]);
+                for i in 0..n {
+                    col[i] = beta * col[i] + a0 * u0[i] + a1 * u1[i] + a2 * u2[i];
+                }
+            }
+        }
+        Some((g, out)) => {
+            out.fill(0.0);
+            let out = out.as_mut_slice();
+            for (j, col) in h.as_mut_slice().chunks_exact_mut(n).enumerate() {
+                let (a0, a1, a2, gj) = (c0 * u0[j], c1 * u1[j], c2 * u2[j], g[j]);
+                for i in 0..n {
+                    let v = beta * col[i] + a0 * u0[i] + a1 * u1[i] + a2 * u2[i];
+                    col[i] = v;
+                    out[i] += v * gj;
+                }
+            }
         }
     }
 }
@@ -112,6 +151,8 @@ impl SsBroyden {
         let mut reason = StopReason::MaxIterations;
         let mut failed_once = false;
         let mut k = 0;
+        // H g for the current point: carried over from the fused update pass when possible.
+        let mut hg: DVector<f64> = &h * DVector::from_column_slice(&g);
         while k < iterations {
             if g.iter().all(|v| *v == 0.0) {
                 reason = StopReason::ZeroGradient;
@@ -119,10 +160,11 @@ impl SsBroyden {
             }
             // Step 1: p = -H g, reset when not a descent direction.
             let gv = DVector::from_column_slice(&g);
-            let mut p: Vec<f64> = (-(&h * &gv)).iter().copied().collect();
+            let mut p: Vec<f64> = hg.iter().map(|v| -v).collect();
             let mut gp = dot(&g, &p);
             if gp.is_nan() || gp >= 0.0 {
                 h.fill_with_identity();
+                hg.copy_from(&gv);
                 p = g.iter().map(|v| -v).collect();
                 gp = dot(&g, &p);
                 f_prev = f + 0.5 * norm(&g);
@@ -140,6 +182,7 @@ impl SsBroyden {
                 // Reset H = I and retry once from the same point.
                 failed_once = true;
                 h.fill_with_identity();
+                hg.copy_from(&gv);
                 f_prev = f + 0.5 * norm(&g);
                 continue;
             };
@@ -151,7 +194,16 @@ impl SsBroyden {
             // Steps 3-4: the update.
             let s = DVector::from_iterator(n, acc.x.iter().zip(&x).map(|(a, b)| a - b));
             let y = DVector::from_iterator(n, acc.g.iter().zip(&g).map(|(a, b)| a - b));
-            update(&mut h, &s, &y, acc.alpha, &gv);
+            let g_new = DVector::from_column_slice(&acc.g);
+            // H y = H g_{k+1} - H g_k, one read of H; the update pass then yields H_new g_{k+1}.
+            let hg_new = &h * &g_new;
+            let hy = &hg_new - &hg;
+            let mut next = DVector::zeros(n);
+            hg = if update_fused(&mut h, &s, &y, &hy, acc.alpha, &gv, Some((&g_new, &mut next))) {
+                next
+            } else {
+                hg_new
+            };
             f_prev = f;
             (x, f, g) = (acc.x, acc.f, acc.g);
             history.push(f);
@@ -164,6 +216,7 @@ impl SsBroyden {
                     h.fill_with_identity();
                     f_prev = f + 0.5 * norm(&g);
                 }
+                hg = &h * DVector::from_column_slice(&g);
             }
             // Step 6: stopping.
             if stalled(&history, 50, self.tolerance) {
@@ -233,5 +286,20 @@ mod tests {
                 "trial {trial}: H lost positive definiteness"
             );
         }
+    }
+
+    #[test]
+    fn fused_pass_returns_the_updated_product() {
+        let n = 9;
+        let mut h = DMatrix::from_fn(n, n, |i, j| if i == j { 1.5 } else { 0.05 / (1.0 + (i + j) as f64) });
+        let s = DVector::from_fn(n, |i, _| (i as f64 * 0.7).sin());
+        let y = DVector::from_fn(n, |i, _| (3.0 + i as f64) * (i as f64 * 0.7).sin());
+        let g_old = DVector::from_fn(n, |i, _| -(i as f64 * 0.3).cos());
+        let g_new = DVector::from_fn(n, |i, _| (i as f64 * 0.2).cos() * 0.1);
+        let hy = &h * &y;
+        let mut out = DVector::zeros(n);
+        assert!(update_fused(&mut h, &s, &y, &hy, 0.8, &g_old, Some((&g_new, &mut out))));
+        let direct = &h * &g_new;
+        assert!((out - direct).norm() < 1e-14);
     }
 }
