@@ -194,6 +194,18 @@ pub struct VolumeBudget {
     pub stored_end_m3: f64,
 }
 
+impl VolumeBudget {
+    /// All volumes zero, sized for `tree`.
+    fn empty(tree: &Tree) -> Self {
+        Self {
+            windkessel_m3: vec![0.0; tree.windkessels.len()],
+            node_in_m3: vec![0.0; tree.nodes().len()],
+            node_out_m3: vec![0.0; tree.nodes().len()],
+            ..Default::default()
+        }
+    }
+}
+
 /// A periodic solution: waveforms over the last cycle plus run statistics.
 #[derive(Debug, Clone)]
 pub struct Solution {
@@ -557,13 +569,8 @@ impl<'t> Solver<'t> {
                     };
                     n_probes
                 ];
-                let mut budget = VolumeBudget {
-                    windkessel_m3: vec![0.0; self.tree.windkessels.len()],
-                    node_in_m3: vec![0.0; self.tree.nodes().len()],
-                    node_out_m3: vec![0.0; self.tree.nodes().len()],
-                    stored_start_m3: self.stored_volume(),
-                    ..Default::default()
-                };
+                let mut budget = VolumeBudget::empty(self.tree);
+                budget.stored_start_m3 = self.stored_volume();
                 let speeds_before = std::mem::replace(&mut self.max_speed, vec![0.0; self.grids.len()]);
                 let mut result = Ok(());
                 for step in 0..steps {
@@ -784,12 +791,7 @@ impl<'t> Solver<'t> {
     /// Runs `n` steps from time `t0` without recording.
     fn advance(&mut self, t0: f64, dt: f64, n: usize) -> Result<(), SolverError> {
         let mut traces = Vec::new();
-        let mut budget = VolumeBudget {
-            windkessel_m3: vec![0.0; self.tree.windkessels.len()],
-            node_in_m3: vec![0.0; self.tree.nodes().len()],
-            node_out_m3: vec![0.0; self.tree.nodes().len()],
-            ..Default::default()
-        };
+        let mut budget = VolumeBudget::empty(self.tree);
         for k in 0..n {
             self.step(t0 + k as f64 * dt, dt, 0, None, &mut traces, &mut budget)?;
         }

@@ -122,7 +122,7 @@ pub fn strong_wolfe<O: Objective>(
         }
     }
     // 2. Nocedal-Wright bracket and zoom.
-    zoom(cell.into_inner(), x0, f0, g0, p, alpha0, (c1, c2), evaluations, &at)
+    zoom(cell.into_inner(), f0, g0, p, alpha0, (c1, c2), evaluations, &at)
 }
 
 /// Nocedal-Wright Alg. 3.5 (bracketing) and 3.6 (zoom, cubic interpolation safeguarded by
@@ -130,7 +130,6 @@ pub fn strong_wolfe<O: Objective>(
 #[allow(clippy::too_many_arguments)]
 fn zoom<O: Objective>(
     obj: &mut O,
-    _x0: &[f64],
     f0: f64,
     g0: &[f64],
     p: &[f64],
