@@ -1,10 +1,11 @@
 //! `hemopinn`: central haemodynamics from a brachial cuff reading.
 //!
-//! Subcommands: `simulate` (forward 1-D solve of an arterial tree), `trees` (list the built-in
+//! Subcommands: `invert` (inverse PINN solve of a patient), `simulate` (forward 1-D solve of an arterial tree), `trees` (list the built-in
 //! trees). See README.md.
 
 mod cohort_cmd;
 mod impedance;
+mod invert;
 mod output;
 mod plot;
 mod simulate;
@@ -26,6 +27,8 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Inverse PINN solve of a patient from the cuff reading (CO, cSBP, fields).
+    Invert(invert::Args),
     /// Forward 1-D simulation of an arterial tree to its periodic state.
     Simulate(simulate::Args),
     /// Truncate a network to a kept set of vessels with fitted lumped Windkessel outlets.
@@ -42,6 +45,7 @@ enum Command {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
+        Command::Invert(args) => invert::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Truncate(args) => truncate_cmd::run(&args),
         Command::Impedance(args) => impedance::run(&args),

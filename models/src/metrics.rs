@@ -9,7 +9,7 @@ use crate::tree::Tree;
 use crate::units::{M3_PER_ML, m3s_to_lmin, pa_to_mmhg};
 
 /// Systolic, diastolic and mean pressure of a waveform, mmHg.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, serde::Deserialize)]
 pub struct PressureSummary {
     /// Max over the cycle.
     pub sbp_mmhg: f64,

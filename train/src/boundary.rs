@@ -16,13 +16,27 @@ pub const LAMBDA_CT_BOUNDS: (f64, f64) = (0.4, 2.265);
 /// Bounds of lambda_RT (paper: [0.2, 3.255]).
 pub const LAMBDA_RT_BOUNDS: (f64, f64) = (0.2, 3.255);
 
+/// R1, R2 and C of a three-element Windkessel as [1, 1] tensors (Pa s/m^3, Pa s/m^3, m^3/Pa),
+/// so that they may carry learnable multipliers.
+#[derive(Clone)]
+pub struct Rcr {
+    /// Proximal (characteristic) resistance R1.
+    pub r1: Tensor<2>,
+    /// Distal resistance R2.
+    pub r2: Tensor<2>,
+    /// Compliance C.
+    pub c: Tensor<2>,
+}
+
 /// Three-element Windkessel residual at a terminal (SPEC, capacitor form multiplied by R1 C so
 /// that it is well conditioned): R1 C Q_t - C P_t - (P - P_out)/R2 + (1 + R1/R2) Q, in m^3/s.
-/// Q, Q_t, P, P_t are N x 1 tensors at the terminal; r1, r2, c may carry lambda_RT, lambda_CT.
-pub fn windkessel(q: [Tensor<2>; 2], p: [Tensor<2>; 2], r1: f64, r2: f64, c: f64, p_out: f64) -> Tensor<2> {
+/// Q, Q_t, P, P_t are N x 1 tensors at the terminal.
+pub fn windkessel(q: [Tensor<2>; 2], p: [Tensor<2>; 2], rcr: &Rcr, p_out: f64) -> Tensor<2> {
     let [q, q_t] = q;
     let [p, p_t] = p;
-    q_t.mul_scalar(r1 * c) - p_t.mul_scalar(c) - (p - p_out).div_scalar(r2) + q.mul_scalar(1.0 + r1 / r2)
+    let Rcr { r1, r2, c } = rcr.clone();
+    let ratio = r1.clone().div(r2.clone());
+    q_t.mul(r1.mul(c.clone())) - p_t.mul(c) - (p - p_out).div(r2) + q.mul(ratio.add_scalar(1.0))
 }
 
 /// Junction residuals: mass (Q_parent - sum of daughter flows) and pressure (P_parent - P_d
@@ -80,15 +94,18 @@ mod tests {
     #[test]
     fn windkessel_residual_vanishes_on_exact_solutions() {
         let (r1, r2, c, p_out) = (1.2e8, 1.1e9, 1.0e-9, 700.0);
+        let rcr = Rcr {
+            r1: t2(vec![r1]),
+            r2: t2(vec![r2]),
+            c: t2(vec![c]),
+        };
         // Steady state: Q = (P - P_out)/(R1 + R2).
         let p = 13000.0;
         let q = (p - p_out) / (r1 + r2);
         let r = vals(windkessel(
             [t2(vec![q]), t2(vec![0.0])],
             [t2(vec![p]), t2(vec![0.0])],
-            r1,
-            r2,
-            c,
+            &rcr,
             p_out,
         ));
         assert!(r[0].abs() < 1e-18, "{}", r[0]);
@@ -110,7 +127,7 @@ mod tests {
             .iter()
             .map(|t| -q1 * w * (zr * (w * t).sin() + zi * (w * t).cos()))
             .collect();
-        let r = vals(windkessel([t2(qv), t2(qt)], [t2(pv), t2(pt)], r1, r2, c, p_out));
+        let r = vals(windkessel([t2(qv), t2(qt)], [t2(pv), t2(pt)], &rcr, p_out));
         assert!(r.iter().all(|v| v.abs() < 1e-16), "{r:?}");
     }
 

@@ -3,10 +3,13 @@
 //! The training core of hemopinn: the network on burn with forward-mode space/time tangents
 //! ([`network`]), the 1-D model's residuals ([`physics`]) and the boundary and data terms
 //! ([`boundary`]) as tensor ops, and the optimisers of
-//! `../shared/optimizers.md` ([`optim`]), acting on one flat f64 parameter vector. The loss
-//! assembly, physics parameters and `hemopinn invert` are next.
+//! `../shared/optimizers.md` ([`optim`]), acting on one flat f64 parameter vector.
+//! [`problem`] assembles one patient's loss (collocation design, scales, learnable lambdas);
+//! [`trainer`] runs the Rprop + SSBroyden2 schedule on it.
 
 pub mod boundary;
 pub mod network;
 pub mod optim;
 pub mod physics;
+pub mod problem;
+pub mod trainer;

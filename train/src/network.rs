@@ -92,51 +92,117 @@ pub fn device() -> Device {
         .clone()
 }
 
-fn tensor(values: Vec<f64>, shape: [usize; 2], device: &Device) -> Tensor<2> {
-    Tensor::from_data(TensorData::new(values, shape), (device, DType::F64))
+/// Floating-point precision of the tensors (f64 is the reference; f32 for speed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// 64-bit floats.
+    #[default]
+    F64,
+    /// 32-bit floats.
+    F32,
 }
 
-fn values(t: Tensor<2>) -> Vec<f64> {
-    t.into_data().as_slice::<f64>().expect("f64 tensor").to_vec()
-}
-
-/// Inputs and their x/t tangents (constant tensors) and the vessel one-hot matrix.
-fn inputs(shape: &Shape, pts: &Points, device: &Device) -> (Tensor<2>, Tensor<2>, Tensor<2>, Tensor<2>) {
-    let n = pts.t.len();
-    let m = shape.harmonics;
-    let w = 2.0 * std::f64::consts::PI / pts.period_s;
-    let k_in = 2 * m + 1; // Fourier features + xi; the embedding column is appended later.
-    let (mut f, mut fx, mut ft) = (vec![0.0; n * k_in], vec![0.0; n * k_in], vec![0.0; n * k_in]);
-    let mut onehot = vec![0.0; n * shape.vessels];
-    for i in 0..n {
-        for k in 1..=m {
-            let (s, c) = (k as f64 * w * pts.t[i]).sin_cos();
-            f[i * k_in + 2 * (k - 1)] = c;
-            f[i * k_in + 2 * (k - 1) + 1] = s;
-            ft[i * k_in + 2 * (k - 1)] = -(k as f64) * w * s;
-            ft[i * k_in + 2 * (k - 1) + 1] = (k as f64) * w * c;
+impl Precision {
+    /// The burn dtype.
+    pub fn dtype(self) -> DType {
+        match self {
+            Self::F64 => DType::F64,
+            Self::F32 => DType::F32,
         }
-        f[i * k_in + 2 * m] = pts.xi[i];
-        fx[i * k_in + 2 * m] = 1.0 / pts.length_m[pts.vessel[i]];
-        onehot[i * shape.vessels + pts.vessel[i]] = 1.0;
     }
-    (
-        tensor(f, [n, k_in], device),
-        tensor(fx, [n, k_in], device),
-        tensor(ft, [n, k_in], device),
-        tensor(onehot, [n, shape.vessels], device),
-    )
 }
 
-/// The network with its parameters as tracked tensors.
-struct Tracked {
+/// A constant tensor of the given precision from f64 values.
+pub fn tensor(values: Vec<f64>, shape: [usize; 2], device: &Device, precision: Precision) -> Tensor<2> {
+    let data = match precision {
+        Precision::F64 => TensorData::new(values, shape),
+        Precision::F32 => TensorData::new(values.into_iter().map(|v| v as f32).collect::<Vec<f32>>(), shape),
+    };
+    Tensor::from_data(data, (device, precision.dtype()))
+}
+
+/// The values of a tensor as f64, whatever its precision.
+pub fn values<const D: usize>(t: Tensor<D>) -> Vec<f64> {
+    t.into_data()
+        .convert::<f64>()
+        .try_to_vec::<f64>()
+        .expect("float tensor")
+}
+
+/// Network inputs at a fixed set of points: features, their x and t tangents and the vessel
+/// one-hot matrix, built once (constant tensors) and reused by every evaluation.
+#[derive(Clone)]
+pub struct Inputs {
+    features: Tensor<2>,
+    d_dx: Tensor<2>,
+    d_dt: Tensor<2>,
+    onehot: Tensor<2>,
+    precision: Precision,
+}
+
+impl Inputs {
+    /// Inputs at `pts` on `device`.
+    pub fn new(shape: &Shape, pts: &Points, device: &Device, precision: Precision) -> Self {
+        let n = pts.t.len();
+        let m = shape.harmonics;
+        let w = 2.0 * std::f64::consts::PI / pts.period_s;
+        let k_in = 2 * m + 1; // Fourier features + xi; the embedding column is appended later.
+        let (mut f, mut fx, mut ft) = (vec![0.0; n * k_in], vec![0.0; n * k_in], vec![0.0; n * k_in]);
+        let mut onehot = vec![0.0; n * shape.vessels];
+        for i in 0..n {
+            for k in 1..=m {
+                let (s, c) = (k as f64 * w * pts.t[i]).sin_cos();
+                f[i * k_in + 2 * (k - 1)] = c;
+                f[i * k_in + 2 * (k - 1) + 1] = s;
+                ft[i * k_in + 2 * (k - 1)] = -(k as f64) * w * s;
+                ft[i * k_in + 2 * (k - 1) + 1] = (k as f64) * w * c;
+            }
+            f[i * k_in + 2 * m] = pts.xi[i];
+            fx[i * k_in + 2 * m] = 1.0 / pts.length_m[pts.vessel[i]];
+            onehot[i * shape.vessels + pts.vessel[i]] = 1.0;
+        }
+        Self {
+            features: tensor(f, [n, k_in], device, precision),
+            d_dx: tensor(fx, [n, k_in], device, precision),
+            d_dt: tensor(ft, [n, k_in], device, precision),
+            onehot: tensor(onehot, [n, shape.vessels], device, precision),
+            precision,
+        }
+    }
+
+    /// Number of points.
+    pub fn len(&self) -> usize {
+        self.features.dims()[0]
+    }
+
+    /// Whether there are no points.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// Raw network outputs (u_hat, p_hat) and their x and t derivatives, N x 2 tensors.
+#[derive(Clone)]
+pub struct Outputs {
+    /// Values.
+    pub value: Tensor<2>,
+    /// d/dx, per metre.
+    pub d_dx: Tensor<2>,
+    /// d/dt, per second.
+    pub d_dt: Tensor<2>,
+}
+
+/// The network with its parameters as tracked tensors (built from the flat vector).
+pub struct Net {
     weights: Vec<Tensor<2>>,
     biases: Vec<Tensor<2>>,
     embedding: Tensor<2>,
 }
 
-impl Tracked {
-    fn new(shape: &Shape, theta: &[f64], device: &Device) -> Self {
+impl Net {
+    /// Parameter tensors from the flat vector `theta` (tracked for gradients).
+    pub fn new(shape: &Shape, theta: &[f64], device: &Device, precision: Precision) -> Self {
         assert_eq!(theta.len(), shape.parameters(), "parameter vector length");
         let mut at = 0;
         let mut take = |len: usize| {
@@ -146,10 +212,10 @@ impl Tracked {
         };
         let (mut weights, mut biases) = (Vec::new(), Vec::new());
         for (r, c) in shape.weights() {
-            weights.push(tensor(take(r * c), [r, c], device).require_grad());
-            biases.push(tensor(take(c), [1, c], device).require_grad());
+            weights.push(tensor(take(r * c), [r, c], device, precision).require_grad());
+            biases.push(tensor(take(c), [1, c], device, precision).require_grad());
         }
-        let embedding = tensor(take(shape.vessels), [shape.vessels, 1], device).require_grad();
+        let embedding = tensor(take(shape.vessels), [shape.vessels, 1], device, precision).require_grad();
         Self {
             weights,
             biases,
@@ -157,20 +223,23 @@ impl Tracked {
         }
     }
 
-    /// Outputs and tangents as tensors (N x 2 each).
-    fn forward(&self, x: &(Tensor<2>, Tensor<2>, Tensor<2>, Tensor<2>)) -> (Tensor<2>, Tensor<2>, Tensor<2>) {
-        let (f, fx, ft, onehot) = x;
-        let n = f.dims()[0];
-        let e = onehot.clone().matmul(self.embedding.clone());
-        let zero = Tensor::<2>::zeros([n, 1], (&f.device(), DType::F64));
-        let mut a = Tensor::cat(vec![f.clone(), e], 1);
-        let mut tx = Tensor::cat(vec![fx.clone(), zero.clone()], 1);
-        let mut tt = Tensor::cat(vec![ft.clone(), zero], 1);
+    /// Outputs and tangents at the inputs' points.
+    pub fn forward(&self, x: &Inputs) -> Outputs {
+        let n = x.len();
+        let e = x.onehot.clone().matmul(self.embedding.clone());
+        let zero = Tensor::<2>::zeros([n, 1], (&x.features.device(), x.precision.dtype()));
+        let mut a = Tensor::cat(vec![x.features.clone(), e], 1);
+        let mut tx = Tensor::cat(vec![x.d_dx.clone(), zero.clone()], 1);
+        let mut tt = Tensor::cat(vec![x.d_dt.clone(), zero], 1);
         let last = self.weights.len() - 1;
         for (l, (w, b)) in self.weights.iter().zip(&self.biases).enumerate() {
             let z = a.matmul(w.clone()) + b.clone();
             if l == last {
-                return (z, tx.matmul(w.clone()), tt.matmul(w.clone()));
+                return Outputs {
+                    value: z,
+                    d_dx: tx.matmul(w.clone()),
+                    d_dt: tt.matmul(w.clone()),
+                };
             }
             a = z.tanh();
             let s = a.clone().mul(a.clone()).neg().add_scalar(1.0);
@@ -180,7 +249,8 @@ impl Tracked {
         unreachable!("the network has an output layer")
     }
 
-    fn gradient(&self, grads: &burn::tensor::Gradients) -> Vec<f64> {
+    /// The gradient of the last backward pass, flattened like the parameter vector.
+    pub fn gradient(&self, grads: &burn::tensor::Gradients) -> Vec<f64> {
         let mut g = Vec::new();
         let grab = |t: &Tensor<2>| {
             let dims = t.dims();
@@ -201,28 +271,28 @@ fn rows(t: Tensor<2>) -> Vec<[f64; 2]> {
     values(t).chunks_exact(2).map(|c| [c[0], c[1]]).collect()
 }
 
-/// Outputs and derivatives at the points (no gradient).
+/// Outputs and derivatives at the points (no gradient), f64.
 pub fn evaluate(shape: &Shape, theta: &[f64], pts: &Points) -> Fields {
     let device = device();
-    let net = Tracked::new(shape, theta, &device);
-    let (v, dx, dt) = net.forward(&inputs(shape, pts, &device));
+    let net = Net::new(shape, theta, &device, Precision::F64);
+    let out = net.forward(&Inputs::new(shape, pts, &device, Precision::F64));
     Fields {
-        value: rows(v),
-        d_dx: rows(dx),
-        d_dt: rows(dt),
+        value: rows(out.value),
+        d_dx: rows(out.d_dx),
+        d_dt: rows(out.d_dt),
     }
 }
 
 /// A scalar built from the fields (the loss), as tensor ops on (value, d/dx, d/dt).
 pub type LossFn<'a> = dyn Fn(Tensor<2>, Tensor<2>, Tensor<2>) -> Tensor<1> + 'a;
 
-/// Loss and its gradient with respect to every trainable scalar.
+/// Loss and its gradient with respect to every trainable scalar (f64).
 pub fn loss_and_gradient(shape: &Shape, theta: &[f64], pts: &Points, loss: &LossFn) -> (f64, Vec<f64>) {
     let device = device();
-    let net = Tracked::new(shape, theta, &device);
-    let (v, dx, dt) = net.forward(&inputs(shape, pts, &device));
-    let l = loss(v, dx, dt);
-    let value = l.clone().into_data().as_slice::<f64>().expect("f64 loss")[0];
+    let net = Net::new(shape, theta, &device, Precision::F64);
+    let out = net.forward(&Inputs::new(shape, pts, &device, Precision::F64));
+    let l = loss(out.value, out.d_dx, out.d_dt);
+    let value = values(l.clone())[0];
     let grads = l.backward();
     (value, net.gradient(&grads))
 }

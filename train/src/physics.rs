@@ -61,9 +61,10 @@ pub fn area(wall: &Wall, p: &[Tensor<2>; 3]) -> [Tensor<2>; 3] {
     [a, a_x, a_t]
 }
 
-/// (momentum, continuity) residuals, non-dimensional.
-pub fn residuals(wall: &Wall, s: &State) -> (Tensor<2>, Tensor<2>) {
-    let [a, a_x, a_t] = area(wall, &s.p);
+/// (momentum, continuity) residuals, non-dimensional, given the area `[A, A_x, A_t]` from
+/// [`area`] (the caller needs it for the boundary terms too).
+pub fn residuals(wall: &Wall, s: &State, area: &[Tensor<2>; 3]) -> (Tensor<2>, Tensor<2>) {
+    let [a, a_x, a_t] = area.clone();
     let [u, u_x, u_t] = s.u.clone();
     let inv_a = a.clone().recip();
     let momentum = u_t
@@ -148,7 +149,7 @@ mod tests {
             u: [pick(&u), pick(&ux), pick(&ut)],
             p: [pick(&p), pick(&px), pick(&pt)],
         };
-        let (m, c) = residuals(&wall, &state);
+        let (m, c) = residuals(&wall, &state, &area(&wall, &state.p));
         let (m, c) = (vals(m), vals(c));
         for i in 0..n {
             let (xi, ti) = (x[i], t[i]);
@@ -226,7 +227,7 @@ mod tests {
             u: [col(u), col(ux), col(vec![0.0; n])],
             p: [col(pressures.to_vec()), col(px), col(vec![0.0; n])],
         };
-        let (m, c) = residuals(&wall, &state);
+        let (m, c) = residuals(&wall, &state, &area(&wall, &state.p));
         for (m, c) in vals(m).into_iter().zip(vals(c)) {
             assert!(m.abs() < 1e-12 && c.abs() < 1e-12, "momentum {m:e}, continuity {c:e}");
         }

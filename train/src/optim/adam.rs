@@ -45,6 +45,10 @@ impl Adam {
                 best_x.clone_from(&x);
             }
             history.push(f);
+            if !obj.accept(&x, f) {
+                reason = StopReason::Interrupted;
+                break;
+            }
             let (c1, c2) = (1.0 - b1.powi(k as i32), 1.0 - b2.powi(k as i32));
             for i in 0..n {
                 m[i] = b1 * m[i] + (1.0 - b1) * g[i];

@@ -88,6 +88,10 @@ impl Lbfgs {
             }
             (x, f, g) = (acc.x, acc.f, acc.g);
             history.push(f);
+            if !obj.accept(&x, f) {
+                reason = StopReason::Interrupted;
+                break;
+            }
             if stalled(&history, 50, self.tolerance) {
                 reason = StopReason::Converged;
                 break;

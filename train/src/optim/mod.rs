@@ -15,6 +15,12 @@ use serde::Serialize;
 pub trait Objective {
     /// Returns f(x) and writes grad f(x) into `g` (same length as x).
     fn value_and_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64;
+
+    /// Called once per iteration with the iterate and its loss; returning false stops the run
+    /// ([`StopReason::Interrupted`]). The default never stops.
+    fn accept(&mut self, _x: &[f64], _f: f64) -> bool {
+        true
+    }
 }
 
 impl<F: FnMut(&[f64], &mut [f64]) -> f64> Objective for F {
@@ -37,6 +43,8 @@ pub enum StopReason {
     NonFinite,
     /// The line search failed twice in a row (after a reset of the curvature model).
     LineSearchFailed,
+    /// The objective asked to stop (e.g. Ctrl-C).
+    Interrupted,
 }
 
 /// The outcome of a run.

@@ -45,6 +45,10 @@ impl Rprop {
                 best_x.clone_from(&x);
             }
             history.push(f);
+            if !obj.accept(&x, f) {
+                reason = StopReason::Interrupted;
+                break;
+            }
             for i in 0..n {
                 let s = g[i] * g_prev[i];
                 if s > 0.0 {

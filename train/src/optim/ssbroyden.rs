@@ -207,6 +207,10 @@ impl SsBroyden {
             f_prev = f;
             (x, f, g) = (acc.x, acc.f, acc.g);
             history.push(f);
+            if !obj.accept(&x, f) {
+                reason = StopReason::Interrupted;
+                break;
+            }
             k += 1;
             // Step 5: symmetrise and check positive definiteness.
             if k % self.check_every == 0 {

@@ -1,0 +1,210 @@
+//! The training schedule of SPEC section 5: Rprop warm-up, then SSBroyden2, over the problem's
+//! flat parameter vector, with a per-iteration record (every loss term, the lambdas, CO) handed
+//! to a [`Monitor`] that may checkpoint or stop the run.
+//!
+//! The Rprop warm-up keeps the lambdas at their priors (their gradient is masked) and trains
+//! the network and the outlet flow coefficients; SSBroyden2 then learns everything.
+//!
+//! Resuming from a checkpoint restarts the current optimiser's internal state (Rprop step
+//! sizes, SSBroyden2's inverse Hessian = I): the parameters and the iteration count carry
+//! over, the curvature model does not (a 2.8k x 2.8k matrix per checkpoint is 63 MB).
+
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use crate::optim::rprop::Rprop;
+use crate::optim::ssbroyden::SsBroyden;
+use crate::optim::{Objective, StopReason};
+use crate::problem::{Lambdas, Problem, TERMS};
+
+/// How many iterations of each optimiser.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Schedule {
+    /// Rprop warm-up iterations.
+    pub rprop: usize,
+    /// SSBroyden2 iterations.
+    pub ssbroyden: usize,
+}
+
+impl Default for Schedule {
+    fn default() -> Self {
+        Self {
+            rprop: 100,
+            ssbroyden: 4000,
+        }
+    }
+}
+
+impl Schedule {
+    /// Total iterations.
+    pub fn total(&self) -> usize {
+        self.rprop + self.ssbroyden
+    }
+}
+
+/// One iteration's record (a row of `history.csv`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// Iteration, 1-based over the whole schedule.
+    pub iteration: usize,
+    /// `rprop` or `ssbroyden`.
+    pub phase: String,
+    /// Weighted loss.
+    pub loss: f64,
+    /// Unweighted loss terms, in [`TERMS`] order.
+    pub terms: [f64; 7],
+    /// Learned multipliers.
+    pub lambdas: Lambdas,
+    /// Cardiac output at this iterate, L/min.
+    pub co_l_min: f64,
+    /// Loss evaluations so far (line-search trials included).
+    pub evaluations: usize,
+    /// Wall time since the start of this run, s.
+    pub wall_s: f64,
+}
+
+impl Record {
+    /// CSV header matching [`Record::csv_row`].
+    pub fn csv_header() -> String {
+        let mut h = String::from("iteration,phase,loss");
+        for t in TERMS {
+            h.push(',');
+            h.push_str(t);
+        }
+        h.push_str(",lambda_u,lambda_rt,lambda_ct,co_l_min,evaluations,wall_s");
+        h
+    }
+
+    /// One CSV row.
+    pub fn csv_row(&self) -> String {
+        let mut r = format!("{},{},{:e}", self.iteration, self.phase, self.loss);
+        for t in self.terms {
+            r.push_str(&format!(",{t:e}"));
+        }
+        let l = self.lambdas;
+        r.push_str(&format!(
+            ",{},{},{},{},{},{:.3}",
+            l.u, l.rt, l.ct, self.co_l_min, self.evaluations, self.wall_s
+        ));
+        r
+    }
+}
+
+/// Receives every iteration; returning false stops the run (a checkpoint is the caller's).
+pub trait Monitor {
+    /// The record of the iteration just done and its parameters.
+    fn iteration(&mut self, record: &Record, x: &[f64]) -> bool;
+}
+
+/// The result of a training run.
+#[derive(Debug, Clone)]
+pub struct Trained {
+    /// Final parameters: the best iterate seen (lowest loss).
+    pub x: Vec<f64>,
+    /// Its loss.
+    pub loss: f64,
+    /// Why the run stopped.
+    pub reason: StopReason,
+    /// Records of this run's iterations.
+    pub records: Vec<Record>,
+    /// Loss evaluations in this run.
+    pub evaluations: usize,
+    /// Wall time of this run, s.
+    pub wall_s: f64,
+}
+
+/// The problem as an optimiser objective, recording every accepted iterate.
+struct Tracked<'a> {
+    problem: &'a Problem,
+    monitor: &'a mut dyn Monitor,
+    phase: &'static str,
+    iteration: usize,
+    evaluations: usize,
+    recent: Vec<(u64, [f64; 7])>,
+    records: Vec<Record>,
+    best: (f64, Vec<f64>),
+    start: Instant,
+}
+
+impl Objective for Tracked<'_> {
+    fn value_and_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64 {
+        let e = self.problem.evaluate(x);
+        g.copy_from_slice(&e.gradient);
+        if self.phase == "rprop" {
+            // The warm-up fits the fields at the prior lambdas: Rprop's sign steps would drive
+            // a bounded lambda into its saturated tail (zero gradient) within a few steps.
+            g[self.problem.physics_range()].fill(0.0);
+        }
+        self.evaluations += 1;
+        self.recent.push((e.loss.to_bits(), e.terms));
+        e.loss
+    }
+
+    fn accept(&mut self, x: &[f64], f: f64) -> bool {
+        self.iteration += 1;
+        let terms = self
+            .recent
+            .iter()
+            .rev()
+            .find(|(bits, _)| *bits == f.to_bits())
+            .map_or([f64::NAN; 7], |(_, t)| *t);
+        self.recent.clear();
+        if f < self.best.0 {
+            self.best = (f, x.to_vec());
+        }
+        let lambdas = self.problem.lambdas(x);
+        let record = Record {
+            iteration: self.iteration,
+            phase: self.phase.into(),
+            loss: f,
+            terms,
+            lambdas,
+            co_l_min: self.problem.cardiac_output_l_min(lambdas.u),
+            evaluations: self.evaluations,
+            wall_s: self.start.elapsed().as_secs_f64(),
+        };
+        let go_on = self.monitor.iteration(&record, x);
+        self.records.push(record);
+        go_on
+    }
+}
+
+/// Trains from `x0`, `done` iterations of the schedule having been run already (0 for a fresh
+/// start, the checkpoint's count on resume).
+pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, monitor: &mut dyn Monitor) -> Trained {
+    let mut obj = Tracked {
+        problem,
+        monitor,
+        phase: "rprop",
+        iteration: done,
+        evaluations: 0,
+        recent: Vec::new(),
+        records: Vec::new(),
+        best: (f64::INFINITY, x0.clone()),
+        start: Instant::now(),
+    };
+    let mut x = x0;
+    let mut reason = StopReason::MaxIterations;
+    if done < schedule.rprop {
+        let out = Rprop::default().run(&mut obj, &x, schedule.rprop - done);
+        x = out.x;
+        if matches!(out.reason, StopReason::Interrupted | StopReason::NonFinite) {
+            reason = out.reason;
+        }
+    }
+    let left = schedule.total() - obj.iteration.max(schedule.rprop);
+    if reason == StopReason::MaxIterations && left > 0 {
+        obj.phase = "ssbroyden";
+        reason = SsBroyden::default().run(&mut obj, &x, left).reason;
+    }
+    let (loss, x) = obj.best;
+    Trained {
+        x,
+        loss,
+        reason,
+        records: obj.records,
+        evaluations: obj.evaluations,
+        wall_s: obj.start.elapsed().as_secs_f64(),
+    }
+}
