@@ -7,9 +7,8 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result, bail};
-use hemopinn_models::Tree;
 use hemopinn_models::patient::Patient;
-use hemopinn_models::patient::scaling::{Scaling, patient_tree};
+use hemopinn_models::patient::scaling::Scaling;
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
 use hemopinn_train::network::Precision;
 use hemopinn_train::optim::StopReason;
@@ -197,7 +196,8 @@ pub fn run(args: &Args) -> Result<()> {
             (c, args.out.clone().expect("clap requires --out without --resume"))
         }
     };
-    let (problem, scaling) = build_problem(&checkpoint.patient, checkpoint.mode, checkpoint.settings)?;
+    let (problem, scaling) = Problem::for_patient(&checkpoint.patient, checkpoint.mode, checkpoint.settings)
+        .map_err(|e| anyhow::anyhow!(e))?;
     let x0 = if checkpoint.x.is_empty() {
         problem.initial()
     } else if checkpoint.x.len() == problem.parameters() {
@@ -332,26 +332,6 @@ pub fn run(args: &Args) -> Result<()> {
         dir.display()
     );
     Ok(())
-}
-
-/// The patient's truncated tree and the PINN problem on it.
-pub fn build_problem(patient: &Patient, mode: Mode, settings: Settings) -> Result<(Problem, Scaling)> {
-    let full = Tree::named_or_file("reymond96")?;
-    let base = Tree::named_or_file("reymond8")?;
-    let known = patient.known.clone().unwrap_or_default();
-    // Validation and forward modes keep the Windkessels at the patient's known multipliers
-    // (the prior when none are given); clinical mode starts from the prior and learns them.
-    let (lrt, lct) = match mode {
-        Mode::Clinical => (1.0, 1.0),
-        _ => (known.lambda_rt.unwrap_or(1.0), known.lambda_ct.unwrap_or(1.0)),
-    };
-    let (tree, scaling) = patient_tree(&full, &base, patient, lrt, lct, None)?;
-    let known_sv = known
-        .sv_ml
-        .or(known.co_l_min.map(|co| co * 1e3 / patient.heart_rate_bpm));
-    let forward_lambda_u = known_sv.map_or(1.0, |sv| sv / scaling.sv_prior_ml);
-    let problem = Problem::new(tree, patient, mode, settings, forward_lambda_u).map_err(|e| anyhow::anyhow!(e))?;
-    Ok((problem, scaling))
 }
 
 fn write_history(records: &[Record], path: &Path) -> Result<()> {

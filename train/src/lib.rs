@@ -5,9 +5,11 @@
 //! ([`boundary`]) as tensor ops, and the optimisers of
 //! `../shared/optimizers.md` ([`optim`]), acting on one flat f64 parameter vector.
 //! [`problem`] assembles one patient's loss (collocation design, scales, learnable lambdas);
-//! [`trainer`] runs the Rprop + SSBroyden2 schedule on it.
+//! [`trainer`] runs the Rprop + SSBroyden2 schedule on it; [`compare`] checks the result against
+//! the forward 1-D solver.
 
 pub mod boundary;
+pub mod compare;
 pub mod network;
 pub mod optim;
 pub mod physics;

@@ -30,6 +30,7 @@ use hemopinn_models::Tree;
 use hemopinn_models::inflow::Inflow;
 use hemopinn_models::metrics::PressureSummary;
 use hemopinn_models::patient::Patient;
+use hemopinn_models::patient::scaling::{Scaling, patient_tree};
 use hemopinn_models::solver::steady::steady_state;
 use hemopinn_models::tree::LawKind;
 use hemopinn_models::tube_law::ReymondConstants;
@@ -382,6 +383,27 @@ impl Problem {
             batch,
             device,
         })
+    }
+
+    /// The problem of `patient` on the built-in `reymond8` tree scaled to the patient (the
+    /// multipliers computed on the full `reymond96`), with the inflow template at the prior SV.
+    /// Validation and forward modes keep the Windkessels at the patient's known lambda_RT,
+    /// lambda_CT (the prior when none are given); clinical mode starts from the prior. Forward
+    /// mode's inflow is the known SV (or CO / HR), else the prior.
+    pub fn for_patient(patient: &Patient, mode: Mode, settings: Settings) -> Result<(Self, Scaling), String> {
+        let full = Tree::named_or_file("reymond96").map_err(|e| e.to_string())?;
+        let base = Tree::named_or_file("reymond8").map_err(|e| e.to_string())?;
+        let known = patient.known.clone().unwrap_or_default();
+        let (lrt, lct) = match mode {
+            Mode::Clinical => (1.0, 1.0),
+            _ => (known.lambda_rt.unwrap_or(1.0), known.lambda_ct.unwrap_or(1.0)),
+        };
+        let (tree, scaling) = patient_tree(&full, &base, patient, lrt, lct, None).map_err(|e| e.to_string())?;
+        let known_sv = known
+            .sv_ml
+            .or(known.co_l_min.map(|co| co * 1e3 / patient.heart_rate_bpm));
+        let forward_lambda_u = known_sv.map_or(1.0, |sv| sv / scaling.sv_prior_ml);
+        Ok((Self::new(tree, patient, mode, settings, forward_lambda_u)?, scaling))
     }
 
     /// Where the physics thetas (lambda_u, lambda_RT, lambda_CT) sit in the parameter vector.

@@ -1,0 +1,72 @@
+//! One complete default inverse solve (validation mode, the full 100 Rprop + 4000 SSBroyden2
+//! schedule) against the forward 1-D solver on the same patient-scaled `reymond8` tree: the
+//! cuff SBP/DBP come from the forward solution at a known stroke volume 15% above the prior;
+//! the PINN starts from the prior and must recover CO and cSBP. Prints the figures.
+
+use hemopinn_models::patient::Patient;
+use hemopinn_train::compare::{field_errors, forward_truth};
+use hemopinn_train::problem::{Mode, Problem, Settings};
+use hemopinn_train::trainer::{Monitor, Record, Schedule, train};
+
+struct Quiet;
+
+impl Monitor for Quiet {
+    fn iteration(&mut self, _: &Record, _: &[f64]) -> bool {
+        true
+    }
+}
+
+#[test]
+fn default_patient_inverse_recovers_co_and_csbp() {
+    let patient = Patient::default_patient();
+    let (prior, _) = Problem::for_patient(&patient, Mode::Forward, Settings::default()).unwrap();
+    let lambda_true = 1.15;
+    let truth = forward_truth(&prior, lambda_true).unwrap();
+    let cuff = truth.cuff();
+    let measured = Patient {
+        cuff_sbp_mmhg: cuff.sbp_mmhg,
+        cuff_dbp_mmhg: cuff.dbp_mmhg,
+        ..patient
+    };
+    let problem = Problem::new(
+        prior.tree.clone(),
+        &measured,
+        Mode::Validation,
+        Settings::default(),
+        1.0,
+    )
+    .unwrap();
+    let trained = train(&problem, problem.initial(), 0, &Schedule::default(), &mut Quiet);
+    let c = problem.clinical(&trained.x);
+    let e = field_errors(&problem, &trained.x, &truth);
+    let m = &truth.metrics;
+    let co_err = (c.co_l_min - m.co_l_min) / m.co_l_min;
+    let csbp_err = c.central.sbp_mmhg - m.central.sbp_mmhg;
+    println!(
+        "inverse, default patient: CO {:.3} vs {:.3} L/min ({:+.2}%), cSBP {:.2} vs {:.2} mmHg ({csbp_err:+.2}), \
+         cuff {:.2}/{:.2} vs {:.2}/{:.2}; field L2 P {:.3}% Q {:.2}% (worst probe {:.2}% / {:.2}%); \
+         loss {:.3e}, {:?}, {} iterations, {} evaluations, {:.1} s",
+        c.co_l_min,
+        m.co_l_min,
+        100.0 * co_err,
+        c.central.sbp_mmhg,
+        m.central.sbp_mmhg,
+        c.cuff.sbp_mmhg,
+        c.cuff.dbp_mmhg,
+        cuff.sbp_mmhg,
+        cuff.dbp_mmhg,
+        100.0 * e.pressure,
+        100.0 * e.flow,
+        100.0 * e.worst_probe_pressure,
+        100.0 * e.worst_probe_flow,
+        trained.loss,
+        trained.reason,
+        trained.records.len(),
+        trained.evaluations,
+        trained.wall_s
+    );
+    assert!(co_err.abs() <= 0.03, "CO error {:.2}%", 100.0 * co_err);
+    assert!(csbp_err.abs() <= 3.0, "cSBP error {csbp_err:.2} mmHg");
+    assert!(e.pressure <= 0.02, "pressure L2 {:.3}%", 100.0 * e.pressure);
+    assert!(e.flow <= 0.10, "flow L2 {:.2}%", 100.0 * e.flow);
+}
