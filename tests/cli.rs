@@ -77,3 +77,89 @@ fn cohort_generate_writes_patients_table_and_plot() {
     }
     assert!(out.join("pairplot.png").exists());
 }
+
+#[test]
+fn invert_writes_outputs_checkpoints_and_resumes() {
+    let out = tmp("invert");
+    let dir = out.to_str().unwrap();
+    let o = hemopinn(&[
+        "invert",
+        "--rprop",
+        "3",
+        "--iters",
+        "3",
+        "--checkpoint-every",
+        "2",
+        "--out",
+        dir,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("iteration 0: loss") && stdout.contains("momentum"),
+        "{stdout}"
+    );
+    for f in [
+        "summary.json",
+        "history.csv",
+        "waveforms.csv",
+        "convergence.png",
+        "waveforms.png",
+        "checkpoint.json",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let read = |f: &str| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join(f)).unwrap()).unwrap()
+    };
+    let s = read("summary.json");
+    assert_eq!(s["iterations"], 6);
+    assert_eq!(s["mode"], "validation");
+    let co = s["clinical"]["co_l_min"].as_f64().unwrap();
+    assert!(co > 0.5 && co < 15.0, "CO {co}");
+    for term in [
+        "momentum",
+        "continuity",
+        "mass",
+        "pressure",
+        "windkessel",
+        "inlet",
+        "cuff",
+        "total",
+    ] {
+        assert!(s["loss"][term].as_f64().unwrap().is_finite(), "{term}");
+    }
+    let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
+    assert_eq!(history.lines().count(), 7);
+    // Resume with a larger budget: continues at iteration 7.
+    let o = hemopinn(&["invert", "--resume", dir, "--iters", "5"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = read("summary.json");
+    assert_eq!(s["iterations"], 8);
+    assert_eq!(read("checkpoint.json")["iteration"], 8);
+    // Nothing left to do is an error that says how to ask for more.
+    let o = hemopinn(&["invert", "--resume", dir, "--iters", "5"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--iters"));
+}
+
+#[test]
+fn invert_bad_arguments_are_clear_errors() {
+    let out = tmp("invert-bad");
+    let dir = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 4] = [
+        (&["invert", "--mode", "sideways", "--out", dir], "sideways"),
+        (&["invert", "--iters", "0", "--out", dir], "--iters"),
+        (
+            &["invert", "--patient", "/nonexistent/p.toml", "--out", dir],
+            "/nonexistent/p.toml",
+        ),
+        (&["invert", "--resume", "/nonexistent/run"], "/nonexistent/run"),
+    ];
+    for (args, needle) in cases {
+        let o = hemopinn(args);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}

@@ -62,11 +62,11 @@ pub fn field_errors(problem: &Problem, x: &[f64], truth: &Truth) -> FieldErrors 
         let n = sol.time_s.len();
         let f = problem.fields(x, &vec![probe.vessel; n], &vec![probe.xi; n], &sol.time_s);
         let (mut a, mut b, mut c, mut d) = (0.0, 0.0, 0.0, 0.0);
-        for i in 0..n {
-            a += (f[i][1] - trace.p_pa[i]).powi(2);
-            b += trace.p_pa[i].powi(2);
-            c += (f[i][3] - trace.q_m3_s[i]).powi(2);
-            d += trace.q_m3_s[i].powi(2);
+        for ((fi, p), q) in f.iter().zip(&trace.p_pa).zip(&trace.q_m3_s) {
+            a += (fi[1] - p).powi(2);
+            b += p.powi(2);
+            c += (fi[3] - q).powi(2);
+            d += q.powi(2);
         }
         worst_p = worst_p.max((a / b).sqrt());
         worst_q = worst_q.max((c / d).sqrt());

@@ -50,7 +50,7 @@ pub struct State {
 pub fn area(wall: &Wall, p: &[Tensor<2>; 3]) -> [Tensor<2>; 3] {
     let c = &wall.law;
     let zr = ((c.p_ref_pa - c.p_m_pa) / c.p_w_pa).atan();
-    let z = (p[0].clone() - c.p_m_pa).div_scalar(c.p_w_pa);
+    let z = (p[0].clone() - c.p_m_pa).mul_scalar(1.0 / c.p_w_pa);
     let g = (p[0].clone() - c.p_ref_pa).mul_scalar(c.a) + (z.clone().atan() - zr).mul_scalar(c.b * c.p_w_pa);
     let g_prime = (z.square() + 1.0).recip().mul_scalar(c.b) + c.a;
     let stretch = g.mul(wall.inv_k.clone()) + 1.0;
@@ -75,7 +75,7 @@ pub fn residuals(wall: &Wall, s: &State, area: &[Tensor<2>; 3]) -> (Tensor<2>, T
             .mul(inv_a.clone())
             .mul(a_x.clone())
             .mul_scalar(wall.alpha)
-        + s.p[1].clone().div_scalar(wall.rho)
+        + s.p[1].clone().mul_scalar(1.0 / wall.rho)
         + u.clone().mul(inv_a.clone()).mul_scalar(wall.kr);
     let continuity = (a_t + u.mul(a_x)).mul(inv_a) + u_x;
     (

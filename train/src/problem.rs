@@ -14,9 +14,12 @@
 //!   (periodic by construction); the last outlet takes the rest of the node's flow. Every outlet
 //!   then has its own WK3 residual. With K = 1 the outlet's flow is the node's mass balance.
 //!
-//! Output scales: u = u_mean,v + U_v u_hat per vessel and P = MAP + (PP/2) p_hat, with the
-//! prior mean flow split from the steady (Poiseuille + R_T) solution of the tree, U_v its
-//! pulsatile amplitude (the template's peak-to-mean ratio) and MAP, PP from the cuff reading.
+//! Output scales: u = lambda_u (u_mean,v + U_v u_hat) per vessel and P = MAP + (PP/2) p_hat,
+//! with the prior mean flow split from the steady (Poiseuille + R_T) solution of the tree, U_v
+//! its pulsatile amplitude (the template's peak-to-mean ratio) and MAP, PP from the cuff
+//! reading. The velocity scale follows the learned inflow multiplier (and the split outlets'
+//! Fourier flows do too): a change of CO then moves every flow at once instead of having to be
+//! re-learned by the weights (our choice; SPEC's "fixed affine scales" are fixed per lambda_u).
 //!
 //! Normalisation: momentum and continuity as in [`crate::physics`] (L0 = 0.1 m, U0 = 1 m/s);
 //! junction mass by the prior mean inflow, the inlet by the inflow's pulsatile amplitude
@@ -24,6 +27,10 @@
 //! mean flow into its node (the flow the node splits: a small outlet's own mean flow would make
 //! the residual of the network's initial fields 1e2). Every term is a mean of
 //! squares; the loss is their weighted sum (weights default 1).
+//!
+//! Scalings are written `mul_scalar(1 / c)`, never `div_scalar(c)`: burn 0.22's `div_scalar`
+//! backward is off by ~1e-8 relative in f64 (measured: 9e-9 for c = 1.23e-4), which broke the
+//! 1e-7 finite-difference check of the gradient.
 
 use burn::tensor::{Device, Tensor};
 use hemopinn_models::Tree;
@@ -511,10 +518,16 @@ impl Problem {
         let s = &self.scales;
         let col = |t: &Tensor<2>, k: usize| t.clone().narrow(1, k, 1);
         let (ps, po) = (s.p_scale_pa, s.p_offset_pa);
+        let lambdas = self.lambda_tensors(extra);
+        // u = lambda_u (u_mean,v + U_v u_hat): the velocity scale follows the inflow multiplier.
+        let (u_scale, u_offset) = (
+            b.u_scale.clone().mul(lambdas.u.clone()),
+            b.u_offset.clone().mul(lambdas.u.clone()),
+        );
         let u = [
-            col(&out.value, 0).mul(b.u_scale.clone()) + b.u_offset.clone(),
-            col(&out.d_dx, 0).mul(b.u_scale.clone()),
-            col(&out.d_dt, 0).mul(b.u_scale.clone()),
+            col(&out.value, 0).mul(u_scale.clone()) + u_offset,
+            col(&out.d_dx, 0).mul(u_scale.clone()),
+            col(&out.d_dt, 0).mul(u_scale),
         ];
         let p = [
             col(&out.value, 1).mul_scalar(ps).add_scalar(po),
@@ -549,7 +562,6 @@ impl Problem {
             let q_t = ut.mul(a) + uu.mul(at_);
             (q, q_t, at(&p[0]), at(&p[2]))
         };
-        let lambdas = self.lambda_tensors(extra);
         let q0 = s.q_mean_m3_s;
         let (mut mass, mut pressure, mut wk): (Vec<Tensor<2>>, Vec<Tensor<2>>, Vec<Tensor<2>>) =
             (vec![], vec![], vec![]);
@@ -565,7 +577,7 @@ impl Problem {
             }
             let p_first = ends[0].0.2.clone();
             for e in &ends[1..] {
-                pressure.push((p_first.clone() - e.0.2.clone()).div_scalar(ps));
+                pressure.push((p_first.clone() - e.0.2.clone()).mul_scalar(1.0 / ps));
             }
             if node.incoming.is_empty() {
                 continue; // the inlet node: the inlet term below
@@ -579,7 +591,7 @@ impl Problem {
             };
             let (mut rest, mut rest_t) = (net_flow(0), net_flow(1));
             if node.outlets.is_empty() {
-                mass.push(rest.div_scalar(q0));
+                mass.push(rest.mul_scalar(1.0 / q0));
                 continue;
             }
             let (p_node, p_node_t) = (ends[0].0.2.clone(), ends[0].0.3.clone());
@@ -591,8 +603,9 @@ impl Problem {
                 let (q, q_t) = match outlet.fourier {
                     Some(off) => {
                         let c = extra.expect("outlet coefficients").clone().narrow(0, off, nf);
-                        let q = b.fourier[0].clone().matmul(c.clone()).mul_scalar(qk_mean);
-                        let q_t = b.fourier[1].clone().matmul(c).mul_scalar(qk_mean);
+                        let c = c.mul(lambdas.u.clone()).mul_scalar(qk_mean);
+                        let q = b.fourier[0].clone().matmul(c.clone());
+                        let q_t = b.fourier[1].clone().matmul(c);
                         rest = rest - q.clone();
                         rest_t = rest_t - q_t.clone();
                         (q, q_t)
@@ -606,7 +619,7 @@ impl Problem {
                     &rcr,
                     self.tree.venous_pressure_pa,
                 );
-                wk.push(r.div_scalar(q_node));
+                wk.push(r.mul_scalar(1.0 / q_node));
             }
         }
         let mean_sq = |v: Vec<Tensor<2>>| (!v.is_empty()).then(|| Tensor::cat(v, 0).square().mean());
@@ -616,13 +629,13 @@ impl Problem {
         // Inlet: Q(0, t) = lambda_u Q_tmpl(t).
         let (q_in, _, _, _) = end(self.inlet_vessel, false);
         let target = b.template.clone().mul(lambdas.u.clone());
-        terms[5] = Some((q_in - target).div_scalar(s.q_pulse_m3_s).square().mean());
+        terms[5] = Some((q_in - target).mul_scalar(1.0 / s.q_pulse_m3_s).square().mean());
         // Cuff: ((max P - SBP)^2 + (min P - DBP)^2) / 2, in units of PP/2.
         if self.mode != Mode::Forward {
             let pc = p[0].clone().narrow(0, b.cuff_start, b.n_cuff).reshape([b.n_cuff]);
             let (sbp, dbp) = self.cuff_mmhg;
             terms[6] = Some(boundary::cuff(
-                (pc - po).div_scalar(ps),
+                (pc - po).mul_scalar(1.0 / ps),
                 (mmhg_to_pa(sbp) - po) / ps,
                 (mmhg_to_pa(dbp) - po) / ps,
             ));
@@ -690,10 +703,11 @@ impl Problem {
         let net = Net::new(&self.shape, &x[..np], &self.device, prec);
         let out = values(net.forward(&Inputs::new(&self.shape, &pts, &self.device, prec)).value);
         let s = &self.scales;
+        let lambda_u = self.lambdas(x).u;
         (0..vessel.len())
             .map(|i| {
                 let v = vessel[i];
-                let u = s.u_offset_m_s[v] + s.u_scale_m_s[v] * out[2 * i];
+                let u = lambda_u * (s.u_offset_m_s[v] + s.u_scale_m_s[v] * out[2 * i]);
                 let p = s.p_offset_pa + s.p_scale_pa * out[2 * i + 1];
                 let a = self.area(v, xi[i], p);
                 [u, p, a, u * a]
@@ -935,5 +949,112 @@ fn build_batch(
             tensor(f, [nb, 2 * m + 1], device, prec),
             tensor(ft, [nb, 2 * m + 1], device, prec),
         ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small(mode: Mode) -> Problem {
+        let settings = Settings {
+            interior_points: 12,
+            boundary_times: 8,
+            cuff_times: 8,
+            outlet_harmonics: 2,
+            ..Settings::default()
+        };
+        Problem::for_patient(&Patient::default_patient(), mode, settings)
+            .unwrap()
+            .0
+    }
+
+    #[test]
+    fn gradient_matches_central_differences_in_every_mode() {
+        for mode in [Mode::Forward, Mode::Validation, Mode::Clinical] {
+            let p = small(mode);
+            // Move off the initial point so that every term and parameter is active.
+            let mut x = p.initial();
+            for (i, v) in x.iter_mut().enumerate() {
+                *v += 0.05 * ((i as f64) * 0.71).sin();
+            }
+            let e = p.evaluate(&x);
+            let n = x.len();
+            let h = 1e-4;
+            let mut worst: f64 = 0.0;
+            // Every 37th network parameter and every extra parameter (lambdas, outlet flows);
+            // fourth-order central differences.
+            let net = p.shape.parameters();
+            for j in (0..net).step_by(37).chain(net..n) {
+                let at = |d: f64| {
+                    let mut y = x.clone();
+                    y[j] += d;
+                    p.evaluate(&y).loss
+                };
+                let fd = (8.0 * (at(h) - at(-h)) - (at(2.0 * h) - at(-2.0 * h))) / (12.0 * h);
+                let g = e.gradient[j];
+                worst = worst.max((fd - g).abs() / g.abs().max(1e-4 * e.loss));
+            }
+            assert!(worst <= 1e-7, "{mode:?}: worst relative gradient error {worst:e}");
+        }
+    }
+
+    #[test]
+    fn terms_are_order_one_at_initialisation_and_present_per_mode() {
+        let p = Problem::for_patient(&Patient::default_patient(), Mode::Validation, Settings::default())
+            .unwrap()
+            .0;
+        let e = p.evaluate(&p.initial());
+        for (name, v) in TERMS.iter().zip(e.terms) {
+            assert!((1e-2..=10.0).contains(&v), "{name} = {v:e} at initialisation");
+        }
+        // Forward mode has no cuff term; the lambdas start at the prior.
+        let f = small(Mode::Forward);
+        assert_eq!(f.evaluate(&f.initial()).terms[6], 0.0);
+        let c = small(Mode::Clinical);
+        let l = c.lambdas(&c.initial());
+        assert!((l.u - 1.0).abs() < 1e-12 && (l.rt - 1.0).abs() < 1e-12 && (l.ct - 1.0).abs() < 1e-12);
+        assert_eq!(c.parameters(), c.shape.parameters() + 3 + 5);
+    }
+
+    #[test]
+    fn same_seed_same_loss_and_different_seed_different_design() {
+        let (a, b) = (small(Mode::Validation), small(Mode::Validation));
+        let (ea, eb) = (a.evaluate(&a.initial()), b.evaluate(&b.initial()));
+        assert_eq!(ea.loss.to_bits(), eb.loss.to_bits());
+        assert_eq!(ea.gradient, eb.gradient);
+        let settings = Settings { seed: 2, ..a.settings };
+        let c = Problem::for_patient(&Patient::default_patient(), Mode::Validation, settings)
+            .unwrap()
+            .0;
+        assert_ne!(c.evaluate(&c.initial()).loss, ea.loss);
+    }
+
+    #[test]
+    fn bad_settings_and_modes_are_named() {
+        let s = Settings {
+            interior_points: 0,
+            ..Settings::default()
+        };
+        assert!(s.validate().unwrap_err().contains("interior_points"));
+        let s = Settings {
+            weights: Weights {
+                cuff: f64::NAN,
+                ..Weights::default()
+            },
+            ..Settings::default()
+        };
+        assert!(s.validate().unwrap_err().contains("cuff"));
+        assert!("sideways".parse::<Mode>().unwrap_err().contains("'sideways'"));
+        assert_eq!("clinical".parse::<Mode>().unwrap(), Mode::Clinical);
+    }
+
+    #[test]
+    fn bounded_lambda_round_trips() {
+        for b in [LAMBDA_U_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_CT_BOUNDS] {
+            for l in [b.0 + 1e-3, 1.0, b.1 - 1e-3] {
+                assert!((lambda_of(theta_for(l, b), b) - l).abs() < 1e-9);
+            }
+        }
     }
 }

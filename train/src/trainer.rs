@@ -97,6 +97,15 @@ pub trait Monitor {
     fn iteration(&mut self, record: &Record, x: &[f64]) -> bool;
 }
 
+/// A monitor that records nothing and never stops the run.
+pub struct Unmonitored;
+
+impl Monitor for Unmonitored {
+    fn iteration(&mut self, _: &Record, _: &[f64]) -> bool {
+        true
+    }
+}
+
 /// The result of a training run.
 #[derive(Debug, Clone)]
 pub struct Trained {
@@ -206,5 +215,81 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         records: obj.records,
         evaluations: obj.evaluations,
         wall_s: obj.start.elapsed().as_secs_f64(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::{Mode, Settings, Weights};
+    use hemopinn_models::patient::Patient;
+
+    fn small(weights: Weights) -> Problem {
+        let settings = Settings {
+            interior_points: 16,
+            boundary_times: 8,
+            cuff_times: 8,
+            outlet_harmonics: 2,
+            weights,
+            ..Settings::default()
+        };
+        Problem::for_patient(&Patient::default_patient(), Mode::Validation, settings)
+            .unwrap()
+            .0
+    }
+
+    const SHORT: Schedule = Schedule { rprop: 4, ssbroyden: 4 };
+
+    struct StopAfter(usize);
+
+    impl Monitor for StopAfter {
+        fn iteration(&mut self, r: &Record, _: &[f64]) -> bool {
+            r.iteration < self.0
+        }
+    }
+
+    #[test]
+    fn same_seed_gives_the_same_run_and_the_loss_falls() {
+        let p = small(Weights::default());
+        let a = train(&p, p.initial(), 0, &SHORT, &mut Unmonitored);
+        let b = train(&p, p.initial(), 0, &SHORT, &mut Unmonitored);
+        assert_eq!(a.x, b.x);
+        assert_eq!(a.records.len(), 8);
+        let loss: Vec<f64> = a.records.iter().map(|r| r.loss).collect();
+        assert_eq!(loss, b.records.iter().map(|r| r.loss).collect::<Vec<_>>());
+        assert!(loss[7] < 0.5 * loss[0], "{loss:?}");
+        assert_eq!(a.records[3].phase, "rprop");
+        assert_eq!(a.records[4].phase, "ssbroyden");
+        // The warm-up keeps lambda_u at its prior.
+        assert_eq!(a.records[3].lambdas.u, 1.0);
+    }
+
+    #[test]
+    fn a_monitor_can_stop_the_run_and_it_resumes_from_the_count() {
+        let p = small(Weights::default());
+        let a = train(&p, p.initial(), 0, &SHORT, &mut StopAfter(6));
+        assert_eq!(a.reason, StopReason::Interrupted);
+        assert_eq!(a.records.len(), 6);
+        let b = train(&p, a.x.clone(), 6, &SHORT, &mut Unmonitored);
+        assert_eq!(b.records.first().unwrap().iteration, 7);
+        assert_eq!(b.records.last().unwrap().iteration, 8);
+    }
+
+    #[test]
+    fn a_non_finite_loss_stops_with_the_best_point() {
+        // Weights at the edge of f64: the weighted sum overflows to infinity.
+        let p = small(Weights {
+            momentum: 1e308,
+            continuity: 1e308,
+            mass: 1e308,
+            pressure: 1e308,
+            windkessel: 1e308,
+            inlet: 1e308,
+            cuff: 1e308,
+        });
+        let x0 = p.initial();
+        let t = train(&p, x0.clone(), 0, &SHORT, &mut Unmonitored);
+        assert_eq!(t.reason, StopReason::NonFinite);
+        assert_eq!(t.x, x0);
     }
 }

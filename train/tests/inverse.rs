@@ -6,15 +6,7 @@
 use hemopinn_models::patient::Patient;
 use hemopinn_train::compare::{field_errors, forward_truth};
 use hemopinn_train::problem::{Mode, Problem, Settings};
-use hemopinn_train::trainer::{Monitor, Record, Schedule, train};
-
-struct Quiet;
-
-impl Monitor for Quiet {
-    fn iteration(&mut self, _: &Record, _: &[f64]) -> bool {
-        true
-    }
-}
+use hemopinn_train::trainer::{Schedule, Unmonitored, train};
 
 #[test]
 fn default_patient_inverse_recovers_co_and_csbp() {
@@ -36,7 +28,7 @@ fn default_patient_inverse_recovers_co_and_csbp() {
         1.0,
     )
     .unwrap();
-    let trained = train(&problem, problem.initial(), 0, &Schedule::default(), &mut Quiet);
+    let trained = train(&problem, problem.initial(), 0, &Schedule::default(), &mut Unmonitored);
     let c = problem.clinical(&trained.x);
     let e = field_errors(&problem, &trained.x, &truth);
     let m = &truth.metrics;
