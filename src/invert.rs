@@ -73,17 +73,36 @@ fn parse_precision(s: &str) -> Result<Precision, String> {
 
 /// What a checkpoint holds: enough to rebuild the problem and continue.
 #[derive(Serialize, Deserialize)]
-struct Checkpoint {
+pub struct Checkpoint {
     schema_version: u32,
-    patient: Patient,
-    mode: Mode,
-    settings: Settings,
+    /// The patient.
+    pub patient: Patient,
+    /// What is learned.
+    pub mode: Mode,
+    /// Collocation design and precision.
+    pub settings: Settings,
     schedule: Schedule,
     /// Iterations done.
     iteration: usize,
-    /// Parameters after `iteration` iterations.
-    x: Vec<f64>,
+    /// Parameters after `iteration` iterations (the best iterate once the run has finished).
+    pub x: Vec<f64>,
     records: Vec<Record>,
+}
+
+/// Reads `checkpoint.json` of a run folder, checking its version.
+pub fn load_checkpoint(dir: &Path) -> Result<Checkpoint> {
+    let path = dir.join("checkpoint.json");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let c: Checkpoint =
+        serde_json::from_str(&text).with_context(|| format!("{} is not a hemopinn checkpoint", path.display()))?;
+    if c.schema_version != CHECKPOINT_VERSION {
+        bail!(
+            "{} has checkpoint version {}, this build reads version {CHECKPOINT_VERSION}",
+            path.display(),
+            c.schema_version
+        );
+    }
+    Ok(c)
 }
 
 #[derive(Serialize)]
@@ -147,18 +166,7 @@ impl Monitor for Progress<'_> {
 pub fn run(args: &Args) -> Result<()> {
     let (checkpoint, dir) = match &args.resume {
         Some(dir) => {
-            let path = dir.join("checkpoint.json");
-            let text =
-                std::fs::read_to_string(&path).with_context(|| format!("--resume: cannot read {}", path.display()))?;
-            let c: Checkpoint = serde_json::from_str(&text)
-                .with_context(|| format!("--resume: {} is not a hemopinn checkpoint", path.display()))?;
-            if c.schema_version != CHECKPOINT_VERSION {
-                bail!(
-                    "--resume: {} has checkpoint version {}, this build reads version {CHECKPOINT_VERSION}",
-                    path.display(),
-                    c.schema_version
-                );
-            }
+            let c = load_checkpoint(dir).context("--resume")?;
             let schedule = Schedule {
                 rprop: c.schedule.rprop,
                 ssbroyden: args.iters as usize,
@@ -312,6 +320,7 @@ pub fn run(args: &Args) -> Result<()> {
     write_history(&checkpoint.records, &dir.join("history.csv"))?;
     plot_convergence(&checkpoint.records, &dir.join("convergence.png"))?;
     write_waveforms(&problem, &trained.x, &dir)?;
+    crate::export_cmd::export_run(&dir, &dir).context("exporting the trained model")?;
     println!(
         "{} iterations ({:?}) in {:.1} s: CO {:.2} L/min (SV {:.1} ml), cSBP/cDBP {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg (target {}/{}), loss {:.3e}",
         checkpoint.records.len(),
@@ -328,7 +337,7 @@ pub fn run(args: &Args) -> Result<()> {
         last.loss
     );
     println!(
-        "wrote {}/{{summary.json, history.csv, waveforms.csv, convergence.png, waveforms.png, checkpoint.json}}",
+        "wrote {}/{{summary.json, history.csv, waveforms.csv, convergence.png, waveforms.png, checkpoint.json, model.safetensors, model.onnx, model.f64.onnx, model.json}}",
         dir.display()
     );
     Ok(())

@@ -4,6 +4,7 @@
 //! trees). See README.md.
 
 mod cohort_cmd;
+mod export_cmd;
 mod impedance;
 mod invert;
 mod output;
@@ -29,6 +30,8 @@ struct Cli {
 enum Command {
     /// Inverse PINN solve of a patient from the cuff reading (CO, cSBP, fields).
     Invert(invert::Args),
+    /// Export a finished `invert` run as model.safetensors, model.onnx and model.json.
+    Export(export_cmd::Args),
     /// Forward 1-D simulation of an arterial tree to its periodic state.
     Simulate(simulate::Args),
     /// Truncate a network to a kept set of vessels with fitted lumped Windkessel outlets.
@@ -46,6 +49,7 @@ fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Invert(args) => invert::run(&args),
+        Command::Export(args) => export_cmd::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Truncate(args) => truncate_cmd::run(&args),
         Command::Impedance(args) => impedance::run(&args),

@@ -131,6 +131,17 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     }
     let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
     assert_eq!(history.lines().count(), 7);
+    // The run exported itself; exporting again elsewhere gives the same bytes.
+    let again = tmp("export-again");
+    let o = hemopinn(&["export", "--run", dir, "--out", again.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["model.safetensors", "model.onnx", "model.f64.onnx", "model.json"] {
+        assert_eq!(
+            std::fs::read(out.join(f)).unwrap(),
+            std::fs::read(again.join(f)).unwrap(),
+            "{f}"
+        );
+    }
     // Resume with a larger budget: continues at iteration 7.
     let o = hemopinn(&["invert", "--resume", dir, "--iters", "5"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -162,4 +173,28 @@ fn invert_bad_arguments_are_clear_errors() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(needle), "{args:?}: {err}");
     }
+}
+
+#[test]
+fn export_of_a_missing_or_unfinished_run_is_a_clear_error() {
+    let out = tmp("export-bad");
+    let target = out.join("model");
+    let o = hemopinn(&["export", "--run", "/nonexistent/run", "--out", target.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no such folder"));
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("checkpoint.json"), "{\"schema_version\": 9}").unwrap();
+    let o = hemopinn(&[
+        "export",
+        "--run",
+        out.to_str().unwrap(),
+        "--out",
+        target.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("checkpoint"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!target.exists(), "nothing is written on failure");
 }

@@ -1,9 +1,24 @@
-//! One loss + gradient evaluation of the SPEC network (10 -> 4 x 28 tanh -> 2, x and t
-//! tangents) on burn flex in f64, N = 8192 points; `cargo bench -p hemopinn-train --bench
-//! network`.
+//! Loss + gradient evaluation cost; `cargo bench -p hemopinn-train --bench network`.
+//!
+//! 1. The SPEC network alone (10 -> 4 x 28 tanh -> 2, x and t tangents), N = 8192 points, f64.
+//! 2. The whole default problem (`Problem::evaluate`: network, residuals, every boundary and
+//!    data term, backward pass) on the default patient's design (3680 points), f64 and f32.
 
 use burn::tensor::Tensor;
-use hemopinn_train::network::{Points, Shape, loss_and_gradient, xavier};
+use hemopinn_models::patient::Patient;
+use hemopinn_train::network::{Points, Precision, Shape, loss_and_gradient, xavier};
+use hemopinn_train::problem::{Mode, Problem, Settings};
+
+fn median_ms(mut f: impl FnMut(), runs: usize) -> (f64, f64) {
+    let mut times = Vec::new();
+    for _ in 0..runs {
+        let t0 = std::time::Instant::now();
+        f();
+        times.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    times.sort_by(f64::total_cmp);
+    (times[runs / 2], times[0])
+}
 
 fn main() {
     let shape = Shape::spec();
@@ -18,18 +33,33 @@ fn main() {
     };
     let loss =
         |v: Tensor<2>, dx: Tensor<2>, dt: Tensor<2>| (v.clone().mul(v) + dx.clone().mul(dx) + dt.clone().mul(dt)).sum();
-    let mut times = Vec::new();
-    for _ in 0..12 {
-        let t0 = std::time::Instant::now();
-        let (f, g) = loss_and_gradient(&shape, &theta, &pts, &loss);
-        times.push(t0.elapsed().as_secs_f64());
-        std::hint::black_box((f, g));
-    }
-    times.sort_by(f64::total_cmp);
-    println!(
-        "loss + gradient, spec network ({} parameters), N = {n}, f64, burn flex: median {:.1} ms (min {:.1})",
-        shape.parameters(),
-        times[6] * 1e3,
-        times[0] * 1e3
+    let (med, min) = median_ms(
+        || {
+            std::hint::black_box(loss_and_gradient(&shape, &theta, &pts, &loss));
+        },
+        13,
     );
+    println!(
+        "network only: loss + gradient, {} parameters, N = {n}, f64, burn flex: median {med:.1} ms (min {min:.1})",
+        shape.parameters()
+    );
+    for precision in [Precision::F64, Precision::F32] {
+        let settings = Settings {
+            precision,
+            ..Settings::default()
+        };
+        let (p, _) = Problem::for_patient(&Patient::default_patient(), Mode::Validation, settings).unwrap();
+        let x = p.initial();
+        let (med, min) = median_ms(
+            || {
+                std::hint::black_box(p.evaluate(&x));
+            },
+            21,
+        );
+        println!(
+            "default problem: loss terms + gradient, {} parameters, {} points, {precision:?}: median {med:.1} ms (min {min:.1})",
+            p.parameters(),
+            p.points()
+        );
+    }
 }

@@ -40,7 +40,7 @@ impl Shape {
     }
 
     /// (rows, cols) of each weight matrix, input layer first, output layer last.
-    fn weights(&self) -> Vec<(usize, usize)> {
+    pub fn weight_shapes(&self) -> Vec<(usize, usize)> {
         let mut w = vec![(self.inputs(), self.width)];
         w.extend((1..self.layers).map(|_| (self.width, self.width)));
         w.push((self.width, 2));
@@ -49,7 +49,7 @@ impl Shape {
 
     /// Number of trainable scalars: weights, biases, embedding.
     pub fn parameters(&self) -> usize {
-        self.weights().iter().map(|(r, c)| r * c + c).sum::<usize>() + self.vessels
+        self.weight_shapes().iter().map(|(r, c)| r * c + c).sum::<usize>() + self.vessels
     }
 }
 
@@ -211,7 +211,7 @@ impl Net {
             v
         };
         let (mut weights, mut biases) = (Vec::new(), Vec::new());
-        for (r, c) in shape.weights() {
+        for (r, c) in shape.weight_shapes() {
             weights.push(tensor(take(r * c), [r, c], device, precision).require_grad());
             biases.push(tensor(take(c), [1, c], device, precision).require_grad());
         }
@@ -304,7 +304,7 @@ pub fn xavier(shape: &Shape, seed: u64) -> Vec<f64> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut uniform = move || rng.random::<f64>();
     let mut theta = Vec::with_capacity(shape.parameters());
-    for (r, c) in shape.weights() {
+    for (r, c) in shape.weight_shapes() {
         let a = (6.0 / (r + c) as f64).sqrt();
         theta.extend((0..r * c).map(|_| a * (2.0 * uniform() - 1.0)));
         theta.extend(std::iter::repeat_n(0.0, c));

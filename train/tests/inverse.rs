@@ -62,3 +62,29 @@ fn default_patient_inverse_recovers_co_and_csbp() {
     assert!(e.pressure <= 0.02, "pressure L2 {:.3}%", 100.0 * e.pressure);
     assert!(e.flow <= 0.10, "flow L2 {:.2}%", 100.0 * e.flow);
 }
+
+/// The frozen model's plain-Rust evaluation equals the training crate's on the same weights.
+#[test]
+fn frozen_model_matches_the_training_evaluation() {
+    let (p, _) = Problem::for_patient(&Patient::default_patient(), Mode::Clinical, Settings::default()).unwrap();
+    let mut x = p.initial();
+    for (i, v) in x.iter_mut().enumerate() {
+        *v += 0.1 * ((i as f64) * 1.3).cos();
+    }
+    let frozen = p.freeze(&x, serde_json::json!({}));
+    let n = 400;
+    let vessel: Vec<usize> = (0..n).map(|i| i % 8).collect();
+    let xi: Vec<f64> = (0..n).map(|i| (i as f64 * 0.377).fract()).collect();
+    let t: Vec<f64> = (0..n).map(|i| (i as f64 * 0.123).fract() * frozen.period_s).collect();
+    let fields = p.fields(&x, &vessel, &xi, &t);
+    let mut worst: f64 = 0.0;
+    for i in 0..n {
+        let f = frozen
+            .evaluate(vessel[i], xi[i] * frozen.vessels[vessel[i]].length_m, t[i])
+            .unwrap();
+        for (a, b) in [f.u, f.p, f.a, f.q].iter().zip(fields[i]) {
+            worst = worst.max((a - b).abs() / b.abs().max(1e-12));
+        }
+    }
+    assert!(worst <= 1e-12, "worst relative difference {worst:e}");
+}
