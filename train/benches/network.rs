@@ -49,12 +49,16 @@ fn main() {
             ..Settings::default()
         };
         let (p, _) = Problem::for_patient(&Patient::default_patient(), Mode::Validation, settings).unwrap();
-        let x = p.initial();
+        let mut x = p.initial();
+        let mut k = 0.0;
+        // A new point every call, as in training.
         let (med, min) = median_ms(
             || {
+                k += 1.0;
+                x[0] += 1e-6 * k;
                 std::hint::black_box(p.evaluate(&x));
             },
-            21,
+            41,
         );
         println!(
             "default problem: loss terms + gradient, {} parameters, {} points, {precision:?}: median {med:.1} ms (min {min:.1})",

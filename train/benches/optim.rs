@@ -1,43 +1,46 @@
-//! Cost of the SSBroyden2 inverse-Hessian update at the PINN's size (n ~ 2.8k): one
-//! matrix-vector product (a read of the 63 MB dense H) and one fused rank-3 update (a read and
-//! a write of H).
-//! `cargo bench -p hemopinn-train --bench optim`.
+//! Cost of the SSBroyden2 inverse-Hessian work per iteration at the PINN's size (n ~ 2.8k):
+//! one product H g from the upper triangle (a read of half the 63 MB dense H) and one fused
+//! rank-3 update of the triangle that also yields the next H g (a read and a write of half of
+//! H). `cargo bench -p hemopinn-train --bench optim`.
 
-use hemopinn_train::optim::ssbroyden::update;
+use hemopinn_train::optim::ssbroyden::iteration_work;
 use nalgebra::{DMatrix, DVector};
 
 fn main() {
-    for n in [1000usize, 2800] {
+    for n in [1000usize, 2844] {
         let mut h = DMatrix::<f64>::identity(n, n);
         let mut times = Vec::new();
+        let mut hg = DVector::from_fn(n, |i, _| -(i as f64 * 0.11).cos());
         for trial in 0..15 {
             let s = DVector::from_fn(n, |i, _| ((i + trial) as f64 * 0.37).sin());
             let y = DVector::from_fn(n, |i, _| (2.0 + (i % 7) as f64) * ((i + trial) as f64 * 0.37).sin());
-            let g = DVector::from_fn(n, |i, _| -((i * (trial + 1)) as f64 * 0.11).cos());
+            let g_old = DVector::from_fn(n, |i, _| -((i * (trial + 1)) as f64 * 0.11).cos());
+            let g_new = &g_old + &y;
             let t0 = std::time::Instant::now();
-            let ok = update(&mut h, &s, &y, 0.7, &g);
+            let next = iteration_work(&mut h, &s, &y, 0.7, &g_old, &hg, &g_new);
             times.push(t0.elapsed().as_secs_f64());
-            std::hint::black_box(ok);
+            if let Some(next) = next {
+                hg = next;
+            }
         }
         times.sort_by(f64::total_cmp);
-        let mut gemv = Vec::new();
-        for _ in 0..15 {
-            let g = DVector::from_fn(n, |i, _| (i as f64).cos());
-            let t0 = std::time::Instant::now();
-            std::hint::black_box(&h * &g);
-            gemv.push(t0.elapsed().as_secs_f64());
-        }
-        gemv.sort_by(f64::total_cmp);
+        // Step 5 (every 500 iterations): mirror the triangle and try a Cholesky factorisation.
+        let t0 = std::time::Instant::now();
+        let full = h.upper_triangle() + h.upper_triangle().transpose() - DMatrix::from_diagonal(&h.diagonal());
+        let ok = full.cholesky().is_some();
+        let chol = t0.elapsed().as_secs_f64();
         println!(
-            "H g (one read of H), n = {n}: median {:.2} ms",
-            gemv[gemv.len() / 2] * 1e3
+            "positive-definiteness check, n = {n}: {:.0} ms (Cholesky ok: {ok})",
+            chol * 1e3
         );
         let bytes = (n * n * 8) as f64;
         println!(
-            "SSBroyden2 update, n = {n}: median {:.2} ms ({:.0} MB matrix, 3 matrix traversals: {:.1} GB/s)",
+            "SSBroyden2 matrix work per iteration, n = {n}: median {:.2} ms (min {:.2}; {:.0} MB matrix, \
+             upper triangle read 2x and written 1x: {:.1} GB/s)",
             times[times.len() / 2] * 1e3,
+            times[0] * 1e3,
             bytes / 1e6,
-            3.0 * bytes / times[times.len() / 2] / 1e9
+            1.5 * bytes / times[times.len() / 2] / 1e9
         );
     }
 }

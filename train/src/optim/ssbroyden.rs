@@ -3,9 +3,13 @@
 //! approximation H and the strong-Wolfe line search — exactly the algorithm of
 //! `../shared/optimizers.md` (step numbers refer to it).
 //!
-//! H is an `n x n` nalgebra matrix. Per iteration H is read once (H g_{k+1}, from which
+//! H is an `n x n` nalgebra matrix of which only the upper triangle (column j, rows 0..=j) is
+//! kept up to date: H is symmetric by construction, so every product and update touches half
+//! the matrix. Per iteration the triangle is read once (H g_{k+1}, from which
 //! H y = H g_{k+1} - H g_k) and read and written once (the rank-3 update, which also yields the
-//! next H g): two passes over the matrix, O(n^2).
+//! next H g). (Splitting the passes over both cores was measured slower in a real solve: the
+//! threads contend with burn's and the memory bus is shared.) The lower
+//! triangle is filled from the upper one only for the periodic positive-definiteness check.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -33,9 +37,63 @@ impl Default for SsBroyden {
 /// Step 4: the self-scaled Broyden update of H with s = x_{k+1} - x_k, y = g_{k+1} - g_k,
 /// step length `alpha` and old gradient `g_old`. Returns false (H untouched) when y.s <= eps
 /// or a scalar is not finite.
+/// `h` is read and returned as a full symmetric matrix.
 pub fn update(h: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>, alpha: f64, g_old: &DVector<f64>) -> bool {
-    let hy = &*h * y;
-    update_fused(h, s, y, &hy, alpha, g_old, None)
+    let hy = symmetric_product(h, y);
+    let ok = update_fused(h, s, y, &hy, alpha, g_old, None);
+    mirror_upper(h);
+    ok
+}
+
+/// The iteration's matrix work as [`SsBroyden::run`] does it, on the upper triangle only:
+/// H y from `hg_old` = H g_old and one product H g_new, then the update, returning H_new g_new
+/// (None when the update was skipped). For the benchmark.
+pub fn iteration_work(
+    h: &mut DMatrix<f64>,
+    s: &DVector<f64>,
+    y: &DVector<f64>,
+    alpha: f64,
+    g_old: &DVector<f64>,
+    hg_old: &DVector<f64>,
+    g_new: &DVector<f64>,
+) -> Option<DVector<f64>> {
+    let hg_new = symmetric_product(h, g_new);
+    let hy = &hg_new - hg_old;
+    let mut next = DVector::zeros(s.len());
+    update_fused(h, s, y, &hy, alpha, g_old, Some((g_new, &mut next))).then_some(next)
+}
+
+/// One column block of the symmetric product: columns `first..first + cols.len() / n` of the
+/// upper triangle, accumulated into `out` (length n).
+fn product_block(cols: &[f64], n: usize, first: usize, v: &[f64], out: &mut [f64]) {
+    for (k, col) in cols.chunks_exact(n).enumerate() {
+        let j = first + k;
+        let vj = v[j];
+        let mut acc = 0.0;
+        for i in 0..j {
+            out[i] += col[i] * vj;
+            acc += col[i] * v[i];
+        }
+        out[j] += acc + col[j] * vj;
+    }
+}
+
+/// H v from the upper triangle.
+fn symmetric_product(h: &DMatrix<f64>, v: &DVector<f64>) -> DVector<f64> {
+    let n = h.nrows();
+    let mut out = DVector::zeros(n);
+    product_block(h.as_slice(), n, 0, v.as_slice(), out.as_mut_slice());
+    out
+}
+
+/// Copies the upper triangle into the lower one.
+fn mirror_upper(h: &mut DMatrix<f64>) {
+    let n = h.nrows();
+    for j in 0..n {
+        for i in 0..j {
+            h[(j, i)] = h[(i, j)];
+        }
+    }
 }
 
 /// The update with H y given, and optionally `(g, out)`: the product H_new g accumulated into
@@ -89,9 +147,9 @@ fn update_fused(
     true
 }
 
-/// H <- beta H + sum_k c_k u_k u_k^T in a single column-major pass, optionally accumulating
-/// H_new g into `out`. Hand-written because nalgebra offers rank-1 updates (`ger`) only, one
-/// pass each.
+/// H <- beta H + sum_k c_k u_k u_k^T on the upper triangle in a single pass,
+/// optionally accumulating H_new g into `out`. Hand-written because nalgebra offers rank-1
+/// updates (`ger`, `syger`) only, one pass each.
 fn rank3_update(
     h: &mut DMatrix<f64>,
     beta: f64,
@@ -100,26 +158,59 @@ fn rank3_update(
 ) {
     let n = h.nrows();
     let [(c0, u0), (c1, u1), (c2, u2)] = terms;
-    let (u0, u1, u2) = (u0.as_slice(), u1.as_slice(), u2.as_slice());
+    let u = [u0.as_slice(), u1.as_slice(), u2.as_slice()];
     match next {
-        None => {
-            for (j, col) in h.as_mut_slice().chunks_exact_mut(n).enumerate() {
-                let (a0, a1, a2) = (c0 * u0[j], c1 * u1[j], c2 * u2[j]);
-                for i in 0..n {
+        Some((g, out)) => {
+            out.fill(0.0);
+            update_block(
+                h.as_mut_slice(),
+                n,
+                0,
+                beta,
+                [c0, c1, c2],
+                u,
+                Some(g.as_slice()),
+                out.as_mut_slice(),
+            );
+        }
+        None => update_block(h.as_mut_slice(), n, 0, beta, [c0, c1, c2], u, None, &mut []),
+    }
+}
+
+/// One column block of [`rank3_update`].
+#[allow(clippy::too_many_arguments)]
+fn update_block(
+    cols: &mut [f64],
+    n: usize,
+    first: usize,
+    beta: f64,
+    c: [f64; 3],
+    u: [&[f64]; 3],
+    g: Option<&[f64]>,
+    out: &mut [f64],
+) {
+    let [u0, u1, u2] = u;
+    for (k, col) in cols.chunks_exact_mut(n).enumerate() {
+        let j = first + k;
+        let (a0, a1, a2) = (c[0] * u0[j], c[1] * u1[j], c[2] * u2[j]);
+        match g {
+            None => {
+                for i in 0..=j {
                     col[i] = beta * col[i] + a0 * u0[i] + a1 * u1[i] + a2 * u2[i];
                 }
             }
-        }
-        Some((g, out)) => {
-            out.fill(0.0);
-            let out = out.as_mut_slice();
-            for (j, col) in h.as_mut_slice().chunks_exact_mut(n).enumerate() {
-                let (a0, a1, a2, gj) = (c0 * u0[j], c1 * u1[j], c2 * u2[j], g[j]);
-                for i in 0..n {
+            Some(g) => {
+                let gj = g[j];
+                let mut acc = 0.0;
+                for i in 0..j {
                     let v = beta * col[i] + a0 * u0[i] + a1 * u1[i] + a2 * u2[i];
                     col[i] = v;
                     out[i] += v * gj;
+                    acc += v * g[i];
                 }
+                let d = beta * col[j] + a0 * u0[j] + a1 * u1[j] + a2 * u2[j];
+                col[j] = d;
+                out[j] += acc + d * gj;
             }
         }
     }
@@ -152,7 +243,7 @@ impl SsBroyden {
         let mut failed_once = false;
         let mut k = 0;
         // H g for the current point: carried over from the fused update pass when possible.
-        let mut hg: DVector<f64> = &h * DVector::from_column_slice(&g);
+        let mut hg = symmetric_product(&h, &DVector::from_column_slice(&g));
         while k < iterations {
             if g.iter().all(|v| *v == 0.0) {
                 reason = StopReason::ZeroGradient;
@@ -196,7 +287,7 @@ impl SsBroyden {
             let y = DVector::from_iterator(n, acc.g.iter().zip(&g).map(|(a, b)| a - b));
             let g_new = DVector::from_column_slice(&acc.g);
             // H y = H g_{k+1} - H g_k, one read of H; the update pass then yields H_new g_{k+1}.
-            let hg_new = &h * &g_new;
+            let hg_new = symmetric_product(&h, &g_new);
             let hy = &hg_new - &hg;
             let mut next = DVector::zeros(n);
             hg = if update_fused(&mut h, &s, &y, &hy, acc.alpha, &gv, Some((&g_new, &mut next))) {
@@ -212,15 +303,15 @@ impl SsBroyden {
                 break;
             }
             k += 1;
-            // Step 5: symmetrise and check positive definiteness.
+            // Step 5: H is symmetric by construction (one triangle); check positive
+            // definiteness (nalgebra's Cholesky reads the lower triangle: mirror first).
             if k % self.check_every == 0 {
-                let ht = h.transpose();
-                h = (&h + ht) * 0.5;
+                mirror_upper(&mut h);
                 if h.clone().cholesky().is_none() {
                     h.fill_with_identity();
                     f_prev = f + 0.5 * norm(&g);
+                    hg = symmetric_product(&h, &DVector::from_column_slice(&g));
                 }
-                hg = &h * DVector::from_column_slice(&g);
             }
             // Step 6: stopping.
             if stalled(&history, 50, self.tolerance) {
@@ -293,6 +384,16 @@ mod tests {
     }
 
     #[test]
+    fn triangle_product_equals_the_full_product() {
+        for n in [1, 2, 7, 100] {
+            let a = DMatrix::from_fn(n, n, |i, j| ((i * 13 + j * 7) % 17) as f64 / 17.0 - 0.5);
+            let h = &a + a.transpose();
+            let v = DVector::from_fn(n, |i, _| (i as f64 * 0.9).cos());
+            assert!((symmetric_product(&h, &v) - &h * &v).norm() < 1e-12 * (1.0 + v.norm()));
+        }
+    }
+
+    #[test]
     fn fused_pass_returns_the_updated_product() {
         let n = 9;
         let mut h = DMatrix::from_fn(n, n, |i, j| if i == j { 1.5 } else { 0.05 / (1.0 + (i + j) as f64) });
@@ -303,6 +404,7 @@ mod tests {
         let hy = &h * &y;
         let mut out = DVector::zeros(n);
         assert!(update_fused(&mut h, &s, &y, &hy, 0.8, &g_old, Some((&g_new, &mut out))));
+        mirror_upper(&mut h);
         let direct = &h * &g_new;
         assert!((out - direct).norm() < 1e-14);
     }
