@@ -4,6 +4,7 @@
 //! trees). See README.md.
 
 mod cohort_cmd;
+mod eval;
 mod export_cmd;
 mod impedance;
 mod invert;
@@ -30,6 +31,8 @@ struct Cli {
 enum Command {
     /// Inverse PINN solve of a patient from the cuff reading (CO, cSBP, fields).
     Invert(invert::Args),
+    /// Evaluate an exported model (model.safetensors) with the candle runtime.
+    Eval(eval::Args),
     /// Export a finished `invert` run as model.safetensors, model.onnx and model.json.
     Export(export_cmd::Args),
     /// Forward 1-D simulation of an arterial tree to its periodic state.
@@ -50,6 +53,7 @@ fn main() {
     let result = match cli.command {
         Command::Invert(args) => invert::run(&args),
         Command::Export(args) => export_cmd::run(&args),
+        Command::Eval(args) => eval::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Truncate(args) => truncate_cmd::run(&args),
         Command::Impedance(args) => impedance::run(&args),

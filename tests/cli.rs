@@ -142,6 +142,20 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
             "{f}"
         );
     }
+    // The candle runtime evaluates the exported model.
+    let model = out.join("model.safetensors");
+    let m = model.to_str().unwrap();
+    let o = hemopinn(&["eval", "--model", m, "--summary"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(e["co_l_min"].as_f64().unwrap() > 0.0 && e["cuff"]["sbp_mmhg"].as_f64().unwrap() > 0.0);
+    let o = hemopinn(&["eval", "--model", m, "--site", "cuff", "--samples", "8", "--cycle", "2"]);
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 17);
+    let o = hemopinn(&["eval", "--model", m, "--vessel", "8", "--grid", "--samples", "3"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 1 + 101 * 3);
+    let o = hemopinn(&["eval", "--model", m, "--vessel", "7", "--x", "5", "--t", "0"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("outside [0,"));
     // Resume with a larger budget: continues at iteration 7.
     let o = hemopinn(&["invert", "--resume", dir, "--iters", "5"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -88,6 +88,7 @@ pub fn write_all(dir: &Path, model: &FrozenModel) -> Result<(), ExportError> {
         "period_s": model.period_s,
         "heart_rate_bpm": 60.0 / model.period_s,
         "lambdas": model.lambdas,
+        "sites": model.sites,
         "vessels": model.vessels.iter().map(|v| serde_json::json!({"id": v.id, "name": v.name, "length_m": v.length_m})).collect::<Vec<_>>(),
         "training": model.summary,
         "onnx": {"opset": onnx::OPSET, "ir_version": onnx::IR_VERSION},
@@ -154,6 +155,7 @@ pub(crate) mod testing {
                 rt: 1.0,
                 ct: 1.0,
             },
+            sites: [("cuff".to_string(), (1, 0.8))].into_iter().collect(),
             summary: serde_json::json!({"co_l_min": 5.0}),
         }
     }

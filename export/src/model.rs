@@ -93,6 +93,8 @@ pub struct FrozenModel {
     pub law: Law,
     /// Learned multipliers.
     pub lambdas: Multipliers,
+    /// Named sites: name -> (vessel index, xi) (`aortic_root`, `cuff`, `radial` for reymond8).
+    pub sites: std::collections::BTreeMap<String, (usize, f64)>,
     /// Training summary (free-form JSON, carried into the files' metadata).
     pub summary: serde_json::Value,
 }
@@ -149,6 +151,11 @@ impl FrozenModel {
         }
         if self.layers.last().map(|l| l.outputs) != Some(2) {
             return bad("the last layer must have 2 outputs (u_hat, p_hat)".into());
+        }
+        for (name, &(v, xi)) in &self.sites {
+            if v >= nv || !(0.0..=1.0).contains(&xi) {
+                return bad(format!("site '{name}': vessel {v} / xi {xi} out of range"));
+            }
         }
         if self.embedding.iter().any(|v| !v.is_finite()) {
             return bad("the embedding contains NaN or Inf".into());

@@ -43,6 +43,10 @@ fn metadata(model: &FrozenModel) -> BTreeMap<String, String> {
         serde_json::to_string(&names).expect("strings serialise"),
     );
     m.insert("units".into(), units.to_string());
+    m.insert(
+        "sites".into(),
+        serde_json::to_string(&model.sites).expect("sites serialise"),
+    );
     m.insert("summary".into(), model.summary.to_string());
     m
 }
@@ -261,6 +265,8 @@ pub fn from_safetensors(bytes: &[u8]) -> Result<FrozenModel, ExportError> {
             rt: l[1],
             ct: l[2],
         },
+        sites: serde_json::from_str(&get("sites")?)
+            .map_err(|e| ExportError::Schema(format!("metadata 'sites': {e}")))?,
         summary: serde_json::from_str(&get("summary")?)
             .map_err(|e| ExportError::Schema(format!("metadata 'summary': {e}")))?,
     };

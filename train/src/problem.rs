@@ -789,6 +789,12 @@ impl Problem {
                 rt: l.rt,
                 ct: l.ct,
             },
+            sites: self
+                .tree
+                .sites
+                .iter()
+                .map(|s| (s.name.clone(), (s.vessel, s.xi)))
+                .collect(),
             summary,
         }
     }

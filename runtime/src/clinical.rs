@@ -1,0 +1,78 @@
+//! What a user wants from a frozen model: the waveform at a site over one cycle, a vessel's
+//! space-time field on a grid, and the clinical summary computed from the fields.
+
+use serde_json::json;
+
+use crate::{Fields, Model, RuntimeError};
+
+/// Uniform times over one cycle, s.
+pub fn cycle_times(model: &Model, samples: usize) -> Vec<f64> {
+    (0..samples)
+        .map(|k| k as f64 * model.period_s() / samples as f64)
+        .collect()
+}
+
+/// Fields at (vessel, xi) over one cycle.
+pub fn waveform(model: &Model, vessel: usize, xi: f64, samples: usize) -> Result<Fields, RuntimeError> {
+    let len = model
+        .vessels()
+        .get(vessel)
+        .ok_or_else(|| RuntimeError::Input(format!("vessel index {vessel} out of range")))?
+        .length_m;
+    if !(0.0..=1.0).contains(&xi) {
+        return Err(RuntimeError::Input(format!("xi = {xi} outside [0, 1]")));
+    }
+    let t = cycle_times(model, samples);
+    model.evaluate(&vec![vessel; samples], &vec![xi * len; samples], &t)
+}
+
+/// A vessel's fields on an `nx` x `nt` grid (x fastest): returns (x, t, fields).
+pub fn grid(model: &Model, vessel: usize, nx: usize, nt: usize) -> Result<(Vec<f64>, Vec<f64>, Fields), RuntimeError> {
+    let len = model
+        .vessels()
+        .get(vessel)
+        .ok_or_else(|| RuntimeError::Input(format!("vessel index {vessel} out of range")))?
+        .length_m;
+    let times = cycle_times(model, nt);
+    let (mut xs, mut ts) = (Vec::with_capacity(nx * nt), Vec::with_capacity(nx * nt));
+    for &t in &times {
+        for i in 0..nx {
+            xs.push((len * (i as f64 / (nx.max(2) - 1) as f64)).min(len));
+            ts.push(t);
+        }
+    }
+    let f = model.evaluate(&vec![vessel; xs.len()], &xs, &ts)?;
+    Ok((xs, ts, f))
+}
+
+/// CO, SV, central (aortic root) and cuff SBP/DBP/MAP from the fields, as JSON (mmHg, L/min,
+/// ml). CO integrates Q over the cycle at the aortic root.
+pub fn summary(model: &Model, samples: usize) -> Result<serde_json::Value, RuntimeError> {
+    let site = |name: &str| {
+        model
+            .sites()
+            .get(name)
+            .copied()
+            .ok_or_else(|| RuntimeError::Input(format!("the model has no '{name}' site")))
+    };
+    let mmhg = 101_325.0 / 760.0;
+    let pressures = |f: &Fields| {
+        let sbp = f.p.iter().copied().fold(f64::MIN, f64::max) / mmhg;
+        let dbp = f.p.iter().copied().fold(f64::MAX, f64::min) / mmhg;
+        let map = f.p.iter().sum::<f64>() / f.p.len() as f64 / mmhg;
+        json!({"sbp_mmhg": sbp, "dbp_mmhg": dbp, "map_mmhg": map, "pp_mmhg": sbp - dbp})
+    };
+    let (rv, rxi) = site("aortic_root")?;
+    let root = waveform(model, rv, rxi, samples)?;
+    let sv_m3 = root.q.iter().sum::<f64>() * model.period_s() / samples as f64;
+    let hr = 60.0 / model.period_s();
+    let (cv, cxi) = site("cuff")?;
+    let cuff = waveform(model, cv, cxi, samples)?;
+    Ok(json!({
+        "co_l_min": sv_m3 * 1e3 * hr,
+        "sv_ml": sv_m3 * 1e6,
+        "hr_bpm": hr,
+        "central": pressures(&root),
+        "cuff": pressures(&cuff),
+    }))
+}

@@ -1,0 +1,182 @@
+//! The candle runtime against the plain-Rust reference evaluation of the same frozen model
+//! (`hemopinn-export`), bad files, and a bounded mutation fuzz of the loader.
+
+use hemopinn_export::model::{Dense, FrozenModel, Law, Multipliers, VesselTable};
+use hemopinn_runtime::{Model, Precision};
+use rand::{Rng, SeedableRng};
+use safetensors::SafeTensors;
+use safetensors::tensor::{Dtype, TensorView};
+
+/// A random model of the SPEC shape: 8 vessels, M = 4, 4 x 28 tanh.
+fn frozen() -> FrozenModel {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+    let mut dense = |i: usize, o: usize| {
+        let a = (6.0 / (i + o) as f64).sqrt();
+        Dense {
+            inputs: i,
+            outputs: o,
+            weight: (0..i * o).map(|_| a * (2.0 * rng.random::<f64>() - 1.0)).collect(),
+            bias: (0..o).map(|_| 0.2 * (rng.random::<f64>() - 0.5)).collect(),
+        }
+    };
+    let layers = vec![dense(10, 28), dense(28, 28), dense(28, 28), dense(28, 28), dense(28, 2)];
+    FrozenModel {
+        tree_id: "reymond8@test".into(),
+        patient_id: "test".into(),
+        harmonics: 4,
+        period_s: 0.88,
+        layers,
+        embedding: (0..8).map(|k| -1.0 + 2.0 * k as f64 / 7.0).collect(),
+        vessels: (0..8)
+            .map(|k| VesselTable {
+                id: [1, 2, 14, 18, 3, 4, 7, 8][k],
+                name: format!("vessel {k}"),
+                length_m: 0.02 + 0.05 * k as f64,
+                radius_proximal_m: 0.014 - 0.001 * k as f64,
+                radius_distal_m: 0.013 - 0.001 * k as f64,
+                pwv_m_s: 5.0 + 0.5 * k as f64,
+                u_offset_m_s: 0.1 + 0.02 * k as f64,
+                u_scale_m_s: 0.4,
+            })
+            .collect(),
+        p_offset_pa: 13_000.0,
+        p_scale_pa: 3_000.0,
+        density_kg_m3: 1050.0,
+        law: Law {
+            a: 0.4,
+            b: 5.0,
+            p_m_pa: 2666.4477483,
+            p_w_pa: 3999.67162245,
+            p_ref_pa: 13332.2387415,
+        },
+        lambdas: Multipliers {
+            u: 1.1,
+            rt: 1.0,
+            ct: 1.0,
+        },
+        sites: [("aortic_root".to_string(), (0, 0.0)), ("cuff".to_string(), (6, 0.8))]
+            .into_iter()
+            .collect(),
+        summary: serde_json::json!({}),
+    }
+}
+
+/// Picks one field of the reference evaluation.
+type Pick = fn(&hemopinn_export::model::Fields) -> f64;
+
+fn bytes() -> Vec<u8> {
+    hemopinn_export::weights::to_safetensors(&frozen()).unwrap()
+}
+
+#[test]
+fn candle_equals_the_reference_evaluation_in_f64_and_f32() {
+    let m = frozen();
+    let b = bytes();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let n = 5000;
+    let (mut v, mut x, mut t) = (vec![], vec![], vec![]);
+    for _ in 0..n {
+        let k = rng.random_range(0..8);
+        v.push(k);
+        x.push(rng.random::<f64>() * m.vessels[k].length_m);
+        t.push(rng.random::<f64>() * m.period_s);
+    }
+    let refs: Vec<_> = (0..n).map(|i| m.evaluate(v[i], x[i], t[i]).unwrap()).collect();
+    for (precision, tol) in [(Precision::F64, 1e-12), (Precision::F32, 1e-5)] {
+        let rt = Model::from_bytes(&b, precision).unwrap();
+        let f = rt.evaluate(&v, &x, &t).unwrap();
+        let fields: [(&str, &Vec<f64>, Pick); 4] = [
+            ("u", &f.u, |r| r.u),
+            ("P", &f.p, |r| r.p),
+            ("A", &f.a, |r| r.a),
+            ("Q", &f.q, |r| r.q),
+        ];
+        for (name, got, want) in fields {
+            let scale = refs.iter().map(|r| want(r).abs()).fold(0.0, f64::max);
+            let err = (0..n).map(|i| (got[i] - want(&refs[i])).abs()).fold(0.0, f64::max) / scale;
+            println!("{precision:?} {name}: max relative error {err:.3e}");
+            assert!(err <= tol, "{precision:?} {name}: {err:e} > {tol:e}");
+        }
+    }
+}
+
+/// Rebuilds the file with one tensor replaced or removed, and optional metadata changes.
+fn rebuild(b: &[u8], name: &str, with: Option<(Vec<usize>, Vec<f64>)>, meta: Option<(&str, &str)>) -> Vec<u8> {
+    let st = SafeTensors::deserialize(b).unwrap();
+    let (_, header) = SafeTensors::read_metadata(b).unwrap();
+    let mut md = header.metadata().clone().unwrap();
+    if let Some((k, v)) = meta {
+        md.insert(k.into(), v.into());
+    }
+    let replacement: Option<(Vec<usize>, Vec<u8>)> =
+        with.map(|(s, v)| (s, v.iter().flat_map(|x| x.to_le_bytes()).collect()));
+    let mut tensors: Vec<(String, TensorView)> = vec![];
+    for (n, t) in st.tensors() {
+        if n == name {
+            if let Some((s, data)) = &replacement {
+                tensors.push((n, TensorView::new(Dtype::F64, s.clone(), data).unwrap()));
+            }
+        } else {
+            tensors.push((n, t));
+        }
+    }
+    safetensors::serialize(tensors, Some(md)).unwrap()
+}
+
+#[test]
+fn bad_files_and_inputs_are_clear_errors() {
+    let b = bytes();
+    let err = |bytes: &[u8]| {
+        Model::from_bytes(bytes, Precision::F64)
+            .err()
+            .expect("refused")
+            .to_string()
+    };
+    assert!(err(&b[..b.len() - 100]).contains("safetensors"), "truncated");
+    assert!(err(&b[..5]).contains("safetensors"));
+    assert!(err(&rebuild(&b, "lambda", None, None)).contains("missing tensor 'lambda'"));
+    assert!(err(&rebuild(&b, "vessel.pwv_m_s", None, None)).contains("missing tensor 'vessel.pwv_m_s'"));
+    assert!(err(&rebuild(&b, "net.1.bias", Some((vec![27], vec![0.0; 27])), None)).contains("shape [27]"));
+    let mut nan = vec![0.1; 28 * 28];
+    nan[5] = f64::NAN;
+    assert!(err(&rebuild(&b, "net.2.weight", Some((vec![28, 28], nan)), None)).contains("NaN"));
+    assert!(err(&rebuild(&b, "x", None, Some(("schema_version", "2.0")))).contains("schema version 2.0"));
+    let m = Model::from_bytes(&b, Precision::F64).unwrap();
+    let e = m.evaluate(&[8], &[0.0], &[0.0]).unwrap_err().to_string();
+    assert!(e.contains("vessel index 8 out of range"), "{e}");
+    let e = m.evaluate(&[0], &[0.5], &[0.0]).unwrap_err().to_string();
+    assert!(e.contains("outside [0, 0.02] m"), "{e}");
+    assert!(m.evaluate(&[0, 1], &[0.0], &[0.0]).is_err());
+    assert!(Model::load(std::path::Path::new("/nonexistent/model.safetensors"), Precision::F64).is_err());
+}
+
+/// Bounded fuzz: 4000 mutated files (byte flips in the header and the data, truncations,
+/// random garbage); the loader must return Ok or Err, never panic.
+#[test]
+fn mutated_files_never_panic_the_loader() {
+    let b = bytes();
+    let header = 8 + u64::from_le_bytes(b[..8].try_into().unwrap()) as usize;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(17);
+    let mut loaded = 0;
+    for case in 0..4000 {
+        let mut m = b.clone();
+        match case % 4 {
+            0 => {
+                let i = rng.random_range(8..header);
+                m[i] = rng.random();
+            }
+            1 => {
+                for _ in 0..8 {
+                    let i = rng.random_range(0..m.len());
+                    m[i] ^= 1 << rng.random_range(0..8);
+                }
+            }
+            2 => m.truncate(rng.random_range(0..m.len())),
+            _ => m = (0..rng.random_range(0..256)).map(|_| rng.random()).collect(),
+        }
+        let r = std::panic::catch_unwind(|| Model::from_bytes(&m, Precision::F64).map(|_| ()));
+        assert!(r.is_ok(), "case {case}: the loader panicked");
+        loaded += usize::from(matches!(r, Ok(Ok(()))));
+    }
+    println!("4000 mutated files: no panic; {loaded} still loaded (data-section flips)");
+}

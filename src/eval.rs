@@ -1,0 +1,121 @@
+//! `hemopinn eval`: evaluate an exported model (`model.safetensors`) with the candle runtime:
+//! one point, the waveform at a site over cycles, a vessel's space-time grid, or the clinical
+//! summary; CSV (default) or JSON on stdout.
+
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, bail};
+use hemopinn_runtime::{Fields, Model, Precision, clinical};
+
+/// Arguments of `eval`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// The exported model.
+    #[arg(long)]
+    model: PathBuf,
+    /// Vessel id or name (with --x and --t, or with --grid).
+    #[arg(long)]
+    vessel: Option<String>,
+    /// Position along the vessel, m.
+    #[arg(long, requires = "t")]
+    x: Option<f64>,
+    /// Time, s.
+    #[arg(long, requires = "x")]
+    t: Option<f64>,
+    /// A named site (e.g. aortic_root, cuff, radial): its waveform over --cycle cycles.
+    #[arg(long, conflicts_with_all = ["vessel", "x", "t"])]
+    site: Option<String>,
+    /// Cycles for --site.
+    #[arg(long, default_value_t = 1)]
+    cycle: usize,
+    /// Samples per cycle (--site, --grid, --summary).
+    #[arg(long, default_value_t = 256)]
+    samples: usize,
+    /// The vessel's space-time field on a 101-position grid (needs --vessel).
+    #[arg(long, requires = "vessel")]
+    grid: bool,
+    /// The clinical summary (CO, SV, central and cuff pressures) as JSON.
+    #[arg(long, conflicts_with_all = ["vessel", "x", "t", "site", "grid"])]
+    summary: bool,
+    /// Evaluation precision: f64 or f32.
+    #[arg(long, default_value = "f64", value_parser = ["f64", "f32"])]
+    precision: String,
+    /// Output: csv or json.
+    #[arg(long, default_value = "csv", value_parser = ["csv", "json"])]
+    format: String,
+}
+
+/// The points and fields as CSV or JSON, vessels by their ids.
+fn table(model: &Model, points: &[(usize, f64, f64)], f: &Fields, json: bool) -> Result<String> {
+    let id = |v: usize| model.vessels()[v].id;
+    if json {
+        return Ok(serde_json::to_string_pretty(&serde_json::json!({
+            "vessel_id": points.iter().map(|p| id(p.0)).collect::<Vec<_>>(),
+            "x_m": points.iter().map(|p| p.1).collect::<Vec<_>>(),
+            "t_s": points.iter().map(|p| p.2).collect::<Vec<_>>(),
+            "u_m_s": f.u, "p_pa": f.p, "a_m2": f.a, "q_m3_s": f.q,
+        }))?);
+    }
+    let mut s = String::from("vessel_id,x_m,t_s,u_m_s,p_pa,a_m2,q_m3_s\n");
+    for (i, &(v, x, t)) in points.iter().enumerate() {
+        writeln!(s, "{},{x},{t},{},{},{},{}", id(v), f.u[i], f.p[i], f.a[i], f.q[i])?;
+    }
+    Ok(s)
+}
+
+/// Runs the subcommand.
+pub fn run(args: &Args) -> Result<()> {
+    let precision = if args.precision == "f32" {
+        Precision::F32
+    } else {
+        Precision::F64
+    };
+    let model = Model::load(&args.model, precision).with_context(|| format!("--model {}", args.model.display()))?;
+    if args.samples == 0 || args.cycle == 0 {
+        bail!("--samples and --cycle must be at least 1");
+    }
+    let json = args.format == "json";
+    if args.summary {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&clinical::summary(&model, args.samples)?)?
+        );
+        return Ok(());
+    }
+    let points: Vec<(usize, f64, f64)> = if let Some(site) = &args.site {
+        let &(v, xi) = model.sites().get(site).with_context(|| {
+            format!(
+                "--site {site}: the model's sites are {:?}",
+                model.sites().keys().collect::<Vec<_>>()
+            )
+        })?;
+        let x = xi * model.vessels()[v].length_m;
+        let n = args.samples * args.cycle;
+        (0..n)
+            .map(|k| (v, x, k as f64 * model.period_s() / args.samples as f64))
+            .collect()
+    } else if let Some(key) = &args.vessel {
+        let v = model.vessel_index(key)?;
+        if args.grid {
+            let (xs, ts, f) = clinical::grid(&model, v, 101, args.samples)?;
+            let pts: Vec<_> = xs.iter().zip(&ts).map(|(&x, &t)| (v, x, t)).collect();
+            print!("{}", table(&model, &pts, &f, json)?);
+            return Ok(());
+        }
+        match (args.x, args.t) {
+            (Some(x), Some(t)) => vec![(v, x, t)],
+            _ => bail!("--vessel needs --x and --t (or --grid)"),
+        }
+    } else {
+        bail!("say what to evaluate: --vessel V --x X --t T, --site NAME, --vessel V --grid, or --summary");
+    };
+    let (v, x, t): (Vec<usize>, Vec<f64>, Vec<f64>) = (
+        points.iter().map(|p| p.0).collect(),
+        points.iter().map(|p| p.1).collect(),
+        points.iter().map(|p| p.2).collect(),
+    );
+    let f = model.evaluate(&v, &x, &t)?;
+    print!("{}", table(&model, &points, &f, json)?);
+    Ok(())
+}
