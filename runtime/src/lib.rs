@@ -8,6 +8,7 @@
 pub mod atan;
 pub mod clinical;
 pub mod model;
+pub mod tanh;
 
 pub use model::{Fields, Model, Precision};
 

@@ -11,9 +11,13 @@ use safetensors::tensor::Dtype as StDtype;
 
 use crate::RuntimeError;
 use crate::atan::Atan;
+use crate::tanh::FastTanh;
 
 /// The schema major version this runtime reads.
 pub const SCHEMA_MAJOR: &str = "1";
+
+/// Points per evaluation chunk.
+const CHUNK: usize = 4096;
 
 /// Evaluation precision.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -335,10 +339,18 @@ impl Model {
                 return Err(RuntimeError::Input(format!("point {i}: t = {} is not finite", t[i])));
             }
         }
-        if n == 0 {
-            return Ok(Fields::default());
+        // Chunks keep each layer's activations in cache (a 206,848-point batch is 23 MB per
+        // layer in f32).
+        let mut out = Fields::default();
+        for start in (0..n).step_by(CHUNK) {
+            let end = (start + CHUNK).min(n);
+            let f = self.forward(&vessel[start..end], &x[start..end], &t[start..end])?;
+            out.u.extend(f.u);
+            out.p.extend(f.p);
+            out.a.extend(f.a);
+            out.q.extend(f.q);
         }
-        Ok(self.forward(vessel, x, t)?)
+        Ok(out)
     }
 
     fn forward(&self, vessel: &[usize], x: &[f64], t: &[f64]) -> candle_core::Result<Fields> {
@@ -361,7 +373,11 @@ impl Model {
         let last = self.layers.len() - 1;
         for (l, (wm, b)) in self.layers.iter().enumerate() {
             let z = h.matmul(wm)?.broadcast_add(b)?;
-            h = if l == last { z } else { z.tanh()? };
+            h = if l == last {
+                z
+            } else {
+                z.contiguous()?.apply_op1_no_bwd(&FastTanh)?
+            };
         }
         let uh = h.narrow(1, 0, 1)?.reshape(n)?;
         let ph = h.narrow(1, 1, 1)?.reshape(n)?;
