@@ -54,6 +54,10 @@ pub struct Args {
     /// Output folder (default: the --resume folder).
     #[arg(long, required_unless_present = "resume")]
     out: Option<PathBuf>,
+    /// `pinn` (the inverse PINN) or `classical` (repeated forward solves of the same tree,
+    /// Brent on lambda_u or Nelder-Mead on the three multipliers; writes summary.json only).
+    #[arg(long, default_value = "pinn", value_parser = ["pinn", "classical"])]
+    method: String,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
     #[arg(long, conflicts_with_all = ["patient", "mode", "seed", "interior_points", "precision"])]
     resume: Option<PathBuf>,
@@ -206,6 +210,31 @@ pub fn run(args: &Args) -> Result<()> {
     };
     let (problem, scaling) = Problem::for_patient(&checkpoint.patient, checkpoint.mode, checkpoint.settings)
         .map_err(|e| anyhow::anyhow!(e))?;
+    if args.method == "classical" {
+        if args.resume.is_some() {
+            bail!("--method classical has nothing to resume");
+        }
+        let c = hemopinn_train::classical::classical_inverse(&problem, 60).map_err(|e| anyhow::anyhow!(e))?;
+        let summary = serde_json::json!({
+            "patient": checkpoint.patient, "tree": problem.tree.id, "mode": checkpoint.mode,
+            "method": "classical", "scaling": scaling, "classical": c,
+        });
+        write_json(&dir.join("summary.json"), &summary)?;
+        println!(
+            "classical inverse: {} forward solves in {:.1} s: CO {:.2} L/min, cSBP/cDBP {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg (target {}/{}); wrote {}/summary.json",
+            c.forward_solves,
+            c.wall_s,
+            c.co_l_min,
+            c.central.sbp_mmhg,
+            c.central.dbp_mmhg,
+            c.cuff.sbp_mmhg,
+            c.cuff.dbp_mmhg,
+            checkpoint.patient.cuff_sbp_mmhg,
+            checkpoint.patient.cuff_dbp_mmhg,
+            dir.display()
+        );
+        return Ok(());
+    }
     let x0 = if checkpoint.x.is_empty() {
         problem.initial()
     } else if checkpoint.x.len() == problem.parameters() {

@@ -12,6 +12,7 @@ mod output;
 mod plot;
 mod simulate;
 mod truncate_cmd;
+mod validate;
 
 use clap::{Parser, Subcommand};
 
@@ -35,6 +36,8 @@ enum Command {
     Eval(eval::Args),
     /// Export a finished `invert` run as model.safetensors, model.onnx and model.json.
     Export(export_cmd::Args),
+    /// In-silico validation study of a cohort: PINN and classical inverse against the truth.
+    Validate(validate::Args),
     /// Forward 1-D simulation of an arterial tree to its periodic state.
     Simulate(simulate::Args),
     /// Truncate a network to a kept set of vessels with fitted lumped Windkessel outlets.
@@ -54,6 +57,7 @@ fn main() {
         Command::Invert(args) => invert::run(&args),
         Command::Export(args) => export_cmd::run(&args),
         Command::Eval(args) => eval::run(&args),
+        Command::Validate(args) => validate::run(&args),
         Command::Simulate(args) => simulate::run(&args),
         Command::Truncate(args) => truncate_cmd::run(&args),
         Command::Impedance(args) => impedance::run(&args),

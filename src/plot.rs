@@ -171,3 +171,104 @@ pub fn scatter_matrix_png(path: &Path, title: &str, vars: &[(&str, &[f64])]) -> 
     std::fs::rename(&tmp, path)?;
     Ok(())
 }
+
+/// A scatter panel: named point series, optionally the identity line and horizontal lines.
+pub struct ScatterPanel {
+    /// Title.
+    pub title: String,
+    /// X axis label.
+    pub x_label: String,
+    /// Y axis label.
+    pub y_label: String,
+    /// (label, points).
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+    /// Draw y = x.
+    pub identity: bool,
+    /// Horizontal reference lines (dashed).
+    pub hlines: Vec<f64>,
+}
+
+/// Scatter panels side by side in a PNG written atomically to `path`.
+pub fn scatter_png(path: &Path, panels: &[ScatterPanel]) -> Result<()> {
+    register_font();
+    let (w, h) = (560 * panels.len() as u32, 520u32);
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let tmp = dir.join(format!(".scatter.{}.tmp.png", std::process::id()));
+    {
+        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        let areas = root.split_evenly((1, panels.len()));
+        let colors = [BLUE, RED, GREEN, MAGENTA];
+        for (area, panel) in areas.iter().zip(panels) {
+            let pts = panel.series.iter().flat_map(|s| s.1.iter());
+            let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+            for &(x, y) in pts {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+            for &v in &panel.hlines {
+                y0 = y0.min(v);
+                y1 = y1.max(v);
+            }
+            if panel.identity {
+                (x0, x1) = (x0.min(y0), x1.max(y1));
+                (y0, y1) = (x0, x1);
+            }
+            let (px, py) = (0.05 * (x1 - x0).max(1e-9), 0.05 * (y1 - y0).max(1e-9));
+            let mut chart = ChartBuilder::on(area)
+                .caption(&panel.title, ("sans-serif", 16))
+                .margin(10)
+                .x_label_area_size(40)
+                .y_label_area_size(60)
+                .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
+                .map_err(|e| anyhow!("{e}"))?;
+            chart
+                .configure_mesh()
+                .x_desc(&panel.x_label)
+                .y_desc(&panel.y_label)
+                .label_style(("sans-serif", 13))
+                .draw()
+                .map_err(|e| anyhow!("{e}"))?;
+            if panel.identity {
+                chart
+                    .draw_series(LineSeries::new(
+                        [(x0 - px, x0 - px), (x1 + px, x1 + px)],
+                        BLACK.stroke_width(1),
+                    ))
+                    .map_err(|e| anyhow!("{e}"))?;
+            }
+            for &v in &panel.hlines {
+                chart
+                    .draw_series(LineSeries::new(
+                        [(x0 - px, v), (x1 + px, v)],
+                        BLACK.mix(0.6).stroke_width(1),
+                    ))
+                    .map_err(|e| anyhow!("{e}"))?;
+            }
+            for (i, (label, points)) in panel.series.iter().enumerate() {
+                let color = colors[i % colors.len()];
+                chart
+                    .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
+                    .map_err(|e| anyhow!("{e}"))?
+                    .label(label.clone())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 13))
+                .draw()
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}

@@ -169,6 +169,21 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
 }
 
 #[test]
+fn invert_classical_fits_the_cuff_by_forward_solves() {
+    let out = tmp("classical");
+    let o = hemopinn(&["invert", "--method", "classical", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["method"], "classical");
+    // The default patient's cuff 128/80: SBP and DBP cannot both be met with lambda_u alone,
+    // but the fitted cuff lies between the prior's (140.4/75.2) and the target.
+    let sbp = s["classical"]["cuff"]["sbp_mmhg"].as_f64().unwrap();
+    assert!(sbp < 140.0 && sbp > 120.0, "cuff SBP {sbp}");
+    assert!(s["classical"]["forward_solves"].as_u64().unwrap() >= 5);
+}
+
+#[test]
 fn invert_bad_arguments_are_clear_errors() {
     let out = tmp("invert-bad");
     let dir = out.to_str().unwrap();
@@ -211,4 +226,72 @@ fn export_of_a_missing_or_unfinished_run_is_a_clear_error() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(!target.exists(), "nothing is written on failure");
+}
+
+#[test]
+fn validate_a_three_subject_cohort_end_to_end_and_resume() {
+    let dir = tmp("validate");
+    let cohort = dir.join("cohort");
+    let out = dir.join("report");
+    let o = hemopinn(&[
+        "cohort",
+        "generate",
+        "--n",
+        "3",
+        "--seed",
+        "4",
+        "--out",
+        cohort.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let args = [
+        "validate",
+        "--cohort",
+        cohort.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--rprop",
+        "5",
+        "--iters",
+        "5",
+    ];
+    let o = hemopinn(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap();
+    assert_eq!(v["subjects"], 3);
+    assert_eq!(v["per_subject"].as_array().unwrap().len(), 3);
+    // The classical baseline converges even on this budget: CO within 10% of the truth.
+    let rel = v["classical"]["co"]["mean_relative_error_pct"].as_f64().unwrap();
+    assert!(rel < 10.0, "classical CO error {rel}%");
+    for method in ["pinn", "classical"] {
+        for q in ["co", "csbp"] {
+            let r = v[method][q]["pearson_r"].as_f64().unwrap();
+            assert!((-1.0..=1.0).contains(&r), "{method} {q} r = {r}");
+            assert!(v[method][q]["loa_high"].as_f64().unwrap() >= v[method][q]["loa_low"].as_f64().unwrap());
+        }
+    }
+    let md = std::fs::read_to_string(out.join("VALIDATION.md")).unwrap();
+    assert!(md.contains("| pinn | co (L/min) |") && md.contains("subject_003"));
+    assert!(std::fs::metadata(out.join("correlation.png")).unwrap().len() > 10_000);
+    assert!(out.join("bland_altman.png").exists());
+    // A rerun finds every subject done (their files untouched) and rebuilds the same figures.
+    let stamp = |f: &str| {
+        std::fs::metadata(out.join("subjects").join(f))
+            .unwrap()
+            .modified()
+            .unwrap()
+    };
+    let before = stamp("subject_001.json");
+    let o = hemopinn(&args);
+    assert!(o.status.success());
+    assert_eq!(stamp("subject_001.json"), before, "a finished subject was redone");
+    let again: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap();
+    for q in ["co", "csbp"] {
+        let (a, b) = (again["pinn"][q]["bias"].as_f64().unwrap(), v["pinn"][q]["bias"].as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "{q}: {a} vs {b}");
+    }
+    let o = hemopinn(&["validate", "--cohort", "/nonexistent", "--out", out.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("cohort generate"));
 }

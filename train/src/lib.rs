@@ -6,9 +6,10 @@
 //! `../shared/optimizers.md` ([`optim`]), acting on one flat f64 parameter vector.
 //! [`problem`] assembles one patient's loss (collocation design, scales, learnable lambdas);
 //! [`trainer`] runs the Rprop + SSBroyden2 schedule on it; [`compare`] checks the result against
-//! the forward 1-D solver.
+//! the forward 1-D solver; [`classical`] is the inverse baseline by repeated forward solves.
 
 pub mod boundary;
+pub mod classical;
 pub mod compare;
 pub mod network;
 pub mod optim;

@@ -1,0 +1,178 @@
+//! The classical inverse baseline (issue 9): the multipliers that make repeated forward 1-D
+//! solves of the problem's own tree reproduce the cuff SBP/DBP. Validation mode fits lambda_u
+//! alone with Brent's method on its bounds; clinical mode fits (lambda_u, lambda_RT, lambda_CT)
+//! with Nelder-Mead (argmin), the multipliers kept inside their bounds by the same arctan map
+//! as the PINN's. Each cost evaluation is one periodic forward solve (~0.4 s for reymond8).
+
+use std::cell::Cell;
+use std::time::Instant;
+
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::brent::BrentOpt;
+use argmin::solver::neldermead::NelderMead;
+use hemopinn_models::Tree;
+use hemopinn_models::metrics::{ClinicalMetrics, PressureSummary};
+use hemopinn_models::solver::{Solver, SolverConfig};
+use serde::Serialize;
+
+use crate::boundary::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS};
+use crate::problem::{LAMBDA_U_BOUNDS, Lambdas, Mode, Problem};
+
+/// The baseline's answer.
+#[derive(Debug, Clone, Serialize)]
+pub struct Classical {
+    /// Fitted multipliers.
+    pub lambdas: Lambdas,
+    /// CO, SV, central and cuff pressures of the final forward solve.
+    pub co_l_min: f64,
+    /// Aortic-root pressures, mmHg.
+    pub central: PressureSummary,
+    /// Cuff-site pressures, mmHg.
+    pub cuff: PressureSummary,
+    /// Forward solves used.
+    pub forward_solves: usize,
+    /// Wall time, s.
+    pub wall_s: f64,
+}
+
+/// The problem's tree with the inflow x lambda_u and the outlets x (lambda_RT, lambda_CT)
+/// (R1 = min(R1, 0.9 R_T) as in the patient scaling).
+pub fn scaled_tree(tree: &Tree, l: Lambdas) -> Tree {
+    let mut t = tree.clone();
+    t.inflow = t.inflow.scaled(l.u);
+    for w in &mut t.windkessels {
+        let rt = l.rt * w.total_resistance();
+        w.r1_pa_s_m3 = w.r1_pa_s_m3.min(0.9 * rt);
+        w.r2_pa_s_m3 = rt - w.r1_pa_s_m3;
+        w.c_m3_pa *= l.ct;
+    }
+    t
+}
+
+fn solve(tree: &Tree, l: Lambdas) -> Option<ClinicalMetrics> {
+    let t = scaled_tree(tree, l);
+    let sol = Solver::new(&t, &SolverConfig::default())
+        .ok()?
+        .run_periodic(&mut |_| true)
+        .ok()?;
+    Some(ClinicalMetrics::of(&t, &sol))
+}
+
+fn bounded(theta: f64, (min, max): (f64, f64)) -> f64 {
+    0.5 * (min + max) + 0.5 * (max - min) * std::f64::consts::FRAC_2_PI * theta.atan()
+}
+
+struct Misfit<'a> {
+    tree: &'a Tree,
+    target: (f64, f64),
+    mode: Mode,
+    solves: &'a Cell<usize>,
+}
+
+impl Misfit<'_> {
+    fn lambdas(&self, p: &[f64]) -> Lambdas {
+        match self.mode {
+            Mode::Clinical => Lambdas {
+                u: bounded(p[0], LAMBDA_U_BOUNDS),
+                rt: bounded(p[1], LAMBDA_RT_BOUNDS),
+                ct: bounded(p[2], LAMBDA_CT_BOUNDS),
+            },
+            _ => Lambdas {
+                u: p[0],
+                rt: 1.0,
+                ct: 1.0,
+            },
+        }
+    }
+
+    /// ((SBP - target)^2 + (DBP - target)^2) / 2 in mmHg^2; a failed solve costs 1e6.
+    fn misfit(&self, l: Lambdas) -> f64 {
+        self.solves.set(self.solves.get() + 1);
+        solve(self.tree, l).and_then(|m| m.cuff).map_or(1e6, |c| {
+            0.5 * ((c.sbp_mmhg - self.target.0).powi(2) + (c.dbp_mmhg - self.target.1).powi(2))
+        })
+    }
+}
+
+impl CostFunction for Misfit<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, p: &Vec<f64>) -> Result<f64, argmin::core::Error> {
+        Ok(self.misfit(self.lambdas(p)))
+    }
+}
+
+/// Brent's method needs a scalar parameter.
+struct Scalar<'a>(Misfit<'a>);
+
+impl CostFunction for Scalar<'_> {
+    type Param = f64;
+    type Output = f64;
+    fn cost(&self, p: &f64) -> Result<f64, argmin::core::Error> {
+        Ok(self.0.misfit(self.0.lambdas(&[*p])))
+    }
+}
+
+/// Fits the problem's multipliers to its cuff reading by forward solves of its tree. Forward
+/// mode has nothing to fit and is an error.
+pub fn classical_inverse(problem: &Problem, max_solves: usize) -> Result<Classical, String> {
+    let start = Instant::now();
+    let solves = Cell::new(0);
+    let misfit = Misfit {
+        tree: &problem.tree,
+        target: problem.cuff_mmhg,
+        mode: problem.mode,
+        solves: &solves,
+    };
+    let lambdas = match problem.mode {
+        Mode::Forward => {
+            return Err("the classical baseline is an inverse method: use validation or clinical mode".into());
+        }
+        Mode::Validation => {
+            let solver = BrentOpt::new(LAMBDA_U_BOUNDS.0, LAMBDA_U_BOUNDS.1).set_tolerance(1e-4, 1e-5);
+            let res = Executor::new(Scalar(misfit), solver)
+                .configure(|s| s.max_iters(max_solves as u64))
+                .run()
+                .map_err(|e| format!("Brent: {e}"))?;
+            let u = *res.state().get_best_param().ok_or("Brent found no point")?;
+            Lambdas { u, rt: 1.0, ct: 1.0 }
+        }
+        Mode::Clinical => {
+            // Simplex around the prior (theta = theta(1) per multiplier).
+            let t0: Vec<f64> = [LAMBDA_U_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_CT_BOUNDS]
+                .iter()
+                .map(|&(a, b)| ((1.0 - 0.5 * (a + b)) / (0.5 * (b - a)) * std::f64::consts::FRAC_PI_2).tan())
+                .collect();
+            let mut simplex = vec![t0.clone()];
+            for k in 0..3 {
+                let mut p = t0.clone();
+                p[k] += 0.3;
+                simplex.push(p);
+            }
+            let solver = NelderMead::new(simplex)
+                .with_sd_tolerance(1e-3)
+                .map_err(|e| e.to_string())?;
+            let res = Executor::new(misfit, solver)
+                .configure(|s| s.max_iters(max_solves as u64))
+                .run()
+                .map_err(|e| format!("Nelder-Mead: {e}"))?;
+            let best = res
+                .state()
+                .get_best_param()
+                .cloned()
+                .ok_or("Nelder-Mead found no point")?;
+            let m = res.problem.problem.as_ref().ok_or("executor lost the problem")?;
+            m.lambdas(&best)
+        }
+    };
+    let m = solve(&problem.tree, lambdas).ok_or("the final forward solve failed")?;
+    solves.set(solves.get() + 1);
+    Ok(Classical {
+        lambdas,
+        co_l_min: m.co_l_min,
+        central: m.central,
+        cuff: m.cuff.ok_or("the tree has no cuff site")?,
+        forward_solves: solves.get(),
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
