@@ -10,7 +10,7 @@ use anyhow::{Context, Result, bail};
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::Scaling;
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
-use hemopinn_train::network::Precision;
+use hemopinn_train::network::{Backend, Precision};
 use hemopinn_train::optim::StopReason;
 use hemopinn_train::problem::{Clinical, Mode, Problem, Settings, TERMS};
 use hemopinn_train::trainer::{Monitor, Record, Schedule, train};
@@ -48,6 +48,9 @@ pub struct Args {
     /// Tensor precision: f64 (reference) or f32.
     #[arg(long, default_value = "f64", value_parser = parse_precision)]
     precision: Precision,
+    /// Tensor backend: flex (CPU) or wgpu (GPU, f32 only; a build with `--features wgpu`).
+    #[arg(long, default_value = "flex", value_parser = parse_backend)]
+    backend: Backend,
     /// Write a checkpoint every this many iterations.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..))]
     checkpoint_every: u64,
@@ -59,12 +62,20 @@ pub struct Args {
     #[arg(long, default_value = "pinn", value_parser = ["pinn", "classical"])]
     method: String,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["patient", "mode", "seed", "interior_points", "precision"])]
+    #[arg(long, conflicts_with_all = ["patient", "mode", "seed", "interior_points", "precision", "backend"])]
     resume: Option<PathBuf>,
 }
 
 fn parse_mode(s: &str) -> Result<Mode, String> {
     s.parse()
+}
+
+fn parse_backend(s: &str) -> Result<Backend, String> {
+    match s {
+        "flex" => Ok(Backend::Flex),
+        "wgpu" => Ok(Backend::Wgpu),
+        other => Err(format!("unknown backend '{other}': expected 'flex' or 'wgpu'")),
+    }
 }
 
 fn parse_precision(s: &str) -> Result<Precision, String> {
@@ -189,6 +200,7 @@ pub fn run(args: &Args) -> Result<()> {
                 interior_points: args.interior_points,
                 seed: args.seed,
                 precision: args.precision,
+                backend: args.backend,
                 ..Settings::default()
             };
             settings.validate().map_err(|e| anyhow::anyhow!("settings: {e}"))?;

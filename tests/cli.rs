@@ -289,7 +289,10 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     let again: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap();
     for q in ["co", "csbp"] {
-        let (a, b) = (again["pinn"][q]["bias"].as_f64().unwrap(), v["pinn"][q]["bias"].as_f64().unwrap());
+        let (a, b) = (
+            again["pinn"][q]["bias"].as_f64().unwrap(),
+            v["pinn"][q]["bias"].as_f64().unwrap(),
+        );
         assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "{q}: {a} vs {b}");
     }
     let o = hemopinn(&["validate", "--cohort", "/nonexistent", "--out", out.to_str().unwrap()]);

@@ -106,57 +106,85 @@ pub fn write_all(dir: &Path, model: &FrozenModel) -> Result<(), ExportError> {
     write_atomic(&dir.join("model.json"), card.as_bytes())
 }
 
+/// The small frozen reference model committed in `models/reference/tiny/` (3 vessels, M = 2,
+/// 2 x 6 tanh, weights from a fixed seed): the test fixture of the exporters, the runtime and
+/// the burn-onnx import round trip.
+pub fn reference_model() -> FrozenModel {
+    use model::{Dense, Law, Multipliers, VesselTable};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let mut dense = |i: usize, o: usize| Dense {
+        inputs: i,
+        outputs: o,
+        weight: (0..i * o).map(|_| rng.random::<f64>() - 0.5).collect(),
+        bias: (0..o).map(|_| 0.1 * (rng.random::<f64>() - 0.5)).collect(),
+    };
+    let layers = vec![dense(6, 6), dense(6, 6), dense(6, 2)];
+    FrozenModel {
+        tree_id: "reference-tiny".into(),
+        patient_id: "none".into(),
+        harmonics: 2,
+        period_s: 0.9,
+        layers,
+        embedding: vec![-1.0, 0.0, 1.0],
+        vessels: (0..3)
+            .map(|k| VesselTable {
+                id: k as u32 + 1,
+                name: format!("vessel {k}"),
+                length_m: 0.05 * (k + 1) as f64,
+                radius_proximal_m: 0.01,
+                radius_distal_m: 0.008,
+                pwv_m_s: 5.0 + k as f64,
+                u_offset_m_s: 0.2,
+                u_scale_m_s: 0.5,
+            })
+            .collect(),
+        p_offset_pa: 13000.0,
+        p_scale_pa: 3000.0,
+        density_kg_m3: 1050.0,
+        law: Law {
+            a: 0.4,
+            b: 5.0,
+            p_m_pa: 2666.4,
+            p_w_pa: 3999.7,
+            p_ref_pa: 13332.2,
+        },
+        lambdas: Multipliers {
+            u: 1.1,
+            rt: 1.0,
+            ct: 1.0,
+        },
+        sites: [("cuff".to_string(), (1, 0.8))].into_iter().collect(),
+        summary: serde_json::json!({"note": "reference model with seeded random weights"}),
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod testing {
-    use crate::model::{Dense, FrozenModel, Law, Multipliers, VesselTable};
-    use rand::{Rng, SeedableRng};
+    /// The reference model.
+    pub fn model() -> crate::FrozenModel {
+        crate::reference_model()
+    }
+}
 
-    /// A small random model: 3 vessels, M = 2, 2 x 6 tanh.
-    pub fn model() -> FrozenModel {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
-        let mut dense = |i: usize, o: usize| Dense {
-            inputs: i,
-            outputs: o,
-            weight: (0..i * o).map(|_| rng.random::<f64>() - 0.5).collect(),
-            bias: (0..o).map(|_| 0.1 * (rng.random::<f64>() - 0.5)).collect(),
-        };
-        let layers = vec![dense(6, 6), dense(6, 6), dense(6, 2)];
-        FrozenModel {
-            tree_id: "test".into(),
-            patient_id: "p".into(),
-            harmonics: 2,
-            period_s: 0.9,
-            layers,
-            embedding: vec![-1.0, 0.0, 1.0],
-            vessels: (0..3)
-                .map(|k| VesselTable {
-                    id: k as u32 + 1,
-                    name: format!("vessel {k}"),
-                    length_m: 0.05 * (k + 1) as f64,
-                    radius_proximal_m: 0.01,
-                    radius_distal_m: 0.008,
-                    pwv_m_s: 5.0 + k as f64,
-                    u_offset_m_s: 0.2,
-                    u_scale_m_s: 0.5,
-                })
-                .collect(),
-            p_offset_pa: 13000.0,
-            p_scale_pa: 3000.0,
-            density_kg_m3: 1050.0,
-            law: Law {
-                a: 0.4,
-                b: 5.0,
-                p_m_pa: 2666.4,
-                p_w_pa: 3999.7,
-                p_ref_pa: 13332.2,
-            },
-            lambdas: Multipliers {
-                u: 1.1,
-                rt: 1.0,
-                ct: 1.0,
-            },
-            sites: [("cuff".to_string(), (1, 0.8))].into_iter().collect(),
-            summary: serde_json::json!({"co_l_min": 5.0}),
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `models/reference/tiny/` holds exactly what `write_all(reference_model())` writes
+    /// (`HEMOPINN_WRITE_REFERENCE=1 cargo test -p hemopinn-export` rewrites it).
+    #[test]
+    fn committed_reference_files_are_regenerated_byte_identically() {
+        let dir = std::env::temp_dir().join(format!("hemopinn-ref-{}", std::process::id()));
+        write_all(&dir, &reference_model()).unwrap();
+        let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/reference/tiny");
+        if std::env::var_os("HEMOPINN_WRITE_REFERENCE").is_some() {
+            write_all(&committed, &reference_model()).unwrap();
         }
+        for f in FILES {
+            let (a, b) = (std::fs::read(dir.join(f)).unwrap(), std::fs::read(committed.join(f)));
+            assert_eq!(Some(a), b.ok(), "{f} differs from models/reference/tiny/{f}");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

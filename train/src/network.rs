@@ -92,6 +92,39 @@ pub fn device() -> Device {
         .clone()
 }
 
+/// Where the tensors live: burn flex on the CPU (default, f32 and f64) or burn wgpu on a GPU
+/// (f32 only: f64 tanh is wrong there, ../shared/STACK.md; needs the `wgpu` cargo feature).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// burn flex (CPU).
+    #[default]
+    Flex,
+    /// burn wgpu (GPU).
+    Wgpu,
+}
+
+/// The autodiff device of a backend, configured once.
+pub fn device_for(backend: Backend) -> Result<Device, String> {
+    match backend {
+        Backend::Flex => Ok(device()),
+        #[cfg(feature = "wgpu")]
+        Backend::Wgpu => {
+            static DEVICE: std::sync::OnceLock<Device> = std::sync::OnceLock::new();
+            Ok(DEVICE
+                .get_or_init(|| {
+                    let mut d = Device::wgpu(burn::tensor::DeviceKind::DefaultDevice).autodiff();
+                    // Only fails if already configured, which this OnceLock rules out.
+                    let _ = d.configure(FloatDType::F32);
+                    d
+                })
+                .clone())
+        }
+        #[cfg(not(feature = "wgpu"))]
+        Backend::Wgpu => Err("this build has no wgpu backend: rebuild with `--features wgpu`".into()),
+    }
+}
+
 /// Floating-point precision of the tensors (f64 is the reference; f32 for speed).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
 #[serde(rename_all = "lowercase")]

@@ -47,7 +47,7 @@ use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 
 use crate::boundary::{self, LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, Rcr};
-use crate::network::{Inputs, Net, Outputs, Points, Precision, Shape, device, tensor, values};
+use crate::network::{Backend, Inputs, Net, Outputs, Points, Precision, Shape, device_for, tensor, values};
 use crate::physics::{self, State, Wall};
 
 /// Bounds of lambda_u (inlet flow multiplier on the prior stroke volume): 0.2-3x the prior.
@@ -129,6 +129,9 @@ pub struct Settings {
     pub seed: u64,
     /// Tensor precision.
     pub precision: Precision,
+    /// Backend (device) of the tensors.
+    #[serde(default)]
+    pub backend: Backend,
 }
 
 impl Default for Settings {
@@ -141,6 +144,7 @@ impl Default for Settings {
             weights: Weights::default(),
             seed: 1,
             precision: Precision::F64,
+            backend: Backend::Flex,
         }
     }
 }
@@ -158,6 +162,9 @@ impl Settings {
         check("interior_points", self.interior_points, 8)?;
         check("boundary_times", self.boundary_times, 8)?;
         check("cuff_times", self.cuff_times, 8)?;
+        if self.backend == Backend::Wgpu && self.precision == Precision::F64 {
+            return Err("backend wgpu needs precision f32 (f64 tanh is wrong on wgpu)".into());
+        }
         let w = self.weights;
         for (name, v) in [
             ("momentum", w.momentum),
@@ -373,7 +380,7 @@ impl Problem {
                 outlets,
             });
         }
-        let device = device();
+        let device = device_for(settings.backend)?;
         let batch = build_batch(&tree, &shape, &settings, &scales, cuff_site, law, period, &device);
         Ok(Self {
             inlet_vessel: tree.inlet_vessel,
