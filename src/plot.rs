@@ -16,6 +16,31 @@ fn register_font() {
     });
 }
 
+/// A drawing area of a bitmap.
+type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// Draws a `w x h` PNG into a temporary file beside `path` and renames it into place (atomic).
+fn png_atomic(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&Area) -> Result<()>) -> Result<()> {
+    register_font();
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let tmp = dir.join(format!(
+        ".{}.{}.tmp.png",
+        path.file_stem().unwrap_or_default().to_string_lossy(),
+        std::process::id()
+    ));
+    {
+        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(|e| anyhow!("{e}"))?;
+    }
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
 /// One curve of a panel.
 pub struct Series<'a> {
     /// Legend label.
@@ -40,17 +65,8 @@ pub struct Panel<'a> {
 
 /// Draws panels stacked vertically into a PNG written atomically to `path`.
 pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
-    register_font();
     let (w, h) = (1000u32, 380 * panels.len() as u32);
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
-    // Drawn to a temporary PNG beside the target, then renamed into place (atomic).
-    let tmp = dir.join(format!(".plot.{}.tmp.png", std::process::id()));
-    {
-        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+    png_atomic(path, (w, h), |root| {
         root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
         let areas = root.split_evenly((panels.len(), 1));
         let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
@@ -98,26 +114,16 @@ pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
                 .draw()
                 .map_err(|e| anyhow!("{e}"))?;
         }
-        root.present().map_err(|e| anyhow!("{e}"))?;
-    }
-    std::fs::rename(&tmp, path)?;
-    Ok(())
+        Ok(())
+    })
 }
 
 /// A scatter-plot matrix of named variables (one point per subject): off-diagonal panels are
 /// pairwise scatters, diagonal panels carry the variable name and range.
 pub fn scatter_matrix_png(path: &Path, title: &str, vars: &[(&str, &[f64])]) -> Result<()> {
-    register_font();
     let n = vars.len();
     let size = 260 * n as u32;
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
-    let tmp = dir.join(format!(".pairs.{}.tmp.png", std::process::id()));
-    {
-        let root = BitMapBackend::new(&tmp, (size, size + 40)).into_drawing_area();
+    png_atomic(path, (size, size + 40), |root| {
         root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
         let (top, body) = root.split_vertically(40);
         top.titled(title, ("sans-serif", 22)).map_err(|e| anyhow!("{e}"))?;
@@ -166,10 +172,8 @@ pub fn scatter_matrix_png(path: &Path, title: &str, vars: &[(&str, &[f64])]) -> 
                 .draw_series(xv.iter().zip(yv).map(|(&x, &y)| Circle::new((x, y), 3, BLUE.filled())))
                 .map_err(|e| anyhow!("{e}"))?;
         }
-        root.present().map_err(|e| anyhow!("{e}"))?;
-    }
-    std::fs::rename(&tmp, path)?;
-    Ok(())
+        Ok(())
+    })
 }
 
 /// A scatter panel: named point series, optionally the identity line and horizontal lines.
@@ -190,16 +194,8 @@ pub struct ScatterPanel {
 
 /// Scatter panels side by side in a PNG written atomically to `path`.
 pub fn scatter_png(path: &Path, panels: &[ScatterPanel]) -> Result<()> {
-    register_font();
     let (w, h) = (560 * panels.len() as u32, 520u32);
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
-    let tmp = dir.join(format!(".scatter.{}.tmp.png", std::process::id()));
-    {
-        let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
+    png_atomic(path, (w, h), |root| {
         root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
         let areas = root.split_evenly((1, panels.len()));
         let colors = [BLUE, RED, GREEN, MAGENTA];
@@ -267,8 +263,6 @@ pub fn scatter_png(path: &Path, panels: &[ScatterPanel]) -> Result<()> {
                 .draw()
                 .map_err(|e| anyhow!("{e}"))?;
         }
-        root.present().map_err(|e| anyhow!("{e}"))?;
-    }
-    std::fs::rename(&tmp, path)?;
-    Ok(())
+        Ok(())
+    })
 }

@@ -16,7 +16,7 @@ use hemopinn_models::solver::{Solver, SolverConfig};
 use serde::Serialize;
 
 use crate::boundary::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS};
-use crate::problem::{LAMBDA_U_BOUNDS, Lambdas, Mode, Problem};
+use crate::problem::{LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, lambda_of, theta_for};
 
 /// The baseline's answer.
 #[derive(Debug, Clone, Serialize)]
@@ -58,10 +58,6 @@ fn solve(tree: &Tree, l: Lambdas) -> Option<ClinicalMetrics> {
     Some(ClinicalMetrics::of(&t, &sol))
 }
 
-fn bounded(theta: f64, (min, max): (f64, f64)) -> f64 {
-    0.5 * (min + max) + 0.5 * (max - min) * std::f64::consts::FRAC_2_PI * theta.atan()
-}
-
 struct Misfit<'a> {
     tree: &'a Tree,
     target: (f64, f64),
@@ -73,9 +69,9 @@ impl Misfit<'_> {
     fn lambdas(&self, p: &[f64]) -> Lambdas {
         match self.mode {
             Mode::Clinical => Lambdas {
-                u: bounded(p[0], LAMBDA_U_BOUNDS),
-                rt: bounded(p[1], LAMBDA_RT_BOUNDS),
-                ct: bounded(p[2], LAMBDA_CT_BOUNDS),
+                u: lambda_of(p[0], LAMBDA_U_BOUNDS),
+                rt: lambda_of(p[1], LAMBDA_RT_BOUNDS),
+                ct: lambda_of(p[2], LAMBDA_CT_BOUNDS),
             },
             _ => Lambdas {
                 u: p[0],
@@ -141,7 +137,7 @@ pub fn classical_inverse(problem: &Problem, max_solves: usize) -> Result<Classic
             // Simplex around the prior (theta = theta(1) per multiplier).
             let t0: Vec<f64> = [LAMBDA_U_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_CT_BOUNDS]
                 .iter()
-                .map(|&(a, b)| ((1.0 - 0.5 * (a + b)) / (0.5 * (b - a)) * std::f64::consts::FRAC_PI_2).tan())
+                .map(|&b| theta_for(1.0, b))
                 .collect();
             let mut simplex = vec![t0.clone()];
             for k in 0..3 {

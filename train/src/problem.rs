@@ -40,7 +40,7 @@ use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::{Scaling, patient_tree};
 use hemopinn_models::solver::steady::steady_state;
 use hemopinn_models::tree::LawKind;
-use hemopinn_models::tube_law::ReymondConstants;
+use hemopinn_models::tube_law::{ReymondConstants, Section, TubeLaw};
 use hemopinn_models::units::mmhg_to_pa;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -234,12 +234,13 @@ impl Physical {
 }
 
 /// theta with c + h (2/pi) atan(theta) = lambda.
-fn theta_for(lambda: f64, (min, max): (f64, f64)) -> f64 {
+pub(crate) fn theta_for(lambda: f64, (min, max): (f64, f64)) -> f64 {
     let (c, h) = (0.5 * (min + max), 0.5 * (max - min));
     ((lambda - c) / h * std::f64::consts::FRAC_PI_2).tan()
 }
 
-fn lambda_of(theta: f64, (min, max): (f64, f64)) -> f64 {
+/// lambda = c + h (2/pi) atan(theta) in the bounds (min, max).
+pub(crate) fn lambda_of(theta: f64, (min, max): (f64, f64)) -> f64 {
     let (c, h) = (0.5 * (min + max), 0.5 * (max - min));
     c + h * std::f64::consts::FRAC_2_PI * theta.atan()
 }
@@ -725,12 +726,9 @@ impl Problem {
             .collect()
     }
 
-    /// Area from the closed-form tube law, m^2.
+    /// Area from the closed-form tube law (the models crate's section), m^2.
     pub fn area(&self, v: usize, xi: f64, p_pa: f64) -> f64 {
-        let vessel = &self.tree.vessels[v];
-        let a_ref = vessel.area_at(xi * vessel.length_m);
-        let rho = self.tree.blood.density_kg_m3;
-        a_ref * (1.0 + self.law.g(p_pa) / (rho * pwv(&self.tree, v).powi(2)))
+        Section::of(&self.tree, v, xi * self.tree.vessels[v].length_m).area(p_pa)
     }
 
     /// The trained network at `x` as a frozen model (lambda_u folded into the velocity scales),
