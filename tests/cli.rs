@@ -156,6 +156,12 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 1 + 101 * 3);
     let o = hemopinn(&["eval", "--model", m, "--vessel", "7", "--x", "5", "--t", "0"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("outside [0,"));
+    let o = hemopinn(&["eval", "--model", m]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("say what to evaluate"));
+    let o = hemopinn(&["eval", "--model", m, "--site", "ankle"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the model's sites are"));
+    let o = hemopinn(&["eval", "--model", m, "--vessel", "99", "--grid"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no vessel '99'"));
     // Resume with a larger budget: continues at iteration 7.
     let o = hemopinn(&["invert", "--resume", dir, "--iters", "5"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -187,8 +193,17 @@ fn invert_classical_fits_the_cuff_by_forward_solves() {
 fn invert_bad_arguments_are_clear_errors() {
     let out = tmp("invert-bad");
     let dir = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 7] = [
         (&["invert", "--mode", "sideways", "--out", dir], "sideways"),
+        (&["invert", "--backend", "wgpu", "--out", dir], "precision f32"),
+        (
+            &["invert", "--backend", "wgpu", "--precision", "f32", "--out", dir],
+            "--features wgpu",
+        ),
+        (
+            &["invert", "--method", "classical", "--mode", "forward", "--out", dir],
+            "inverse method",
+        ),
         (&["invert", "--iters", "0", "--out", dir], "--iters"),
         (
             &["invert", "--patient", "/nonexistent/p.toml", "--out", dir],
