@@ -66,7 +66,7 @@ pub struct Args {
     resume: Option<PathBuf>,
 }
 
-fn parse_mode(s: &str) -> Result<Mode, String> {
+pub(crate) fn parse_mode(s: &str) -> Result<Mode, String> {
     s.parse()
 }
 
@@ -78,7 +78,7 @@ fn parse_backend(s: &str) -> Result<Backend, String> {
     }
 }
 
-fn parse_precision(s: &str) -> Result<Precision, String> {
+pub(crate) fn parse_precision(s: &str) -> Result<Precision, String> {
     match s {
         "f64" => Ok(Precision::F64),
         "f32" => Ok(Precision::F32),

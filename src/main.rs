@@ -9,6 +9,7 @@ mod export_cmd;
 mod impedance;
 mod invert;
 mod output;
+mod parity_cmd;
 mod plot;
 mod simulate;
 mod truncate_cmd;
@@ -44,6 +45,9 @@ enum Command {
     Truncate(truncate_cmd::Args),
     /// Input impedance spectrum at a vessel's root (linear transmission-line theory).
     Impedance(impedance::Args),
+    /// Write a parity case (problem, parameters and this implementation's loss, terms,
+    /// gradient) for the PyTorch reference.
+    ParityCase(parity_cmd::Args),
     /// Virtual cohorts.
     #[command(subcommand)]
     Cohort(cohort_cmd::Command),
@@ -61,6 +65,7 @@ fn main() {
         Command::Simulate(args) => simulate::run(&args),
         Command::Truncate(args) => truncate_cmd::run(&args),
         Command::Impedance(args) => impedance::run(&args),
+        Command::ParityCase(args) => parity_cmd::run(&args),
         Command::Cohort(cmd) => cohort_cmd::run(&cmd),
         Command::Trees => {
             for id in hemopinn_models::tree::builtin::builtin_ids() {

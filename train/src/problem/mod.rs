@@ -50,6 +50,12 @@ use crate::boundary::{self, LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, Rcr};
 use crate::network::{Backend, Inputs, Net, Outputs, Points, Precision, Shape, device_for, tensor, values};
 use crate::physics::{self, State, Wall};
 
+pub mod parity;
+
+/// R1 of a Windkessel with a learned lambda_RT is capped at this fraction of R_T (as in the
+/// patient scaling), so that R2 stays positive.
+pub const R1_CAP_FRACTION: f64 = 0.9;
+
 /// Bounds of lambda_u (inlet flow multiplier on the prior stroke volume): 0.2-3x the prior.
 pub const LAMBDA_U_BOUNDS: (f64, f64) = (0.2, 3.0);
 
@@ -286,6 +292,7 @@ pub struct Evaluation {
 /// Per-point constant tensors of the batch.
 struct Batch {
     inputs: Inputs,
+    points: Points,
     n_interior: usize,
     n_boundary: usize,
     cuff_start: usize,
@@ -688,7 +695,7 @@ impl Problem {
         let (r1, r2) = match &l.rt {
             Some(lam) => {
                 let total = lam.clone().mul_scalar(rt);
-                let r1 = total.clone().mul_scalar(0.9).clamp_max(wk.r1_pa_s_m3);
+                let r1 = total.clone().mul_scalar(R1_CAP_FRACTION).clamp_max(wk.r1_pa_s_m3);
                 (r1.clone(), total - r1)
             }
             None => (constant(wk.r1_pa_s_m3), constant(wk.r2_pa_s_m3)),
@@ -1018,6 +1025,7 @@ fn build_batch(
     };
     Batch {
         inputs: Inputs::new(shape, &pts, device, prec),
+        points: pts,
         n_interior,
         n_boundary: 2 * nv * nb,
         cuff_start,

@@ -1,0 +1,67 @@
+//! `hemopinn parity-case`: one problem at one parameter vector, with the values this
+//! implementation computes there, as a safetensors file for the PyTorch reference
+//! (`python_ref/`, `train/src/problem/parity.rs`).
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result, anyhow, bail};
+use hemopinn_models::patient::Patient;
+use hemopinn_train::network::Precision;
+use hemopinn_train::problem::parity::perturbed;
+use hemopinn_train::problem::{Mode, Problem, Settings};
+
+use crate::invert::{parse_mode, parse_precision};
+
+/// Arguments of `parity-case`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Patient file (TOML); without it the embedded default patient.
+    #[arg(long)]
+    patient: Option<PathBuf>,
+    /// `validation`, `clinical` or `forward`.
+    #[arg(long, default_value = "validation", value_parser = parse_mode)]
+    mode: Mode,
+    /// Seed of the network initialisation and the collocation design.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Tensor precision of the evaluation: f64 or f32.
+    #[arg(long, default_value = "f64", value_parser = parse_precision)]
+    precision: Precision,
+    /// Move every parameter by this much times a uniform draw in [-1, 1) (0: the initial point).
+    #[arg(long, default_value_t = 0.0)]
+    perturb: f64,
+    /// Interior collocation points per vessel.
+    #[arg(long, default_value_t = Settings::default().interior_points)]
+    interior_points: usize,
+    /// Output file (.safetensors).
+    #[arg(long)]
+    out: PathBuf,
+}
+
+/// Runs the subcommand.
+pub fn run(args: &Args) -> Result<()> {
+    if !(args.perturb.is_finite() && args.perturb >= 0.0) {
+        bail!("--perturb {}: must be finite and >= 0", args.perturb);
+    }
+    let patient = match &args.patient {
+        Some(path) => Patient::load(path).with_context(|| format!("--patient {}", path.display()))?,
+        None => Patient::default_patient(),
+    };
+    let settings = Settings {
+        seed: args.seed,
+        precision: args.precision,
+        interior_points: args.interior_points,
+        ..Settings::default()
+    };
+    let (problem, _) = Problem::for_patient(&patient, args.mode, settings).map_err(|e| anyhow!(e))?;
+    let x = perturbed(&problem.initial(), args.perturb, args.seed);
+    let bytes = problem.parity_case(&x).map_err(|e| anyhow!(e))?;
+    hemopinn_export::write_atomic(&args.out, &bytes).with_context(|| format!("--out {}", args.out.display()))?;
+    println!(
+        "wrote {} ({} points, {} parameters)",
+        args.out.display(),
+        problem.points(),
+        problem.parameters()
+    );
+    Ok(())
+}
