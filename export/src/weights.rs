@@ -104,8 +104,9 @@ pub fn to_safetensors(model: &FrozenModel) -> Result<Vec<u8>, ExportError> {
     Ok(canonical_header(&bytes))
 }
 
-/// Rewrites the JSON header with every map's keys sorted (data section unchanged).
-fn canonical_header(bytes: &[u8]) -> Vec<u8> {
+/// Rewrites the JSON header of safetensors bytes with every map's keys sorted (data section
+/// unchanged), so that the same content always gives the same bytes.
+pub fn canonical_header(bytes: &[u8]) -> Vec<u8> {
     let n = u64::from_le_bytes(bytes[..8].try_into().expect("8-byte length")) as usize;
     let header: BTreeMap<String, serde_json::Value> =
         serde_json::from_slice(&bytes[8..8 + n]).expect("the crate wrote a JSON object");

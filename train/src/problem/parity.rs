@@ -121,7 +121,9 @@ impl Problem {
         meta.insert("format".to_string(), "hemopinn-parity-case".to_string());
         meta.insert("schema_version".to_string(), PARITY_SCHEMA.to_string());
         meta.insert("case".to_string(), self.case_json().to_string());
-        safetensors::serialize(views, Some(meta)).map_err(|e| e.to_string())
+        let bytes = safetensors::serialize(views, Some(meta)).map_err(|e| e.to_string())?;
+        // Sorted header keys: the same case always gives the same bytes.
+        Ok(hemopinn_export::weights::canonical_header(&bytes))
     }
 
     /// The scalars and the plan of the loss, as JSON.
@@ -184,6 +186,8 @@ impl Problem {
             },
             "outlet_harmonics": self.settings.outlet_harmonics,
             "period_s": tree.inflow.period_s(),
+            "stroke_volume_m3": tree.inflow.stroke_volume_m3(),
+            "sites": tree.sites.iter().map(|s| (s.name.clone(), json!([s.vessel, s.xi]))).collect::<serde_json::Map<_, _>>(),
             "density_kg_m3": tree.blood.density_kg_m3,
             "alpha": tree.profile.alpha,
             "friction_m2_s": tree.profile.friction_m2_s(&tree.blood),

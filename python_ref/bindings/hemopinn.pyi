@@ -1,0 +1,80 @@
+"""hemopinn: evaluate exported per-patient hemodynamic models and run the inverse PINN.
+
+Native module built from Rust (pyo3, abi3). Fields are SI: u (m/s), P (Pa), A (m^2),
+Q (m^3/s); clinical figures in mmHg, ml, L/min.
+"""
+
+from os import PathLike
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+PatientLike = dict[str, Any] | str | PathLike[str] | None
+"""None (the embedded default patient), a path to a patient TOML file, or a dict with the
+file's fields: id, age_years, sex ("male"/"female"), height_m, heart_rate_bpm, cfpwv_m_s,
+cuff_sbp_mmhg, cuff_dbp_mmhg, and optionally known = {...}."""
+
+class Model:
+    """An exported ``model.safetensors`` evaluated by the candle runtime."""
+
+    def __init__(self, path: str | PathLike[str], precision: str = "f64") -> None:
+        """Loads and checks the file; ``precision`` is "f64" (reference) or "f32".
+
+        Raises ValueError naming the problem for a missing, truncated or foreign file."""
+    def evaluate(
+        self,
+        vessel: npt.NDArray[np.int64],
+        x: npt.NDArray[np.float64],
+        t: npt.NDArray[np.float64],
+    ) -> dict[str, npt.NDArray[np.float64]]:
+        """u, P, A, Q at 0-based vessel indices, positions x in [0, L] (m) and times t (s).
+
+        Raises ValueError for a vessel out of range or x outside its vessel."""
+    def waveform(self, site: str, samples: int = 512) -> dict[str, npt.NDArray[np.float64]]:
+        """u, P, A, Q and t over one cycle at a named site (e.g. "aortic_root", "cuff")."""
+    def summary(self, samples: int = 512) -> dict[str, Any]:
+        """co_l_min, sv_ml, hr_bpm, and central / cuff {sbp,dbp,map,pp}_mmhg from the fields."""
+    def vessel_index(self, key: str) -> int:
+        """Network index of a vessel given by its name or tree id."""
+    @property
+    def sites(self) -> dict[str, tuple[int, float]]:
+        """Named sites: name -> (vessel index, xi = x / L)."""
+    @property
+    def lambdas(self) -> tuple[float, float, float]:
+        """Learned (lambda_u, lambda_RT, lambda_CT)."""
+    @property
+    def period_s(self) -> float:
+        """Cardiac period, s."""
+    @property
+    def vessel_names(self) -> list[str]:
+        """Vessel names in network order."""
+
+def invert(
+    patient: PatientLike = None,
+    mode: str = "validation",
+    iters: int = 4000,
+    rprop: int = 100,
+    seed: int = 1,
+    interior_points: int = 256,
+    precision: str = "f64",
+) -> dict[str, Any]:
+    """Inverse PINN of a patient on the patient-scaled reymond8 tree (Rprop warm-up, then
+    SSBroyden2). ``mode``: "validation" (Windkessels fixed, CO learned), "clinical" (CO,
+    lambda_RT, lambda_CT learned) or "forward". Returns the summary: clinical (co_l_min, sv_ml,
+    central and cuff pressures, lambdas, totals), loss, terms, iterations, evaluations, stop,
+    wall_s. Ctrl-C stops the run and raises KeyboardInterrupt."""
+
+def parity_case(
+    path: str | PathLike[str],
+    patient: PatientLike = None,
+    mode: str = "validation",
+    seed: int = 1,
+    precision: str = "f64",
+    perturb: float = 0.0,
+) -> None:
+    """Writes the patient's problem at its initial point (each parameter moved by ``perturb``
+    times a seeded uniform draw in [-1, 1)) with the Rust fields, loss terms, loss and
+    gradient, as a safetensors file that ``hemopinn_ref.case.load`` reads."""

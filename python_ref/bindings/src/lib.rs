@@ -1,0 +1,292 @@
+//! Python bindings of hemopinn (pyo3, abi3 for CPython >= 3.10), module `hemopinn`:
+//!
+//! - [`Model`]: an exported `model.safetensors` evaluated by the candle runtime, fields as
+//!   numpy arrays, waveforms at named sites and the clinical summary;
+//! - [`invert`]: the Rust inverse PINN (Rprop + SSBroyden2) of a patient given as a dict or a
+//!   TOML file, returning the run summary as a dict;
+//! - [`parity_case`]: the problem of a patient at its initial (or a perturbed) point with the
+//!   Rust loss, terms and gradient, for the PyTorch reference (`hemopinn_ref`).
+//!
+//! Type hints and docstrings for Python are in `hemopinn.pyi` next to this crate.
+
+use std::path::PathBuf;
+
+use hemopinn_models::patient::Patient;
+use hemopinn_runtime::model::{Model as RuntimeModel, Precision as RuntimePrecision};
+use hemopinn_train::network::Precision;
+use hemopinn_train::problem::{Mode, Problem, Settings};
+use hemopinn_train::trainer::{Monitor, Record, Schedule, train};
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyString};
+
+fn value_error(e: impl std::fmt::Display) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+/// A JSON value as the equivalent Python object (via the json module).
+fn to_python<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    py.import("json")?.call_method1("loads", (v.to_string(),))
+}
+
+/// A patient from None (the default patient), a path to a TOML file or a dict of its fields
+/// (`schema_version` may be left out).
+fn patient_from(py: Python<'_>, patient: Option<&Bound<'_, PyAny>>) -> PyResult<Patient> {
+    let Some(obj) = patient else {
+        return Ok(Patient::default_patient());
+    };
+    if let Ok(dict) = obj.cast::<PyDict>() {
+        let text: String = py.import("json")?.call_method1("dumps", (dict,))?.extract()?;
+        let mut value: serde_json::Value = serde_json::from_str(&text).map_err(value_error)?;
+        if let Some(map) = value.as_object_mut() {
+            map.entry("schema_version").or_insert(serde_json::json!(1));
+        }
+        let p: Patient = serde_json::from_value(value).map_err(|e| value_error(format!("patient: {e}")))?;
+        p.validate().map_err(value_error)?;
+        return Ok(p);
+    }
+    if obj.is_instance_of::<PyString>() || obj.hasattr("__fspath__")? {
+        let path: PathBuf = obj.extract()?;
+        return Patient::load(&path).map_err(value_error);
+    }
+    Err(value_error(
+        "patient: expected None (the default patient), a path to a TOML file or a dict",
+    ))
+}
+
+fn parse_mode(mode: &str) -> PyResult<Mode> {
+    mode.parse::<Mode>().map_err(value_error)
+}
+
+fn parse_precision(precision: &str) -> PyResult<Precision> {
+    match precision {
+        "f64" => Ok(Precision::F64),
+        "f32" => Ok(Precision::F32),
+        other => Err(value_error(format!("precision '{other}': expected 'f64' or 'f32'"))),
+    }
+}
+
+/// An exported per-patient model evaluated by the candle runtime.
+#[pyclass(frozen, module = "hemopinn")]
+struct Model {
+    inner: RuntimeModel,
+}
+
+#[pymethods]
+impl Model {
+    /// Loads `model.safetensors`; `precision` is "f64" (reference) or "f32".
+    #[new]
+    #[pyo3(signature = (path, precision = "f64"))]
+    fn new(path: PathBuf, precision: &str) -> PyResult<Self> {
+        let precision = match precision {
+            "f64" => RuntimePrecision::F64,
+            "f32" => RuntimePrecision::F32,
+            other => return Err(value_error(format!("precision '{other}': expected 'f64' or 'f32'"))),
+        };
+        let inner = RuntimeModel::load(&path, precision).map_err(value_error)?;
+        Ok(Self { inner })
+    }
+
+    /// u (m/s), P (Pa), A (m^2), Q (m^3/s) at vessel indices, positions x (m), times t (s).
+    fn evaluate<'py>(
+        &self,
+        py: Python<'py>,
+        vessel: PyReadonlyArray1<'py, i64>,
+        x: PyReadonlyArray1<'py, f64>,
+        t: PyReadonlyArray1<'py, f64>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let vessel = vessel
+            .as_slice()?
+            .iter()
+            .map(|&v| usize::try_from(v).map_err(|_| value_error(format!("vessel index {v}: must be >= 0"))))
+            .collect::<PyResult<Vec<usize>>>()?;
+        let (x, t) = (x.as_slice()?.to_vec(), t.as_slice()?.to_vec());
+        let fields = py
+            .detach(|| self.inner.evaluate(&vessel, &x, &t))
+            .map_err(value_error)?;
+        fields_dict(py, fields)
+    }
+
+    /// Fields over one cycle at a named site ("aortic_root", "cuff", "radial", ...), with the
+    /// times under "t".
+    #[pyo3(signature = (site, samples = 512))]
+    fn waveform<'py>(&self, py: Python<'py>, site: &str, samples: usize) -> PyResult<Bound<'py, PyDict>> {
+        let &(vessel, xi) = self.inner.sites().get(site).ok_or_else(|| {
+            let known: Vec<&String> = self.inner.sites().keys().collect();
+            value_error(format!("unknown site '{site}': the model has {known:?}"))
+        })?;
+        if samples < 2 {
+            return Err(value_error(format!("samples = {samples}: must be at least 2")));
+        }
+        let fields = hemopinn_runtime::clinical::waveform(&self.inner, vessel, xi, samples).map_err(value_error)?;
+        let d = fields_dict(py, fields)?;
+        let times = hemopinn_runtime::clinical::cycle_times(&self.inner, samples);
+        d.set_item("t", PyArray1::from_vec(py, times))?;
+        Ok(d)
+    }
+
+    /// CO, SV, HR and central / cuff SBP, DBP, MAP, PP from the fields.
+    #[pyo3(signature = (samples = 512))]
+    fn summary<'py>(&self, py: Python<'py>, samples: usize) -> PyResult<Bound<'py, PyAny>> {
+        let s = hemopinn_runtime::clinical::summary(&self.inner, samples).map_err(value_error)?;
+        to_python(py, &s)
+    }
+
+    /// Index of a vessel given by its name or tree id.
+    fn vessel_index(&self, key: &str) -> PyResult<usize> {
+        self.inner.vessel_index(key).map_err(value_error)
+    }
+
+    /// Named sites: name -> (vessel index, xi).
+    #[getter]
+    fn sites(&self) -> std::collections::BTreeMap<String, (usize, f64)> {
+        self.inner.sites().clone()
+    }
+
+    /// Learned (lambda_u, lambda_RT, lambda_CT).
+    #[getter]
+    fn lambdas(&self) -> (f64, f64, f64) {
+        let [u, rt, ct] = self.inner.lambdas();
+        (u, rt, ct)
+    }
+
+    /// Cardiac period, s.
+    #[getter]
+    fn period_s(&self) -> f64 {
+        self.inner.period_s()
+    }
+
+    /// Vessel names in network order.
+    #[getter]
+    fn vessel_names(&self) -> Vec<String> {
+        self.inner.vessels().iter().map(|v| v.name.clone()).collect()
+    }
+}
+
+fn fields_dict(py: Python<'_>, f: hemopinn_runtime::model::Fields) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("u", PyArray1::from_vec(py, f.u))?;
+    d.set_item("P", PyArray1::from_vec(py, f.p))?;
+    d.set_item("A", PyArray1::from_vec(py, f.a))?;
+    d.set_item("Q", PyArray1::from_vec(py, f.q))?;
+    Ok(d)
+}
+
+/// Stops the run when Python has a pending signal (Ctrl-C) and keeps the error to raise.
+struct Interruptible {
+    interrupted: Option<PyErr>,
+}
+
+impl Monitor for Interruptible {
+    fn iteration(&mut self, _: &Record, _: &[f64]) -> bool {
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => true,
+            Err(e) => {
+                self.interrupted = Some(e);
+                false
+            }
+        }
+    }
+}
+
+/// Runs the inverse PINN of a patient and returns the summary (CO, SV, central and cuff
+/// pressures, lambdas, loss terms, iterations, wall time) as a dict.
+#[pyfunction]
+#[pyo3(signature = (patient = None, mode = "validation", iters = 4000, rprop = 100, seed = 1, interior_points = 256, precision = "f64"))]
+#[allow(clippy::too_many_arguments)]
+fn invert<'py>(
+    py: Python<'py>,
+    patient: Option<&Bound<'py, PyAny>>,
+    mode: &str,
+    iters: usize,
+    rprop: usize,
+    seed: u64,
+    interior_points: usize,
+    precision: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let patient = patient_from(py, patient)?;
+    let mode = parse_mode(mode)?;
+    if iters == 0 {
+        return Err(value_error("iters = 0: must be at least 1"));
+    }
+    let settings = Settings {
+        seed,
+        interior_points,
+        precision: parse_precision(precision)?,
+        ..Settings::default()
+    };
+    let (problem, _) = Problem::for_patient(&patient, mode, settings).map_err(value_error)?;
+    let schedule = Schedule {
+        rprop,
+        ssbroyden: iters,
+    };
+    let mut monitor = Interruptible { interrupted: None };
+    let trained = train(&problem, problem.initial(), 0, &schedule, &mut monitor);
+    if let Some(e) = monitor.interrupted {
+        return Err(if e.is_instance_of::<PyKeyboardInterrupt>(py) {
+            e
+        } else {
+            PyKeyboardInterrupt::new_err(e.to_string())
+        });
+    }
+    if !trained.loss.is_finite() {
+        return Err(value_error(format!(
+            "the loss is not finite ({}): the run diverged",
+            trained.loss
+        )));
+    }
+    let clinical = problem.clinical(&trained.x);
+    let last = trained.records.last();
+    let summary = serde_json::json!({
+        "patient_id": patient.id,
+        "mode": mode,
+        "clinical": clinical,
+        "loss": trained.loss,
+        "terms": last.map(|r| r.terms.to_vec()),
+        "term_names": hemopinn_train::problem::TERMS,
+        "iterations": last.map_or(0, |r| r.iteration),
+        "evaluations": trained.evaluations,
+        "stop": format!("{:?}", trained.reason),
+        "wall_s": trained.wall_s,
+    });
+    to_python(py, &summary)
+}
+
+/// Writes the parity case of a patient (problem, parameters, and the Rust fields, loss terms,
+/// loss and gradient) to `path` for the PyTorch reference.
+#[pyfunction]
+#[pyo3(signature = (path, patient = None, mode = "validation", seed = 1, precision = "f64", perturb = 0.0))]
+fn parity_case(
+    py: Python<'_>,
+    path: PathBuf,
+    patient: Option<&Bound<'_, PyAny>>,
+    mode: &str,
+    seed: u64,
+    precision: &str,
+    perturb: f64,
+) -> PyResult<()> {
+    if !(perturb.is_finite() && perturb >= 0.0) {
+        return Err(value_error(format!("perturb = {perturb}: must be finite and >= 0")));
+    }
+    let patient = patient_from(py, patient)?;
+    let settings = Settings {
+        seed,
+        precision: parse_precision(precision)?,
+        ..Settings::default()
+    };
+    let (problem, _) = Problem::for_patient(&patient, parse_mode(mode)?, settings).map_err(value_error)?;
+    let x = hemopinn_train::problem::parity::perturbed(&problem.initial(), perturb, seed);
+    let bytes = problem.parity_case(&x).map_err(value_error)?;
+    hemopinn_export::write_atomic(&path, &bytes).map_err(value_error)
+}
+
+/// The hemopinn extension module.
+#[pymodule]
+fn hemopinn(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Model>()?;
+    m.add_function(wrap_pyfunction!(invert, m)?)?;
+    m.add_function(wrap_pyfunction!(parity_case, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

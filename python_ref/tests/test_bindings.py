@@ -1,0 +1,117 @@
+"""The pyo3 module ``hemopinn`` (python_ref/bindings): the candle runtime against the torch
+reference on the same exported model, the Rust trainer from Python, and bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+import hemopinn
+from conftest import REPO, record
+from hemopinn_ref import case as case_io
+from hemopinn_ref.model import FrozenModel
+
+TINY = REPO / "models" / "reference" / "tiny" / "model.safetensors"
+
+PATIENT = {
+    "id": "py-patient",
+    "age_years": 55.0,
+    "sex": "female",
+    "height_m": 1.65,
+    "heart_rate_bpm": 72.0,
+    "cfpwv_m_s": 9.0,
+    "cuff_sbp_mmhg": 135.0,
+    "cuff_dbp_mmhg": 82.0,
+}
+
+
+@pytest.mark.parametrize("precision,tol", [("f64", 1e-12), ("f32", 1e-5)])
+def test_runtime_matches_the_torch_reference(precision, tol):
+    native = hemopinn.Model(TINY, precision=precision)
+    reference = FrozenModel(TINY)
+    rng = np.random.default_rng(9)
+    n = 4000
+    vessel = rng.integers(0, len(native.vessel_names), n).astype(np.int64)
+    length = reference.tables["vessel.length_m"].numpy()[vessel]
+    x, t = rng.random(n) * length, rng.random(n) * 2.0 * native.period_s
+    ours, theirs = native.evaluate(vessel, x, t), reference.evaluate(vessel, x, t)
+    errors = {}
+    for k in ("u", "P", "A", "Q"):
+        assert ours[k].shape == (n,) and ours[k].dtype == np.float64
+        diff = np.abs(ours[k] - theirs[k].numpy())
+        i = int(diff.argmax())
+        errors[k] = diff[i] / np.abs(theirs[k].numpy()).max()
+        assert errors[k] <= tol, f"field {k}: {errors[k]:.3e} at vessel {vessel[i]}, x {x[i]}, t {t[i]}: {ours[k][i]!r} vs {theirs[k][i].item()!r}"
+    record(f"bindings (candle {precision}) vs torch: " + ", ".join(f"{k} {v:.1e}" for k, v in errors.items()))
+    assert native.lambdas == pytest.approx(tuple(reference.lambdas.values()))
+    wave = native.waveform("cuff", 16)
+    assert wave["t"].shape == (16,) and np.all(np.diff(wave["t"]) > 0)
+
+
+def test_bad_files_and_inputs_raise_value_errors(tmp_path):
+    with pytest.raises(ValueError, match="No such file"):
+        hemopinn.Model(tmp_path / "missing.safetensors")
+    (tmp_path / "junk.safetensors").write_bytes(b"not a model")
+    with pytest.raises(ValueError):
+        hemopinn.Model(tmp_path / "junk.safetensors")
+    with pytest.raises(ValueError, match="precision"):
+        hemopinn.Model(TINY, precision="f16")
+    m = hemopinn.Model(TINY)
+    with pytest.raises(ValueError, match="vessel"):
+        m.evaluate(np.array([99]), np.array([0.0]), np.array([0.0]))
+    with pytest.raises(ValueError, match="unknown site"):
+        m.waveform("nowhere")
+
+
+def test_parity_case_from_python_is_the_cli_case(hemopinn, tmp_path):
+    hemopinn_module = hemopinn  # the CLI fixture
+    a, b = tmp_path / "py.safetensors", tmp_path / "cli.safetensors"
+    import hemopinn as native
+
+    native.parity_case(a, None, mode="clinical", seed=3, perturb=0.05)
+    hemopinn_module("parity-case", "--mode", "clinical", "--seed", "3", "--perturb", "0.05", "--out", str(b))
+    assert a.read_bytes() == b.read_bytes()
+    case = case_io.load(a)
+    assert case.meta["mode"] == "clinical"
+
+
+def test_patients_from_dicts_are_validated(tmp_path):
+    bad = dict(PATIENT, age_years=500.0)
+    with pytest.raises(ValueError, match="age_years"):
+        hemopinn.parity_case(tmp_path / "x.safetensors", bad)
+    with pytest.raises(ValueError, match="sex"):
+        hemopinn.parity_case(tmp_path / "x.safetensors", {k: v for k, v in PATIENT.items() if k != "sex"})
+    with pytest.raises(ValueError, match="mode"):
+        hemopinn.invert(PATIENT, mode="sideways", iters=1)
+    with pytest.raises(ValueError, match="patient"):
+        hemopinn.invert(42, iters=1)
+    assert not (tmp_path / "x.safetensors").exists()
+
+
+def test_invert_from_python_is_deterministic_and_reports_the_fit():
+    runs = [hemopinn.invert(PATIENT, iters=8, rprop=4, seed=5) for _ in range(2)]
+    assert runs[0] == {**runs[1], "wall_s": runs[0]["wall_s"]}, "the same seed must give the same run"
+    s = runs[0]
+    assert s["patient_id"] == "py-patient" and s["iterations"] == 12
+    c = s["clinical"]
+    assert 1.0 < c["co_l_min"] < 15.0 and 60.0 < c["central"]["sbp_mmhg"] < 250.0
+    assert np.isfinite(s["loss"]) and len(s["terms"]) == len(s["term_names"]) == 7
+    assert c["lambdas"]["rt"] == 1.0 and c["lambdas"]["ct"] == 1.0
+
+
+def test_torch_training_reference_runs_and_lowers_the_loss(hemopinn, tmp_path):
+    """A short torch run (the full comparison with the Rust trainer is in BENCHMARKS.md)."""
+    from conftest import hemopinn_bin
+    from hemopinn_ref import train
+
+    out = tmp_path / "torch.json"
+    assert train.main(["--rprop", "10", "--lbfgs", "15", "--threads", "1", "--hemopinn", str(hemopinn_bin()), "--json", str(out)]) == 0
+    import json
+
+    r = json.loads(out.read_text())
+    path = tmp_path / "case.safetensors"
+    hemopinn("parity-case", "--out", str(path))
+    initial = float(case_io.load(path)["rust.loss"])
+    assert r["loss"] < 0.1 * initial, (r["loss"], initial)
+    assert r["evaluations"] >= 25 and torch.isfinite(torch.tensor(r["co_l_min"]))
