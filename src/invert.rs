@@ -10,6 +10,7 @@ use anyhow::{Context, Result, bail};
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::Scaling;
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
+use hemopinn_train::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck};
 use hemopinn_train::network::{Backend, Precision};
 use hemopinn_train::optim::StopReason;
 use hemopinn_train::problem::{Clinical, Mode, Problem, Settings, TERMS};
@@ -136,6 +137,8 @@ struct Summary<'a> {
     settings: &'a Settings,
     schedule: &'a Schedule,
     parameters: usize,
+    /// The a posteriori check: held-out residuals and the dense cuff misfit.
+    fit_check: &'a FitCheck,
 }
 
 /// Writes checkpoints and drives the progress bar.
@@ -342,6 +345,7 @@ pub fn run(args: &Args) -> Result<()> {
         loss.insert((*name).into(), v.into());
     }
     loss.insert("total".into(), last.loss.into());
+    let fit_check = FitCheck::of(&problem, &trained.x, &clinical, &last.terms).map_err(|e| anyhow::anyhow!(e))?;
     let summary = Summary {
         patient: &checkpoint.patient,
         tree: &problem.tree.id,
@@ -356,6 +360,7 @@ pub fn run(args: &Args) -> Result<()> {
         settings: &checkpoint.settings,
         schedule: &checkpoint.schedule,
         parameters: problem.parameters(),
+        fit_check: &fit_check,
     };
     write_json(&dir.join("summary.json"), &summary)?;
     write_history(&checkpoint.records, &dir.join("history.csv"))?;
@@ -377,6 +382,15 @@ pub fn run(args: &Args) -> Result<()> {
         checkpoint.patient.cuff_dbp_mmhg,
         last.loss
     );
+    if !fit_check.passed {
+        println!(
+            "warning: the dense cuff trace misses the reading by {:.1} mmHg (> {CUFF_MISFIT_TOLERANCE_MMHG} mmHg; held-out PDE residual {:.1}x the training one): \
+             the network may fake the cuff between collocation points; rerun with more points (e.g. --interior-points {})",
+            fit_check.cuff_misfit_mmhg,
+            fit_check.pde_ratio,
+            4 * checkpoint.settings.interior_points
+        );
+    }
     println!(
         "wrote {}/{{summary.json, history.csv, waveforms.csv, convergence.png, waveforms.png, checkpoint.json, model.safetensors, model.onnx, model.f64.onnx, model.json}}",
         dir.display()

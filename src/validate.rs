@@ -11,6 +11,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use hemopinn_models::patient::Patient;
+use hemopinn_train::check::FitCheck;
 use hemopinn_train::classical::classical_inverse;
 use hemopinn_train::problem::{Mode, Problem, Settings};
 use hemopinn_train::trainer::{Schedule, Unmonitored, train};
@@ -45,6 +46,14 @@ pub struct Args {
     /// Most forward solves of the classical baseline per subject.
     #[arg(long, default_value_t = 60)]
     max_solves: usize,
+    /// Interior collocation points per vessel of the PINN.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u64).range(8..))]
+    interior_points: u64,
+    /// When a trained PINN fails the fit check (its dense cuff trace misses the reading by
+    /// more than 2 mmHg: a spike between collocation points), train it again from scratch with
+    /// this many interior points per vessel; 0: never.
+    #[arg(long, default_value_t = 1024)]
+    refine_points: u64,
 }
 
 /// One method's estimate for a subject.
@@ -56,6 +65,15 @@ struct Estimate {
     lambda_rt: f64,
     lambda_ct: f64,
     wall_s: f64,
+    /// The PINN's fit check (none for the classical baseline).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    fit_check: Option<FitCheck>,
+    /// Interior points per vessel of the PINN that gave this estimate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    interior_points: Option<usize>,
+    /// The first PINN's fit check when it failed and the subject was trained again.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    rejected: Option<FitCheck>,
 }
 
 /// A finished subject.
@@ -112,7 +130,33 @@ fn agreement(est: &[f64], truth: &[f64]) -> Agreement {
     }
 }
 
-fn subject(patient: &Patient, mode: Mode, schedule: &Schedule, max_solves: usize) -> Result<SubjectResult> {
+/// The PINN of one subject with `interior_points` per vessel: its estimate and fit check.
+fn pinn(patient: &Patient, mode: Mode, schedule: &Schedule, interior_points: usize) -> Result<(Problem, Estimate)> {
+    let settings = Settings {
+        interior_points,
+        ..Settings::default()
+    };
+    let (problem, _) = Problem::for_patient(patient, mode, settings).map_err(|e| anyhow::anyhow!(e))?;
+    let t0 = Instant::now();
+    let trained = train(&problem, problem.initial(), 0, schedule, &mut Unmonitored);
+    let c = problem.clinical(&trained.x);
+    let terms = problem.evaluate(&trained.x).terms;
+    let check = FitCheck::of(&problem, &trained.x, &c, &terms).map_err(|e| anyhow::anyhow!(e))?;
+    let estimate = Estimate {
+        co_l_min: c.co_l_min,
+        csbp_mmhg: c.central.sbp_mmhg,
+        lambda_u: c.lambdas.u,
+        lambda_rt: c.lambdas.rt,
+        lambda_ct: c.lambdas.ct,
+        wall_s: t0.elapsed().as_secs_f64(),
+        fit_check: Some(check),
+        interior_points: Some(interior_points),
+        rejected: None,
+    };
+    Ok((problem, estimate))
+}
+
+fn subject(patient: &Patient, mode: Mode, schedule: &Schedule, args: &Args) -> Result<SubjectResult> {
     let known = patient.known.clone().with_context(|| {
         format!(
             "subject {}: no [known] truth (make the cohort with `hemopinn cohort generate`)",
@@ -123,19 +167,17 @@ fn subject(patient: &Patient, mode: Mode, schedule: &Schedule, max_solves: usize
         (Some(a), Some(b)) => (a, b),
         _ => bail!("subject {}: [known] needs co_l_min and csbp_mmhg", patient.id),
     };
-    let (problem, _) = Problem::for_patient(patient, mode, Settings::default()).map_err(|e| anyhow::anyhow!(e))?;
-    let t0 = Instant::now();
-    let trained = train(&problem, problem.initial(), 0, schedule, &mut Unmonitored);
-    let c = problem.clinical(&trained.x);
-    let pinn = Estimate {
-        co_l_min: c.co_l_min,
-        csbp_mmhg: c.central.sbp_mmhg,
-        lambda_u: c.lambdas.u,
-        lambda_rt: c.lambdas.rt,
-        lambda_ct: c.lambdas.ct,
-        wall_s: t0.elapsed().as_secs_f64(),
-    };
-    let k = classical_inverse(&problem, max_solves).map_err(|e| anyhow::anyhow!("subject {}: {e}", patient.id))?;
+    let (problem, mut estimate) = pinn(patient, mode, schedule, args.interior_points as usize)?;
+    let first = estimate.fit_check.expect("the PINN is checked");
+    if !first.passed && args.refine_points > 0 {
+        let (_, refined) = pinn(patient, mode, schedule, args.refine_points as usize)?;
+        estimate = Estimate {
+            wall_s: estimate.wall_s + refined.wall_s,
+            rejected: Some(first),
+            ..refined
+        };
+    }
+    let k = classical_inverse(&problem, args.max_solves).map_err(|e| anyhow::anyhow!("subject {}: {e}", patient.id))?;
     Ok(SubjectResult {
         id: patient.id.clone(),
         age_years: patient.age_years,
@@ -143,7 +185,7 @@ fn subject(patient: &Patient, mode: Mode, schedule: &Schedule, max_solves: usize
         cuff_dbp_mmhg: patient.cuff_dbp_mmhg,
         true_co_l_min: truth_co,
         true_csbp_mmhg: truth_csbp,
-        pinn,
+        pinn: estimate,
         classical: Estimate {
             co_l_min: k.co_l_min,
             csbp_mmhg: k.central.sbp_mmhg,
@@ -151,6 +193,9 @@ fn subject(patient: &Patient, mode: Mode, schedule: &Schedule, max_solves: usize
             lambda_rt: k.lambdas.rt,
             lambda_ct: k.lambdas.ct,
             wall_s: k.wall_s,
+            fit_check: None,
+            interior_points: None,
+            rejected: None,
         },
         forward_solves: k.forward_solves,
     })
@@ -204,7 +249,7 @@ pub fn run(args: &Args) -> Result<()> {
                     bar.inc(1);
                     return Ok(done);
                 }
-                let r = subject(p, mode, &schedule, args.max_solves)?;
+                let r = subject(p, mode, &schedule, args)?;
                 write_json(&path, &r)?;
                 bar.inc(1);
                 bar.set_message(format!(
@@ -227,6 +272,9 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         "mode": mode,
         "subjects": results.len(),
         "schedule": {"rprop": args.rprop, "ssbroyden": args.iters},
+        "interior_points": args.interior_points,
+        "refine_points": args.refine_points,
+        "refined_subjects": results.iter().filter(|r| r.pinn.rejected.is_some()).count(),
         "pinn": {
             "co": agreement(&pick(&|r| r.pinn.co_l_min), &tco),
             "csbp": agreement(&pick(&|r| r.pinn.csbp_mmhg), &tcs),
@@ -244,13 +292,22 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
     write_json(&args.out.join("validation.json"), &stats)?;
     let mut md = format!(
         "# Validation study ({:?} mode, {} subjects)\n\nTruth: forward 1-D solver on the full patient-scaled reymond96. Both methods see only the \
-         truncated reymond8, the patient's characteristics and the cuff SBP/DBP. PINN: {} Rprop + {} SSBroyden2 iterations per subject; \
-         classical: {} on repeated forward solves of reymond8. Total wall time {:.1} s ({} jobs).\n\n\
+         truncated reymond8, the patient's characteristics and the cuff SBP/DBP. PINN: {} Rprop + {} SSBroyden2 iterations per subject, \
+         {} interior points per vessel; a PINN whose dense cuff trace misses the reading by more than 2 mmHg is trained again with {} \
+         ({} of {} subjects); classical: {} on repeated forward solves of reymond8. Total wall time {:.1} s ({} jobs).\n\n\
          | method | quantity | Pearson r | bias | SD | limits of agreement | MAE | mean relative error |\n|---|---|---|---|---|---|---|---|\n",
         mode,
         results.len(),
         args.rprop,
         args.iters,
+        args.interior_points,
+        if args.refine_points > 0 {
+            format!("{} points", args.refine_points)
+        } else {
+            "nothing (refinement off)".to_string()
+        },
+        results.iter().filter(|r| r.pinn.rejected.is_some()).count(),
+        results.len(),
         if mode == Mode::Clinical {
             "Nelder-Mead on (lambda_u, lambda_RT, lambda_CT)"
         } else {
@@ -279,15 +336,21 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
     writeln!(
         md,
         "\nMean wall time per subject: PINN {:.1} s, classical {:.1} s ({:.1} forward solves).\n\n\
-         | subject | age | cuff | true CO | PINN CO | classical CO | true cSBP | PINN cSBP | classical cSBP | PINN s | classical s |\n|---|---|---|---|---|---|---|---|---|---|---|",
+         | subject | age | cuff | true CO | PINN CO | classical CO | true cSBP | PINN cSBP | classical cSBP | PINN points | PINN cuff misfit (first fit) | PINN s | classical s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         stats["pinn"]["mean_wall_s"].as_f64().unwrap_or(f64::NAN),
         stats["classical"]["mean_wall_s"].as_f64().unwrap_or(f64::NAN),
         stats["classical"]["mean_forward_solves"].as_f64().unwrap_or(f64::NAN)
     )?;
     for r in results {
+        let misfit = |c: Option<&FitCheck>| c.map_or("-".to_string(), |c| format!("{:.1}", c.cuff_misfit_mmhg));
+        let points = r.pinn.interior_points.map_or("-".to_string(), |n| n.to_string());
+        let checks = match &r.pinn.rejected {
+            Some(first) => format!("{} ({})", misfit(r.pinn.fit_check.as_ref()), misfit(Some(first))),
+            None => misfit(r.pinn.fit_check.as_ref()),
+        };
         writeln!(
             md,
-            "| {} | {:.0} | {:.0}/{:.0} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {:.0} | {:.0} |",
+            "| {} | {:.0} | {:.0}/{:.0} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} | {:.1} | {} | {} | {:.0} | {:.0} |",
             r.id,
             r.age_years,
             r.cuff_sbp_mmhg,
@@ -298,6 +361,8 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
             r.true_csbp_mmhg,
             r.pinn.csbp_mmhg,
             r.classical.csbp_mmhg,
+            points,
+            checks,
             r.pinn.wall_s,
             r.classical.wall_s
         )?;

@@ -269,6 +269,10 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
         "5",
         "--iters",
         "5",
+        "--interior-points",
+        "32",
+        "--refine-points",
+        "64",
     ];
     let o = hemopinn(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -276,6 +280,14 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
         serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap();
     assert_eq!(v["subjects"], 3);
     assert_eq!(v["per_subject"].as_array().unwrap().len(), 3);
+    // Ten iterations cannot fit the cuff: every subject fails the fit check and is trained
+    // again with the refinement's points; the rejected first fit is kept in the record.
+    assert_eq!(v["refined_subjects"], 3);
+    for s in v["per_subject"].as_array().unwrap() {
+        assert_eq!(s["pinn"]["interior_points"], 64);
+        assert!(s["pinn"]["rejected"]["cuff_misfit_mmhg"].as_f64().unwrap() > 2.0);
+        assert!(s["pinn"]["fit_check"]["pde_ratio"].as_f64().unwrap() > 0.0);
+    }
     // The classical baseline converges even on this budget: CO within 10% of the truth.
     let rel = v["classical"]["co"]["mean_relative_error_pct"].as_f64().unwrap();
     assert!(rel < 10.0, "classical CO error {rel}%");

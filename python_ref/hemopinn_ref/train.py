@@ -86,6 +86,10 @@ def train(problem: Problem, rprop: int, lbfgs: int, log=print) -> tuple[torch.Te
             opt.zero_grad()
             loss = problem.evaluate(x).loss
             loss.backward()
+            if evaluations % 500 == 0:
+                lam_u = float(problem.lambdas(x.detach())["lambda_u"])
+                log(f"evaluation {evaluations}: loss {float(loss.detach()):.4e}, lambda_u {lam_u:.5f}, "
+                    f"{time.perf_counter() - start:.0f} s")
             if mask:
                 x.grad[physics] = 0.0
             return loss

@@ -55,7 +55,9 @@ pub fn summary(model: &Model, samples: usize) -> Result<serde_json::Value, Runti
             .copied()
             .ok_or_else(|| RuntimeError::Input(format!("the model has no '{name}' site")))
     };
-    let mmhg = 101_325.0 / 760.0;
+    // Pa per mmHg as the models crate defines it (13.5951 g/cm^3 x 9.80665 m/s^2 x 1 mm),
+    // so that the runtime's summary and the training summary agree digit for digit.
+    let mmhg = 133.322_387_415;
     let pressures = |f: &Fields| {
         let sbp = f.p.iter().copied().fold(f64::MIN, f64::max) / mmhg;
         let dbp = f.p.iter().copied().fold(f64::MAX, f64::min) / mmhg;

@@ -9,6 +9,7 @@
 //! the forward 1-D solver; [`classical`] is the inverse baseline by repeated forward solves.
 
 pub mod boundary;
+pub mod check;
 pub mod classical;
 pub mod compare;
 pub mod network;

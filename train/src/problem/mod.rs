@@ -56,6 +56,9 @@ pub mod parity;
 /// patient scaling), so that R2 stays positive.
 pub const R1_CAP_FRACTION: f64 = 0.9;
 
+/// How much denser the held-out design of [`Problem::held_out_terms`] is than the training one.
+pub const HELD_OUT_DENSITY: usize = 4;
+
 /// Bounds of lambda_u (inlet flow multiplier on the prior stroke volume): 0.2-3x the prior.
 pub const LAMBDA_U_BOUNDS: (f64, f64) = (0.2, 3.0);
 
@@ -322,6 +325,7 @@ pub struct Problem {
     pub forward_lambda_u: f64,
     /// The patient's id.
     pub patient_id: String,
+    patient: Patient,
     law: ReymondConstants,
     cuff_site: (usize, f64),
     physical: Vec<Physical>,
@@ -400,6 +404,7 @@ impl Problem {
             cuff_mmhg: (sbp, dbp),
             forward_lambda_u,
             patient_id: patient.id.clone(),
+            patient: patient.clone(),
             law,
             cuff_site,
             physical,
@@ -429,6 +434,30 @@ impl Problem {
             .or(known.co_l_min.map(|co| co * 1e3 / patient.heart_rate_bpm));
         let forward_lambda_u = known_sv.map_or(1.0, |sv| sv / scaling.sv_prior_ml);
         Ok((Self::new(tree, patient, mode, settings, forward_lambda_u)?, scaling))
+    }
+
+    /// The loss terms (unweighted, [`TERMS`] order) of `x` on an independent, denser design:
+    /// another seed, [`HELD_OUT_DENSITY`] times the interior points and boundary times, and
+    /// 512 cuff times. A network that satisfies the equations at the training points but not
+    /// between them (a narrow spike between collocation times, which can fake the cuff
+    /// maximum) shows here as terms far above the training ones.
+    pub fn held_out_terms(&self, x: &[f64]) -> Result<[f64; 7], String> {
+        let s = self.settings;
+        let settings = Settings {
+            interior_points: HELD_OUT_DENSITY * s.interior_points,
+            boundary_times: HELD_OUT_DENSITY * s.boundary_times,
+            cuff_times: 512,
+            seed: s.seed ^ 0x0e1d_0a7b_5eed,
+            ..s
+        };
+        let dense = Problem::new(
+            self.tree.clone(),
+            &self.patient,
+            self.mode,
+            settings,
+            self.forward_lambda_u,
+        )?;
+        Ok(dense.evaluate(x).terms)
     }
 
     /// Where the physics thetas (lambda_u, lambda_RT, lambda_CT) sit in the parameter vector.

@@ -1,0 +1,76 @@
+//! A posteriori check of a trained network: does it satisfy the equations between its
+//! collocation points, and does its dense cuff trace match the reading?
+//!
+//! The PINN's cuff term sees the cuff pressure only at the training times, and the equations
+//! only at the training points. With too few points the optimiser can meet the cuff SBP with a
+//! narrow, unphysical pressure spike in the arm that the collocation misses (measured: subject
+//! 72 y, cuff 217/51 mmHg, 256 points per vessel: dense cuff trace 274.6 mmHg, cSBP 139 against
+//! 212 mmHg true; with 1024 points the spike is gone and cSBP is 209.8). Both symptoms are
+//! visible on an independent dense design, which this module evaluates.
+
+use serde::{Deserialize, Serialize};
+
+use crate::problem::{Clinical, Problem};
+
+/// Largest accepted difference between the dense (512 samples per cycle) cuff SBP/DBP of the
+/// trained network and the reading, mmHg.
+pub const CUFF_MISFIT_TOLERANCE_MMHG: f64 = 2.0;
+
+/// The check of one trained network.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FitCheck {
+    /// Loss terms on the held-out design ([`Problem::held_out_terms`], [`crate::problem::TERMS`] order).
+    pub held_out_terms: [f64; 7],
+    /// Held-out over training PDE residual (momentum + continuity).
+    pub pde_ratio: f64,
+    /// Largest |fitted - measured| of the cuff SBP and DBP, the fit taken over 512 samples per
+    /// cycle, mmHg.
+    pub cuff_misfit_mmhg: f64,
+    /// Whether the cuff misfit is within [`CUFF_MISFIT_TOLERANCE_MMHG`].
+    pub passed: bool,
+}
+
+impl FitCheck {
+    /// Checks the network at `x`, whose clinical outputs are `clinical` and training terms
+    /// `terms`.
+    pub fn of(problem: &Problem, x: &[f64], clinical: &Clinical, terms: &[f64; 7]) -> Result<Self, String> {
+        let held_out_terms = problem.held_out_terms(x)?;
+        let pde = |t: &[f64; 7]| t[0] + t[1];
+        let (sbp, dbp) = problem.cuff_mmhg;
+        let cuff_misfit_mmhg = (clinical.cuff.sbp_mmhg - sbp)
+            .abs()
+            .max((clinical.cuff.dbp_mmhg - dbp).abs());
+        Ok(Self {
+            held_out_terms,
+            pde_ratio: pde(&held_out_terms) / pde(terms),
+            cuff_misfit_mmhg,
+            passed: cuff_misfit_mmhg <= CUFF_MISFIT_TOLERANCE_MMHG,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::{Mode, Settings};
+    use hemopinn_models::patient::Patient;
+
+    #[test]
+    fn the_initial_network_is_checked_on_an_independent_design() {
+        let settings = Settings {
+            interior_points: 32,
+            boundary_times: 16,
+            cuff_times: 16,
+            ..Settings::default()
+        };
+        let (p, _) = Problem::for_patient(&Patient::default_patient(), Mode::Validation, settings).unwrap();
+        let x = p.initial();
+        let e = p.evaluate(&x);
+        let c = FitCheck::of(&p, &x, &p.clinical(&x), &e.terms).unwrap();
+        // Same network, other points: the PDE residual is of the same size but not identical.
+        assert!(c.pde_ratio > 0.3 && c.pde_ratio < 3.0 && c.pde_ratio != 1.0, "{c:?}");
+        // The untrained network's flat pressure misses the 128/80 reading by far.
+        assert!(c.cuff_misfit_mmhg > CUFF_MISFIT_TOLERANCE_MMHG && !c.passed, "{c:?}");
+        assert!(c.held_out_terms[6] > 0.0);
+    }
+}
