@@ -325,3 +325,41 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     let o = hemopinn(&["validate", "--cohort", "/nonexistent", "--out", out.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("cohort generate"));
 }
+
+#[test]
+fn parity_case_is_deterministic_and_bad_arguments_are_clear_errors() {
+    let out = tmp("parity");
+    std::fs::create_dir_all(&out).unwrap();
+    let (a, b) = (out.join("a.safetensors"), out.join("b.safetensors"));
+    for f in [&a, &b] {
+        let o = hemopinn(&[
+            "parity-case",
+            "--mode",
+            "clinical",
+            "--perturb",
+            "0.1",
+            "--out",
+            f.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    assert_eq!(
+        std::fs::read(&a).unwrap(),
+        std::fs::read(&b).unwrap(),
+        "same arguments, other bytes"
+    );
+    let bad = out.join("bad.safetensors");
+    let cases: [(&[&str], &str); 3] = [
+        (&["--perturb=-1"], "--perturb"),
+        (&["--mode", "sideways"], "unknown mode"),
+        (&["--patient", "/nonexistent.toml"], "--patient"),
+    ];
+    for (args, expect) in cases {
+        let mut all = vec!["parity-case", "--out", bad.to_str().unwrap()];
+        all.extend_from_slice(args);
+        let o = hemopinn(&all);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(expect), "{args:?}: {err}");
+        assert!(!bad.exists(), "{args:?} wrote a file");
+    }
+}

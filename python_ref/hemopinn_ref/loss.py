@@ -61,7 +61,10 @@ class Problem:
         self.meta = m = case.meta
         self.dtype = dtype or case.precision
         self.shape = case.shape
-        f = lambda name: case[name].to(self.dtype)  # noqa: E731
+
+        def f(name: str) -> torch.Tensor:
+            return case[name].to(self.dtype)
+
         self.vessel = case["points.vessel"].long()
         self.xi = f("points.xi")
         self.t = f("points.t_s")
