@@ -10,7 +10,7 @@ use anyhow::{Context, Result, bail};
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::Scaling;
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
-use hemopinn_train::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck};
+use hemopinn_train::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck, PDE_RATIO_TOLERANCE};
 use hemopinn_train::network::{Backend, Precision};
 use hemopinn_train::optim::StopReason;
 use hemopinn_train::problem::{Clinical, Mode, Problem, Settings, TERMS};
@@ -384,8 +384,9 @@ pub fn run(args: &Args) -> Result<()> {
     );
     if !fit_check.passed {
         println!(
-            "warning: the dense cuff trace misses the reading by {:.1} mmHg (> {CUFF_MISFIT_TOLERANCE_MMHG} mmHg; held-out PDE residual {:.1}x the training one): \
-             the network may fake the cuff between collocation points; rerun with more points (e.g. --interior-points {})",
+            "warning: fit check failed: the dense cuff trace misses the reading by {:.1} mmHg (limit {CUFF_MISFIT_TOLERANCE_MMHG}), \
+             the held-out PDE residual is {:.1}x the training one (limit {PDE_RATIO_TOLERANCE}): the network may fit its collocation \
+             points but not the equations between them; rerun with more points (e.g. --interior-points {})",
             fit_check.cuff_misfit_mmhg,
             fit_check.pde_ratio,
             4 * checkpoint.settings.interior_points

@@ -6,7 +6,9 @@
 //! narrow, unphysical pressure spike in the arm that the collocation misses (measured: subject
 //! 72 y, cuff 217/51 mmHg, 256 points per vessel: dense cuff trace 274.6 mmHg, cSBP 139 against
 //! 212 mmHg true; with 1024 points the spike is gone and cSBP is 209.8). Both symptoms are
-//! visible on an independent dense design, which this module evaluates.
+//! visible on an independent dense design, which this module evaluates. A fit can also meet
+//! the cuff and still break the equations between its points elsewhere (measured: held-out
+//! PDE residual 1e4 times the training one, cSBP 6.4 mmHg low): the held-out ratio catches it.
 
 use serde::{Deserialize, Serialize};
 
@@ -15,6 +17,12 @@ use crate::problem::{Clinical, Problem};
 /// Largest accepted difference between the dense (512 samples per cycle) cuff SBP/DBP of the
 /// trained network and the reading, mmHg.
 pub const CUFF_MISFIT_TOLERANCE_MMHG: f64 = 2.0;
+
+/// Largest accepted ratio of the held-out to the training PDE residual (momentum +
+/// continuity). A network that satisfies the equations between its points has a ratio near 1
+/// (measured 1.8 on a good fit); one that only fits its training points has 1e2-1e4 (measured
+/// 1.0e4 on a subject whose cSBP came out 6.4 mmHg low while its dense cuff trace was fine).
+pub const PDE_RATIO_TOLERANCE: f64 = 10.0;
 
 /// The check of one trained network.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -26,7 +34,8 @@ pub struct FitCheck {
     /// Largest |fitted - measured| of the cuff SBP and DBP, the fit taken over 512 samples per
     /// cycle, mmHg.
     pub cuff_misfit_mmhg: f64,
-    /// Whether the cuff misfit is within [`CUFF_MISFIT_TOLERANCE_MMHG`].
+    /// Whether the cuff misfit is within [`CUFF_MISFIT_TOLERANCE_MMHG`] and the PDE ratio
+    /// within [`PDE_RATIO_TOLERANCE`].
     pub passed: bool,
 }
 
@@ -40,11 +49,12 @@ impl FitCheck {
         let cuff_misfit_mmhg = (clinical.cuff.sbp_mmhg - sbp)
             .abs()
             .max((clinical.cuff.dbp_mmhg - dbp).abs());
+        let pde_ratio = pde(&held_out_terms) / pde(terms);
         Ok(Self {
             held_out_terms,
-            pde_ratio: pde(&held_out_terms) / pde(terms),
+            pde_ratio,
             cuff_misfit_mmhg,
-            passed: cuff_misfit_mmhg <= CUFF_MISFIT_TOLERANCE_MMHG,
+            passed: cuff_misfit_mmhg <= CUFF_MISFIT_TOLERANCE_MMHG && pde_ratio <= PDE_RATIO_TOLERANCE,
         })
     }
 }
