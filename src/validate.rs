@@ -50,7 +50,7 @@ pub struct Args {
     #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u64).range(8..))]
     interior_points: u64,
     /// When a trained PINN fails the fit check (its dense cuff trace misses the reading by
-    /// more than 2 mmHg, or its held-out PDE residual is over 10x the training one: it fits its
+    /// more than 2 mmHg, or its held-out PDE residual is over 5x the training one: it fits its
     /// collocation points but not the equations between them), train it again from scratch
     /// with this many interior points per vessel; 0: never.
     #[arg(long, default_value_t = 1024)]
@@ -294,7 +294,7 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
     let mut md = format!(
         "# Validation study ({:?} mode, {} subjects)\n\nTruth: forward 1-D solver on the full patient-scaled reymond96. Both methods see only the \
          truncated reymond8, the patient's characteristics and the cuff SBP/DBP. PINN: {} Rprop + {} SSBroyden2 iterations per subject, \
-         {} interior points per vessel; a PINN that fails the fit check (dense cuff trace off the reading by > 2 mmHg, or held-out PDE residual > 10x the training one) is trained again with {} \
+         {} interior points per vessel; a PINN that fails the fit check (dense cuff trace off the reading by > 2 mmHg, or held-out PDE residual > 5x the training one) is trained again with {} \
          ({} of {} subjects); classical: {} on repeated forward solves of reymond8. Total wall time {:.1} s ({} jobs).\n\n\
          | method | quantity | Pearson r | bias | SD | limits of agreement | MAE | mean relative error |\n|---|---|---|---|---|---|---|---|\n",
         mode,

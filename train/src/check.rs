@@ -20,9 +20,11 @@ pub const CUFF_MISFIT_TOLERANCE_MMHG: f64 = 2.0;
 
 /// Largest accepted ratio of the held-out to the training PDE residual (momentum +
 /// continuity). A network that satisfies the equations between its points has a ratio near 1
-/// (measured 1.8 on a good fit); one that only fits its training points has 1e2-1e4 (measured
-/// 1.0e4 on a subject whose cSBP came out 6.4 mmHg low while its dense cuff trace was fine).
-pub const PDE_RATIO_TOLERANCE: f64 = 10.0;
+/// (measured 1.1-3.1 on good fits in a 12-subject study); fits that only satisfy their
+/// training points had 9.4-6e4 (one with 1.0e4 had cSBP 6.4 mmHg low while its dense cuff
+/// trace was fine; one with 9.4 had cSBP 7.5 mmHg high). Chosen from that study, so a larger
+/// one should confirm it.
+pub const PDE_RATIO_TOLERANCE: f64 = 5.0;
 
 /// The check of one trained network.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
