@@ -295,7 +295,8 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         "# Validation study ({:?} mode, {} subjects)\n\nTruth: forward 1-D solver on the full patient-scaled reymond96. Both methods see only the \
          truncated reymond8, the patient's characteristics and the cuff SBP/DBP. PINN: {} Rprop + {} SSBroyden2 iterations per subject, \
          {} interior points per vessel; a PINN that fails the fit check (dense cuff trace off the reading by > 2 mmHg, or held-out PDE residual > 5x the training one) is trained again with {} \
-         ({} of {} subjects); classical: {} on repeated forward solves of reymond8. Total wall time {:.1} s ({} jobs).\n\n\
+         ({} of {} subjects); classical: {} on repeated forward solves of reymond8. Wall time of this invocation {:.1} s ({} jobs; subjects finished by an earlier, interrupted invocation are \
+         reused, their compute times are in the table).\n\n\
          | method | quantity | Pearson r | bias | SD | limits of agreement | MAE | mean relative error |\n|---|---|---|---|---|---|---|---|\n",
         mode,
         results.len(),
@@ -337,16 +338,20 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
     writeln!(
         md,
         "\nMean wall time per subject: PINN {:.1} s, classical {:.1} s ({:.1} forward solves).\n\n\
-         | subject | age | cuff | true CO | PINN CO | classical CO | true cSBP | PINN cSBP | classical cSBP | PINN points | PINN cuff misfit (first fit) | PINN s | classical s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+         | subject | age | cuff | true CO | PINN CO | classical CO | true cSBP | PINN cSBP | classical cSBP | PINN points | PINN fit check: cuff misfit (mmHg), PDE ratio [rejected first fit] | PINN s | classical s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|",
         stats["pinn"]["mean_wall_s"].as_f64().unwrap_or(f64::NAN),
         stats["classical"]["mean_wall_s"].as_f64().unwrap_or(f64::NAN),
         stats["classical"]["mean_forward_solves"].as_f64().unwrap_or(f64::NAN)
     )?;
     for r in results {
-        let misfit = |c: Option<&FitCheck>| c.map_or("-".to_string(), |c| format!("{:.1}", c.cuff_misfit_mmhg));
+        let misfit = |c: Option<&FitCheck>| {
+            c.map_or("-".to_string(), |c| {
+                format!("{:.1}, {:.1}x", c.cuff_misfit_mmhg, c.pde_ratio)
+            })
+        };
         let points = r.pinn.interior_points.map_or("-".to_string(), |n| n.to_string());
         let checks = match &r.pinn.rejected {
-            Some(first) => format!("{} ({})", misfit(r.pinn.fit_check.as_ref()), misfit(Some(first))),
+            Some(first) => format!("{} [{}]", misfit(r.pinn.fit_check.as_ref()), misfit(Some(first))),
             None => misfit(r.pinn.fit_check.as_ref()),
         };
         writeln!(
