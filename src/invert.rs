@@ -67,6 +67,14 @@ pub struct Args {
     resume: Option<PathBuf>,
 }
 
+/// The patient of a `--patient` option: the file, or the embedded default patient.
+pub(crate) fn load_patient(path: Option<&Path>) -> Result<Patient> {
+    match path {
+        Some(path) => Patient::load(path).with_context(|| format!("--patient {}", path.display())),
+        None => Ok(Patient::default_patient()),
+    }
+}
+
 pub(crate) fn parse_mode(s: &str) -> Result<Mode, String> {
     s.parse()
 }
@@ -195,10 +203,7 @@ pub fn run(args: &Args) -> Result<()> {
             )
         }
         None => {
-            let patient = match &args.patient {
-                Some(path) => Patient::load(path).with_context(|| format!("--patient {}", path.display()))?,
-                None => Patient::default_patient(),
-            };
+            let patient = load_patient(args.patient.as_deref())?;
             let settings = Settings {
                 interior_points: args.interior_points,
                 seed: args.seed,

@@ -5,12 +5,11 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, anyhow, bail};
-use hemopinn_models::patient::Patient;
 use hemopinn_train::network::Precision;
-use hemopinn_train::problem::parity::perturbed;
-use hemopinn_train::problem::{Mode, Problem, Settings};
+use hemopinn_train::problem::parity::case_for;
+use hemopinn_train::problem::{Mode, Settings};
 
-use crate::invert::{parse_mode, parse_precision};
+use crate::invert::{load_patient, parse_mode, parse_precision};
 
 /// Arguments of `parity-case`.
 #[derive(clap::Args)]
@@ -43,19 +42,14 @@ pub fn run(args: &Args) -> Result<()> {
     if !(args.perturb.is_finite() && args.perturb >= 0.0) {
         bail!("--perturb {}: must be finite and >= 0", args.perturb);
     }
-    let patient = match &args.patient {
-        Some(path) => Patient::load(path).with_context(|| format!("--patient {}", path.display()))?,
-        None => Patient::default_patient(),
-    };
+    let patient = load_patient(args.patient.as_deref())?;
     let settings = Settings {
         seed: args.seed,
         precision: args.precision,
         interior_points: args.interior_points,
         ..Settings::default()
     };
-    let (problem, _) = Problem::for_patient(&patient, args.mode, settings).map_err(|e| anyhow!(e))?;
-    let x = perturbed(&problem.initial(), args.perturb, args.seed);
-    let bytes = problem.parity_case(&x).map_err(|e| anyhow!(e))?;
+    let (problem, bytes) = case_for(&patient, args.mode, settings, args.perturb).map_err(|e| anyhow!(e))?;
     hemopinn_export::write_atomic(&args.out, &bytes).with_context(|| format!("--out {}", args.out.display()))?;
     println!(
         "wrote {} ({} points, {} parameters)",

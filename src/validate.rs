@@ -47,7 +47,7 @@ pub struct Args {
     #[arg(long, default_value_t = 60)]
     max_solves: usize,
     /// Interior collocation points per vessel of the PINN.
-    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u64).range(8..))]
+    #[arg(long, default_value_t = Settings::default().interior_points as u64, value_parser = clap::value_parser!(u64).range(8..))]
     interior_points: u64,
     /// When a trained PINN fails the fit check (its dense cuff trace misses the reading by
     /// more than 2 mmHg, or its held-out PDE residual is over 5x the training one: it fits its

@@ -79,10 +79,9 @@ impl Model {
     #[new]
     #[pyo3(signature = (path, precision = "f64"))]
     fn new(path: PathBuf, precision: &str) -> PyResult<Self> {
-        let precision = match precision {
-            "f64" => RuntimePrecision::F64,
-            "f32" => RuntimePrecision::F32,
-            other => return Err(value_error(format!("precision '{other}': expected 'f64' or 'f32'"))),
+        let precision = match parse_precision(precision)? {
+            Precision::F64 => RuntimePrecision::F64,
+            Precision::F32 => RuntimePrecision::F32,
         };
         let inner = RuntimeModel::load(&path, precision).map_err(value_error)?;
         Ok(Self { inner })
@@ -266,18 +265,14 @@ fn parity_case(
     precision: &str,
     perturb: f64,
 ) -> PyResult<()> {
-    if !(perturb.is_finite() && perturb >= 0.0) {
-        return Err(value_error(format!("perturb = {perturb}: must be finite and >= 0")));
-    }
     let patient = patient_from(py, patient)?;
     let settings = Settings {
         seed,
         precision: parse_precision(precision)?,
         ..Settings::default()
     };
-    let (problem, _) = Problem::for_patient(&patient, parse_mode(mode)?, settings).map_err(value_error)?;
-    let x = hemopinn_train::problem::parity::perturbed(&problem.initial(), perturb, seed);
-    let bytes = problem.parity_case(&x).map_err(value_error)?;
+    let (_, bytes) = hemopinn_train::problem::parity::case_for(&patient, parse_mode(mode)?, settings, perturb)
+        .map_err(value_error)?;
     hemopinn_export::write_atomic(&path, &bytes).map_err(value_error)
 }
 

@@ -14,7 +14,9 @@ use rand::{Rng, SeedableRng};
 use safetensors::tensor::{Dtype, TensorView};
 use serde_json::json;
 
-use super::{Mode, Problem, TERMS};
+use hemopinn_models::patient::Patient;
+
+use super::{Mode, Problem, Settings, TERMS};
 use crate::network::Precision;
 
 /// Schema version of parity-case files (`major.minor`).
@@ -27,6 +29,18 @@ pub fn perturbed(x: &[f64], sigma: f64, seed: u64) -> Vec<f64> {
     x.iter()
         .map(|&v| v + sigma * (2.0 * rng.random::<f64>() - 1.0))
         .collect()
+}
+
+/// The problem of `patient` (its `for_patient` tree) and its parity case at the initial point
+/// moved by `perturb` (see [`perturbed`], seeded with `settings.seed`).
+pub fn case_for(patient: &Patient, mode: Mode, settings: Settings, perturb: f64) -> Result<(Problem, Vec<u8>), String> {
+    if !(perturb.is_finite() && perturb >= 0.0) {
+        return Err(format!("perturb = {perturb}: must be finite and >= 0"));
+    }
+    let (problem, _) = Problem::for_patient(patient, mode, settings)?;
+    let x = perturbed(&problem.initial(), perturb, settings.seed);
+    let bytes = problem.parity_case(&x)?;
+    Ok((problem, bytes))
 }
 
 impl Problem {
@@ -215,8 +229,6 @@ impl Problem {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::Settings;
-    use hemopinn_models::patient::Patient;
     use safetensors::SafeTensors;
 
     #[test]
