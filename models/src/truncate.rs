@@ -254,6 +254,7 @@ pub fn truncate_with(
                 r1_pa_s_m3: round_sig(r1),
                 r2_pa_s_m3: round_sig(r_total - r1),
                 c_m3_pa: round_sig(c),
+                removed_root: Some(tree.vessels[d].id),
             });
         }
     }

@@ -205,6 +205,77 @@ impl Scaling {
         }
         Tree::from_spec(spec, tree.inflow.clone())
     }
+
+    /// Applies the multipliers to `tree`, a truncation of `full`. A lumped outlet (a
+    /// Windkessel with a `removed_root`) stands for a removed subtree of vessels and terminals,
+    /// so it follows that subtree as the multipliers change it in `full`: C x the ratio of the
+    /// subtree's total compliance (vessels' volume compliance plus terminal C) in the scaled
+    /// and the unscaled full network, R1 x the ratio of the removed root's characteristic
+    /// impedance rho c / A, R_T x the resistance multiplier. [`Scaling::apply`] alone would
+    /// scale the removed vessels' compliance as terminal compliance, so a stiffer patient's
+    /// truncated network would keep the compliance of young removed arteries (measured: the
+    /// CO error of the classical inverse on reymond8 then correlated with cfPWV at r = 0.53).
+    pub fn apply_truncated(&self, tree: &Tree, full: &Tree) -> Result<Tree, TreeError> {
+        let mut out = self.apply(tree)?;
+        if tree.windkessels.iter().all(|w| w.removed_root.is_none()) {
+            return Ok(out);
+        }
+        let scaled = self.apply(full)?;
+        for (w, w0) in out.windkessels.iter_mut().zip(&tree.windkessels) {
+            let Some(root) = w0.removed_root else { continue };
+            let i = full.vessel_index(root).ok_or_else(|| TreeError::UnknownVessel {
+                item: format!("lumped outlet '{}' (removed_root) in {}", w0.name, full.id),
+                vessel: root,
+            })?;
+            let c_ratio = subtree_compliance(&scaled, i) / subtree_compliance(full, i);
+            let z_ratio = characteristic_impedance(&scaled, i) / characteristic_impedance(full, i);
+            let rt = w0.total_resistance() * self.resistance;
+            let r1 = (w0.r1_pa_s_m3 * z_ratio).min(0.9 * rt);
+            w.r1_pa_s_m3 = r1;
+            w.r2_pa_s_m3 = rt - r1;
+            w.c_m3_pa = w0.c_m3_pa * c_ratio;
+        }
+        Ok(out)
+    }
+}
+
+/// Midpoints per vessel of the volume-compliance quadrature in [`subtree_compliance`].
+const COMPLIANCE_QUADRATURE_POINTS: usize = 16;
+
+/// Total compliance of the subtree from vessel index `root`, m^3/Pa: every vessel's volume
+/// compliance at the reference pressure (midpoint rule along its length) plus the C of every
+/// Windkessel on it. A vessel reached twice (anastomosis) counts once.
+fn subtree_compliance(tree: &Tree, root: usize) -> f64 {
+    let p = crate::solver::reference_pressure(tree);
+    let mut seen = vec![false; tree.vessels.len()];
+    let mut stack = vec![root];
+    let mut total = 0.0;
+    while let Some(i) = stack.pop() {
+        if std::mem::replace(&mut seen[i], true) {
+            continue;
+        }
+        let v = &tree.vessels[i];
+        let dx = v.length_m / COMPLIANCE_QUADRATURE_POINTS as f64;
+        total += (0..COMPLIANCE_QUADRATURE_POINTS)
+            .map(|k| Section::of(tree, i, (k as f64 + 0.5) * dx).compliance(p) * dx)
+            .sum::<f64>();
+        total += tree
+            .windkessels
+            .iter()
+            .filter(|w| w.vessel == i)
+            .map(|w| w.c_m3_pa)
+            .sum::<f64>();
+        stack.extend(&v.daughters);
+    }
+    total
+}
+
+/// Characteristic impedance rho c / A at the proximal end of vessel index `i` at the reference
+/// pressure, Pa s/m^3.
+fn characteristic_impedance(tree: &Tree, i: usize) -> f64 {
+    let p = crate::solver::reference_pressure(tree);
+    let s = Section::of(tree, i, 0.0);
+    tree.blood.density_kg_m3 * s.wave_speed(p) / s.area(p)
 }
 
 /// The patient's tree: `reference` scaled with multipliers computed on `reference_full`,
@@ -219,7 +290,7 @@ pub fn patient_tree(
     sv_ml: Option<f64>,
 ) -> Result<(Tree, Scaling), TreeError> {
     let s = Scaling::for_patient(reference_full, patient, lambda_rt, lambda_ct)?;
-    let mut tree = s.apply(reference)?;
+    let mut tree = s.apply_truncated(reference, reference_full)?;
     let sv = sv_ml.unwrap_or(s.sv_prior_ml) * M3_PER_ML;
     tree.inflow = template::inflow_template(&reference_full.inflow, patient.heart_rate_bpm, sv);
     tree.id = format!("{}@{}", reference.id, patient.id);
@@ -312,6 +383,40 @@ mod tests {
             let s = Scaling::for_patient(&t, &p, 1.0, 1.0).unwrap();
             let got = cfpwv(&s.apply(&t).unwrap()).unwrap();
             assert!((got / pwv - 1.0).abs() < 0.01, "age {age}: {got} vs {pwv}");
+        }
+    }
+
+    /// Total arterial compliance (vessels plus Windkessels) of a whole network.
+    fn total_compliance(t: &Tree) -> f64 {
+        let roots: Vec<usize> = (0..t.vessels.len())
+            .filter(|&i| t.vessels.iter().all(|v| !v.daughters.contains(&i)))
+            .collect();
+        roots.iter().map(|&r| subtree_compliance(t, r)).sum()
+    }
+
+    #[test]
+    fn truncated_tree_keeps_the_full_trees_compliance_under_scaling() {
+        let (t96, t8) = (full(), Tree::named_or_file("reymond8").unwrap());
+        let mismatch = |a: &Tree, b: &Tree| total_compliance(a) / total_compliance(b) - 1.0;
+        let at_reference = mismatch(&t8, &t96);
+        for (age, pwv) in [(25.0, 5.5), (50.0, 8.0), (72.0, 15.5)] {
+            let mut p = Patient::default_patient();
+            p.age_years = age;
+            p.cfpwv_m_s = pwv;
+            let s = Scaling::for_patient(&t96, &p, 1.0, 1.0).unwrap();
+            let scaled96 = s.apply(&t96).unwrap();
+            let tracked = mismatch(&s.apply_truncated(&t8, &t96).unwrap(), &scaled96);
+            let plain = mismatch(&s.apply(&t8).unwrap(), &scaled96);
+            println!(
+                "age {age}, cfPWV {pwv}: compliance mismatch reference {at_reference:+.4}, tracked {tracked:+.4}, as terminals {plain:+.4}"
+            );
+            assert!(
+                (tracked - at_reference).abs() < 0.02,
+                "age {age}: {tracked} vs {at_reference}"
+            );
+            if pwv > 10.0 {
+                assert!(plain - at_reference > 0.1, "age {age}: lumped C as terminal C: {plain}");
+            }
         }
     }
 }

@@ -54,6 +54,7 @@ mod tests {
             r1_pa_s_m3: 1.2e8,
             r2_pa_s_m3: 1.1e9,
             c_m3_pa: 1.0e-9,
+            removed_root: None,
         }
     }
 

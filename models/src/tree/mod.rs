@@ -104,6 +104,8 @@ pub struct Windkessel {
     pub r2_pa_s_m3: f64,
     /// C, m^3/Pa.
     pub c_m3_pa: f64,
+    /// Id (in the full network) of the removed vessel a lumped outlet stands for.
+    pub removed_root: Option<u32>,
 }
 
 impl Windkessel {
@@ -384,6 +386,7 @@ impl Tree {
                 r1_pa_s_m3: w.r1_pa_s_m3,
                 r2_pa_s_m3: w.r2_pa_s_m3,
                 c_m3_pa: w.c_m3_pa,
+                removed_root: w.removed_root,
             });
         }
         let mut sites = Vec::with_capacity(spec.sites.len());
@@ -668,6 +671,7 @@ impl Tree {
                     r1_pa_s_m3: w.r1_pa_s_m3,
                     r2_pa_s_m3: w.r2_pa_s_m3,
                     c_m3_pa: w.c_m3_pa,
+                    removed_root: w.removed_root,
                 })
                 .collect(),
         }

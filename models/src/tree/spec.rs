@@ -144,6 +144,11 @@ pub struct WindkesselSpec {
     pub r2_pa_s_m3: f64,
     /// Compliance C_T, m^3/Pa.
     pub c_m3_pa: f64,
+    /// For a lumped outlet of a truncated network: the id, in the full network, of the removed
+    /// vessel whose subtree the outlet stands for. Patient scaling then scales the outlet as
+    /// that subtree scales in the full network (vessels and terminals), not as one terminal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub removed_root: Option<u32>,
 }
 
 /// A named point of the network, e.g. the cuff site.
