@@ -13,6 +13,8 @@
 //!   ([`population::poppe_sv_ml`]); the reference is the network with its own inflow (CO
 //!   6.2 L/min) and its simulated cuff pressures. R1 follows the terminal vessel's
 //!   characteristic impedance rho c / A; terminal compliances x McVeigh's age factor;
+//!   the lumped outlets of a truncated tree follow their removed subtrees
+//!   ([`Scaling::apply_truncated`]);
 //! - the period from HR (the inflow template, [`super::template`]).
 //!
 //! Optional cohort multipliers lambda_RT, lambda_CT act on top of the prior.
@@ -278,8 +280,8 @@ fn characteristic_impedance(tree: &Tree, i: usize) -> f64 {
     tree.blood.density_kg_m3 * s.wave_speed(p) / s.area(p)
 }
 
-/// The patient's tree: `reference` scaled with multipliers computed on `reference_full`,
-/// with the inflow template for the patient's heart rate and stroke volume `sv_ml` (the
+/// The patient's tree: `reference` (`reference_full` itself or a truncation of it) scaled
+/// with multipliers computed on `reference_full` ([`Scaling::apply_truncated`]), with the inflow template for the patient's heart rate and stroke volume `sv_ml` (the
 /// known SV if given, else the prior).
 pub fn patient_tree(
     reference_full: &Tree,
