@@ -269,6 +269,10 @@ pub fn run(args: &Args) -> Result<()> {
 fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Result<()> {
     let pick = |f: &dyn Fn(&SubjectResult) -> f64| results.iter().map(f).collect::<Vec<f64>>();
     let (tco, tcs) = (pick(&|r| r.true_co_l_min), pick(&|r| r.true_csbp_mmhg));
+    let failing = results
+        .iter()
+        .filter(|r| r.pinn.fit_check.as_ref().is_some_and(|c| !c.passed))
+        .count();
     let stats = serde_json::json!({
         "mode": mode,
         "subjects": results.len(),
@@ -276,6 +280,7 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         "interior_points": args.interior_points,
         "refine_points": args.refine_points,
         "refined_subjects": results.iter().filter(|r| r.pinn.rejected.is_some()).count(),
+        "failing_final_check": failing,
         "pinn": {
             "co": agreement(&pick(&|r| r.pinn.co_l_min), &tco),
             "csbp": agreement(&pick(&|r| r.pinn.csbp_mmhg), &tcs),
@@ -295,7 +300,7 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         "# Validation study ({:?} mode, {} subjects)\n\nTruth: forward 1-D solver on the full patient-scaled reymond96. Both methods see only the \
          truncated reymond8, the patient's characteristics and the cuff SBP/DBP. PINN: {} Rprop + {} SSBroyden2 iterations per subject, \
          {} interior points per vessel; a PINN that fails the fit check (dense cuff trace off the reading by > 2 mmHg, or held-out PDE residual > 5x the training one) is trained again with {} \
-         ({} of {} subjects); classical: {} on repeated forward solves of reymond8. Wall time of this invocation {:.1} s ({} jobs; subjects finished by an earlier, interrupted invocation are \
+         ({} of {} subjects; {} subjects' final fits fail the check too and are reported as they are); classical: {} on repeated forward solves of reymond8. Wall time of this invocation {:.1} s ({} jobs; subjects finished by an earlier, interrupted invocation are \
          reused, their compute times are in the table).\n\n\
          | method | quantity | Pearson r | bias | SD | limits of agreement | MAE | mean relative error |\n|---|---|---|---|---|---|---|---|\n",
         mode,
@@ -310,6 +315,7 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         },
         results.iter().filter(|r| r.pinn.rejected.is_some()).count(),
         results.len(),
+        failing,
         if mode == Mode::Clinical {
             "Nelder-Mead on (lambda_u, lambda_RT, lambda_CT)"
         } else {

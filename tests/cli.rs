@@ -283,6 +283,13 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     // Ten iterations cannot fit the cuff: every subject fails the fit check and is trained
     // again with the refinement's points; the rejected first fit is kept in the record.
     assert_eq!(v["refined_subjects"], 3);
+    let failing = v["per_subject"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|s| s["pinn"]["fit_check"]["passed"] == false)
+        .count();
+    assert_eq!(v["failing_final_check"], failing);
     for s in v["per_subject"].as_array().unwrap() {
         assert_eq!(s["pinn"]["interior_points"], 64);
         assert!(s["pinn"]["rejected"]["cuff_misfit_mmhg"].as_f64().unwrap() > 2.0);
