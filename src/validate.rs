@@ -269,6 +269,7 @@ pub fn run(args: &Args) -> Result<()> {
 fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Result<()> {
     let pick = |f: &dyn Fn(&SubjectResult) -> f64| results.iter().map(f).collect::<Vec<f64>>();
     let (tco, tcs) = (pick(&|r| r.true_co_l_min), pick(&|r| r.true_csbp_mmhg));
+    let refined = results.iter().filter(|r| r.pinn.rejected.is_some()).count();
     let failing = results
         .iter()
         .filter(|r| r.pinn.fit_check.as_ref().is_some_and(|c| !c.passed))
@@ -279,7 +280,7 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         "schedule": {"rprop": args.rprop, "ssbroyden": args.iters},
         "interior_points": args.interior_points,
         "refine_points": args.refine_points,
-        "refined_subjects": results.iter().filter(|r| r.pinn.rejected.is_some()).count(),
+        "refined_subjects": refined,
         "failing_final_check": failing,
         "pinn": {
             "co": agreement(&pick(&|r| r.pinn.co_l_min), &tco),
@@ -313,7 +314,7 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         } else {
             "nothing (refinement off)".to_string()
         },
-        results.iter().filter(|r| r.pinn.rejected.is_some()).count(),
+        refined,
         results.len(),
         failing,
         if mode == Mode::Clinical {

@@ -160,7 +160,6 @@ pub fn truncate_with(
     }
     let net = LinearNetwork::new(tree, None);
     let sol = net.periodic(FIT_HARMONICS);
-    let rho = tree.blood.density_kg_m3;
     let p_out = tree.venous_pressure_pa;
     let mut spec = tree.to_spec();
     spec.id = id.to_string();
@@ -210,7 +209,7 @@ pub fn truncate_with(
             let s = crate::tube_law::Section::of(tree, d, 0.0);
             use crate::tube_law::TubeLaw;
             let p_ref = net.mean_pressure()[d];
-            let z_root = rho * s.wave_speed(p_ref) / s.area(p_ref);
+            let z_root = s.characteristic_impedance(p_ref);
             let r1_0 = z_root.min(0.5 * r_total);
             let c0 = {
                 // |Z(w1)| ~ R_T / sqrt(1 + (w1 R2 C)^2): solve for C.

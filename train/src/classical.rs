@@ -42,7 +42,7 @@ pub fn scaled_tree(tree: &Tree, l: Lambdas) -> Tree {
     t.inflow = t.inflow.scaled(l.u);
     for w in &mut t.windkessels {
         let rt = l.rt * w.total_resistance();
-        w.r1_pa_s_m3 = w.r1_pa_s_m3.min(0.9 * rt);
+        w.r1_pa_s_m3 = w.r1_pa_s_m3.min(crate::problem::R1_CAP_FRACTION * rt);
         w.r2_pa_s_m3 = rt - w.r1_pa_s_m3;
         w.c_m3_pa *= l.ct;
     }

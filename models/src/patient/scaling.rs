@@ -41,6 +41,10 @@ pub const REFERENCE_SV_ML: f64 = 103.28895;
 /// the forward solver (`hemopinn simulate --tree reymond96`; checked by a test).
 pub const REFERENCE_CUFF_MMHG: (f64, f64) = (157.61, 67.85);
 
+/// R1 of a scaled Windkessel is capped at this fraction of its R_T (as in the source data), so
+/// that R2 stays positive.
+pub const R1_CAP_FRACTION: f64 = 0.9;
+
 /// What the scaling did, for reports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Scaling {
@@ -200,7 +204,7 @@ impl Scaling {
         for w in &mut spec.windkessels {
             let rt = (w.r1_pa_s_m3 + w.r2_pa_s_m3) * self.resistance;
             // R1 tracks rho c / A of the vessel it terminates (capped as in the source data).
-            let r1 = (w.r1_pa_s_m3 * factors[&w.vessel]).min(0.9 * rt);
+            let r1 = (w.r1_pa_s_m3 * factors[&w.vessel]).min(R1_CAP_FRACTION * rt);
             w.r1_pa_s_m3 = r1;
             w.r2_pa_s_m3 = rt - r1;
             w.c_m3_pa *= self.compliance;
@@ -230,9 +234,10 @@ impl Scaling {
                 vessel: root,
             })?;
             let c_ratio = subtree_compliance(&scaled, i) / subtree_compliance(full, i);
-            let z_ratio = characteristic_impedance(&scaled, i) / characteristic_impedance(full, i);
+            let z = |t: &Tree| Section::of(t, i, 0.0).characteristic_impedance(crate::solver::reference_pressure(t));
+            let z_ratio = z(&scaled) / z(full);
             let rt = w0.total_resistance() * self.resistance;
-            let r1 = (w0.r1_pa_s_m3 * z_ratio).min(0.9 * rt);
+            let r1 = (w0.r1_pa_s_m3 * z_ratio).min(R1_CAP_FRACTION * rt);
             w.r1_pa_s_m3 = r1;
             w.r2_pa_s_m3 = rt - r1;
             w.c_m3_pa = w0.c_m3_pa * c_ratio;
@@ -272,17 +277,10 @@ fn subtree_compliance(tree: &Tree, root: usize) -> f64 {
     total
 }
 
-/// Characteristic impedance rho c / A at the proximal end of vessel index `i` at the reference
-/// pressure, Pa s/m^3.
-fn characteristic_impedance(tree: &Tree, i: usize) -> f64 {
-    let p = crate::solver::reference_pressure(tree);
-    let s = Section::of(tree, i, 0.0);
-    tree.blood.density_kg_m3 * s.wave_speed(p) / s.area(p)
-}
-
 /// The patient's tree: `reference` (`reference_full` itself or a truncation of it) scaled
-/// with multipliers computed on `reference_full` ([`Scaling::apply_truncated`]), with the inflow template for the patient's heart rate and stroke volume `sv_ml` (the
-/// known SV if given, else the prior).
+/// with multipliers computed on `reference_full` ([`Scaling::apply_truncated`]), with the
+/// inflow template for the patient's heart rate and stroke volume `sv_ml` (the known SV if
+/// given, else the prior).
 pub fn patient_tree(
     reference_full: &Tree,
     reference: &Tree,
@@ -386,6 +384,17 @@ mod tests {
             let got = cfpwv(&s.apply(&t).unwrap()).unwrap();
             assert!((got / pwv - 1.0).abs() < 0.01, "age {age}: {got} vs {pwv}");
         }
+    }
+
+    #[test]
+    fn lumped_outlet_naming_a_vessel_missing_from_the_full_tree_is_a_clear_error() {
+        let (t96, t8) = (full(), Tree::named_or_file("reymond8").unwrap());
+        let mut spec = t8.to_spec();
+        spec.windkessels[0].removed_root = Some(9999);
+        let bad = Tree::from_spec(spec, t8.inflow.clone()).unwrap();
+        let s = Scaling::for_patient(&t96, &Patient::default_patient(), 1.0, 1.0).unwrap();
+        let e = s.apply_truncated(&bad, &t96).unwrap_err().to_string();
+        assert!(e.contains("removed_root") && e.contains("9999"), "{e}");
     }
 
     /// Total arterial compliance (vessels plus Windkessels) of a whole network.

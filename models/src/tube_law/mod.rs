@@ -28,6 +28,10 @@ pub trait TubeLaw {
     fn wave_speed(&self, p_pa: f64) -> f64 {
         (self.area(p_pa) / (self.density() * self.compliance(p_pa))).sqrt()
     }
+    /// Characteristic impedance rho c / A at `p_pa`, Pa s/m^3.
+    fn characteristic_impedance(&self, p_pa: f64) -> f64 {
+        self.density() * self.wave_speed(p_pa) / self.area(p_pa)
+    }
     /// B = (1/rho) int_{P0}^{P} A(p) dp, the pressure part of the momentum flux, m^4/s^2
     /// (P0 the law's reference pressure).
     fn pressure_flux(&self, p_pa: f64) -> f64;

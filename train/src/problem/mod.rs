@@ -52,9 +52,9 @@ use crate::physics::{self, State, Wall};
 
 pub mod parity;
 
-/// R1 of a Windkessel with a learned lambda_RT is capped at this fraction of R_T (as in the
-/// patient scaling), so that R2 stays positive.
-pub const R1_CAP_FRACTION: f64 = 0.9;
+/// R1 of a Windkessel with a learned lambda_RT is capped at this fraction of R_T, as in the
+/// patient scaling, so that R2 stays positive.
+pub use hemopinn_models::patient::scaling::R1_CAP_FRACTION;
 
 /// How much denser the held-out design of [`Problem::held_out_terms`] is than the training one.
 pub const HELD_OUT_DENSITY: usize = 4;
