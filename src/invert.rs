@@ -234,14 +234,15 @@ pub fn run(args: &Args) -> Result<()> {
         if args.resume.is_some() {
             bail!("--method classical has nothing to resume");
         }
-        let c = hemopinn_train::classical::classical_inverse(&problem, 60).map_err(|e| anyhow::anyhow!(e))?;
+        let c = hemopinn_train::classical::classical_inverse(&problem, hemopinn_train::classical::DEFAULT_MAX_ITERS)
+            .map_err(|e| anyhow::anyhow!(e))?;
         let summary = serde_json::json!({
             "patient": checkpoint.patient, "tree": problem.tree.id, "mode": checkpoint.mode,
             "method": "classical", "scaling": scaling, "classical": c,
         });
         write_json(&dir.join("summary.json"), &summary)?;
         println!(
-            "classical inverse: {} forward solves in {:.1} s: CO {:.2} L/min, cSBP/cDBP {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg (target {}/{}); wrote {}/summary.json",
+            "classical inverse: {} forward solves in {:.1} s: CO {:.2} L/min, cSBP/cDBP {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg (target {:.1}/{:.1}); wrote {}/summary.json",
             c.forward_solves,
             c.wall_s,
             c.co_l_min,

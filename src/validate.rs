@@ -12,7 +12,7 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use hemopinn_models::patient::Patient;
 use hemopinn_train::check::FitCheck;
-use hemopinn_train::classical::classical_inverse;
+use hemopinn_train::classical::{DEFAULT_MAX_ITERS, classical_inverse};
 use hemopinn_train::problem::{Mode, Problem, Settings};
 use hemopinn_train::trainer::{Schedule, Unmonitored, train};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -43,9 +43,10 @@ pub struct Args {
     /// Subjects solved at once (the PINN uses one core each).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..))]
     jobs: u64,
-    /// Most forward solves of the classical baseline per subject.
-    #[arg(long, default_value_t = 60)]
-    max_solves: usize,
+    /// Most optimiser iterations of the classical baseline per subject (Brent in validation
+    /// mode: one forward solve each; Nelder-Mead in clinical mode: one to five).
+    #[arg(long, default_value_t = DEFAULT_MAX_ITERS as u64, value_parser = clap::value_parser!(u64).range(1..))]
+    classical_iters: u64,
     /// Interior collocation points per vessel of the PINN.
     #[arg(long, default_value_t = Settings::default().interior_points as u64, value_parser = clap::value_parser!(u64).range(8..))]
     interior_points: u64,
@@ -89,6 +90,39 @@ struct SubjectResult {
     pinn: Estimate,
     classical: Estimate,
     forward_solves: usize,
+    /// Whether the classical optimiser met its tolerance within `--classical-iters` (absent in
+    /// records written before it was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    classical_converged: Option<bool>,
+    /// The cohort's true terminal-resistance multiplier (clinical mode estimates it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    true_lambda_rt: Option<f64>,
+    /// The cohort's true terminal-compliance multiplier.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    true_lambda_ct: Option<f64>,
+    /// Read back from an earlier invocation's record rather than computed by this one.
+    #[serde(skip)]
+    reused: bool,
+}
+
+/// The report's sentence on how this invocation's wall time relates to the subjects' records.
+fn invocation(wall_s: f64, jobs: u64, reused: usize, subjects: usize) -> String {
+    let jobs = if jobs == 1 {
+        "1 job".to_string()
+    } else {
+        format!("{jobs} jobs")
+    };
+    if reused == 0 {
+        format!("Wall time {wall_s:.1} s ({jobs}).")
+    } else if reused == subjects {
+        "Report only: every subject was finished by an earlier invocation (their compute times are in the table)."
+            .to_string()
+    } else {
+        format!(
+            "Wall time of this invocation {wall_s:.1} s ({jobs}) for {} subjects; {reused} finished by an earlier, interrupted invocation are reused (their compute times are in the table).",
+            subjects - reused
+        )
+    }
 }
 
 /// Agreement statistics of estimates against the truth.
@@ -178,7 +212,8 @@ fn subject(patient: &Patient, mode: Mode, schedule: &Schedule, args: &Args) -> R
             ..refined
         };
     }
-    let k = classical_inverse(&problem, args.max_solves).map_err(|e| anyhow::anyhow!("subject {}: {e}", patient.id))?;
+    let k = classical_inverse(&problem, args.classical_iters as usize)
+        .map_err(|e| anyhow::anyhow!("subject {}: {e}", patient.id))?;
     Ok(SubjectResult {
         id: patient.id.clone(),
         age_years: patient.age_years,
@@ -199,6 +234,10 @@ fn subject(patient: &Patient, mode: Mode, schedule: &Schedule, args: &Args) -> R
             rejected: None,
         },
         forward_solves: k.forward_solves,
+        classical_converged: Some(k.converged),
+        true_lambda_rt: known.lambda_rt,
+        true_lambda_ct: known.lambda_ct,
+        reused: false,
     })
 }
 
@@ -245,8 +284,13 @@ pub fn run(args: &Args) -> Result<()> {
             .map(|p| {
                 let path = subjects_dir.join(format!("{}.json", p.id));
                 if let Ok(text) = std::fs::read_to_string(&path)
-                    && let Ok(done) = serde_json::from_str::<SubjectResult>(&text)
+                    && let Ok(mut done) = serde_json::from_str::<SubjectResult>(&text)
                 {
+                    // Records from before the true multipliers were kept take them from the cohort.
+                    let known = p.known.as_ref();
+                    done.true_lambda_rt = done.true_lambda_rt.or(known.and_then(|k| k.lambda_rt));
+                    done.true_lambda_ct = done.true_lambda_ct.or(known.and_then(|k| k.lambda_ct));
+                    done.reused = true;
                     bar.inc(1);
                     return Ok(done);
                 }
@@ -274,7 +318,21 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         .iter()
         .filter(|r| r.pinn.fit_check.as_ref().is_some_and(|c| !c.passed))
         .count();
-    let stats = serde_json::json!({
+    let unconverged = results.iter().filter(|r| r.classical_converged == Some(false)).count();
+    let recorded = results.iter().filter(|r| r.classical_converged.is_some()).count();
+    // Clinical mode learns the Windkessel multipliers: their recovery against the cohort's
+    // truth, when every subject has it.
+    let multipliers = |get: fn(&Estimate) -> f64, truth: fn(&SubjectResult) -> Option<f64>| {
+        let t: Option<Vec<f64>> = results.iter().map(truth).collect();
+        t.filter(|_| mode == Mode::Clinical).map(|t| {
+            let pinn: Vec<f64> = results.iter().map(|r| get(&r.pinn)).collect();
+            let classical: Vec<f64> = results.iter().map(|r| get(&r.classical)).collect();
+            (agreement(&pinn, &t), agreement(&classical, &t))
+        })
+    };
+    let lambda_rt = multipliers(|e| e.lambda_rt, |r| r.true_lambda_rt);
+    let lambda_ct = multipliers(|e| e.lambda_ct, |r| r.true_lambda_ct);
+    let mut stats = serde_json::json!({
         "mode": mode,
         "subjects": results.len(),
         "schedule": {"rprop": args.rprop, "ssbroyden": args.iters},
@@ -293,16 +351,32 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
             "mean_wall_s": pick(&|r| r.classical.wall_s).iter().sum::<f64>() / results.len() as f64,
             "mean_forward_solves": pick(&|r| r.forward_solves as f64).iter().sum::<f64>() / results.len() as f64,
         },
+        "classical_unconverged": unconverged,
         "total_wall_s": wall,
         "per_subject": results,
     });
+    for (q, a) in [("lambda_rt", &lambda_rt), ("lambda_ct", &lambda_ct)] {
+        if let Some((pinn, classical)) = a {
+            stats["pinn"][q] = serde_json::to_value(pinn)?;
+            stats["classical"][q] = serde_json::to_value(classical)?;
+        }
+    }
+    let quantities: &[(&str, &str)] = if lambda_rt.is_some() && lambda_ct.is_some() {
+        &[
+            ("co", "L/min"),
+            ("csbp", "mmHg"),
+            ("lambda_rt", "-"),
+            ("lambda_ct", "-"),
+        ]
+    } else {
+        &[("co", "L/min"), ("csbp", "mmHg")]
+    };
     write_json(&args.out.join("validation.json"), &stats)?;
     let mut md = format!(
         "# Validation study ({:?} mode, {} subjects)\n\nTruth: forward 1-D solver on the full patient-scaled reymond96. Both methods see only the \
          truncated reymond8, the patient's characteristics and the cuff SBP/DBP. PINN: {} Rprop + {} SSBroyden2 iterations per subject, \
          {} interior points per vessel; a PINN that fails the fit check (dense cuff trace off the reading by > 2 mmHg, or held-out PDE residual > 5x the training one) is trained again with {} \
-         ({} of {} subjects; {} subjects' final fits fail the check too and are reported as they are); classical: {} on repeated forward solves of reymond8. Wall time of this invocation {:.1} s ({} jobs; subjects finished by an earlier, interrupted invocation are \
-         reused, their compute times are in the table).\n\n\
+         ({} of {} subjects; {} subjects' final fits fail the check too and are reported as they are); classical: {} on repeated forward solves of reymond8, at most {} iterations{}. {}\n\n\
          | method | quantity | Pearson r | bias | SD | limits of agreement | MAE | mean relative error |\n|---|---|---|---|---|---|---|---|\n",
         mode,
         results.len(),
@@ -322,11 +396,21 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         } else {
             "Brent on lambda_u"
         },
-        wall,
-        args.jobs
+        args.classical_iters,
+        match recorded {
+            0 => String::new(),
+            n if n == results.len() => format!(" ({unconverged} of {n} subjects stopped there unconverged)"),
+            n => format!(" ({unconverged} of the {n} subjects whose outcome is recorded stopped there unconverged)"),
+        },
+        invocation(
+            wall,
+            args.jobs,
+            results.iter().filter(|r| r.reused).count(),
+            results.len()
+        )
     );
     for method in ["pinn", "classical"] {
-        for (q, unit) in [("co", "L/min"), ("csbp", "mmHg")] {
+        for &(q, unit) in quantities {
             let a = &stats[method][q];
             let f = |k: &str| a[k].as_f64().unwrap_or(f64::NAN);
             writeln!(
@@ -379,6 +463,30 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
             r.pinn.wall_s,
             r.classical.wall_s
         )?;
+    }
+    if mode == Mode::Clinical {
+        writeln!(
+            md,
+            "\nWindkessel multipliers (relative to the population prior; the truth multiplies the full tree's terminals, the estimates the truncated tree's lumped outlets):\n\n\
+             | subject | true lambda_RT | PINN lambda_RT | classical lambda_RT | true lambda_CT | PINN lambda_CT | classical lambda_CT | PINN lambda_u | classical lambda_u | classical converged |\n|---|---|---|---|---|---|---|---|---|---|"
+        )?;
+        let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.3}"));
+        for r in results {
+            writeln!(
+                md,
+                "| {} | {} | {:.3} | {:.3} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
+                r.id,
+                opt(r.true_lambda_rt),
+                r.pinn.lambda_rt,
+                r.classical.lambda_rt,
+                opt(r.true_lambda_ct),
+                r.pinn.lambda_ct,
+                r.classical.lambda_ct,
+                r.pinn.lambda_u,
+                r.classical.lambda_u,
+                r.classical_converged.map_or("-", |c| if c { "yes" } else { "no" })
+            )?;
+        }
     }
     write_atomic(&args.out.join("VALIDATION.md"), md.as_bytes())?;
     plots(results, &args.out)?;

@@ -298,6 +298,16 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     // The classical baseline converges even on this budget: CO within 10% of the truth.
     let rel = v["classical"]["co"]["mean_relative_error_pct"].as_f64().unwrap();
     assert!(rel < 10.0, "classical CO error {rel}%");
+    assert_eq!(v["classical_unconverged"], 0);
+    assert!(
+        v["per_subject"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|s| s["classical_converged"] == true)
+    );
+    // Validation mode learns no Windkessel multipliers, so the report has no rows for them.
+    assert!(v["pinn"].get("lambda_rt").is_none());
     for method in ["pinn", "classical"] {
         for q in ["co", "csbp"] {
             let r = v[method][q]["pearson_r"].as_f64().unwrap();
@@ -307,6 +317,7 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     }
     let md = std::fs::read_to_string(out.join("VALIDATION.md")).unwrap();
     assert!(md.contains("| pinn | co (L/min) |") && md.contains("subject_003"));
+    assert!(md.contains("Wall time ") && !md.contains("lambda_RT"));
     assert!(std::fs::metadata(out.join("correlation.png")).unwrap().len() > 10_000);
     assert!(out.join("bland_altman.png").exists());
     // A rerun finds every subject done (their files untouched) and rebuilds the same figures.
@@ -329,8 +340,80 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
         );
         assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "{q}: {a} vs {b}");
     }
+    let md = std::fs::read_to_string(out.join("VALIDATION.md")).unwrap();
+    assert!(md.contains("Report only: every subject was finished by an earlier invocation"));
     let o = hemopinn(&["validate", "--cohort", "/nonexistent", "--out", out.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("cohort generate"));
+}
+
+#[test]
+fn validate_clinical_mode_reports_the_windkessel_multipliers() {
+    let dir = tmp("validate-clinical");
+    let cohort = dir.join("cohort");
+    let out = dir.join("report");
+    let o = hemopinn(&[
+        "cohort",
+        "generate",
+        "--n",
+        "2",
+        "--seed",
+        "5",
+        "--out",
+        cohort.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = hemopinn(&[
+        "validate",
+        "--cohort",
+        cohort.to_str().unwrap(),
+        "--mode",
+        "clinical",
+        "--out",
+        out.to_str().unwrap(),
+        "--rprop",
+        "5",
+        "--iters",
+        "5",
+        "--interior-points",
+        "32",
+        "--refine-points",
+        "0",
+        "--classical-iters",
+        "10",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap();
+    assert_eq!(v["mode"], "clinical");
+    let subjects = v["per_subject"].as_array().unwrap();
+    for s in subjects {
+        // The truth comes from the cohort's patient file.
+        let id = s["id"].as_str().unwrap();
+        let patient: toml::Value =
+            toml::from_str(&std::fs::read_to_string(cohort.join("patients").join(format!("{id}.toml"))).unwrap())
+                .unwrap();
+        for q in ["lambda_rt", "lambda_ct"] {
+            let truth = patient["known"][q].as_float().unwrap();
+            assert_eq!(s[format!("true_{q}")].as_f64().unwrap(), truth, "{id} {q}");
+            // Both methods learn the multipliers inside the PINN's bounds.
+            for method in ["pinn", "classical"] {
+                let l = s[method][q].as_f64().unwrap();
+                assert!(l > 0.0 && l.is_finite(), "{id} {method} {q} = {l}");
+            }
+        }
+    }
+    let unconverged = subjects.iter().filter(|s| s["classical_converged"] == false).count();
+    assert_eq!(v["classical_unconverged"], unconverged);
+    for method in ["pinn", "classical"] {
+        for q in ["lambda_rt", "lambda_ct"] {
+            let a = &v[method][q];
+            assert!(a["mae"].as_f64().unwrap() >= 0.0);
+            assert!(a["loa_high"].as_f64().unwrap() >= a["loa_low"].as_f64().unwrap());
+        }
+    }
+    let md = std::fs::read_to_string(out.join("VALIDATION.md")).unwrap();
+    assert!(md.contains("| pinn | lambda_rt (-) |") && md.contains("| classical lambda_RT |"));
+    assert!(md.contains("at most 10 iterations"));
 }
 
 #[test]

@@ -3,11 +3,13 @@
 //! alone with Brent's method on its bounds; clinical mode fits (lambda_u, lambda_RT, lambda_CT)
 //! with Nelder-Mead (argmin), the multipliers kept inside their bounds by the same arctan map
 //! as the PINN's. Each cost evaluation is one periodic forward solve (~0.4 s for reymond8).
+//! The budget is in optimiser iterations: one forward solve each for Brent, one to five for
+//! Nelder-Mead (reflection, expansion, contraction, shrink).
 
 use std::cell::Cell;
 use std::time::Instant;
 
-use argmin::core::{CostFunction, Executor, State};
+use argmin::core::{CostFunction, Executor, State, TerminationReason};
 use argmin::solver::brent::BrentOpt;
 use argmin::solver::neldermead::NelderMead;
 use hemopinn_models::Tree;
@@ -17,6 +19,10 @@ use serde::Serialize;
 
 use crate::boundary::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS};
 use crate::problem::{LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, lambda_of, theta_for};
+
+/// Default iteration budget of the baseline's optimiser: Brent meets its tolerance in about 9
+/// (validation mode); Nelder-Mead on three multipliers needs more (clinical mode).
+pub const DEFAULT_MAX_ITERS: usize = 60;
 
 /// The baseline's answer.
 #[derive(Debug, Clone, Serialize)]
@@ -31,6 +37,8 @@ pub struct Classical {
     pub cuff: PressureSummary,
     /// Forward solves used.
     pub forward_solves: usize,
+    /// Whether the optimiser met its tolerance (false: it stopped at the iteration budget).
+    pub converged: bool,
     /// Wall time, s.
     pub wall_s: f64,
 }
@@ -111,7 +119,7 @@ impl CostFunction for Scalar<'_> {
 
 /// Fits the problem's multipliers to its cuff reading by forward solves of its tree. Forward
 /// mode has nothing to fit and is an error.
-pub fn classical_inverse(problem: &Problem, max_solves: usize) -> Result<Classical, String> {
+pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classical, String> {
     let start = Instant::now();
     let solves = Cell::new(0);
     let misfit = Misfit {
@@ -120,18 +128,22 @@ pub fn classical_inverse(problem: &Problem, max_solves: usize) -> Result<Classic
         mode: problem.mode,
         solves: &solves,
     };
-    let lambdas = match problem.mode {
+    let converged = |reason: Option<&TerminationReason>| reason == Some(&TerminationReason::SolverConverged);
+    let (lambdas, converged) = match problem.mode {
         Mode::Forward => {
             return Err("the classical baseline is an inverse method: use validation or clinical mode".into());
         }
         Mode::Validation => {
             let solver = BrentOpt::new(LAMBDA_U_BOUNDS.0, LAMBDA_U_BOUNDS.1).set_tolerance(1e-4, 1e-5);
             let res = Executor::new(Scalar(misfit), solver)
-                .configure(|s| s.max_iters(max_solves as u64))
+                .configure(|s| s.max_iters(max_iters as u64))
                 .run()
                 .map_err(|e| format!("Brent: {e}"))?;
             let u = *res.state().get_best_param().ok_or("Brent found no point")?;
-            Lambdas { u, rt: 1.0, ct: 1.0 }
+            (
+                Lambdas { u, rt: 1.0, ct: 1.0 },
+                converged(res.state().get_termination_reason()),
+            )
         }
         Mode::Clinical => {
             // Simplex around the prior (theta = theta(1) per multiplier).
@@ -149,7 +161,7 @@ pub fn classical_inverse(problem: &Problem, max_solves: usize) -> Result<Classic
                 .with_sd_tolerance(1e-3)
                 .map_err(|e| e.to_string())?;
             let res = Executor::new(misfit, solver)
-                .configure(|s| s.max_iters(max_solves as u64))
+                .configure(|s| s.max_iters(max_iters as u64))
                 .run()
                 .map_err(|e| format!("Nelder-Mead: {e}"))?;
             let best = res
@@ -158,7 +170,7 @@ pub fn classical_inverse(problem: &Problem, max_solves: usize) -> Result<Classic
                 .cloned()
                 .ok_or("Nelder-Mead found no point")?;
             let m = res.problem.problem.as_ref().ok_or("executor lost the problem")?;
-            m.lambdas(&best)
+            (m.lambdas(&best), converged(res.state().get_termination_reason()))
         }
     };
     let m = solve(&problem.tree, lambdas).ok_or("the final forward solve failed")?;
@@ -169,6 +181,7 @@ pub fn classical_inverse(problem: &Problem, max_solves: usize) -> Result<Classic
         central: m.central,
         cuff: m.cuff.ok_or("the tree has no cuff site")?,
         forward_solves: solves.get(),
+        converged,
         wall_s: start.elapsed().as_secs_f64(),
     })
 }
