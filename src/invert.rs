@@ -277,7 +277,7 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let p = &checkpoint.patient;
     println!(
-        "patient {}: {} y, HR {} bpm, cfPWV {} m/s, cuff {}/{} mmHg; mode {:?}; {} parameters; {} points",
+        "patient {}: {:.1} y, HR {:.1} bpm, cfPWV {:.2} m/s, cuff {:.1}/{:.1} mmHg; mode {:?}; {} parameters; {} points",
         p.id,
         p.age_years,
         p.heart_rate_bpm,

@@ -94,7 +94,7 @@ pub fn run(args: &Args) -> Result<()> {
         let sv = patient.known.as_ref().and_then(|k| k.sv_ml);
         let (tree, scaling) = patient_tree(&full, &base, &patient, 1.0, 1.0, sv)?;
         println!(
-            "patient {}: {} y, HR {} bpm, cfPWV {} m/s -> stiffness x{:.3}, resistance x{:.3}, SV {:.1} ml",
+            "patient {}: {:.1} y, HR {:.1} bpm, cfPWV {:.2} m/s -> stiffness x{:.3}, resistance x{:.3}, SV {:.1} ml",
             patient.id,
             patient.age_years,
             patient.heart_rate_bpm,

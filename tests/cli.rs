@@ -9,6 +9,44 @@ fn hemopinn(args: &[&str]) -> std::process::Output {
         .expect("binary runs")
 }
 
+/// Makes a cohort of `n` subjects in `dir` with `hemopinn cohort generate`.
+fn generate_cohort(dir: &std::path::Path, n: u32, seed: u64) {
+    let (n, seed) = (n.to_string(), seed.to_string());
+    let o = hemopinn(&[
+        "cohort",
+        "generate",
+        "--n",
+        &n,
+        "--seed",
+        &seed,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Runs `hemopinn validate` on `cohort` into `out` with a 5 + 5 iteration schedule and 32
+/// interior points per vessel, plus `extra` arguments; returns the `validation.json` written.
+fn validate_quick(cohort: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "validate",
+        "--cohort",
+        cohort.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--rprop",
+        "5",
+        "--iters",
+        "5",
+        "--interior-points",
+        "32",
+    ];
+    args.extend_from_slice(extra);
+    let o = hemopinn(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap()
+}
+
 fn tmp(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("hemopinn-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -248,36 +286,8 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     let dir = tmp("validate");
     let cohort = dir.join("cohort");
     let out = dir.join("report");
-    let o = hemopinn(&[
-        "cohort",
-        "generate",
-        "--n",
-        "3",
-        "--seed",
-        "4",
-        "--out",
-        cohort.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let args = [
-        "validate",
-        "--cohort",
-        cohort.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--rprop",
-        "5",
-        "--iters",
-        "5",
-        "--interior-points",
-        "32",
-        "--refine-points",
-        "64",
-    ];
-    let o = hemopinn(&args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap();
+    generate_cohort(&cohort, 3, 4);
+    let v = validate_quick(&cohort, &out, &["--refine-points", "64"]);
     assert_eq!(v["subjects"], 3);
     assert_eq!(v["per_subject"].as_array().unwrap().len(), 3);
     // Ten iterations cannot fit the cuff: every subject fails the fit check and is trained
@@ -328,11 +338,8 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
             .unwrap()
     };
     let before = stamp("subject_001.json");
-    let o = hemopinn(&args);
-    assert!(o.status.success());
+    let again = validate_quick(&cohort, &out, &["--refine-points", "64"]);
     assert_eq!(stamp("subject_001.json"), before, "a finished subject was redone");
-    let again: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap();
     for q in ["co", "csbp"] {
         let (a, b) = (
             again["pinn"][q]["bias"].as_f64().unwrap(),
@@ -351,39 +358,12 @@ fn validate_clinical_mode_reports_the_windkessel_multipliers() {
     let dir = tmp("validate-clinical");
     let cohort = dir.join("cohort");
     let out = dir.join("report");
-    let o = hemopinn(&[
-        "cohort",
-        "generate",
-        "--n",
-        "2",
-        "--seed",
-        "5",
-        "--out",
-        cohort.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let o = hemopinn(&[
-        "validate",
-        "--cohort",
-        cohort.to_str().unwrap(),
-        "--mode",
-        "clinical",
-        "--out",
-        out.to_str().unwrap(),
-        "--rprop",
-        "5",
-        "--iters",
-        "5",
-        "--interior-points",
-        "32",
-        "--refine-points",
-        "0",
-        "--classical-iters",
-        "10",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap();
+    generate_cohort(&cohort, 2, 5);
+    let v = validate_quick(
+        &cohort,
+        &out,
+        &["--mode", "clinical", "--refine-points", "0", "--classical-iters", "10"],
+    );
     assert_eq!(v["mode"], "clinical");
     let subjects = v["per_subject"].as_array().unwrap();
     for s in subjects {
