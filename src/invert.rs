@@ -11,6 +11,7 @@ use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::Scaling;
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
 use hemopinn_train::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck, PDE_RATIO_TOLERANCE};
+use hemopinn_train::classical::{DEFAULT_MAX_ITERS, classical_inverse};
 use hemopinn_train::network::{Backend, Precision};
 use hemopinn_train::optim::StopReason;
 use hemopinn_train::problem::{Clinical, Mode, Problem, Settings, TERMS};
@@ -234,8 +235,7 @@ pub fn run(args: &Args) -> Result<()> {
         if args.resume.is_some() {
             bail!("--method classical has nothing to resume");
         }
-        let c = hemopinn_train::classical::classical_inverse(&problem, hemopinn_train::classical::DEFAULT_MAX_ITERS)
-            .map_err(|e| anyhow::anyhow!(e))?;
+        let c = classical_inverse(&problem, DEFAULT_MAX_ITERS).map_err(|e| anyhow::anyhow!(e))?;
         let summary = serde_json::json!({
             "patient": checkpoint.patient, "tree": problem.tree.id, "mode": checkpoint.mode,
             "method": "classical", "scaling": scaling, "classical": c,

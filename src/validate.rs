@@ -325,9 +325,10 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
     let multipliers = |get: fn(&Estimate) -> f64, truth: fn(&SubjectResult) -> Option<f64>| {
         let t: Option<Vec<f64>> = results.iter().map(truth).collect();
         t.filter(|_| mode == Mode::Clinical).map(|t| {
-            let pinn: Vec<f64> = results.iter().map(|r| get(&r.pinn)).collect();
-            let classical: Vec<f64> = results.iter().map(|r| get(&r.classical)).collect();
-            (agreement(&pinn, &t), agreement(&classical, &t))
+            (
+                agreement(&pick(&|r| get(&r.pinn)), &t),
+                agreement(&pick(&|r| get(&r.classical)), &t),
+            )
         })
     };
     let lambda_rt = multipliers(|e| e.lambda_rt, |r| r.true_lambda_rt);
@@ -355,22 +356,14 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         "total_wall_s": wall,
         "per_subject": results,
     });
-    for (q, a) in [("lambda_rt", &lambda_rt), ("lambda_ct", &lambda_ct)] {
+    let mut quantities = vec![("co", "L/min"), ("csbp", "mmHg")];
+    for (q, a) in [("lambda_rt", lambda_rt), ("lambda_ct", lambda_ct)] {
         if let Some((pinn, classical)) = a {
             stats["pinn"][q] = serde_json::to_value(pinn)?;
             stats["classical"][q] = serde_json::to_value(classical)?;
+            quantities.push((q, "-"));
         }
     }
-    let quantities: &[(&str, &str)] = if lambda_rt.is_some() && lambda_ct.is_some() {
-        &[
-            ("co", "L/min"),
-            ("csbp", "mmHg"),
-            ("lambda_rt", "-"),
-            ("lambda_ct", "-"),
-        ]
-    } else {
-        &[("co", "L/min"), ("csbp", "mmHg")]
-    };
     write_json(&args.out.join("validation.json"), &stats)?;
     let mut md = format!(
         "# Validation study ({:?} mode, {} subjects)\n\nTruth: forward 1-D solver on the full patient-scaled reymond96. Both methods see only the \
@@ -410,7 +403,7 @@ fn report(results: &[SubjectResult], mode: Mode, args: &Args, wall: f64) -> Resu
         )
     );
     for method in ["pinn", "classical"] {
-        for &(q, unit) in quantities {
+        for &(q, unit) in &quantities {
             let a = &stats[method][q];
             let f = |k: &str| a[k].as_f64().unwrap_or(f64::NAN);
             writeln!(

@@ -351,6 +351,16 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     assert!(md.contains("Report only: every subject was finished by an earlier invocation"));
     let o = hemopinn(&["validate", "--cohort", "/nonexistent", "--out", out.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("cohort generate"));
+    let o = hemopinn(&[
+        "validate",
+        "--cohort",
+        cohort.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--classical-iters",
+        "0",
+    ]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--classical-iters"));
 }
 
 #[test]

@@ -128,7 +128,7 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
         mode: problem.mode,
         solves: &solves,
     };
-    let converged = |reason: Option<&TerminationReason>| reason == Some(&TerminationReason::SolverConverged);
+    let met_tolerance = |reason: Option<&TerminationReason>| reason == Some(&TerminationReason::SolverConverged);
     let (lambdas, converged) = match problem.mode {
         Mode::Forward => {
             return Err("the classical baseline is an inverse method: use validation or clinical mode".into());
@@ -142,7 +142,7 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
             let u = *res.state().get_best_param().ok_or("Brent found no point")?;
             (
                 Lambdas { u, rt: 1.0, ct: 1.0 },
-                converged(res.state().get_termination_reason()),
+                met_tolerance(res.state().get_termination_reason()),
             )
         }
         Mode::Clinical => {
@@ -170,7 +170,7 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
                 .cloned()
                 .ok_or("Nelder-Mead found no point")?;
             let m = res.problem.problem.as_ref().ok_or("executor lost the problem")?;
-            (m.lambdas(&best), converged(res.state().get_termination_reason()))
+            (m.lambdas(&best), met_tolerance(res.state().get_termination_reason()))
         }
     };
     let m = solve(&problem.tree, lambdas).ok_or("the final forward solve failed")?;
