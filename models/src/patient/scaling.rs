@@ -25,7 +25,7 @@ use super::population::{
 };
 use super::{Patient, Sex, template};
 use crate::TreeError;
-use crate::tree::Tree;
+use crate::tree::{Tree, capped_resistances};
 use crate::tube_law::{Section, TubeLaw};
 use crate::units::M3_PER_ML;
 
@@ -41,9 +41,7 @@ pub const REFERENCE_SV_ML: f64 = 103.28895;
 /// the forward solver (`hemopinn simulate --tree reymond96`; checked by a test).
 pub const REFERENCE_CUFF_MMHG: (f64, f64) = (157.61, 67.85);
 
-/// R1 of a scaled Windkessel is capped at this fraction of its R_T (as in the source data), so
-/// that R2 stays positive.
-pub const R1_CAP_FRACTION: f64 = 0.9;
+pub use crate::tree::R1_CAP_FRACTION;
 
 /// What the scaling did, for reports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -204,9 +202,7 @@ impl Scaling {
         for w in &mut spec.windkessels {
             let rt = (w.r1_pa_s_m3 + w.r2_pa_s_m3) * self.resistance;
             // R1 tracks rho c / A of the vessel it terminates (capped as in the source data).
-            let r1 = (w.r1_pa_s_m3 * factors[&w.vessel]).min(R1_CAP_FRACTION * rt);
-            w.r1_pa_s_m3 = r1;
-            w.r2_pa_s_m3 = rt - r1;
+            (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(w.r1_pa_s_m3 * factors[&w.vessel], rt);
             w.c_m3_pa *= self.compliance;
         }
         Tree::from_spec(spec, tree.inflow.clone())
@@ -237,9 +233,7 @@ impl Scaling {
             let z = |t: &Tree| Section::of(t, i, 0.0).characteristic_impedance(crate::solver::reference_pressure(t));
             let z_ratio = z(&scaled) / z(full);
             let rt = w0.total_resistance() * self.resistance;
-            let r1 = (w0.r1_pa_s_m3 * z_ratio).min(R1_CAP_FRACTION * rt);
-            w.r1_pa_s_m3 = r1;
-            w.r2_pa_s_m3 = rt - r1;
+            (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(w0.r1_pa_s_m3 * z_ratio, rt);
             w.c_m3_pa = w0.c_m3_pa * c_ratio;
         }
         Ok(out)

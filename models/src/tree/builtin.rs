@@ -5,6 +5,13 @@ use super::{Tree, parse_spec};
 use crate::TreeError;
 use crate::inflow::Inflow;
 
+/// The full reference network (Reymond 2009, 96 vessels): the truth of the virtual cohort.
+pub const REFERENCE_FULL: &str = "reymond96";
+
+/// The paper's 8-artery truncation of [`REFERENCE_FULL`] with lumped outlets: the tree both
+/// inverse methods fit.
+pub const REFERENCE_TRUNCATED: &str = "reymond8";
+
 struct Builtin {
     id: &'static str,
     toml: &'static str,

@@ -115,6 +115,18 @@ impl Windkessel {
     }
 }
 
+/// R1 of a rescaled Windkessel is capped at this fraction of its R_T (as in the source data),
+/// so that R2 stays positive.
+pub const R1_CAP_FRACTION: f64 = 0.9;
+
+/// (R1, R2) of a Windkessel whose total resistance becomes `total` and whose R1 would become
+/// `r1` (Pa s/m^3): R1 capped at [`R1_CAP_FRACTION`] of the total, R2 the rest. The one place
+/// of this rule for every f64 rescaling (patient scaling, truncation, the classical inverse).
+pub fn capped_resistances(r1: f64, total: f64) -> (f64, f64) {
+    let r1 = r1.min(R1_CAP_FRACTION * total);
+    (r1, total - r1)
+}
+
 /// A named point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Site {
