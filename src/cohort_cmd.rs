@@ -7,7 +7,7 @@ use std::sync::Mutex;
 
 use anyhow::{Context, Result};
 use hemopinn_models::Tree;
-use hemopinn_models::cohort::{Subject, draw, simulate, solver_config};
+use hemopinn_models::cohort::{CSV_HEADER, Subject, draw, simulate, solver_config};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
@@ -39,7 +39,7 @@ pub struct Args {
 pub fn run(cmd: &Command) -> Result<()> {
     let Command::Generate(args) = cmd;
     anyhow::ensure!(args.n >= 1, "--n must be at least 1");
-    let full = Tree::named_or_file("reymond96")?;
+    let full = Tree::named_or_file(hemopinn_models::tree::builtin::REFERENCE_FULL)?;
     let draws = draw(args.n, args.seed);
     let cfg = solver_config(&full);
     let bar = ProgressBar::new(args.n as u64);
@@ -70,44 +70,20 @@ pub fn run(cmd: &Command) -> Result<()> {
     bar.finish_and_clear();
     let wall = start.elapsed().as_secs_f64();
     let dir = args.out.join("patients");
-    let mut csv = String::from(
-        "id,status,age_years,sex,height_m,heart_rate_bpm,cfpwv_m_s,sv_ml,co_l_min,lambda_rt,lambda_ct,\
-         cuff_sbp_mmhg,cuff_dbp_mmhg,csbp_mmhg,cdbp_mmhg,cycles,solve_s\n",
-    );
+    let mut csv = format!("{CSV_HEADER}\n");
     let (mut age, mut pwv, mut co, mut csbp) = (vec![], vec![], vec![], vec![]);
     for (d, r) in draws.iter().zip(&results) {
-        match r {
-            Some((s, secs)) => {
-                let p = &s.patient;
-                let k = p.known.as_ref().expect("cohort subjects carry their truth");
-                write_atomic(&dir.join(format!("{}.toml", p.id)), p.to_toml().as_bytes())?;
-                writeln!(
-                    csv,
-                    "{},ok,{:.2},{:?},{:.4},{:.2},{:.3},{:.2},{:.4},{:.4},{:.4},{:.2},{:.2},{:.2},{:.2},{},{:.2}",
-                    p.id,
-                    p.age_years,
-                    p.sex,
-                    p.height_m,
-                    p.heart_rate_bpm,
-                    p.cfpwv_m_s,
-                    s.metrics.sv_ml,
-                    s.metrics.co_l_min,
-                    k.lambda_rt.expect("cohort truth has lambda_RT"),
-                    k.lambda_ct.expect("cohort truth has lambda_CT"),
-                    p.cuff_sbp_mmhg,
-                    p.cuff_dbp_mmhg,
-                    s.metrics.central.sbp_mmhg,
-                    s.metrics.central.dbp_mmhg,
-                    s.solution.cycles,
-                    secs
-                )?;
-                age.push(p.age_years);
-                pwv.push(p.cfpwv_m_s);
-                co.push(s.metrics.co_l_min);
-                csbp.push(s.metrics.central.sbp_mmhg);
-            }
-            None => writeln!(csv, "{},failed,{:.2},{:?},,,,,,,,,,,,,", d.id, d.age_years, d.sex)?,
-        }
+        let Some((s, secs)) = r else {
+            writeln!(csv, "{}", d.failed_csv_row())?;
+            continue;
+        };
+        let p = &s.patient;
+        write_atomic(&dir.join(format!("{}.toml", p.id)), p.to_toml().as_bytes())?;
+        writeln!(csv, "{}", s.csv_row(*secs))?;
+        age.push(p.age_years);
+        pwv.push(p.cfpwv_m_s);
+        co.push(s.metrics.co_l_min);
+        csbp.push(s.metrics.central.sbp_mmhg);
     }
     write_atomic(&args.out.join("cohort.csv"), csv.as_bytes())?;
     if !age.is_empty() {

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use hemopinn_models::Tree;
 use hemopinn_models::linear::LinearNetwork;
+use hemopinn_models::tree::builtin::REFERENCE_FULL;
 
 use crate::output::write_atomic;
 use crate::plot::{Panel, Series, panels_png};
@@ -14,7 +15,7 @@ use crate::plot::{Panel, Series, panels_png};
 #[derive(clap::Args)]
 pub struct Args {
     /// Built-in tree id or tree file.
-    #[arg(long, default_value = "reymond96")]
+    #[arg(long, default_value = REFERENCE_FULL)]
     tree: String,
     /// Vessel id whose root impedance is wanted.
     #[arg(long, default_value_t = 1)]

@@ -4,12 +4,12 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use hemopinn_train::network::Precision;
 use hemopinn_train::problem::parity::case_for;
 use hemopinn_train::problem::{Mode, Settings};
 
-use crate::invert::{load_patient, parse_mode, parse_precision};
+use crate::invert::load_patient;
 
 /// Arguments of `parity-case`.
 #[derive(clap::Args)]
@@ -18,13 +18,13 @@ pub struct Args {
     #[arg(long)]
     patient: Option<PathBuf>,
     /// `validation`, `clinical` or `forward`.
-    #[arg(long, default_value = "validation", value_parser = parse_mode)]
+    #[arg(long, default_value = "validation")]
     mode: Mode,
     /// Seed of the network initialisation and the collocation design.
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Tensor precision of the evaluation: f64 or f32.
-    #[arg(long, default_value = "f64", value_parser = parse_precision)]
+    #[arg(long, default_value = "f64")]
     precision: Precision,
     /// Move every parameter by this much times a uniform draw in [-1, 1) (0: the initial point).
     #[arg(long, default_value_t = 0.0)]
@@ -49,7 +49,7 @@ pub fn run(args: &Args) -> Result<()> {
         interior_points: args.interior_points,
         ..Settings::default()
     };
-    let (problem, bytes) = case_for(&patient, args.mode, settings, args.perturb).map_err(|e| anyhow!(e))?;
+    let (problem, bytes) = case_for(&patient, args.mode, settings, args.perturb)?;
     hemopinn_export::write_atomic(&args.out, &bytes).with_context(|| format!("--out {}", args.out.display()))?;
     println!(
         "wrote {} ({} points, {} parameters)",

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use anyhow::{Result, anyhow};
+use anyhow::Result;
 use plotters::prelude::*;
 
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
@@ -35,7 +35,7 @@ fn png_atomic(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&Area) -> Resul
     {
         let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
         draw(&root)?;
-        root.present().map_err(|e| anyhow!("{e}"))?;
+        root.present()?;
     }
     std::fs::rename(&tmp, path)?;
     Ok(())
@@ -67,7 +67,7 @@ pub struct Panel<'a> {
 pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
     let (w, h) = (1000u32, 380 * panels.len() as u32);
     png_atomic(path, (w, h), |root| {
-        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        root.fill(&WHITE)?;
         let areas = root.split_evenly((panels.len(), 1));
         let colors = [BLUE, RED, GREEN, MAGENTA, CYAN, BLACK];
         for (area, panel) in areas.iter().zip(panels) {
@@ -86,23 +86,20 @@ pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
                 .margin(10)
                 .x_label_area_size(40)
                 .y_label_area_size(60)
-                .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-                .map_err(|e| anyhow!("{e}"))?;
+                .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))?;
             chart
                 .configure_mesh()
                 .x_desc(&panel.x_label)
                 .y_desc(&panel.y_label)
                 .label_style(("sans-serif", 14))
-                .draw()
-                .map_err(|e| anyhow!("{e}"))?;
+                .draw()?;
             for (i, s) in panel.series.iter().enumerate() {
                 let color = colors[i % colors.len()];
                 chart
                     .draw_series(LineSeries::new(
                         s.x.iter().copied().zip(s.y.iter().copied()),
                         color.stroke_width(2),
-                    ))
-                    .map_err(|e| anyhow!("{e}"))?
+                    ))?
                     .label(s.label.clone())
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
             }
@@ -111,8 +108,7 @@ pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(|e| anyhow!("{e}"))?;
+                .draw()?;
         }
         Ok(())
     })
@@ -124,9 +120,9 @@ pub fn scatter_matrix_png(path: &Path, title: &str, vars: &[(&str, &[f64])]) -> 
     let n = vars.len();
     let size = 260 * n as u32;
     png_atomic(path, (size, size + 40), |root| {
-        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        root.fill(&WHITE)?;
         let (top, body) = root.split_vertically(40);
-        top.titled(title, ("sans-serif", 22)).map_err(|e| anyhow!("{e}"))?;
+        top.titled(title, ("sans-serif", 22))?;
         let cells = body.split_evenly((n, n));
         let range = |v: &[f64]| {
             let (lo, hi) = v
@@ -143,22 +139,19 @@ pub fn scatter_matrix_png(path: &Path, title: &str, vars: &[(&str, &[f64])]) -> 
                 let (lo, hi) = xv
                     .iter()
                     .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
-                cell.draw(&Text::new(xn.to_string(), (20, 100), ("sans-serif", 20)))
-                    .map_err(|e| anyhow!("{e}"))?;
+                cell.draw(&Text::new(xn.to_string(), (20, 100), ("sans-serif", 20)))?;
                 cell.draw(&Text::new(
                     format!("range {lo:.2} .. {hi:.2}"),
                     (20, 130),
                     ("sans-serif", 14),
-                ))
-                .map_err(|e| anyhow!("{e}"))?;
+                ))?;
                 continue;
             }
             let mut chart = ChartBuilder::on(cell)
                 .margin(6)
                 .x_label_area_size(28)
                 .y_label_area_size(40)
-                .build_cartesian_2d(range(xv), range(yv))
-                .map_err(|e| anyhow!("{e}"))?;
+                .build_cartesian_2d(range(xv), range(yv))?;
             chart
                 .configure_mesh()
                 .x_desc(xn)
@@ -166,11 +159,8 @@ pub fn scatter_matrix_png(path: &Path, title: &str, vars: &[(&str, &[f64])]) -> 
                 .x_labels(4)
                 .y_labels(4)
                 .label_style(("sans-serif", 11))
-                .draw()
-                .map_err(|e| anyhow!("{e}"))?;
-            chart
-                .draw_series(xv.iter().zip(yv).map(|(&x, &y)| Circle::new((x, y), 3, BLUE.filled())))
-                .map_err(|e| anyhow!("{e}"))?;
+                .draw()?;
+            chart.draw_series(xv.iter().zip(yv).map(|(&x, &y)| Circle::new((x, y), 3, BLUE.filled())))?;
         }
         Ok(())
     })
@@ -196,7 +186,7 @@ pub struct ScatterPanel {
 pub fn scatter_png(path: &Path, panels: &[ScatterPanel]) -> Result<()> {
     let (w, h) = (560 * panels.len() as u32, 520u32);
     png_atomic(path, (w, h), |root| {
-        root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+        root.fill(&WHITE)?;
         let areas = root.split_evenly((1, panels.len()));
         let colors = [BLUE, RED, GREEN, MAGENTA];
         for (area, panel) in areas.iter().zip(panels) {
@@ -222,36 +212,29 @@ pub fn scatter_png(path: &Path, panels: &[ScatterPanel]) -> Result<()> {
                 .margin(10)
                 .x_label_area_size(40)
                 .y_label_area_size(60)
-                .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))
-                .map_err(|e| anyhow!("{e}"))?;
+                .build_cartesian_2d((x0 - px)..(x1 + px), (y0 - py)..(y1 + py))?;
             chart
                 .configure_mesh()
                 .x_desc(&panel.x_label)
                 .y_desc(&panel.y_label)
                 .label_style(("sans-serif", 13))
-                .draw()
-                .map_err(|e| anyhow!("{e}"))?;
+                .draw()?;
             if panel.identity {
-                chart
-                    .draw_series(LineSeries::new(
-                        [(x0 - px, x0 - px), (x1 + px, x1 + px)],
-                        BLACK.stroke_width(1),
-                    ))
-                    .map_err(|e| anyhow!("{e}"))?;
+                chart.draw_series(LineSeries::new(
+                    [(x0 - px, x0 - px), (x1 + px, x1 + px)],
+                    BLACK.stroke_width(1),
+                ))?;
             }
             for &v in &panel.hlines {
-                chart
-                    .draw_series(LineSeries::new(
-                        [(x0 - px, v), (x1 + px, v)],
-                        BLACK.mix(0.6).stroke_width(1),
-                    ))
-                    .map_err(|e| anyhow!("{e}"))?;
+                chart.draw_series(LineSeries::new(
+                    [(x0 - px, v), (x1 + px, v)],
+                    BLACK.mix(0.6).stroke_width(1),
+                ))?;
             }
             for (i, (label, points)) in panel.series.iter().enumerate() {
                 let color = colors[i % colors.len()];
                 chart
-                    .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))
-                    .map_err(|e| anyhow!("{e}"))?
+                    .draw_series(points.iter().map(|&p| Circle::new(p, 4, color.filled())))?
                     .label(label.clone())
                     .legend(move |(x, y)| Circle::new((x + 10, y), 4, color.filled()));
             }
@@ -260,8 +243,7 @@ pub fn scatter_png(path: &Path, panels: &[ScatterPanel]) -> Result<()> {
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 13))
-                .draw()
-                .map_err(|e| anyhow!("{e}"))?;
+                .draw()?;
         }
         Ok(())
     })

@@ -9,6 +9,7 @@ use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::{Scaling, patient_tree};
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
+use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -20,7 +21,7 @@ use crate::plot::{Panel, Series, panels_png};
 #[derive(clap::Args)]
 pub struct Args {
     /// Built-in tree id (see `hemopinn trees`) or a tree file.
-    #[arg(long, default_value = "reymond96")]
+    #[arg(long, default_value = REFERENCE_FULL)]
     tree: String,
     /// Output folder.
     #[arg(long)]
@@ -76,7 +77,7 @@ struct Summary<'a> {
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     let base = Tree::named_or_file(&args.tree).with_context(|| format!("loading tree '{}'", args.tree))?;
-    let scalable = matches!(base.id.as_str(), "reymond96" | "reymond8");
+    let scalable = [REFERENCE_FULL, REFERENCE_TRUNCATED].contains(&base.id.as_str());
     let (tree, patient, scaling) = if args.unscaled || !scalable {
         if !scalable && args.patient.is_some() {
             anyhow::bail!(
@@ -90,7 +91,7 @@ pub fn run(args: &Args) -> Result<()> {
             Some(path) => Patient::load(path)?,
             None => Patient::default_patient(),
         };
-        let full = Tree::named_or_file("reymond96")?;
+        let full = Tree::named_or_file(REFERENCE_FULL)?;
         let sv = patient.known.as_ref().and_then(|k| k.sv_ml);
         let (tree, scaling) = patient_tree(&full, &base, &patient, 1.0, 1.0, sv)?;
         println!(

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use hemopinn_models::Tree;
 use hemopinn_models::solver::{GridMode, Solver, SolverConfig};
+use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_models::truncate::{CutSpectra, truncated_toml};
 
 use crate::output::write_atomic;
@@ -13,13 +14,13 @@ use crate::output::write_atomic;
 #[derive(clap::Args)]
 pub struct Args {
     /// Built-in tree id or tree file.
-    #[arg(long, default_value = "reymond96")]
+    #[arg(long, default_value = REFERENCE_FULL)]
     tree: String,
     /// Comma-separated ids of the vessels to keep (must include the inlet vessel).
     #[arg(long, value_delimiter = ',', default_value = "1,2,14,18,3,4,7,8")]
     keep: Vec<u32>,
     /// Id of the truncated tree.
-    #[arg(long, default_value = "reymond8")]
+    #[arg(long, default_value = REFERENCE_TRUNCATED)]
     id: String,
     /// Output tree file (TOML).
     #[arg(long)]

@@ -151,7 +151,7 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
         serde_json::from_str(&std::fs::read_to_string(out.join(f)).unwrap()).unwrap()
     };
     let s = read("summary.json");
-    assert_eq!(s["iterations"], 6);
+    assert_eq!(s["pinn"]["iterations"], 6);
     assert_eq!(s["mode"], "validation");
     let co = s["clinical"]["co_l_min"].as_f64().unwrap();
     assert!(co > 0.5 && co < 15.0, "CO {co}");
@@ -165,7 +165,7 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
         "cuff",
         "total",
     ] {
-        assert!(s["loss"][term].as_f64().unwrap().is_finite(), "{term}");
+        assert!(s["pinn"]["loss"][term].as_f64().unwrap().is_finite(), "{term}");
     }
     let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
     assert_eq!(history.lines().count(), 7);
@@ -204,7 +204,7 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     let o = hemopinn(&["invert", "--resume", dir, "--iters", "5"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = read("summary.json");
-    assert_eq!(s["iterations"], 8);
+    assert_eq!(s["pinn"]["iterations"], 8);
     assert_eq!(read("checkpoint.json")["iteration"], 8);
     // Nothing left to do is an error that says how to ask for more.
     let o = hemopinn(&["invert", "--resume", dir, "--iters", "5"]);
@@ -222,7 +222,7 @@ fn invert_classical_fits_the_cuff_by_forward_solves() {
     assert_eq!(s["method"], "classical");
     // The default patient's cuff 128/80: SBP and DBP cannot both be met with lambda_u alone,
     // but the fitted cuff lies between the prior's (140.4/75.2) and the target.
-    let sbp = s["classical"]["cuff"]["sbp_mmhg"].as_f64().unwrap();
+    let sbp = s["clinical"]["cuff"]["sbp_mmhg"].as_f64().unwrap();
     assert!(sbp < 140.0 && sbp > 120.0, "cuff SBP {sbp}");
     assert!(s["classical"]["forward_solves"].as_u64().unwrap() >= 5);
 }

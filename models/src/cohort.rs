@@ -124,6 +124,46 @@ pub struct Subject {
     pub solution: Solution,
 }
 
+/// Header of `cohort.csv`, the columns of [`Subject::csv_row`] and [`Draw::failed_csv_row`].
+pub const CSV_HEADER: &str = "id,status,age_years,sex,height_m,heart_rate_bpm,cfpwv_m_s,sv_ml,co_l_min,lambda_rt,lambda_ct,\
+                              cuff_sbp_mmhg,cuff_dbp_mmhg,csbp_mmhg,cdbp_mmhg,cycles,solve_s";
+
+impl Subject {
+    /// The subject's row of `cohort.csv`, solved in `solve_s` seconds.
+    pub fn csv_row(&self, solve_s: f64) -> String {
+        let p = &self.patient;
+        let k = p.known.as_ref();
+        let truth = |f: fn(&Known) -> Option<f64>| k.and_then(f).map_or(String::new(), |v| format!("{v:.4}"));
+        let m = &self.metrics;
+        format!(
+            "{},ok,{:.2},{:?},{:.4},{:.2},{:.3},{:.2},{:.4},{},{},{:.2},{:.2},{:.2},{:.2},{},{:.2}",
+            p.id,
+            p.age_years,
+            p.sex,
+            p.height_m,
+            p.heart_rate_bpm,
+            p.cfpwv_m_s,
+            m.sv_ml,
+            m.co_l_min,
+            truth(|k| k.lambda_rt),
+            truth(|k| k.lambda_ct),
+            p.cuff_sbp_mmhg,
+            p.cuff_dbp_mmhg,
+            m.central.sbp_mmhg,
+            m.central.dbp_mmhg,
+            self.solution.cycles,
+            solve_s
+        )
+    }
+}
+
+impl Draw {
+    /// The row of `cohort.csv` of a draw whose forward solve failed.
+    pub fn failed_csv_row(&self) -> String {
+        format!("{},failed,{:.2},{:?},,,,,,,,,,,,,", self.id, self.age_years, self.sex)
+    }
+}
+
 /// Failure of one subject.
 #[derive(Debug, thiserror::Error)]
 pub enum SubjectError {

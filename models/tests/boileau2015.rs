@@ -1,7 +1,8 @@
 //! Boileau et al. 2015 benchmarks (IJNMBE 31(10) e02732): common carotid artery, upper thoracic
 //! aorta, aortic bifurcation. After periodic convergence, pressure and flow at the reference
-//! sites are compared with the published 1-D finite-volume solution (last period of
-//! `*_ref/FV_*.dat`) and pressure with the 3-D FSI solution (`B3D_*.txt`).
+//! sites are compared with the published 1-D finite-volume solution (its last period,
+//! `data/boileau2015/*/FV_*.dat`) and pressure with the 3-D FSI solution (`B3D_*.txt`); the
+//! files and their provenance: `data/boileau2015/README.md`.
 //!
 //! Errors are Boileau's relative RMS measures:
 //! E_P = sqrt(mean(((P - P_ref)/P_ref)^2)), E_Q = sqrt(mean(((Q - Q_ref)/max|Q_ref|)^2)).
@@ -9,7 +10,7 @@
 
 mod common;
 
-use common::{periodic_at, read_columns, shared_data};
+use common::{periodic_at, read_columns, test_data};
 use hemopinn_models::Tree;
 use hemopinn_models::solver::{Solver, SolverConfig};
 
@@ -29,7 +30,7 @@ fn compare(case: &str, site: &str, fv: &str, b3d: &str) -> Errors {
     let sol = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
     let trace = sol.trace_labelled(site).unwrap();
     let period = sol.period_s;
-    let dir = shared_data().join(format!("boileau2015/{case}/{case}_ref"));
+    let dir = test_data().join(format!("boileau2015/{case}"));
     let errors = |rows: &[Vec<f64>]| {
         let qmax = rows.iter().map(|r| r[2].abs()).fold(0.0, f64::max);
         let (mut ep, mut eq) = (0.0, 0.0);
@@ -41,13 +42,13 @@ fn compare(case: &str, site: &str, fv: &str, b3d: &str) -> Errors {
         }
         ((ep / rows.len() as f64).sqrt(), (eq / rows.len() as f64).sqrt())
     };
-    let fv_rows = read_columns(&dir.join(fv));
-    let t_end = fv_rows.last().unwrap()[0];
-    let n_full = (t_end / period + 1e-9).floor();
-    let last: Vec<Vec<f64>> = fv_rows
-        .into_iter()
-        .filter(|r| r[0] >= (n_full - 1.0) * period - 1e-9 && r[0] < n_full * period - 1e-9)
-        .collect();
+    // The extracted file holds the last full period of the published run.
+    let last = read_columns(&dir.join(fv));
+    let span = last.last().unwrap()[0] - last[0][0];
+    assert!(
+        span < period && span > 0.99 * period,
+        "{fv}: {span} s of data, expected one period of {period} s"
+    );
     let (p_1d, q_1d) = errors(&last);
     let (p_3d, _) = errors(&read_columns(&dir.join(b3d)));
     println!(

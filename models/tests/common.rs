@@ -3,9 +3,9 @@
 
 use std::path::PathBuf;
 
-/// `../shared/data` relative to the workspace root.
-pub fn shared_data() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../shared/data")
+/// The reference data of the model crate's tests (`models/tests/data`).
+pub fn test_data() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data")
 }
 
 /// Reads whitespace-separated numeric columns.

@@ -63,9 +63,11 @@ def invert(
 ) -> dict[str, Any]:
     """Inverse PINN of a patient on the patient-scaled reymond8 tree (Rprop warm-up, then
     SSBroyden2). ``mode``: "validation" (Windkessels fixed, CO learned), "clinical" (CO,
-    lambda_RT, lambda_CT learned) or "forward". Returns the summary: clinical (co_l_min, sv_ml,
-    central and cuff pressures, lambdas, totals), loss, terms, iterations, evaluations, stop,
-    wall_s. Ctrl-C stops the run and raises KeyboardInterrupt."""
+    lambda_RT, lambda_CT learned) or "forward". Returns the summary, as in ``summary.json`` of ``hemopinn invert``:
+    patient, tree, mode, method, scaling, clinical (co_l_min, sv_ml, central and cuff pressures,
+    lambdas, totals), wall_time_s, and pinn (loss: the seven terms by name and the total,
+    stop_reason, iterations, evaluations, settings, schedule, parameters, fit_check). Ctrl-C
+    stops the run and raises KeyboardInterrupt."""
 
 def parity_case(
     path: str | PathLike[str],

@@ -1,6 +1,6 @@
-"""PyTorch reference of hemopinn (SPEC section 7).
+"""PyTorch reference of hemopinn (docs/pinn.md).
 
-Written from ``SPEC.md`` and ``export/SCHEMA.md``, not translated from the Rust code:
+Written from ``docs/pinn.md`` and ``export/SCHEMA.md``, not translated from the Rust code:
 
 - :mod:`hemopinn_ref.network` -- the MLP with Fourier time features and the vessel embedding;
 - :mod:`hemopinn_ref.tube_law` -- the closed-form Reymond law A(P);

@@ -1,21 +1,21 @@
-"""The PINN loss of one patient, recomputed from a parity case (SPEC sections 2 and 5).
+"""The PINN loss of one patient, recomputed from a parity case (docs/pinn.md).
 
 Derivatives in x and t come from torch autograd with ``create_graph=True`` (the Rust side
 propagates tangents forward through the layers instead), and the parameter gradient from a
-second backward pass. The residuals are written in SPEC's conservative (Q) form
+second backward pass. The residuals are written in the conservative (Q) form
 
     momentum:   Q_t + (alpha Q^2 / A)_x + (A / rho) P_x + K_R Q / A = 0
     continuity: A_t + Q_x = 0
 
 divided by A and made non-dimensional with L0, U0 (paper App. B): momentum x L0 / (A U0^2),
-continuity x L0 / (A U0). Divided by A they equal the u-form of SPEC term by term, which is
+continuity x L0 / (A U0). Divided by A they equal the u-form of docs/pinn.md term by term, which is
 what the Rust side evaluates, so the two must agree to round-off.
 
 The normalisations and the junction plan (which Windkessel sits where, which outlet flows are
-Fourier series) come from the case: they are our choices where SPEC says only "O(1)":
+Fourier series) come from the case: they are our choices where the paper says only "O(1)":
 junction mass by the prior mean inflow; the inlet by the inflow's pulsatile amplitude;
 junction pressure and the cuff by PP/2; each Windkessel residual by the prior mean flow into
-its node. The Windkessel residual is SPEC's RCR equation multiplied by R1 C:
+its node. The Windkessel residual is the RCR equation of docs/pinn.md multiplied by R1 C:
 ``R1 C Q_t - C P_t - (P - P_out)/R2 + (1 + R1/R2) Q``.
 """
 
@@ -187,7 +187,7 @@ class Problem:
                 else:
                     qk, qk_t = rest, rest_t
                 r1, r2, c = self.windkessel(k, lam)
-                # SPEC: Q_t = P_t/R1 + (P - P_out)/(R1 R2 C) - (1 + R1/R2) Q/(R1 C), times R1 C.
+                # docs/pinn.md: Q_t = P_t/R1 + (P - P_out)/(R1 R2 C) - (1 + R1/R2) Q/(R1 C), times R1 C.
                 res = r1 * c * qk_t - c * p_node_t - (p_node - m["venous_pressure_pa"]) / r2 + (1.0 + r1 / r2) * qk
                 wk.append(res / q_node)
         for name, parts in (("mass", mass), ("pressure", pressure), ("windkessel", wk)):

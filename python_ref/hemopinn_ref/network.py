@@ -1,4 +1,4 @@
-"""The PINN of SPEC section 5: one MLP for all vessels.
+"""The PINN of docs/pinn.md: one MLP for all vessels.
 
 Input ``[cos(w t), sin(w t), ..., cos(M w t), sin(M w t), xi, e_v]`` (w = 2 pi / T, xi = x/L,
 e_v a learned scalar per vessel), tanh hidden layers, a linear output layer giving

@@ -1,4 +1,4 @@
-"""Torch training reference (SPEC section 7c): the same problem as ``hemopinn invert``,
+"""Torch training reference (docs/pinn.md): the same problem as ``hemopinn invert``,
 trained in f64 with torch's Rprop (warm-up) and L-BFGS (strong Wolfe), reporting CO, cSBP,
 the loss and the wall time.
 

@@ -1,4 +1,4 @@
-"""The Reymond (2009) closed-form tube law (SPEC section 2)."""
+"""The Reymond (2009) closed-form tube law (docs/pinn.md)."""
 
 from __future__ import annotations
 

@@ -91,12 +91,13 @@ def test_patients_from_dicts_are_validated(tmp_path):
 
 def test_invert_from_python_is_deterministic_and_reports_the_fit():
     runs = [hemopinn.invert(PATIENT, iters=8, rprop=4, seed=5) for _ in range(2)]
-    assert runs[0] == {**runs[1], "wall_s": runs[0]["wall_s"]}, "the same seed must give the same run"
+    assert runs[0] == {**runs[1], "wall_time_s": runs[0]["wall_time_s"]}, "the same seed must give the same run"
     s = runs[0]
-    assert s["patient_id"] == "py-patient" and s["iterations"] == 12
+    assert s["patient"]["id"] == "py-patient" and s["pinn"]["iterations"] == 12
     c = s["clinical"]
     assert 1.0 < c["co_l_min"] < 15.0 and 60.0 < c["central"]["sbp_mmhg"] < 250.0
-    assert np.isfinite(s["loss"]) and len(s["terms"]) == len(s["term_names"]) == 7
+    loss = s["pinn"]["loss"]
+    assert np.isfinite(loss["total"]) and len(loss) == 7 + 1
     assert c["lambdas"]["rt"] == 1.0 and c["lambdas"]["ct"] == 1.0
 
 

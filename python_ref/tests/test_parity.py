@@ -1,5 +1,5 @@
 """Parity of the torch reference with the Rust trainer on the same problem and parameters:
-fields at every point, every loss term, the total and the full gradient (SPEC section 7:
+fields at every point, every loss term, the total and the full gradient (docs/pinn.md:
 relative 1e-10 in f64, 1e-5 in f32)."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 //! Loss + gradient evaluation cost; `cargo bench -p hemopinn-train --bench network`.
 //!
-//! 1. The SPEC network alone (10 -> 4 x 28 tanh -> 2, x and t tangents), N = 8192 points, f64.
+//! 1. The paper's network alone (10 -> 4 x 28 tanh -> 2, x and t tangents), N = 8192 points, f64.
 //! 2. The whole default problem (`Problem::evaluate`: network, residuals, every boundary and
 //!    data term, backward pass) on the default patient's design (3680 points), f64 and f32.
 

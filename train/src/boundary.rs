@@ -1,4 +1,4 @@
-//! Boundary and data terms of the PINN loss (SPEC section 5), as tensor ops: the arctan-bounded
+//! Boundary and data terms of the PINN loss (`docs/pinn.md`), as tensor ops: the arctan-bounded
 //! physics multipliers, the three-element Windkessel residual, junction mass and pressure, the
 //! inlet flow and the cuff SBP/DBP misfit. All are made non-dimensional by the caller's scales.
 
@@ -10,11 +10,6 @@ pub fn bounded(theta: Tensor<1>, min: f64, max: f64) -> Tensor<1> {
     let (c, h) = (0.5 * (min + max), 0.5 * (max - min));
     theta.atan().mul_scalar(h * 2.0 / std::f64::consts::PI).add_scalar(c)
 }
-
-/// Bounds of lambda_CT (paper: [0.4, 2.265]).
-pub const LAMBDA_CT_BOUNDS: (f64, f64) = (0.4, 2.265);
-/// Bounds of lambda_RT (paper: [0.2, 3.255]).
-pub const LAMBDA_RT_BOUNDS: (f64, f64) = (0.2, 3.255);
 
 /// R1, R2 and C of a three-element Windkessel as [1, 1] tensors (Pa s/m^3, Pa s/m^3, m^3/Pa),
 /// so that they may carry learnable multipliers.
@@ -28,7 +23,7 @@ pub struct Rcr {
     pub c: Tensor<2>,
 }
 
-/// Three-element Windkessel residual at a terminal (SPEC, capacitor form multiplied by R1 C so
+/// Three-element Windkessel residual at a terminal (`docs/pinn.md`, capacitor form multiplied by R1 C so
 /// that it is well conditioned): R1 C Q_t - C P_t - (P - P_out)/R2 + (1 + R1/R2) Q, in m^3/s.
 /// Q, Q_t, P, P_t are N x 1 tensors at the terminal.
 pub fn windkessel(q: [Tensor<2>; 2], p: [Tensor<2>; 2], rcr: &Rcr, p_out: f64) -> Tensor<2> {
@@ -63,6 +58,7 @@ pub fn cuff(p: Tensor<1>, sbp: f64, dbp: f64) -> Tensor<1> {
 mod tests {
     use super::*;
     use crate::network::device;
+    use crate::problem::LAMBDA_RT_BOUNDS;
     use burn::tensor::{DType, TensorData};
 
     fn t1(v: Vec<f64>) -> Tensor<1> {

@@ -12,7 +12,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::problem::{Clinical, Problem};
+use crate::TrainError;
+use crate::problem::{Clinical, Problem, Terms};
 
 /// Largest accepted difference between the dense (512 samples per cycle) cuff SBP/DBP of the
 /// trained network and the reading, mmHg.
@@ -29,8 +30,8 @@ pub const PDE_RATIO_TOLERANCE: f64 = 5.0;
 /// The check of one trained network.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct FitCheck {
-    /// Loss terms on the held-out design ([`Problem::held_out_terms`], [`crate::problem::TERMS`] order).
-    pub held_out_terms: [f64; 7],
+    /// Loss terms on the held-out design ([`Problem::held_out_terms`]).
+    pub held_out_terms: Terms<f64>,
     /// Held-out over training PDE residual (momentum + continuity).
     pub pde_ratio: f64,
     /// Largest |fitted - measured| of the cuff SBP and DBP, the fit taken over 512 samples per
@@ -44,14 +45,13 @@ pub struct FitCheck {
 impl FitCheck {
     /// Checks the network at `x`, whose clinical outputs are `clinical` and training terms
     /// `terms`.
-    pub fn of(problem: &Problem, x: &[f64], clinical: &Clinical, terms: &[f64; 7]) -> Result<Self, String> {
+    pub fn of(problem: &Problem, x: &[f64], clinical: &Clinical, terms: &Terms<f64>) -> Result<Self, TrainError> {
         let held_out_terms = problem.held_out_terms(x)?;
-        let pde = |t: &[f64; 7]| t[0] + t[1];
         let (sbp, dbp) = problem.cuff_mmhg;
         let cuff_misfit_mmhg = (clinical.cuff.sbp_mmhg - sbp)
             .abs()
             .max((clinical.cuff.dbp_mmhg - dbp).abs());
-        let pde_ratio = pde(&held_out_terms) / pde(terms);
+        let pde_ratio = held_out_terms.pde() / terms.pde();
         Ok(Self {
             held_out_terms,
             pde_ratio,
@@ -83,6 +83,6 @@ mod tests {
         assert!(c.pde_ratio > 0.3 && c.pde_ratio < 3.0 && c.pde_ratio != 1.0, "{c:?}");
         // The untrained network's flat pressure misses the 128/80 reading by far.
         assert!(c.cuff_misfit_mmhg > CUFF_MISFIT_TOLERANCE_MMHG && !c.passed, "{c:?}");
-        assert!(c.held_out_terms[6] > 0.0);
+        assert!(c.held_out_terms.cuff > 0.0);
     }
 }

@@ -13,28 +13,27 @@ use argmin::core::{CostFunction, Executor, State, TerminationReason};
 use argmin::solver::brent::BrentOpt;
 use argmin::solver::neldermead::NelderMead;
 use hemopinn_models::Tree;
-use hemopinn_models::metrics::{ClinicalMetrics, PressureSummary};
+use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::solver::{Solver, SolverConfig};
-use serde::Serialize;
+use hemopinn_models::tree::capped_resistances;
+use serde::{Deserialize, Serialize};
 
-use crate::boundary::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS};
-use crate::problem::{LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, lambda_of, theta_for};
+use crate::TrainError;
+use crate::problem::{
+    Clinical, LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, lambda_of, outlet_totals,
+    theta_for,
+};
 
 /// Default iteration budget of the baseline's optimiser: Brent meets its tolerance in about 9
 /// (validation mode); Nelder-Mead on three multipliers needs more (clinical mode).
 pub const DEFAULT_MAX_ITERS: usize = 60;
 
 /// The baseline's answer.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Classical {
-    /// Fitted multipliers.
-    pub lambdas: Lambdas,
-    /// CO, SV, central and cuff pressures of the final forward solve.
-    pub co_l_min: f64,
-    /// Aortic-root pressures, mmHg.
-    pub central: PressureSummary,
-    /// Cuff-site pressures, mmHg.
-    pub cuff: PressureSummary,
+    /// CO, SV, central and cuff pressures of the final forward solve at the fitted
+    /// multipliers.
+    pub clinical: Clinical,
     /// Forward solves used.
     pub forward_solves: usize,
     /// Whether the optimiser met its tolerance (false: it stopped at the iteration budget).
@@ -49,9 +48,7 @@ pub fn scaled_tree(tree: &Tree, l: Lambdas) -> Tree {
     let mut t = tree.clone();
     t.inflow = t.inflow.scaled(l.u);
     for w in &mut t.windkessels {
-        let rt = l.rt * w.total_resistance();
-        w.r1_pa_s_m3 = w.r1_pa_s_m3.min(crate::problem::R1_CAP_FRACTION * rt);
-        w.r2_pa_s_m3 = rt - w.r1_pa_s_m3;
+        (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(w.r1_pa_s_m3, l.rt * w.total_resistance());
         w.c_m3_pa *= l.ct;
     }
     t
@@ -119,7 +116,7 @@ impl CostFunction for Scalar<'_> {
 
 /// Fits the problem's multipliers to its cuff reading by forward solves of its tree. Forward
 /// mode has nothing to fit and is an error.
-pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classical, String> {
+pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classical, TrainError> {
     let start = Instant::now();
     let solves = Cell::new(0);
     let misfit = Misfit {
@@ -131,15 +128,21 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
     let met_tolerance = |reason: Option<&TerminationReason>| reason == Some(&TerminationReason::SolverConverged);
     let (lambdas, converged) = match problem.mode {
         Mode::Forward => {
-            return Err("the classical baseline is an inverse method: use validation or clinical mode".into());
+            return Err(TrainError::Mode {
+                mode: "forward",
+                reason: "the classical baseline is an inverse method: use validation or clinical mode",
+            });
         }
         Mode::Validation => {
             let solver = BrentOpt::new(LAMBDA_U_BOUNDS.0, LAMBDA_U_BOUNDS.1).set_tolerance(1e-4, 1e-5);
             let res = Executor::new(Scalar(misfit), solver)
                 .configure(|s| s.max_iters(max_iters as u64))
                 .run()
-                .map_err(|e| format!("Brent: {e}"))?;
-            let u = *res.state().get_best_param().ok_or("Brent found no point")?;
+                .map_err(|e| optimiser("Brent", e))?;
+            let u = *res
+                .state()
+                .get_best_param()
+                .ok_or_else(|| optimiser("Brent", "found no point"))?;
             (
                 Lambdas { u, rt: 1.0, ct: 1.0 },
                 met_tolerance(res.state().get_termination_reason()),
@@ -159,29 +162,50 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
             }
             let solver = NelderMead::new(simplex)
                 .with_sd_tolerance(1e-3)
-                .map_err(|e| e.to_string())?;
+                .map_err(|e| optimiser("Nelder-Mead", e))?;
             let res = Executor::new(misfit, solver)
                 .configure(|s| s.max_iters(max_iters as u64))
                 .run()
-                .map_err(|e| format!("Nelder-Mead: {e}"))?;
+                .map_err(|e| optimiser("Nelder-Mead", e))?;
             let best = res
                 .state()
                 .get_best_param()
                 .cloned()
-                .ok_or("Nelder-Mead found no point")?;
-            let m = res.problem.problem.as_ref().ok_or("executor lost the problem")?;
+                .ok_or_else(|| optimiser("Nelder-Mead", "found no point"))?;
+            let m = res
+                .problem
+                .problem
+                .as_ref()
+                .ok_or_else(|| optimiser("Nelder-Mead", "the executor lost the problem"))?;
             (m.lambdas(&best), met_tolerance(res.state().get_termination_reason()))
         }
     };
-    let m = solve(&problem.tree, lambdas).ok_or("the final forward solve failed")?;
+    let m = solve(&problem.tree, lambdas).ok_or_else(|| optimiser("classical", "the final forward solve failed"))?;
     solves.set(solves.get() + 1);
+    let (rt_total_pa_s_m3, ct_total_m3_pa) = outlet_totals(&problem.tree, lambdas);
+    let cuff = m
+        .cuff
+        .ok_or_else(|| optimiser("classical", "the tree has no cuff site"))?;
     Ok(Classical {
-        lambdas,
-        co_l_min: m.co_l_min,
-        central: m.central,
-        cuff: m.cuff.ok_or("the tree has no cuff site")?,
+        clinical: Clinical {
+            co_l_min: m.co_l_min,
+            sv_ml: m.sv_ml,
+            hr_bpm: m.hr_bpm,
+            central: m.central,
+            cuff,
+            lambdas,
+            rt_total_pa_s_m3,
+            ct_total_m3_pa,
+        },
         forward_solves: solves.get(),
         converged,
         wall_s: start.elapsed().as_secs_f64(),
     })
+}
+
+fn optimiser(optimiser: &'static str, message: impl std::fmt::Display) -> TrainError {
+    TrainError::Optimiser {
+        optimiser,
+        message: message.to_string(),
+    }
 }

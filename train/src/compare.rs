@@ -1,5 +1,5 @@
 //! The PINN against the forward 1-D solver on the same tree: the ground truth of the
-//! validation tests and benchmarks (SPEC section 8).
+//! validation tests and benchmarks (`docs/pinn.md`).
 
 use hemopinn_models::SolverError;
 use hemopinn_models::Tree;

@@ -1,19 +1,33 @@
 //! # hemopinn-train
 //!
-//! The training core of hemopinn: the network on burn with forward-mode space/time tangents
-//! ([`network`]), the 1-D model's residuals ([`physics`]) and the boundary and data terms
-//! ([`boundary`]) as tensor ops, and the optimisers of
-//! `../shared/optimizers.md` ([`optim`]), acting on one flat f64 parameter vector.
-//! [`problem`] assembles one patient's loss (collocation design, scales, learnable lambdas);
-//! [`trainer`] runs the Rprop + SSBroyden2 schedule on it; [`compare`] checks the result against
-//! the forward 1-D solver; [`classical`] is the inverse baseline by repeated forward solves.
+//! The training core of hemopinn and its inversion pipeline.
+//!
+//! - The PINN: the network on burn with forward-mode space/time tangents ([`network`]), the
+//!   1-D model's residuals ([`physics`]) and the boundary and data terms ([`boundary`]) as
+//!   tensor ops; [`problem`] assembles one patient's loss (collocation design, scales,
+//!   learnable multipliers, named loss [`problem::Terms`]).
+//! - Optimisation: the optimisers of `docs/optimisers.md` ([`optim`]) on one flat f64
+//!   parameter vector; [`trainer`] runs the Rprop + SSBroyden2 schedule with a [`trainer::Monitor`].
+//! - The pipeline: [`inversion`] inverts one patient (problem, schedule, clinical outputs, the
+//!   a posteriori [`check`], the refine-on-failed-check rule, or the [`classical`] baseline by
+//!   repeated forward solves); [`run_dir`] is a run's folder (checkpoint, typed summary,
+//!   history, waveforms, the frozen model); [`study`] is the in-silico validation study of a
+//!   cohort. [`compare`] checks a network against the forward 1-D solver.
+//!
+//! Errors are [`TrainError`]s, which name the item that is wrong.
 
 pub mod boundary;
 pub mod check;
 pub mod classical;
 pub mod compare;
+mod error;
+pub mod inversion;
 pub mod network;
 pub mod optim;
 pub mod physics;
 pub mod problem;
+pub mod run_dir;
+pub mod study;
 pub mod trainer;
+
+pub use error::TrainError;

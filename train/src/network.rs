@@ -1,10 +1,10 @@
-//! The PINN of SPEC section 5 on burn: one MLP for all vessels with input
+//! The PINN (`docs/pinn.md`) on burn: one MLP for all vessels with input
 //! `[cos(k w t), sin(k w t) (k = 1..M), xi, e_v]`, tanh hidden layers and two outputs mapped to
 //! u and P by fixed affine scales.
 //!
 //! Space and time derivatives are propagated forward through the layers as tensor ops
 //! (burn's autodiff is first-order only; differentiating a gradient again silently gives zero,
-//! `../shared/STACK.md`): for z = a W + b, a' = tanh z, s = 1 - a'^2, each tangent direction
+//! `docs/stack.md`): for z = a W + b, a' = tanh z, s = 1 - a'^2, each tangent direction
 //! t becomes (t W) * s. Parameters live in one flat f64 vector (the optimisers' view); each
 //! evaluation builds the parameter tensors from it and returns the gradient flattened the same
 //! way.
@@ -25,7 +25,7 @@ pub struct Shape {
 }
 
 impl Shape {
-    /// SPEC section 5: M = 4, 4 x 28 tanh, 8 vessels.
+    /// The paper's network (`docs/pinn.md`): M = 4, 4 x 28 tanh, 8 vessels.
     pub fn spec() -> Self {
         Self {
             harmonics: 4,
@@ -93,7 +93,7 @@ pub fn device() -> Device {
 }
 
 /// Where the tensors live: burn flex on the CPU (default, f32 and f64) or burn wgpu on a GPU
-/// (f32 only: f64 tanh is wrong there, ../shared/STACK.md; needs the `wgpu` cargo feature).
+/// (f32 only: f64 tanh is wrong there, `docs/stack.md`; needs the `wgpu` cargo feature).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Backend {
@@ -105,7 +105,7 @@ pub enum Backend {
 }
 
 /// The autodiff device of a backend, configured once.
-pub fn device_for(backend: Backend) -> Result<Device, String> {
+pub fn device_for(backend: Backend) -> Result<Device, crate::TrainError> {
     match backend {
         Backend::Flex => Ok(device()),
         #[cfg(feature = "wgpu")]
@@ -121,7 +121,25 @@ pub fn device_for(backend: Backend) -> Result<Device, String> {
                 .clone())
         }
         #[cfg(not(feature = "wgpu"))]
-        Backend::Wgpu => Err("this build has no wgpu backend: rebuild with `--features wgpu`".into()),
+        Backend::Wgpu => Err(crate::TrainError::Backend {
+            backend: "wgpu",
+            reason: "this build has none: rebuild with `--features wgpu`",
+        }),
+    }
+}
+
+impl std::str::FromStr for Backend {
+    type Err = crate::TrainError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "flex" => Ok(Self::Flex),
+            "wgpu" => Ok(Self::Wgpu),
+            other => Err(crate::TrainError::Unknown {
+                what: "backend",
+                value: other.into(),
+                expected: "'flex' or 'wgpu'",
+            }),
+        }
     }
 }
 
@@ -134,6 +152,21 @@ pub enum Precision {
     F64,
     /// 32-bit floats.
     F32,
+}
+
+impl std::str::FromStr for Precision {
+    type Err = crate::TrainError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "f64" => Ok(Self::F64),
+            "f32" => Ok(Self::F32),
+            other => Err(crate::TrainError::Unknown {
+                what: "precision",
+                value: other.into(),
+                expected: "'f64' or 'f32'",
+            }),
+        }
+    }
 }
 
 impl Precision {

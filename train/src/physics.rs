@@ -1,8 +1,8 @@
-//! The 1-D model's residuals as tensor ops, for the PINN losses (SPEC sections 2 and 5).
+//! The 1-D model's residuals as tensor ops, for the PINN losses (`docs/pinn.md`).
 //!
 //! Momentum in u = Q/A (paper eq. mom2, general profile coefficient alpha):
 //!   u_t + (u/A) A_t + 2 alpha u u_x + alpha (u^2/A) A_x + P_x/rho + K_R u/A = 0,
-//! which for alpha = 4/3, gamma = 2 is SPEC's form (8/3, 4/3, 8 mu u / (rho R^2)); continuity
+//! which for alpha = 4/3, gamma = 2 is the paper's form (8/3, 4/3, 8 mu u / (rho R^2)); continuity
 //!   A_t + u A_x + A u_x = 0,
 //! with A = A_ref(x) (1 + g(P)/(rho PWV^2)) from the closed-form Reymond law (not a network
 //! output), so A_t = A_P P_t and A_x = A_P P_x + A_ref'(x) (1 + g/(rho PWV^2)).

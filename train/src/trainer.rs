@@ -1,4 +1,4 @@
-//! The training schedule of SPEC section 5: Rprop warm-up, then SSBroyden2, over the problem's
+//! The training schedule (`docs/pinn.md`, `docs/optimisers.md`): Rprop warm-up, then SSBroyden2, over the problem's
 //! flat parameter vector, with a per-iteration record (every loss term, the lambdas, CO) handed
 //! to a [`Monitor`] that may checkpoint or stop the run.
 //!
@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::optim::rprop::Rprop;
 use crate::optim::ssbroyden::SsBroyden;
 use crate::optim::{Objective, StopReason};
-use crate::problem::{Lambdas, Problem, TERMS};
+use crate::problem::{Lambdas, Problem, Terms};
 
 /// How many iterations of each optimiser.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -37,6 +37,18 @@ impl Default for Schedule {
 }
 
 impl Schedule {
+    /// Checks that there is at least one SSBroyden2 iteration.
+    pub fn validate(&self) -> Result<(), crate::TrainError> {
+        if self.ssbroyden == 0 {
+            return Err(crate::TrainError::setting(
+                "iters (SSBroyden2 iterations)",
+                0,
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+
     /// Total iterations.
     pub fn total(&self) -> usize {
         self.rprop + self.ssbroyden
@@ -52,8 +64,8 @@ pub struct Record {
     pub phase: String,
     /// Weighted loss.
     pub loss: f64,
-    /// Unweighted loss terms, in [`TERMS`] order.
-    pub terms: [f64; 7],
+    /// Unweighted loss terms.
+    pub terms: Terms<f64>,
     /// Learned multipliers.
     pub lambdas: Lambdas,
     /// Cardiac output at this iterate, L/min.
@@ -68,7 +80,7 @@ impl Record {
     /// CSV header matching [`Record::csv_row`].
     pub fn csv_header() -> String {
         let mut h = String::from("iteration,phase,loss");
-        for t in TERMS {
+        for t in Terms::<f64>::NAMES {
             h.push(',');
             h.push_str(t);
         }
@@ -79,7 +91,7 @@ impl Record {
     /// One CSV row.
     pub fn csv_row(&self) -> String {
         let mut r = format!("{},{},{:e}", self.iteration, self.phase, self.loss);
-        for t in self.terms {
+        for t in self.terms.into_array() {
             r.push_str(&format!(",{t:e}"));
         }
         let l = self.lambdas;
@@ -130,7 +142,7 @@ struct Tracked<'a> {
     phase: &'static str,
     iteration: usize,
     evaluations: usize,
-    recent: Vec<(u64, [f64; 7])>,
+    recent: Vec<(u64, Terms<f64>)>,
     records: Vec<Record>,
     best: (f64, Vec<f64>),
     start: Instant,
@@ -157,7 +169,7 @@ impl Objective for Tracked<'_> {
             .iter()
             .rev()
             .find(|(bits, _)| *bits == f.to_bits())
-            .map_or([f64::NAN; 7], |(_, t)| *t);
+            .map_or(Terms::splat(f64::NAN), |(_, t)| *t);
         self.recent.clear();
         if f < self.best.0 {
             self.best = (f, x.to_vec());
@@ -250,7 +262,7 @@ mod tests {
 
     #[test]
     fn same_seed_gives_the_same_run_and_the_loss_falls() {
-        let p = small(Weights::default());
+        let p = small(Weights::splat(1.0));
         let a = train(&p, p.initial(), 0, &SHORT, &mut Unmonitored);
         let b = train(&p, p.initial(), 0, &SHORT, &mut Unmonitored);
         assert_eq!(a.x, b.x);
@@ -266,7 +278,7 @@ mod tests {
 
     #[test]
     fn a_monitor_can_stop_the_run_and_it_resumes_from_the_count() {
-        let p = small(Weights::default());
+        let p = small(Weights::splat(1.0));
         let a = train(&p, p.initial(), 0, &SHORT, &mut StopAfter(6));
         assert_eq!(a.reason, StopReason::Interrupted);
         assert_eq!(a.records.len(), 6);

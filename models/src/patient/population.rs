@@ -1,6 +1,6 @@
 //! Population relations used by the patient scaling and the virtual cohort. Each function
-//! names its literature source; the numbers are those of `models/data/population/` (copied
-//! from `../shared/data`, see `models/data/README.md`).
+//! names its literature source; the numbers are those of `models/data/population/` (their
+//! upstream sources: `models/data/README.md`).
 
 /// Linear interpolation in a table (clamped at the ends).
 fn interp(xs: &[f64], ys: &[f64], x: f64) -> f64 {

@@ -44,7 +44,7 @@ pub const REFERENCE_CUFF_MMHG: (f64, f64) = (157.61, 67.85);
 pub use crate::tree::R1_CAP_FRACTION;
 
 /// What the scaling did, for reports.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Scaling {
     /// Length multiplier.
     pub length: f64,

@@ -1,10 +1,14 @@
 #!/usr/bin/env python3
-"""One-off conversion of the public data in ../shared/data into hemopinn's tree format.
+"""One-off conversion of public arterial-network data into hemopinn's tree format.
 
-Run from the repository root with `python3 models/trees/sources/convert.py ../shared/data`.
-The outputs are committed (models/trees/*.toml, models/trees/inflow/*.csv); this script is
-kept so that the conversion can be audited and repeated. See models/trees/README.md for the
-sources and every choice made here.
+Usage, from the repository root:  python3 models/trees/sources/convert.py DATA_DIR
+
+DATA_DIR (required) holds the source files, laid out as models/trees/README.md describes:
+reymond2009/reymond_full96_{vessels,terminals}.csv, reymond2009/raw/ReymondInflow__669b87c.csv
+and boileau2015/{cca,uta,ibif}/{case}.yaml, {case}_inlet.dat. The outputs are committed
+(models/trees/*.toml except reymond8.toml, models/trees/inflow/*.csv); this script is kept so
+that the conversion can be audited and repeated. See models/trees/README.md for the sources
+(upstream repositories, commits, licences) and every choice made here.
 """
 import csv
 import math
@@ -204,7 +208,7 @@ def boileau(data, out):
 
 
 if __name__ == "__main__":
-    data = sys.argv[1] if len(sys.argv) > 1 else "../shared/data"
+    data = sys.argv[1] if len(sys.argv) == 2 else sys.exit(__doc__)
     out = "models/trees"
     os.makedirs(f"{out}/inflow", exist_ok=True)
     reymond(data, out)

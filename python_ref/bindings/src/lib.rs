@@ -13,9 +13,11 @@ use std::path::PathBuf;
 
 use hemopinn_models::patient::Patient;
 use hemopinn_runtime::model::{Model as RuntimeModel, Precision as RuntimePrecision};
+use hemopinn_train::inversion::{Request, assess, train_pinn};
 use hemopinn_train::network::Precision;
-use hemopinn_train::problem::{Mode, Problem, Settings};
-use hemopinn_train::trainer::{Monitor, Record, Schedule, train};
+use hemopinn_train::problem::{Mode, Settings};
+use hemopinn_train::run_dir::{Summary, TrainingFacts};
+use hemopinn_train::trainer::{Monitor, Record, Schedule};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
@@ -60,11 +62,7 @@ fn parse_mode(mode: &str) -> PyResult<Mode> {
 }
 
 fn parse_precision(precision: &str) -> PyResult<Precision> {
-    match precision {
-        "f64" => Ok(Precision::F64),
-        "f32" => Ok(Precision::F32),
-        other => Err(value_error(format!("precision '{other}': expected 'f64' or 'f32'"))),
-    }
+    precision.parse::<Precision>().map_err(value_error)
 }
 
 /// An exported per-patient model evaluated by the candle runtime.
@@ -189,8 +187,9 @@ impl Monitor for Interruptible {
     }
 }
 
-/// Runs the inverse PINN of a patient and returns the summary (CO, SV, central and cuff
-/// pressures, lambdas, loss terms, iterations, wall time) as a dict.
+/// Runs the inverse PINN of a patient and returns its summary (the same as `summary.json` of
+/// `hemopinn invert`: patient, tree, mode, scaling, clinical outputs, wall time, and under
+/// "pinn" the loss terms, stop reason, iterations, settings and the fit check) as a dict.
 #[pyfunction]
 #[pyo3(signature = (patient = None, mode = "validation", iters = 4000, rprop = 100, seed = 1, interior_points = 256, precision = "f64"))]
 #[allow(clippy::too_many_arguments)]
@@ -204,24 +203,22 @@ fn invert<'py>(
     interior_points: usize,
     precision: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let patient = patient_from(py, patient)?;
-    let mode = parse_mode(mode)?;
-    if iters == 0 {
-        return Err(value_error("iters = 0: must be at least 1"));
-    }
-    let settings = Settings {
-        seed,
-        interior_points,
-        precision: parse_precision(precision)?,
-        ..Settings::default()
-    };
-    let (problem, _) = Problem::for_patient(&patient, mode, settings).map_err(value_error)?;
-    let schedule = Schedule {
-        rprop,
-        ssbroyden: iters,
+    let request = Request {
+        patient: patient_from(py, patient)?,
+        mode: parse_mode(mode)?,
+        settings: Settings {
+            seed,
+            interior_points,
+            precision: parse_precision(precision)?,
+            ..Settings::default()
+        },
+        schedule: Schedule {
+            rprop,
+            ssbroyden: iters,
+        },
     };
     let mut monitor = Interruptible { interrupted: None };
-    let trained = train(&problem, problem.initial(), 0, &schedule, &mut monitor);
+    let fit = train_pinn(&request, &mut monitor).map_err(value_error)?;
     if let Some(e) = monitor.interrupted {
         return Err(if e.is_instance_of::<PyKeyboardInterrupt>(py) {
             e
@@ -229,27 +226,23 @@ fn invert<'py>(
             PyKeyboardInterrupt::new_err(e.to_string())
         });
     }
+    let trained = &fit.trained;
     if !trained.loss.is_finite() {
         return Err(value_error(format!(
             "the loss is not finite ({}): the run diverged",
             trained.loss
         )));
     }
-    let clinical = problem.clinical(&trained.x);
-    let last = trained.records.last();
-    let summary = serde_json::json!({
-        "patient_id": patient.id,
-        "mode": mode,
-        "clinical": clinical,
-        "loss": trained.loss,
-        "terms": last.map(|r| r.terms.to_vec()),
-        "term_names": hemopinn_train::problem::TERMS,
-        "iterations": last.map_or(0, |r| r.iteration),
-        "evaluations": trained.evaluations,
-        "stop": format!("{:?}", trained.reason),
-        "wall_s": trained.wall_s,
-    });
-    to_python(py, &summary)
+    let assessment = assess(&fit.problem, &trained.x).map_err(value_error)?;
+    let facts = TrainingFacts {
+        stop_reason: trained.reason,
+        iterations: trained.records.last().map_or(0, |r| r.iteration),
+        evaluations: trained.evaluations,
+        wall_s: trained.wall_s,
+        parameters: fit.problem.parameters(),
+    };
+    let summary = Summary::of_pinn(&request, &fit.problem.tree.id, &fit.scaling, &assessment, facts);
+    to_python(py, &serde_json::to_value(&summary).map_err(value_error)?)
 }
 
 /// Writes the parity case of a patient (problem, parameters, and the Rust fields, loss terms,

@@ -1,6 +1,6 @@
 //! L-BFGS (Nocedal & Wright Alg. 7.4, two-loop recursion) with the strong-Wolfe line search:
 //! history 100 pairs, first step min(1, 1/||g||_1), a pair stored only if y.s > 1e-10
-//! (PyTorch `LBFGS(line_search_fn="strong_wolfe")` behaviour, `../shared/optimizers.md`).
+//! (PyTorch `LBFGS(line_search_fn="strong_wolfe")` behaviour, `docs/optimisers.md`).
 
 use std::collections::VecDeque;
 

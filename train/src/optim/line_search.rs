@@ -1,7 +1,7 @@
 //! Strong-Wolfe line search: argmin's Moré-Thuente search first (up to 100 trials, interval
 //! tolerance 1e-14), then, if its end point does not satisfy the strong Wolfe conditions, a
 //! Nocedal-Wright bracket and zoom (Alg. 3.5/3.6, bisection-safeguarded cubic interpolation;
-//! up to 10 + 10 trials), as `../shared/optimizers.md` prescribes.
+//! up to 10 + 10 trials), as `docs/optimisers.md` describes.
 
 use std::cell::{Cell, RefCell};
 

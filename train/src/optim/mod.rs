@@ -1,4 +1,4 @@
-//! Optimisers over one flat parameter vector (`../shared/optimizers.md`).
+//! Optimisers over one flat parameter vector (`docs/optimisers.md`).
 //!
 //! One file each: [`rprop`], [`adam`], [`lbfgs`], [`ssbroyden`]; the strong-Wolfe line search
 //! they share is [`line_search`] (argmin's Moré-Thuente).
@@ -9,7 +9,7 @@ pub mod line_search;
 pub mod rprop;
 pub mod ssbroyden;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A differentiable objective: the loss and its gradient at x.
 pub trait Objective {
@@ -30,7 +30,7 @@ impl<F: FnMut(&[f64], &mut [f64]) -> f64> Objective for F {
 }
 
 /// Why an optimiser stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
     /// The iteration budget is spent.

@@ -1,6 +1,6 @@
 //! Rprop (resilient backpropagation), the warm-up optimiser: PyTorch `torch.optim.Rprop`
 //! defaults (lr 1e-2, etas (0.5, 1.2), step sizes in [1e-6, 50]), exactly as in
-//! `../shared/optimizers.md`.
+//! `docs/optimisers.md`.
 
 use super::{Objective, Outcome, StopReason, stalled};
 

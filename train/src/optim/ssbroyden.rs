@@ -1,7 +1,7 @@
 //! SSBroyden2: the self-scaled Broyden-class quasi-Newton method of Urban, Stefanou & Pons
 //! (J. Comput. Phys. 2025), following Al-Baali & Khalfan, with a dense inverse-Hessian
 //! approximation H and the strong-Wolfe line search — exactly the algorithm of
-//! `../shared/optimizers.md` (step numbers refer to it).
+//! `docs/optimisers.md` (step numbers refer to it).
 //!
 //! H is an `n x n` nalgebra matrix of which only the upper triangle (column j, rows 0..=j) is
 //! kept up to date: H is symmetric by construction, so every product and update touches half

@@ -1,5 +1,5 @@
 //! Parity cases: one problem at one parameter vector, written to a safetensors file with
-//! everything an independent implementation needs to rebuild the loss from SPEC (the points
+//! everything an independent implementation needs to rebuild the loss from `docs/pinn.md` (the points
 //! of every block, the tree tables, the scales, the junction plan) and the values this crate
 //! computed there (fields, loss terms, loss, gradient). The PyTorch reference
 //! (`python_ref/`) reads it and recomputes all of them with torch autograd.
@@ -16,7 +16,8 @@ use serde_json::json;
 
 use hemopinn_models::patient::Patient;
 
-use super::{Mode, Problem, Settings, TERMS};
+use super::{Mode, Problem, Settings, Terms, pwv};
+use crate::TrainError;
 use crate::network::Precision;
 
 /// Schema version of parity-case files (`major.minor`).
@@ -33,9 +34,14 @@ pub fn perturbed(x: &[f64], sigma: f64, seed: u64) -> Vec<f64> {
 
 /// The problem of `patient` (its `for_patient` tree) and its parity case at the initial point
 /// moved by `perturb` (see [`perturbed`], seeded with `settings.seed`).
-pub fn case_for(patient: &Patient, mode: Mode, settings: Settings, perturb: f64) -> Result<(Problem, Vec<u8>), String> {
+pub fn case_for(
+    patient: &Patient,
+    mode: Mode,
+    settings: Settings,
+    perturb: f64,
+) -> Result<(Problem, Vec<u8>), TrainError> {
     if !(perturb.is_finite() && perturb >= 0.0) {
-        return Err(format!("perturb = {perturb}: must be finite and >= 0"));
+        return Err(TrainError::setting("perturb", perturb, "must be finite and >= 0"));
     }
     let (problem, _) = Problem::for_patient(patient, mode, settings)?;
     let x = perturbed(&problem.initial(), perturb, settings.seed);
@@ -45,17 +51,21 @@ pub fn case_for(patient: &Patient, mode: Mode, settings: Settings, perturb: f64)
 
 impl Problem {
     /// Evaluates the problem at `x` and packs the case (inputs and results) as safetensors.
-    pub fn parity_case(&self, x: &[f64]) -> Result<Vec<u8>, String> {
+    pub fn parity_case(&self, x: &[f64]) -> Result<Vec<u8>, TrainError> {
         if x.len() != self.parameters() {
-            return Err(format!(
-                "parameter vector has {} entries, the problem needs {}",
-                x.len(),
-                self.parameters()
-            ));
+            return Err(TrainError::Parameters {
+                item: "parity case".into(),
+                expected: self.parameters(),
+                found: x.len(),
+            });
         }
         let eval = self.evaluate(x);
         if !eval.loss.is_finite() {
-            return Err(format!("the loss is not finite at this point ({})", eval.loss));
+            return Err(TrainError::NonFinite {
+                item: "parity case".into(),
+                loss: eval.loss,
+                hint: ": choose a smaller --perturb".into(),
+            });
         }
         let pts = &self.batch.points;
         let fields = self.fields(x, &pts.vessel, &pts.xi, &pts.t);
@@ -76,7 +86,7 @@ impl Problem {
                 vec![fields.len(), 4],
                 fields.iter().flatten().copied().collect(),
             ),
-            ("rust.terms", vec![TERMS.len()], eval.terms.to_vec()),
+            ("rust.terms", vec![7], eval.terms.into_array().to_vec()),
             ("rust.loss", vec![1], vec![eval.loss]),
             ("rust.gradient", vec![eval.gradient.len()], eval.gradient.clone()),
             (
@@ -109,7 +119,7 @@ impl Problem {
             vec![nv],
             vessel_col(&|v| tree.vessels[v].radius_distal_m),
         ));
-        f64s.push(("vessel.pwv_m_s", vec![nv], vessel_col(&|v| super::pwv(tree, v))));
+        f64s.push(("vessel.pwv_m_s", vec![nv], vessel_col(&|v| pwv(tree, v))));
         let nw = tree.windkessels.len();
         let wk = |f: &dyn Fn(&hemopinn_models::tree::Windkessel) -> f64| tree.windkessels.iter().map(f).collect();
         f64s.push(("windkessel.r1_pa_s_m3", vec![nw], wk(&|w| w.r1_pa_s_m3)));
@@ -129,13 +139,12 @@ impl Problem {
         let views = owned
             .iter()
             .map(|(n, d, shape, b)| Ok((n.clone(), TensorView::new(*d, shape.clone(), b)?)))
-            .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()
-            .map_err(|e| e.to_string())?;
+            .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
         let mut meta = HashMap::new();
         meta.insert("format".to_string(), "hemopinn-parity-case".to_string());
         meta.insert("schema_version".to_string(), PARITY_SCHEMA.to_string());
         meta.insert("case".to_string(), self.case_json().to_string());
-        let bytes = safetensors::serialize(views, Some(meta)).map_err(|e| e.to_string())?;
+        let bytes = safetensors::serialize(views, Some(meta))?;
         // Sorted header keys: the same case always gives the same bytes.
         Ok(hemopinn_export::weights::canonical_header(&bytes))
     }
@@ -217,8 +226,8 @@ impl Problem {
             "forward_lambda_u": self.forward_lambda_u,
             "physical": physical,
             "nodes": nodes,
-            "weights": [w.momentum, w.continuity, w.mass, w.pressure, w.windkessel, w.inlet, w.cuff],
-            "terms": TERMS,
+            "weights": w.into_array(),
+            "terms": Terms::<f64>::NAMES,
             "length_scale_m": crate::physics::L0_M,
             "velocity_scale_m_s": crate::physics::U0_M_S,
             "r1_cap_fraction": super::R1_CAP_FRACTION,

@@ -1,0 +1,165 @@
+//! The training crate's errors: each variant names the item that is wrong and, where there is
+//! one, the fix.
+
+use std::path::PathBuf;
+
+use hemopinn_export::ExportError;
+use hemopinn_models::patient::PatientError;
+use hemopinn_models::{SolverError, TreeError};
+
+/// Why a training-crate operation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum TrainError {
+    /// A setting is outside its range.
+    #[error("{name} = {value}: {expected}")]
+    Setting {
+        /// The setting (e.g. `interior_points`, `weight cuff`).
+        name: String,
+        /// Its value.
+        value: String,
+        /// What it must be.
+        expected: String,
+    },
+    /// A name on the command line or in a file is not one of the known choices.
+    #[error("unknown {what} '{value}': expected {expected}")]
+    Unknown {
+        /// What was named (mode, precision, backend).
+        what: &'static str,
+        /// The name given.
+        value: String,
+        /// The choices.
+        expected: &'static str,
+    },
+    /// The backend cannot run this problem.
+    #[error("backend {backend}: {reason}")]
+    Backend {
+        /// The backend.
+        backend: &'static str,
+        /// Why not, and the fix.
+        reason: &'static str,
+    },
+    /// The tree cannot be used by the PINN.
+    #[error("tree '{tree}': {reason}")]
+    UnsupportedTree {
+        /// Tree id.
+        tree: String,
+        /// Why.
+        reason: &'static str,
+    },
+    /// The operation does not apply in this mode.
+    #[error("mode {mode}: {reason}")]
+    Mode {
+        /// The mode.
+        mode: &'static str,
+        /// Why, and what to use instead.
+        reason: &'static str,
+    },
+    /// A parameter vector does not fit the problem.
+    #[error("{item}: {found} parameters, the problem has {expected}")]
+    Parameters {
+        /// Where the vector came from.
+        item: String,
+        /// Entries the problem needs.
+        expected: usize,
+        /// Entries found.
+        found: usize,
+    },
+    /// The loss became non-finite.
+    #[error("{item}: the loss is not finite ({loss}){hint}")]
+    NonFinite {
+        /// Where.
+        item: String,
+        /// The value.
+        loss: f64,
+        /// What was kept or what to do.
+        hint: String,
+    },
+    /// A run folder's state does not allow the request.
+    #[error("{path}: {reason}")]
+    Run {
+        /// The run folder or file.
+        path: PathBuf,
+        /// Why, and the fix.
+        reason: String,
+    },
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// A file is not in the expected format.
+    #[error("{path} is not a hemopinn {what}: {message}")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// What it should hold (checkpoint, summary, subject record).
+        what: &'static str,
+        /// The parser's message.
+        message: String,
+    },
+    /// A file has another schema version than this build reads.
+    #[error("{path} has {what} version {found}, this build reads version {expected}")]
+    Version {
+        /// The file.
+        path: PathBuf,
+        /// What it holds.
+        what: &'static str,
+        /// Its version.
+        found: u32,
+        /// The version this build reads.
+        expected: u32,
+    },
+    /// A study subject lacks what the study needs.
+    #[error("subject {subject}: {reason}")]
+    Subject {
+        /// Subject id.
+        subject: String,
+        /// What is missing, and the fix.
+        reason: String,
+    },
+    /// An optimiser of the classical baseline failed.
+    #[error("{optimiser}: {message}")]
+    Optimiser {
+        /// Brent or Nelder-Mead.
+        optimiser: &'static str,
+        /// Its message.
+        message: String,
+    },
+    /// A safetensors container could not be written.
+    #[error("safetensors: {0}")]
+    Safetensors(#[from] safetensors::SafeTensorError),
+    /// The tree is invalid.
+    #[error(transparent)]
+    Tree(#[from] TreeError),
+    /// The patient is invalid.
+    #[error(transparent)]
+    Patient(#[from] PatientError),
+    /// A forward solve failed.
+    #[error(transparent)]
+    Solver(#[from] SolverError),
+    /// Writing the frozen model failed.
+    #[error(transparent)]
+    Export(#[from] ExportError),
+}
+
+impl TrainError {
+    /// An out-of-range setting.
+    pub fn setting(name: impl Into<String>, value: impl std::fmt::Display, expected: impl Into<String>) -> Self {
+        Self::Setting {
+            name: name.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+
+    /// A read or write failure of `path`.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        Self::Io {
+            path: path.into(),
+            source,
+        }
+    }
+}

@@ -1,0 +1,209 @@
+//! Inverting one patient: the problem of a [`Request`] on the patient-scaled `reymond8` tree,
+//! its training schedule, the clinical outputs and the a posteriori fit check of the trained
+//! network ([`Assessment`]), the rule that trains a network again with more points when its
+//! check fails ([`invert_refined`]), and the classical baseline on the same tree
+//! ([`invert_classical`]). The command line, the validation study and the Python bindings
+//! all invert through here; [`crate::run_dir`] adds the run folder (checkpoints, resume,
+//! files).
+
+use std::time::Instant;
+
+use hemopinn_models::patient::Patient;
+use hemopinn_models::patient::scaling::Scaling;
+use serde::{Deserialize, Serialize};
+
+use crate::TrainError;
+use crate::check::FitCheck;
+use crate::classical::{Classical, classical_inverse};
+use crate::problem::{Clinical, Mode, Problem, Settings, Terms};
+use crate::trainer::{Monitor, Schedule, Trained, train};
+
+/// The inverse method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// The physics-informed neural network.
+    Pinn,
+    /// Repeated forward solves of the same tree ([`crate::classical`]).
+    Classical,
+}
+
+impl std::str::FromStr for Method {
+    type Err = TrainError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "pinn" => Ok(Self::Pinn),
+            "classical" => Ok(Self::Classical),
+            other => Err(TrainError::Unknown {
+                what: "method",
+                value: other.into(),
+                expected: "'pinn' or 'classical'",
+            }),
+        }
+    }
+}
+
+/// What to invert: a patient, what is learned, the PINN's collocation design and schedule.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Request {
+    /// The patient (characteristics and cuff reading).
+    pub patient: Patient,
+    /// What is learned.
+    pub mode: Mode,
+    /// Collocation design, weights, seed, precision, backend.
+    pub settings: Settings,
+    /// Optimiser iterations.
+    pub schedule: Schedule,
+}
+
+impl Request {
+    /// The default design and schedule for `patient` in `mode`.
+    pub fn new(patient: Patient, mode: Mode) -> Self {
+        Self {
+            patient,
+            mode,
+            settings: Settings::default(),
+            schedule: Schedule::default(),
+        }
+    }
+
+    /// The problem of the request (the patient-scaled `reymond8`, [`Problem::for_patient`])
+    /// and the scaling that made its tree.
+    pub fn problem(&self) -> Result<(Problem, Scaling), TrainError> {
+        self.settings.validate()?;
+        self.schedule.validate()?;
+        Problem::for_patient(&self.patient, self.mode, self.settings)
+    }
+}
+
+/// What a trained network gives, checked: its clinical outputs, its loss and terms on the
+/// training design, and its fit check on an independent denser one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assessment {
+    /// CO, SV, central and cuff pressures, multipliers, totals.
+    pub clinical: Clinical,
+    /// Weighted loss at the network's parameters.
+    pub loss: f64,
+    /// Unweighted loss terms there.
+    pub terms: Terms<f64>,
+    /// Held-out residuals and the dense cuff misfit.
+    pub fit_check: FitCheck,
+}
+
+/// Assesses the network of `problem` at `x`.
+pub fn assess(problem: &Problem, x: &[f64]) -> Result<Assessment, TrainError> {
+    let clinical = problem.clinical(x);
+    let e = problem.evaluate(x);
+    let fit_check = FitCheck::of(problem, x, &clinical, &e.terms)?;
+    Ok(Assessment {
+        clinical,
+        loss: e.loss,
+        terms: e.terms,
+        fit_check,
+    })
+}
+
+/// A network trained for a request from its initial point.
+pub struct PinnFit {
+    /// The problem it was trained on.
+    pub problem: Problem,
+    /// The scaling that made the problem's tree.
+    pub scaling: Scaling,
+    /// The training run (best iterate, stop reason, records).
+    pub trained: Trained,
+    /// Seconds from the start of training to the end of the assessment.
+    pub wall_s: f64,
+}
+
+/// Trains the PINN of `request` from scratch (no checkpoints; `monitor` sees every
+/// iteration and may stop the run, which then reports [`crate::optim::StopReason::Interrupted`]).
+pub fn train_pinn(request: &Request, monitor: &mut dyn Monitor) -> Result<PinnFit, TrainError> {
+    let (problem, scaling) = request.problem()?;
+    let start = Instant::now();
+    let trained = train(&problem, problem.initial(), 0, &request.schedule, monitor);
+    Ok(PinnFit {
+        problem,
+        scaling,
+        trained,
+        wall_s: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// A checked PINN answer, possibly from a second, refined training.
+pub struct Refined {
+    /// The network that gives the answer.
+    pub fit: PinnFit,
+    /// Its assessment.
+    pub assessment: Assessment,
+    /// Interior points per vessel of that network.
+    pub interior_points: usize,
+    /// The first network's fit check, when it failed and the request was trained again.
+    pub rejected: Option<FitCheck>,
+    /// Seconds of training and assessment, both trainings counted.
+    pub wall_s: f64,
+}
+
+/// Trains and assesses the PINN of `request`; when its fit check fails and `refine_points`
+/// is not 0, trains it again from scratch with `refine_points` interior points per vessel
+/// (a network that fits its collocation points but not the equations between them needs a
+/// denser design) and answers with the second network, keeping the first one's check.
+pub fn invert_refined(request: &Request, refine_points: usize) -> Result<Refined, TrainError> {
+    let once = |request: &Request| -> Result<(PinnFit, Assessment, f64), TrainError> {
+        let mut fit = train_pinn(request, &mut crate::trainer::Unmonitored)?;
+        let start = Instant::now();
+        let assessment = assess(&fit.problem, &fit.trained.x)?;
+        fit.wall_s += start.elapsed().as_secs_f64();
+        let wall_s = fit.wall_s;
+        Ok((fit, assessment, wall_s))
+    };
+    let (fit, assessment, wall_s) = once(request)?;
+    let first = assessment.fit_check;
+    if first.passed || refine_points == 0 {
+        return Ok(Refined {
+            fit,
+            assessment,
+            interior_points: request.settings.interior_points,
+            rejected: None,
+            wall_s,
+        });
+    }
+    let denser = Request {
+        settings: Settings {
+            interior_points: refine_points,
+            ..request.settings
+        },
+        ..request.clone()
+    };
+    let (fit, assessment, again_s) = once(&denser)?;
+    Ok(Refined {
+        fit,
+        assessment,
+        interior_points: refine_points,
+        rejected: Some(first),
+        wall_s: wall_s + again_s,
+    })
+}
+
+/// The classical baseline's answer for a request.
+pub struct ClassicalFit {
+    /// The fitted multipliers' outputs and the optimisation's facts.
+    pub result: Classical,
+    /// The scaling that made the tree.
+    pub scaling: Scaling,
+    /// Id of the tree fitted.
+    pub tree: String,
+}
+
+/// The classical baseline for `request` (its problem's tree, at most `max_iters` optimiser
+/// iterations).
+pub fn invert_classical(request: &Request, max_iters: usize) -> Result<ClassicalFit, TrainError> {
+    if max_iters == 0 {
+        return Err(TrainError::setting("classical iterations", 0, "must be at least 1"));
+    }
+    let (problem, scaling) = request.problem()?;
+    Ok(ClassicalFit {
+        result: classical_inverse(&problem, max_iters)?,
+        scaling,
+        tree: problem.tree.id.clone(),
+    })
+}

@@ -1,0 +1,141 @@
+//! The collocation design of a problem: interior Latin-hypercube points per vessel, uniform
+//! times at every vessel end and at the cuff site, and the per-point constant tensors.
+
+use burn::tensor::{Device, Tensor};
+use hemopinn_models::Tree;
+use hemopinn_models::tube_law::ReymondConstants;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+
+use super::pwv;
+use super::scales::Scales;
+use super::settings::Settings;
+use crate::network::{Inputs, Points, Shape, tensor};
+use crate::physics::Wall;
+
+/// Per-point constant tensors of the batch.
+pub(super) struct Batch {
+    pub(super) inputs: Inputs,
+    pub(super) points: Points,
+    pub(super) n_interior: usize,
+    pub(super) n_boundary: usize,
+    pub(super) cuff_start: usize,
+    pub(super) n_cuff: usize,
+    pub(super) wall: Wall,
+    pub(super) u_offset: Tensor<2>,
+    pub(super) u_scale: Tensor<2>,
+    pub(super) template: Tensor<2>,
+    pub(super) fourier: [Tensor<2>; 2],
+}
+
+/// Latin hypercube in [0, 1)^2: n points, one per row and column stratum, jittered.
+fn latin_hypercube(n: usize, rng: &mut rand_chacha::ChaCha8Rng) -> Vec<(f64, f64)> {
+    use rand::Rng;
+    let mut cols: Vec<usize> = (0..n).collect();
+    cols.shuffle(rng);
+    (0..n)
+        .map(|i| {
+            let a = (i as f64 + rng.random::<f64>()) / n as f64;
+            let b = (cols[i] as f64 + rng.random::<f64>()) / n as f64;
+            (a, b)
+        })
+        .collect()
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(super) fn build_batch(
+    tree: &Tree,
+    shape: &Shape,
+    settings: &Settings,
+    scales: &Scales,
+    cuff: (usize, f64),
+    law: ReymondConstants,
+    period: f64,
+    device: &Device,
+) -> Batch {
+    let nv = tree.vessels.len();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.seed ^ 0x5eed_c011_0ca7);
+    let (mut vessel, mut xi, mut t) = (vec![], vec![], vec![]);
+    for v in 0..nv {
+        for (a, b) in latin_hypercube(settings.interior_points, &mut rng) {
+            vessel.push(v);
+            xi.push(a);
+            t.push(b * period);
+        }
+    }
+    let n_interior = vessel.len();
+    let nb = settings.boundary_times;
+    let tb: Vec<f64> = (0..nb).map(|j| (j as f64 + 0.5) * period / nb as f64).collect();
+    for v in 0..nv {
+        for end in [0.0, 1.0] {
+            for &tj in &tb {
+                vessel.push(v);
+                xi.push(end);
+                t.push(tj);
+            }
+        }
+    }
+    let cuff_start = vessel.len();
+    for j in 0..settings.cuff_times {
+        vessel.push(cuff.0);
+        xi.push(cuff.1);
+        t.push(j as f64 * period / settings.cuff_times as f64);
+    }
+    let n = vessel.len();
+    let rho = tree.blood.density_kg_m3;
+    let prec = settings.precision;
+    let col = |f: &dyn Fn(usize) -> f64| tensor((0..n).map(f).collect(), [n, 1], device, prec);
+    let wall = Wall {
+        a_ref: col(&|i| tree.vessels[vessel[i]].area_at(xi[i] * tree.vessels[vessel[i]].length_m)),
+        a_ref_x: col(&|i| {
+            let v = &tree.vessels[vessel[i]];
+            let r = v.radius_at(xi[i] * v.length_m);
+            2.0 * std::f64::consts::PI * r * (v.radius_distal_m - v.radius_proximal_m) / v.length_m
+        }),
+        inv_k: col(&|i| 1.0 / (rho * pwv(tree, vessel[i]).powi(2))),
+        law,
+        rho,
+        alpha: tree.profile.alpha,
+        kr: tree.profile.friction_m2_s(&tree.blood),
+    };
+    let u_offset = col(&|i| scales.u_offset_m_s[vessel[i]]);
+    let u_scale = col(&|i| scales.u_scale_m_s[vessel[i]]);
+    let template = tensor(tb.iter().map(|&tj| tree.inflow.at(tj)).collect(), [nb, 1], device, prec);
+    let m = settings.outlet_harmonics;
+    let w = 2.0 * std::f64::consts::PI / period;
+    let (mut f, mut ft) = (vec![0.0; nb * (2 * m + 1)], vec![0.0; nb * (2 * m + 1)]);
+    for (j, &tj) in tb.iter().enumerate() {
+        let row = j * (2 * m + 1);
+        f[row] = 1.0;
+        for k in 1..=m {
+            let (s, c) = (k as f64 * w * tj).sin_cos();
+            f[row + 2 * k - 1] = c;
+            f[row + 2 * k] = s;
+            ft[row + 2 * k - 1] = -(k as f64) * w * s;
+            ft[row + 2 * k] = k as f64 * w * c;
+        }
+    }
+    let pts = Points {
+        vessel,
+        xi,
+        t,
+        length_m: tree.vessels.iter().map(|v| v.length_m).collect(),
+        period_s: period,
+    };
+    Batch {
+        inputs: Inputs::new(shape, &pts, device, prec),
+        points: pts,
+        n_interior,
+        n_boundary: 2 * nv * nb,
+        cuff_start,
+        n_cuff: settings.cuff_times,
+        wall,
+        u_offset,
+        u_scale,
+        template,
+        fourier: [
+            tensor(f, [nb, 2 * m + 1], device, prec),
+            tensor(ft, [nb, 2 * m + 1], device, prec),
+        ],
+    }
+}

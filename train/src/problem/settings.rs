@@ -1,0 +1,119 @@
+//! What a problem learns ([`Mode`]) and how it is built ([`Settings`]: collocation design,
+//! loss weights, seed, precision, backend).
+
+use serde::{Deserialize, Serialize};
+
+use super::terms::Terms;
+use crate::TrainError;
+use crate::network::{Backend, Precision};
+
+/// What is learned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// Forward problem: lambda_u fixed (known inflow), Windkessels fixed, no cuff data.
+    Forward,
+    /// Inverse, Windkessels fixed at their given values: lambda_u learned from the cuff.
+    Validation,
+    /// Inverse with lambda_u, lambda_RT and lambda_CT learned from the cuff.
+    Clinical,
+}
+
+impl Mode {
+    /// The mode's name (as on the command line and in files).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Forward => "forward",
+            Self::Validation => "validation",
+            Self::Clinical => "clinical",
+        }
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = TrainError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "forward" => Ok(Self::Forward),
+            "validation" => Ok(Self::Validation),
+            "clinical" => Ok(Self::Clinical),
+            other => Err(TrainError::Unknown {
+                what: "mode",
+                value: other.into(),
+                expected: "'forward', 'validation' or 'clinical'",
+            }),
+        }
+    }
+}
+
+/// Weights of the loss terms (default 1 each).
+pub type Weights = Terms<f64>;
+
+/// Collocation design and precision.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// Interior (x, t) points per vessel (Latin hypercube).
+    pub interior_points: usize,
+    /// Times at every vessel end (junctions, outlets, inlet), uniform over the cycle.
+    pub boundary_times: usize,
+    /// Times at the cuff site, uniform over the cycle.
+    pub cuff_times: usize,
+    /// Harmonics of the Fourier flow of split lumped outlets.
+    pub outlet_harmonics: usize,
+    /// Loss weights.
+    pub weights: Weights,
+    /// Seed of the collocation design and the network initialisation.
+    pub seed: u64,
+    /// Tensor precision.
+    pub precision: Precision,
+    /// Backend (device) of the tensors.
+    #[serde(default)]
+    pub backend: Backend,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            interior_points: 256,
+            boundary_times: 96,
+            cuff_times: 96,
+            outlet_harmonics: 16,
+            weights: Weights::splat(1.0),
+            seed: 1,
+            precision: Precision::F64,
+            backend: Backend::Flex,
+        }
+    }
+}
+
+impl Settings {
+    /// Checks the design sizes, the weights and the backend's precision.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        let check = |name: &str, v: usize, min: usize| {
+            if v < min {
+                Err(TrainError::setting(name, v, format!("must be at least {min}")))
+            } else {
+                Ok(())
+            }
+        };
+        check("interior_points", self.interior_points, 8)?;
+        check("boundary_times", self.boundary_times, 8)?;
+        check("cuff_times", self.cuff_times, 8)?;
+        if self.backend == Backend::Wgpu && self.precision == Precision::F64 {
+            return Err(TrainError::Backend {
+                backend: "wgpu",
+                reason: "needs precision f32 (f64 tanh is wrong on wgpu)",
+            });
+        }
+        for (name, v) in self.weights.named() {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(TrainError::setting(
+                    format!("weight {name}"),
+                    v,
+                    "must be finite and >= 0",
+                ));
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,112 @@
+//! Tests of the problem: gradient against finite differences, term sizes, determinism,
+//! settings errors, the multiplier map.
+
+use super::*;
+
+fn small(mode: Mode) -> Problem {
+    let settings = Settings {
+        interior_points: 12,
+        boundary_times: 8,
+        cuff_times: 8,
+        outlet_harmonics: 2,
+        ..Settings::default()
+    };
+    Problem::for_patient(&Patient::default_patient(), mode, settings)
+        .unwrap()
+        .0
+}
+
+#[test]
+fn gradient_matches_central_differences_in_every_mode() {
+    for mode in [Mode::Forward, Mode::Validation, Mode::Clinical] {
+        let p = small(mode);
+        // Move off the initial point so that every term and parameter is active.
+        let mut x = p.initial();
+        for (i, v) in x.iter_mut().enumerate() {
+            *v += 0.05 * ((i as f64) * 0.71).sin();
+        }
+        let e = p.evaluate(&x);
+        let n = x.len();
+        let h = 1e-4;
+        let mut worst: f64 = 0.0;
+        // Every 37th network parameter and every extra parameter (lambdas, outlet flows);
+        // fourth-order central differences.
+        let net = p.shape.parameters();
+        for j in (0..net).step_by(37).chain(net..n) {
+            let at = |d: f64| {
+                let mut y = x.clone();
+                y[j] += d;
+                p.evaluate(&y).loss
+            };
+            let fd = (8.0 * (at(h) - at(-h)) - (at(2.0 * h) - at(-2.0 * h))) / (12.0 * h);
+            let g = e.gradient[j];
+            worst = worst.max((fd - g).abs() / g.abs().max(1e-4 * e.loss));
+        }
+        assert!(worst <= 1e-7, "{mode:?}: worst relative gradient error {worst:e}");
+    }
+}
+
+#[test]
+fn terms_are_order_one_at_initialisation_and_present_per_mode() {
+    let p = Problem::for_patient(&Patient::default_patient(), Mode::Validation, Settings::default())
+        .unwrap()
+        .0;
+    let e = p.evaluate(&p.initial());
+    for (name, v) in e.terms.named() {
+        assert!((1e-2..=10.0).contains(&v), "{name} = {v:e} at initialisation");
+    }
+    // Forward mode has no cuff term; the lambdas start at the prior.
+    let f = small(Mode::Forward);
+    assert_eq!(f.evaluate(&f.initial()).terms.cuff, 0.0);
+    let c = small(Mode::Clinical);
+    let l = c.lambdas(&c.initial());
+    assert!((l.u - 1.0).abs() < 1e-12 && (l.rt - 1.0).abs() < 1e-12 && (l.ct - 1.0).abs() < 1e-12);
+    assert_eq!(c.parameters(), c.shape.parameters() + 3 + 5);
+}
+
+#[test]
+fn same_seed_same_loss_and_different_seed_different_design() {
+    let (a, b) = (small(Mode::Validation), small(Mode::Validation));
+    let (ea, eb) = (a.evaluate(&a.initial()), b.evaluate(&b.initial()));
+    assert_eq!(ea.loss.to_bits(), eb.loss.to_bits());
+    assert_eq!(ea.gradient, eb.gradient);
+    let settings = Settings { seed: 2, ..a.settings };
+    let c = Problem::for_patient(&Patient::default_patient(), Mode::Validation, settings)
+        .unwrap()
+        .0;
+    assert_ne!(c.evaluate(&c.initial()).loss, ea.loss);
+}
+
+#[test]
+fn bad_settings_and_modes_are_named() {
+    let s = Settings {
+        interior_points: 0,
+        ..Settings::default()
+    };
+    assert!(s.validate().unwrap_err().to_string().contains("interior_points"));
+    let s = Settings {
+        weights: Weights {
+            cuff: f64::NAN,
+            ..Weights::splat(1.0)
+        },
+        ..Settings::default()
+    };
+    assert!(s.validate().unwrap_err().to_string().contains("cuff"));
+    assert!(
+        "sideways"
+            .parse::<Mode>()
+            .unwrap_err()
+            .to_string()
+            .contains("'sideways'")
+    );
+    assert_eq!("clinical".parse::<Mode>().unwrap(), Mode::Clinical);
+}
+
+#[test]
+fn bounded_lambda_round_trips() {
+    for b in [LAMBDA_U_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_CT_BOUNDS] {
+        for l in [b.0 + 1e-3, 1.0, b.1 - 1e-3] {
+            assert!((lambda_of(theta_for(l, b), b) - l).abs() < 1e-9);
+        }
+    }
+}

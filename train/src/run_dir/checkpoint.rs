@@ -1,0 +1,103 @@
+//! `checkpoint.json`: what a PINN run needs to continue (its request, the iterations done,
+//! the parameters, the records), and the monitor that writes it during training.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use hemopinn_models::patient::Patient;
+use serde::{Deserialize, Serialize};
+
+use super::RunDir;
+use crate::TrainError;
+use crate::inversion::Request;
+use crate::problem::{Mode, Settings};
+use crate::trainer::{Monitor, Record, Schedule};
+
+/// Version of `checkpoint.json`. Version 1 files whose records hold the loss terms as arrays
+/// (before the terms were named) are read as well.
+pub const CHECKPOINT_VERSION: u32 = 1;
+
+/// What a checkpoint holds: enough to rebuild the problem and continue.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// Format version ([`CHECKPOINT_VERSION`]).
+    pub schema_version: u32,
+    /// The patient.
+    pub patient: Patient,
+    /// What is learned.
+    pub mode: Mode,
+    /// Collocation design and precision.
+    pub settings: Settings,
+    /// The schedule.
+    pub schedule: Schedule,
+    /// Iterations done.
+    pub iteration: usize,
+    /// Parameters after `iteration` iterations (the best iterate once the run has finished;
+    /// empty before the first iteration).
+    pub x: Vec<f64>,
+    /// Every iteration's record so far.
+    pub records: Vec<Record>,
+}
+
+impl Checkpoint {
+    /// The checkpoint of a run of `request` that has not started.
+    pub fn new(request: Request) -> Self {
+        Self {
+            schema_version: CHECKPOINT_VERSION,
+            patient: request.patient,
+            mode: request.mode,
+            settings: request.settings,
+            schedule: request.schedule,
+            iteration: 0,
+            x: vec![],
+            records: vec![],
+        }
+    }
+
+    /// The request the run carries out.
+    pub fn request(&self) -> Request {
+        Request {
+            patient: self.patient.clone(),
+            mode: self.mode,
+            settings: self.settings,
+            schedule: self.schedule,
+        }
+    }
+}
+
+/// Keeps the checkpoint current during training: every record is appended, the parameters of
+/// every finite iterate kept, and the file written every `every` iterations and when the run
+/// is stopped (the `stop` flag, e.g. set by Ctrl-C).
+pub(super) struct Checkpointing<'a> {
+    pub(super) dir: &'a RunDir,
+    pub(super) every: usize,
+    pub(super) stop: &'a AtomicBool,
+    pub(super) checkpoint: Checkpoint,
+    pub(super) on_record: &'a mut dyn FnMut(&Record),
+    pub(super) error: Option<TrainError>,
+}
+
+impl Checkpointing<'_> {
+    /// Writes the checkpoint, keeping the first failure.
+    pub(super) fn save(&mut self) {
+        if let Err(e) = self.dir.save_checkpoint(&self.checkpoint) {
+            self.error.get_or_insert(e);
+        }
+    }
+}
+
+impl Monitor for Checkpointing<'_> {
+    fn iteration(&mut self, record: &Record, x: &[f64]) -> bool {
+        (self.on_record)(record);
+        self.checkpoint.records.push(record.clone());
+        let finite = record.loss.is_finite();
+        if finite {
+            self.checkpoint.iteration = record.iteration;
+            self.checkpoint.x = x.to_vec();
+        }
+        let stop = self.stop.load(Ordering::SeqCst);
+        if stop || (finite && record.iteration.is_multiple_of(self.every)) {
+            self.save();
+        }
+        !stop && self.error.is_none()
+    }
+}

@@ -1,0 +1,154 @@
+//! `summary.json`: the typed summary of one inversion, the same for the PINN and the
+//! classical baseline (the patient, the tree and scaling, the clinical outputs, the wall
+//! time) with each method's own details.
+
+use hemopinn_models::patient::Patient;
+use hemopinn_models::patient::scaling::Scaling;
+use serde::{Deserialize, Serialize};
+
+use crate::check::FitCheck;
+use crate::classical::Classical;
+use crate::inversion::{Assessment, Method, Request};
+use crate::optim::StopReason;
+use crate::problem::{Clinical, Mode, Settings, Terms};
+use crate::trainer::Schedule;
+
+/// Version of `summary.json`.
+pub const SUMMARY_VERSION: u32 = 2;
+
+/// The summary of one inversion.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Format version ([`SUMMARY_VERSION`]).
+    pub schema_version: u32,
+    /// The patient.
+    pub patient: Patient,
+    /// Id of the tree inverted on.
+    pub tree: String,
+    /// What was learned.
+    pub mode: Mode,
+    /// The inverse method.
+    pub method: Method,
+    /// The patient scaling that made the tree.
+    pub scaling: Scaling,
+    /// CO, SV, central and cuff pressures, multipliers, totals.
+    pub clinical: Clinical,
+    /// Wall time of the inversion (this invocation's, for a resumed PINN), s.
+    pub wall_time_s: f64,
+    /// The PINN's training and check (PINN runs only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pinn: Option<PinnRun>,
+    /// The classical baseline's optimisation (classical runs only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub classical: Option<ClassicalRun>,
+}
+
+/// Final loss: the unweighted terms by name and the weighted total.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct LossReport {
+    /// Unweighted terms.
+    #[serde(flatten)]
+    pub terms: Terms<f64>,
+    /// Weighted total.
+    pub total: f64,
+}
+
+/// What a PINN run did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PinnRun {
+    /// Final loss.
+    pub loss: LossReport,
+    /// Why training stopped.
+    pub stop_reason: StopReason,
+    /// Iterations over all invocations of the run.
+    pub iterations: usize,
+    /// Loss evaluations of this invocation.
+    pub evaluations: usize,
+    /// Collocation design and precision.
+    pub settings: Settings,
+    /// The schedule.
+    pub schedule: Schedule,
+    /// Length of the parameter vector.
+    pub parameters: usize,
+    /// The a posteriori check: held-out residuals and the dense cuff misfit.
+    pub fit_check: FitCheck,
+}
+
+/// What a classical run did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ClassicalRun {
+    /// Forward solves used.
+    pub forward_solves: usize,
+    /// Whether the optimiser met its tolerance (false: it stopped at the iteration budget).
+    pub converged: bool,
+}
+
+/// What [`Summary::of_pinn`] needs of a training run.
+#[derive(Debug, Clone, Copy)]
+pub struct TrainingFacts {
+    /// Why training stopped.
+    pub stop_reason: StopReason,
+    /// Iterations over all invocations.
+    pub iterations: usize,
+    /// Loss evaluations of this invocation.
+    pub evaluations: usize,
+    /// Wall time of this invocation, s.
+    pub wall_s: f64,
+    /// Length of the parameter vector.
+    pub parameters: usize,
+}
+
+impl Summary {
+    /// The summary of a PINN inversion of `request` on `tree`.
+    pub fn of_pinn(
+        request: &Request,
+        tree: &str,
+        scaling: &Scaling,
+        assessment: &Assessment,
+        facts: TrainingFacts,
+    ) -> Self {
+        Self {
+            schema_version: SUMMARY_VERSION,
+            patient: request.patient.clone(),
+            tree: tree.into(),
+            mode: request.mode,
+            method: Method::Pinn,
+            scaling: scaling.clone(),
+            clinical: assessment.clinical.clone(),
+            wall_time_s: facts.wall_s,
+            pinn: Some(PinnRun {
+                loss: LossReport {
+                    terms: assessment.terms,
+                    total: assessment.loss,
+                },
+                stop_reason: facts.stop_reason,
+                iterations: facts.iterations,
+                evaluations: facts.evaluations,
+                settings: request.settings,
+                schedule: request.schedule,
+                parameters: facts.parameters,
+                fit_check: assessment.fit_check,
+            }),
+            classical: None,
+        }
+    }
+
+    /// The summary of a classical inversion of `request` on `tree`.
+    pub fn of_classical(request: &Request, tree: &str, scaling: &Scaling, c: &Classical) -> Self {
+        Self {
+            schema_version: SUMMARY_VERSION,
+            patient: request.patient.clone(),
+            tree: tree.into(),
+            mode: request.mode,
+            method: Method::Classical,
+            scaling: scaling.clone(),
+            clinical: c.clinical.clone(),
+            wall_time_s: c.wall_s,
+            pinn: None,
+            classical: Some(ClassicalRun {
+                forward_solves: c.forward_solves,
+                converged: c.converged,
+            }),
+        }
+    }
+}

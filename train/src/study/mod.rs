@@ -1,0 +1,241 @@
+//! The in-silico validation study of a cohort (made by `hemopinn cohort generate`: truth from
+//! the forward solver on the full patient-scaled `reymond96`): for every subject the inverse
+//! PINN (with the refine-on-failed-check rule) and the classical baseline on the truncated
+//! `reymond8` estimate CO and cSBP from the cuff reading; [`report`] compares both with the
+//! truth. Subjects run in parallel; a finished subject's record (`subjects/ID.json`) is not
+//! redone after an interruption.
+
+use std::path::{Path, PathBuf};
+
+use hemopinn_models::patient::Patient;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::TrainError;
+use crate::check::FitCheck;
+use crate::classical::Classical;
+use crate::inversion::{Refined, Request, invert_classical, invert_refined};
+use crate::problem::{Clinical, Mode, Settings};
+use crate::run_dir::write_json;
+use crate::trainer::Schedule;
+
+mod agreement;
+pub mod report;
+
+pub use agreement::Agreement;
+
+/// How every subject is inverted.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StudyConfig {
+    /// What is learned (validation or clinical).
+    pub mode: Mode,
+    /// The PINN's schedule.
+    pub schedule: Schedule,
+    /// Interior collocation points per vessel of the PINN.
+    pub interior_points: usize,
+    /// Interior points of the second training of a PINN that fails its fit check; 0: never.
+    pub refine_points: usize,
+    /// Most optimiser iterations of the classical baseline.
+    pub classical_iters: usize,
+}
+
+/// One method's estimate for a subject.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Estimate {
+    /// Cardiac output, L/min.
+    pub co_l_min: f64,
+    /// Central SBP, mmHg.
+    pub csbp_mmhg: f64,
+    /// Inflow multiplier.
+    pub lambda_u: f64,
+    /// Terminal resistance multiplier.
+    pub lambda_rt: f64,
+    /// Terminal compliance multiplier.
+    pub lambda_ct: f64,
+    /// Compute time, s.
+    pub wall_s: f64,
+    /// The PINN's fit check (none for the classical baseline).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit_check: Option<FitCheck>,
+    /// Interior points per vessel of the PINN that gave this estimate.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub interior_points: Option<usize>,
+    /// The first PINN's fit check when it failed and the subject was trained again.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rejected: Option<FitCheck>,
+}
+
+impl Estimate {
+    fn of(c: &Clinical, wall_s: f64) -> Self {
+        Self {
+            co_l_min: c.co_l_min,
+            csbp_mmhg: c.central.sbp_mmhg,
+            lambda_u: c.lambdas.u,
+            lambda_rt: c.lambdas.rt,
+            lambda_ct: c.lambdas.ct,
+            wall_s,
+            fit_check: None,
+            interior_points: None,
+            rejected: None,
+        }
+    }
+
+    /// The estimate of a (possibly refined) PINN.
+    pub fn of_pinn(r: &Refined) -> Self {
+        Self {
+            fit_check: Some(r.assessment.fit_check),
+            interior_points: Some(r.interior_points),
+            rejected: r.rejected,
+            ..Self::of(&r.assessment.clinical, r.wall_s)
+        }
+    }
+
+    /// The estimate of the classical baseline.
+    pub fn of_classical(c: &Classical) -> Self {
+        Self::of(&c.clinical, c.wall_s)
+    }
+}
+
+/// A finished subject.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SubjectResult {
+    /// Subject id.
+    pub id: String,
+    /// Age, years.
+    pub age_years: f64,
+    /// Cuff SBP, mmHg.
+    pub cuff_sbp_mmhg: f64,
+    /// Cuff DBP, mmHg.
+    pub cuff_dbp_mmhg: f64,
+    /// True CO, L/min.
+    pub true_co_l_min: f64,
+    /// True central SBP, mmHg.
+    pub true_csbp_mmhg: f64,
+    /// The PINN's estimate.
+    pub pinn: Estimate,
+    /// The classical baseline's estimate.
+    pub classical: Estimate,
+    /// Forward solves of the classical baseline.
+    pub forward_solves: usize,
+    /// Whether the classical optimiser met its tolerance within its budget (absent in
+    /// records written before it was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub classical_converged: Option<bool>,
+    /// The cohort's true terminal-resistance multiplier (clinical mode estimates it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub true_lambda_rt: Option<f64>,
+    /// The cohort's true terminal-compliance multiplier.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub true_lambda_ct: Option<f64>,
+    /// Read back from an earlier invocation's record rather than computed by this one.
+    #[serde(skip)]
+    pub reused: bool,
+}
+
+/// The patients of a cohort folder (`patients/*.toml`), sorted by file name.
+pub fn load_cohort(cohort: &Path) -> Result<Vec<Patient>, TrainError> {
+    let dir = cohort.join("patients");
+    let entries = std::fs::read_dir(&dir).map_err(|_| TrainError::Run {
+        path: cohort.into(),
+        reason: "no patients/ folder (run `hemopinn cohort generate` first)".into(),
+    })?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        return Err(TrainError::Run {
+            path: cohort.into(),
+            reason: "patients/ holds no .toml files".into(),
+        });
+    }
+    files.iter().map(|f| Ok(Patient::load(f)?)).collect()
+}
+
+/// Inverts one subject with both methods.
+pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult, TrainError> {
+    let missing = |reason: &str| TrainError::Subject {
+        subject: patient.id.clone(),
+        reason: reason.into(),
+    };
+    let known = patient
+        .known
+        .clone()
+        .ok_or_else(|| missing("no [known] truth (make the cohort with `hemopinn cohort generate`)"))?;
+    let (Some(true_co_l_min), Some(true_csbp_mmhg)) = (known.co_l_min, known.csbp_mmhg) else {
+        return Err(missing("[known] needs co_l_min and csbp_mmhg"));
+    };
+    let request = Request {
+        patient: patient.clone(),
+        mode: config.mode,
+        settings: Settings {
+            interior_points: config.interior_points,
+            ..Settings::default()
+        },
+        schedule: config.schedule,
+    };
+    let pinn = invert_refined(&request, config.refine_points)?;
+    let k = invert_classical(&request, config.classical_iters)
+        .map_err(|e| TrainError::Subject {
+            subject: patient.id.clone(),
+            reason: e.to_string(),
+        })?
+        .result;
+    Ok(SubjectResult {
+        id: patient.id.clone(),
+        age_years: patient.age_years,
+        cuff_sbp_mmhg: patient.cuff_sbp_mmhg,
+        cuff_dbp_mmhg: patient.cuff_dbp_mmhg,
+        true_co_l_min,
+        true_csbp_mmhg,
+        pinn: Estimate::of_pinn(&pinn),
+        classical: Estimate::of_classical(&k),
+        forward_solves: k.forward_solves,
+        classical_converged: Some(k.converged),
+        true_lambda_rt: known.lambda_rt,
+        true_lambda_ct: known.lambda_ct,
+        reused: false,
+    })
+}
+
+/// Runs the study of `patients` on `jobs` threads, reading finished subjects from and writing
+/// new ones to `subjects_dir/ID.json`; `on_subject` sees each subject as it finishes (a
+/// progress bar). Results are in the patients' order.
+pub fn run(
+    patients: &[Patient],
+    config: &StudyConfig,
+    jobs: usize,
+    subjects_dir: &Path,
+    on_subject: &(dyn Fn(&SubjectResult) + Sync),
+) -> Result<Vec<SubjectResult>, TrainError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| TrainError::setting("jobs", jobs, e.to_string()))?;
+    let results: Vec<Result<SubjectResult, TrainError>> = pool.install(|| {
+        patients
+            .par_iter()
+            .map(|p| {
+                let path = subjects_dir.join(format!("{}.json", p.id));
+                if let Ok(text) = std::fs::read_to_string(&path)
+                    && let Ok(mut done) = serde_json::from_str::<SubjectResult>(&text)
+                {
+                    // Records from before the true multipliers were kept take them from the cohort.
+                    let known = p.known.as_ref();
+                    done.true_lambda_rt = done.true_lambda_rt.or(known.and_then(|k| k.lambda_rt));
+                    done.true_lambda_ct = done.true_lambda_ct.or(known.and_then(|k| k.lambda_ct));
+                    done.reused = true;
+                    on_subject(&done);
+                    return Ok(done);
+                }
+                let r = subject(p, config)?;
+                std::fs::create_dir_all(subjects_dir).map_err(|e| TrainError::io(subjects_dir, e))?;
+                write_json(&path, &r)?;
+                on_subject(&r);
+                Ok(r)
+            })
+            .collect()
+    });
+    results.into_iter().collect()
+}
