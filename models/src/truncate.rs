@@ -1,5 +1,6 @@
 //! Truncation of a network to a kept set of vessels, with every removed subtree replaced by a
-//! three-element Windkessel at the junction where it was cut (SPEC section 3).
+//! three-element Windkessel at the junction where it was cut (the paper's 8-artery domain:
+//! `docs/pinn.md`).
 //!
 //! For each removed root (a daughter of a kept vessel that is not kept):
 //! - R_T = P_bar / Q_bar at the cut: the mean pressure at the cut over the mean flow into the
@@ -11,7 +12,7 @@
 //!   the removed root's characteristic impedance rho c / A (see `FitProblem`).
 //!
 //! The spectra at the cuts come either from the full network's linear transmission-line
-//! solution ([`CutSpectra::Linear`], SPEC section 3) or from its nonlinear forward solution
+//! solution ([`CutSpectra::Linear`]) or from its nonlinear forward solution
 //! ([`CutSpectra::Nonlinear`], the default of `hemopinn truncate` and what the built-in
 //! `reymond8` uses). Measured on `reymond96` (BENCHMARKS.md): linear spectra put the truncated
 //! network's cuff SBP 8.9 mmHg below the full network's, because linear theory freezes the

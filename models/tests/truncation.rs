@@ -1,4 +1,4 @@
-//! `reymond8` against the full `reymond96` network (issue 3, SPEC section 3), both solved with
+//! `reymond8` against the full `reymond96` network (issue 3), both solved with
 //! the nonlinear forward solver; and the built-in `reymond8` regenerated from scratch.
 
 use std::sync::OnceLock;
@@ -57,7 +57,7 @@ fn reymond8_reproduces_reymond96_pressures() {
         ("aortic root SBP", f.central.sbp_mmhg, c.central.sbp_mmhg, 3.0),
         ("aortic root DBP", f.central.dbp_mmhg, c.central.dbp_mmhg, 3.0),
         ("aortic root MAP", f.central.map_mmhg, c.central.map_mmhg, 3.0),
-        // Measured shortfall (BENCHMARKS.md): the cuff SBP is 4.2 mmHg low; SPEC asks for 3.
+        // Measured shortfall (BENCHMARKS.md): the cuff SBP is 4.2 mmHg low; the target is 3.
         ("cuff SBP", fc.sbp_mmhg, cc.sbp_mmhg, 5.0),
         ("cuff DBP", fc.dbp_mmhg, cc.dbp_mmhg, 3.0),
         ("cuff MAP", fc.map_mmhg, cc.map_mmhg, 3.0),

@@ -1,7 +1,7 @@
-//! Patient-specific scaling of the reference tree (SPEC section 4).
+//! Patient-specific scaling of the reference tree.
 //!
 //! From the reference (Reymond 2009) network, built for a young adult, to a patient:
-//! - lengths x height / 1.75 m (SPEC; the reference height);
+//! - lengths x height / 1.75 m (the reference height);
 //! - diameters of the aorta by region (Hickson 2010) and of the common carotids (Hansen 1995)
 //!   x D(age) / D(25); other vessels keep their diameters (no relation in our data). The data
 //!   are for men; women get the same relations (documented limitation);
@@ -31,7 +31,7 @@ use crate::units::M3_PER_ML;
 
 /// Age of the reference network, years (a young adult; PWDB's baseline subject 1).
 pub const REFERENCE_AGE: f64 = 25.0;
-/// Height of the reference network, m (SPEC section 4).
+/// Height of the reference network, m.
 pub const REFERENCE_HEIGHT_M: f64 = 1.75;
 /// Heart rate of the reference inflow, beats/min (period 1 s).
 pub const REFERENCE_HR_BPM: f64 = 60.0;

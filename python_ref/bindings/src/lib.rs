@@ -1,10 +1,10 @@
 //! Python bindings of hemopinn (pyo3, abi3 for CPython >= 3.10), module `hemopinn`:
 //!
-//! - [`Model`]: an exported `model.safetensors` evaluated by the candle runtime, fields as
+//! - `Model`: an exported `model.safetensors` evaluated by the candle runtime, fields as
 //!   numpy arrays, waveforms at named sites and the clinical summary;
-//! - [`invert`]: the Rust inverse PINN (Rprop + SSBroyden2) of a patient given as a dict or a
+//! - `invert`: the Rust inverse PINN (Rprop + SSBroyden2) of a patient given as a dict or a
 //!   TOML file, returning the run summary as a dict;
-//! - [`parity_case`]: the problem of a patient at its initial (or a perturbed) point with the
+//! - `parity_case`: the problem of a patient at its initial (or a perturbed) point with the
 //!   Rust loss, terms and gradient, for the PyTorch reference (`hemopinn_ref`).
 //!
 //! Type hints and docstrings for Python are in `hemopinn.pyi` next to this crate.

@@ -271,10 +271,10 @@ impl RunDir {
         self.save_summary(&summary)?;
         self.write_history(&checkpoint.records)?;
         let waveforms = self.write_waveforms(&problem, &trained.x)?;
-        // The model carries the summary as read back from its file, as `hemopinn export` of
-        // this folder does: both give the same bytes (JSON floats are parsed to the nearest
-        // value, not always the one written).
-        self.export(&problem, &trained.x, &self.load_summary()?, &self.path)?;
+        // The model is exported from the parameters and summary as read back from their files,
+        // as `hemopinn export` of this folder does, so that both give the same bytes: serde_json
+        // parses a float to within one ulp of the value written, not always to it exactly.
+        self.export(&problem, &self.load_checkpoint()?.x, &self.load_summary()?, &self.path)?;
         Ok(RunEnd::Finished(Box::new(Finished {
             summary,
             records: checkpoint.records,
