@@ -185,9 +185,9 @@ pub fn simulate(reference_full: &Tree, d: &Draw, cfg: &SolverConfig) -> Result<S
 /// the reference `reymond96` at dx = 1 mm in its slowest vessel, so that a stiffer patient gets
 /// proportionally longer cells (the same resolution of each wave) rather than more of them.
 pub fn solver_config(reference_full: &Tree) -> SolverConfig {
-    let p_ref = crate::solver::reference_pressure(reference_full);
+    let p_ref = reference_full.reference_pressure();
     let c_min = (0..reference_full.vessels.len())
-        .map(|i| crate::tube_law::Section::of(reference_full, i, 0.0).wave_speed(p_ref))
+        .map(|i| reference_full.section(i, 0.0).wave_speed(p_ref))
         .fold(f64::INFINITY, f64::min);
     SolverConfig {
         grid: GridMode::WaveSpeed,

@@ -1,7 +1,8 @@
 //! # hemopinn-models
 //!
 //! The 1-D arterial network model of hemopinn: trees as data ([`tree`]), tube laws
-//! ([`tube_law`]), the inflow waveform ([`inflow`]), the nonlinear forward solver ([`solver`])
+//! ([`tube_law`]), the inflow waveform ([`inflow`]), the steady mean-flow solution ([`steady`]),
+//! the linear transmission-line model ([`linear`]), the nonlinear forward solver ([`solver`])
 //! and clinical metrics ([`metrics`]). SI units throughout; see [`units`] for the edges.
 //!
 //! ```
@@ -18,6 +19,7 @@ pub mod linear;
 pub mod metrics;
 pub mod patient;
 pub mod solver;
+pub mod steady;
 pub mod tree;
 pub mod truncate;
 pub mod tube_law;

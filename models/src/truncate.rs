@@ -206,7 +206,7 @@ pub fn truncate_with(
                 .collect();
             // Starting values: R1 = rho c / A at the removed root, C = R_T-scaled compliance
             // estimate from the impedance at the first harmonic.
-            let s = crate::tube_law::Section::of(tree, d, 0.0);
+            let s = tree.section(d, 0.0);
             use crate::tube_law::TubeLaw;
             let p_ref = net.mean_pressure()[d];
             let z_root = s.characteristic_impedance(p_ref);

@@ -2,9 +2,8 @@
 
 use hemopinn_models::Inflow;
 use hemopinn_models::linear::{C64, LinearNetwork};
-use hemopinn_models::solver::windkessel::impedance;
 use hemopinn_models::tree::{Tree, parse_spec};
-use hemopinn_models::tube_law::{Section, TubeLaw};
+use hemopinn_models::tube_law::TubeLaw;
 
 const SINGLE: &str = r#"
 schema_version = 1
@@ -47,7 +46,7 @@ fn uniform_vessel_matches_transmission_line_formula() {
     .unwrap();
     let p = 12000.0;
     let net = LinearNetwork::new(&tree, Some(vec![[p; 3]]));
-    let s = Section::of(&tree, 0, 0.0);
+    let s = tree.section(0, 0.0);
     let (a, c) = (s.area(p), s.compliance(p));
     let rho = 1050.0;
     let kr = tree.profile.friction_m2_s(&tree.blood);
@@ -56,7 +55,7 @@ fn uniform_vessel_matches_transmission_line_formula() {
         let zp = C64::new(rho * kr / (a * a), w * rho / a);
         let yp = C64::new(0.0, w * c);
         let (g, zc) = ((zp * yp).sqrt(), (zp / yp).sqrt());
-        let (zr, zi) = impedance(&tree.windkessels[0], w);
+        let (zr, zi) = tree.windkessels[0].impedance(w);
         let zl = C64::new(zr, zi);
         let t = (g * 0.3).tanh();
         let expected = zc * (zl + zc * t) / (zc + zl * t);
@@ -72,7 +71,7 @@ fn dc_input_resistance_is_series_parallel() {
     let net = LinearNetwork::new(&tree, Some(vec![[13000.0; 3]; 3]));
     let kr = tree.profile.friction_m2_s(&tree.blood);
     let r = |v: usize| {
-        let a = Section::of(&tree, v, 0.0).area(net.mean_pressure()[v]);
+        let a = tree.section(v, 0.0).area(net.mean_pressure()[v]);
         1060.0 * kr * tree.vessels[v].length_m / (a * a)
     };
     let rt = |v: usize| {

@@ -11,9 +11,9 @@
 use nalgebra::{Complex, DMatrix, DVector};
 
 use crate::Inflow;
-use crate::solver::steady;
+use crate::steady;
 use crate::tree::Tree;
-use crate::tube_law::{Section, TubeLaw};
+use crate::tube_law::TubeLaw;
 
 /// Complex number.
 pub type C64 = Complex<f64>;
@@ -160,7 +160,7 @@ impl<'t> LinearNetwork<'t> {
                 let n = (v.length_m / PIECE_LENGTH_M).ceil().max(1.0) as usize;
                 let len = v.length_m / n as f64;
                 let state = |xi: f64| {
-                    let s = Section::of(tree, i, xi * v.length_m);
+                    let s = tree.section(i, xi * v.length_m);
                     let p = at(&profile[i], xi);
                     (s.area(p), s.compliance(p), p)
                 };
@@ -246,7 +246,7 @@ impl<'t> LinearNetwork<'t> {
         }
         for w in &tree.windkessels {
             let b = tree.distal_node(w.vessel);
-            let z = crate::solver::windkessel::impedance(w, omega);
+            let z = w.impedance(omega);
             let zc = C64::new(z.0, z.1);
             y[(b, b)] += zc.inv();
             if omega == 0.0 {
@@ -455,7 +455,7 @@ impl PeriodicSolution<'_, '_> {
             .iter()
             .enumerate()
             .map(|(n, h)| {
-                let (zr, zi) = crate::solver::windkessel::impedance(wk, h.omega);
+                let (zr, zi) = wk.impedance(h.omega);
                 if n == 0 {
                     (h.node_p[k].re - tree.venous_pressure_pa) / zr
                 } else {

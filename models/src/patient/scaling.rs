@@ -26,7 +26,7 @@ use super::population::{
 use super::{Patient, Sex, template};
 use crate::TreeError;
 use crate::tree::{Tree, capped_resistances};
-use crate::tube_law::{Section, TubeLaw};
+use crate::tube_law::TubeLaw;
 use crate::units::M3_PER_ML;
 
 /// Age of the reference network, years (a young adult; PWDB's baseline subject 1).
@@ -104,8 +104,8 @@ pub fn cfpwv(tree: &Tree) -> Result<f64, TreeError> {
         .position(|v| cb.contains(v))
         .expect("both chains reach the inlet");
     let junction = ca[common];
-    let p_ref = crate::solver::reference_pressure(tree);
-    let c = |v: usize| Section::of(tree, v, 0.5 * tree.vessels[v].length_m).wave_speed(p_ref);
+    let p_ref = tree.reference_pressure();
+    let c = |v: usize| tree.section(v, 0.5 * tree.vessels[v].length_m).wave_speed(p_ref);
     let (mut length, mut time) = (0.0, 0.0);
     let mut add = |v: usize, fraction: f64| {
         let l = fraction * tree.vessels[v].length_m;
@@ -230,7 +230,7 @@ impl Scaling {
                 vessel: root,
             })?;
             let c_ratio = subtree_compliance(&scaled, i) / subtree_compliance(full, i);
-            let z = |t: &Tree| Section::of(t, i, 0.0).characteristic_impedance(crate::solver::reference_pressure(t));
+            let z = |t: &Tree| t.section(i, 0.0).characteristic_impedance(t.reference_pressure());
             let z_ratio = z(&scaled) / z(full);
             let rt = w0.total_resistance() * self.resistance;
             (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(w0.r1_pa_s_m3 * z_ratio, rt);
@@ -247,7 +247,7 @@ const COMPLIANCE_QUADRATURE_POINTS: usize = 16;
 /// compliance at the reference pressure (midpoint rule along its length) plus the C of every
 /// Windkessel on it. A vessel reached twice (anastomosis) counts once.
 fn subtree_compliance(tree: &Tree, root: usize) -> f64 {
-    let p = crate::solver::reference_pressure(tree);
+    let p = tree.reference_pressure();
     let mut seen = vec![false; tree.vessels.len()];
     let mut stack = vec![root];
     let mut total = 0.0;
@@ -258,7 +258,7 @@ fn subtree_compliance(tree: &Tree, root: usize) -> f64 {
         let v = &tree.vessels[i];
         let dx = v.length_m / COMPLIANCE_QUADRATURE_POINTS as f64;
         total += (0..COMPLIANCE_QUADRATURE_POINTS)
-            .map(|k| Section::of(tree, i, (k as f64 + 0.5) * dx).compliance(p) * dx)
+            .map(|k| tree.section(i, (k as f64 + 0.5) * dx).compliance(p) * dx)
             .sum::<f64>();
         total += tree
             .windkessels
@@ -347,20 +347,20 @@ mod tests {
         let t = full();
         let p = reference_patient(&t);
         let mut s = Scaling::for_patient_with_sv(&t, &p, REFERENCE_SV_ML, 1.0, 1.0).unwrap();
-        let p_ref = crate::solver::reference_pressure(&t);
+        let p_ref = t.reference_pressure();
         let base = s.apply(&t).unwrap();
         s.stiffness *= 2.0;
         let stiff = s.apply(&t).unwrap();
         for v in 0..t.vessels.len() {
             let (c0, c1) = (
-                Section::of(&base, v, 0.0).wave_speed(p_ref),
-                Section::of(&stiff, v, 0.0).wave_speed(p_ref),
+                base.section(v, 0.0).wave_speed(p_ref),
+                stiff.section(v, 0.0).wave_speed(p_ref),
             );
             assert!((c1 / c0 - 2.0).abs() < 1e-12, "vessel {}", t.vessels[v].id);
             // Compliance goes as 1 / PWV^2.
             let (k0, k1) = (
-                Section::of(&base, v, 0.0).compliance(p_ref),
-                Section::of(&stiff, v, 0.0).compliance(p_ref),
+                base.section(v, 0.0).compliance(p_ref),
+                stiff.section(v, 0.0).compliance(p_ref),
             );
             assert!((k0 / k1 - 4.0).abs() < 1e-12);
         }

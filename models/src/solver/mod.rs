@@ -10,9 +10,8 @@
 pub mod grid;
 mod junction;
 mod law;
-pub mod steady;
 mod step;
-pub mod windkessel;
+mod windkessel;
 
 use std::time::Instant;
 
@@ -21,8 +20,9 @@ use serde::{Deserialize, Serialize};
 pub use grid::{GridMode, VesselGrid};
 
 use crate::SolverError;
+use crate::steady::steady_state;
 use crate::tree::{LawKind, Tree, Wall};
-use crate::tube_law::{ReymondTable, Section, TubeLaw};
+use crate::tube_law::{ReymondTable, TubeLaw};
 use crate::units::{mmhg_to_pa, pa_to_mmhg};
 use junction::{EndLaw, EndRelation};
 use law::{ElasticPoint, ReymondPoint};
@@ -340,8 +340,8 @@ impl<'t> Solver<'t> {
         // Reference wave speed per vessel (at the reference pressure, proximal end).
         let c_ref: Vec<f64> = (0..tree.vessels.len())
             .map(|i| {
-                let s = Section::of(tree, i, 0.0);
-                s.wave_speed(reference_pressure(tree))
+                let s = tree.section(i, 0.0);
+                s.wave_speed(tree.reference_pressure())
             })
             .collect();
         let c_min = cfg
@@ -417,7 +417,7 @@ impl<'t> Solver<'t> {
     /// the steady mean-flow solution (see [`InitialState`]).
     fn initialise(&mut self) {
         let tree = self.tree;
-        let (p_steady, q_steady) = steady::steady_state(tree, tree.inflow.mean_m3_s());
+        let (p_steady, q_steady) = steady_state(tree, tree.inflow.mean_m3_s());
         let net = crate::linear::LinearNetwork::new(tree, None);
         let linear = (self.cfg.initial_state == InitialState::Linear).then(|| net.periodic(LINEAR_INIT_HARMONICS));
         let node_p: Vec<f64> = match &linear {
@@ -439,7 +439,7 @@ impl<'t> Solver<'t> {
             };
             let mut speed: f64 = 0.0;
             for c in 0..g.cells {
-                let s = Section::of(tree, i, xs[c] * v.length_m);
+                let s = tree.section(i, xs[c] * v.length_m);
                 let a = s.area(ps[c]);
                 self.states[i].a[c] = a;
                 self.states[i].q[c] = qs[c];
@@ -455,7 +455,7 @@ impl<'t> Solver<'t> {
                 ),
             };
             for (end, x) in [0.0, v.length_m].into_iter().enumerate() {
-                let a = Section::of(tree, i, x).area(pe[end]);
+                let a = tree.section(i, x).area(pe[end]);
                 self.states[i].prev_end[end] = [a, qe[end], pe[end]];
             }
         }
@@ -732,7 +732,7 @@ impl<'t> Solver<'t> {
         // Poiseuille resistance; the fine run then corrects them within a few transit times.
         let mut coarse_tree = self.tree.clone();
         let c_ref: Vec<f64> = (0..self.tree.vessels.len())
-            .map(|i| Section::of(self.tree, i, 0.0).wave_speed(reference_pressure(self.tree)))
+            .map(|i| self.tree.section(i, 0.0).wave_speed(self.tree.reference_pressure()))
             .collect();
         let c_min = cfg
             .wave_speed_reference_m_s
@@ -763,12 +763,12 @@ impl<'t> Solver<'t> {
             for i in 0..g.cells {
                 let xi = (i as f64 + 0.5) / g.cells as f64;
                 let [_, q, p] = sample_probe(cg, cs, xi);
-                self.states[v].a[i] = Section::of(self.tree, v, xi * len).area(p);
+                self.states[v].a[i] = self.tree.section(v, xi * len).area(p);
                 self.states[v].q[i] = q;
             }
             for end in 0..2 {
                 let [_, q, p] = cs.prev_end[end];
-                let a = Section::of(self.tree, v, end as f64 * len).area(p);
+                let a = self.tree.section(v, end as f64 * len).area(p);
                 self.states[v].prev_end[end] = [a, q, p];
             }
         }
@@ -951,14 +951,6 @@ impl<'t> Solver<'t> {
             self.max_speed[v] = self.max_speed[v].max(speed);
         }
         Ok(())
-    }
-}
-
-/// Reference pressure of the tree's law (where radii are given).
-pub fn reference_pressure(tree: &Tree) -> f64 {
-    match tree.law {
-        LawKind::Reymond(c) => c.p_ref_pa,
-        LawKind::Elastic { external_pressure_pa } => external_pressure_pa,
     }
 }
 

@@ -35,14 +35,6 @@ pub(crate) fn advance(w: &Windkessel, s: &mut WindkesselState, dt: f64, p_out: f
     q
 }
 
-/// Input impedance of the outlet at angular frequency `omega` (rad/s), as (re, im) in
-/// Pa s/m^3: Z = R1 + R2 / (1 + i omega R2 C).
-pub fn impedance(w: &Windkessel, omega: f64) -> (f64, f64) {
-    let wrc = omega * w.r2_pa_s_m3 * w.c_m3_pa;
-    let den = 1.0 + wrc * wrc;
-    (w.r1_pa_s_m3 + w.r2_pa_s_m3 / den, -w.r2_pa_s_m3 * wrc / den)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,7 +87,7 @@ mod tests {
         let den = qr * qr + qi * qi;
         let zr = (pr * qr + pi * qi) / den;
         let zi = (pi * qr - pr * qi) / den;
-        let (er, ei) = impedance(&w, omega);
+        let (er, ei) = w.impedance(omega);
         let mag = (er * er + ei * ei).sqrt();
         assert!(
             ((zr - er).powi(2) + (zi - ei).powi(2)).sqrt() < 1e-4 * mag,

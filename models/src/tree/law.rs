@@ -1,6 +1,8 @@
-//! The tube law of a tree: its global law ([`LawKind`]) and each vessel's wall ([`Wall`]).
+//! The tube law of a tree: its global law ([`LawKind`]), each vessel's wall ([`Wall`]), and
+//! the cross-section they give at a point of a vessel ([`Tree::section`]).
 
-use crate::tube_law::ReymondConstants;
+use super::Tree;
+use crate::tube_law::{ElasticSection, ReymondConstants, ReymondSection, Section};
 
 /// Wall properties of one vessel, matching the tree's tube law.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,4 +31,43 @@ pub enum LawKind {
         /// External pressure, Pa.
         external_pressure_pa: f64,
     },
+}
+
+impl Tree {
+    /// The cross-section of vessel `vessel` (index) at distance `x_m` from its proximal end.
+    pub fn section(&self, vessel: usize, x_m: f64) -> Section {
+        let v = &self.vessels[vessel];
+        let a_ref = v.area_at(x_m);
+        let rho = self.blood.density_kg_m3;
+        match (self.law, v.wall) {
+            (LawKind::Reymond(consts), Wall::Reymond { pwv_m_s }) => Section::Reymond(ReymondSection {
+                consts,
+                a_ref_m2: a_ref,
+                pwv_m_s,
+                rho,
+            }),
+            (
+                LawKind::Elastic { external_pressure_pa },
+                Wall::Elastic {
+                    youngs_modulus_pa,
+                    wall_thickness_m,
+                },
+            ) => Section::Elastic(ElasticSection::new(
+                a_ref,
+                youngs_modulus_pa,
+                wall_thickness_m,
+                external_pressure_pa,
+                rho,
+            )),
+            _ => unreachable!("Tree::from_spec guarantees walls match the law"),
+        }
+    }
+
+    /// Reference pressure of the tree's law (where radii are given), Pa.
+    pub fn reference_pressure(&self) -> f64 {
+        match self.law {
+            LawKind::Reymond(c) => c.p_ref_pa,
+            LawKind::Elastic { external_pressure_pa } => external_pressure_pa,
+        }
+    }
 }

@@ -23,6 +23,14 @@ impl Windkessel {
     pub fn total_resistance(&self) -> f64 {
         self.r1_pa_s_m3 + self.r2_pa_s_m3
     }
+
+    /// Input impedance of the outlet at angular frequency `omega` (rad/s), as (re, im) in
+    /// Pa s/m^3: Z = R1 + R2 / (1 + i omega R2 C).
+    pub fn impedance(&self, omega: f64) -> (f64, f64) {
+        let wrc = omega * self.r2_pa_s_m3 * self.c_m3_pa;
+        let den = 1.0 + wrc * wrc;
+        (self.r1_pa_s_m3 + self.r2_pa_s_m3 / den, -self.r2_pa_s_m3 * wrc / den)
+    }
 }
 
 /// R1 of a rescaled Windkessel is capped at this fraction of its R_T (as in the source data),

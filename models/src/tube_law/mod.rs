@@ -2,7 +2,8 @@
 //!
 //! Two laws, one file each: [`reymond`] (Reymond et al. 2009, closed form of the paper's
 //! App. C) and [`elastic`] (the linear-elastic law of Boileau et al. 2015 / openBF).
-//! [`Section`] picks the right one for a point of a [`crate::Tree`].
+//! [`Section`] holds either. This module only knows A(P): the tree builds the section at a
+//! point of one of its vessels (`Tree::section`).
 
 pub mod elastic;
 pub mod reymond;
@@ -11,8 +12,6 @@ pub mod table;
 pub use elastic::ElasticSection;
 pub use reymond::{ReymondConstants, ReymondSection};
 pub use table::ReymondTable;
-
-use crate::tree::{LawKind, Tree, Wall};
 
 /// A pressure-area relation A(P) with its derivative and inverse.
 pub trait TubeLaw {
@@ -37,44 +36,13 @@ pub trait TubeLaw {
     fn pressure_flux(&self, p_pa: f64) -> f64;
 }
 
-/// The tube law at one point of a tree.
+/// The tube law at one cross-section: either law.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Section {
     /// Reymond law.
     Reymond(ReymondSection),
     /// Linear elastic law.
     Elastic(ElasticSection),
-}
-
-impl Section {
-    /// The cross-section of vessel `vessel` (index) at distance `x_m` from its proximal end.
-    pub fn of(tree: &Tree, vessel: usize, x_m: f64) -> Self {
-        let v = &tree.vessels[vessel];
-        let a_ref = v.area_at(x_m);
-        let rho = tree.blood.density_kg_m3;
-        match (tree.law, v.wall) {
-            (LawKind::Reymond(consts), Wall::Reymond { pwv_m_s }) => Section::Reymond(ReymondSection {
-                consts,
-                a_ref_m2: a_ref,
-                pwv_m_s,
-                rho,
-            }),
-            (
-                LawKind::Elastic { external_pressure_pa },
-                Wall::Elastic {
-                    youngs_modulus_pa,
-                    wall_thickness_m,
-                },
-            ) => Section::Elastic(ElasticSection::new(
-                a_ref,
-                youngs_modulus_pa,
-                wall_thickness_m,
-                external_pressure_pa,
-                rho,
-            )),
-            _ => unreachable!("Tree::from_spec guarantees walls match the law"),
-        }
-    }
 }
 
 impl TubeLaw for Section {

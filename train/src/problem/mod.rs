@@ -38,9 +38,9 @@ use hemopinn_models::inflow::Inflow;
 use hemopinn_models::metrics::PressureSummary;
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::{Scaling, patient_tree};
-use hemopinn_models::solver::steady::steady_state;
+use hemopinn_models::steady::steady_state;
 use hemopinn_models::tree::LawKind;
-use hemopinn_models::tube_law::{ReymondConstants, Section, TubeLaw};
+use hemopinn_models::tube_law::{ReymondConstants, TubeLaw};
 use hemopinn_models::units::mmhg_to_pa;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
@@ -764,7 +764,7 @@ impl Problem {
 
     /// Area from the closed-form tube law (the models crate's section), m^2.
     pub fn area(&self, v: usize, xi: f64, p_pa: f64) -> f64 {
-        Section::of(&self.tree, v, xi * self.tree.vessels[v].length_m).area(p_pa)
+        self.tree.section(v, xi * self.tree.vessels[v].length_m).area(p_pa)
     }
 
     /// The trained network at `x` as a frozen model (lambda_u folded into the velocity scales),

@@ -1,5 +1,6 @@
-//! Steady (mean-flow) solution of the network with Poiseuille vessel resistances, used to
-//! start the forward solver close to its periodic state and, later, for DC input resistances.
+//! Steady (mean-flow) solution of the network with Poiseuille vessel resistances: the mean
+//! state the linear model is linearised about, the forward solver's steady initial state, and
+//! DC input resistances.
 
 use nalgebra::{DMatrix, DVector};
 
