@@ -1,0 +1,117 @@
+//! Settings of the forward solver ([`SolverConfig`]) and where its first cycle starts from
+//! ([`InitialState`]).
+
+use serde::{Deserialize, Serialize};
+
+use super::GridMode;
+use crate::SolverError;
+
+/// Settings of the forward solver.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverConfig {
+    /// Target Courant number (max over cells of (|u| + c) dt / dx), in (0, 1].
+    pub cfl: f64,
+    /// Largest cell size, m (see [`GridMode`]).
+    pub dx_max_m: f64,
+    /// How cell sizes vary between vessels.
+    pub grid: GridMode,
+    /// Fewest cells in a vessel.
+    pub min_cells: usize,
+    /// For [`GridMode::WaveSpeed`]: the wave speed at which a cell is `dx_max_m` long, m/s.
+    /// `None` takes the slowest vessel of the tree (dx_max there). A fixed value keeps the
+    /// number of cells per wavelength of a reference network when a patient's arteries are
+    /// stiffer or softer (the cohort uses the reference `reymond96`'s slowest speed).
+    pub wave_speed_reference_m_s: Option<f64>,
+    /// Output samples per cycle.
+    pub samples_per_cycle: usize,
+    /// Periodicity tolerance: cycle-to-cycle RMS of midpoint pressure, mmHg.
+    pub tolerance_mmhg: f64,
+    /// Fewest cycles to run.
+    pub min_cycles: usize,
+    /// Most cycles to run before giving up.
+    pub max_cycles: usize,
+    /// Warm start: first converge on a grid this many times coarser (to `warm_start_tolerance_mmhg`),
+    /// then interpolate onto the real grid. 1 = start from the steady state directly.
+    pub warm_start_coarsening: usize,
+    /// Periodicity tolerance of the coarse warm-start run, mmHg.
+    pub warm_start_tolerance_mmhg: f64,
+    /// Where the first cycle starts from.
+    pub initial_state: InitialState,
+    /// Accelerate convergence by extrapolating the slowest transient between cycles.
+    pub extrapolate: bool,
+}
+
+/// The state the first cycle starts from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialState {
+    /// The linear transmission-line periodic solution at t = 0 (close to the nonlinear
+    /// periodic state: fewer cycles to converge).
+    #[default]
+    Linear,
+    /// The steady mean-flow (Poiseuille) solution.
+    Steady,
+}
+
+impl Default for SolverConfig {
+    fn default() -> Self {
+        Self {
+            cfl: 0.9,
+            dx_max_m: 1e-3,
+            grid: GridMode::Uniform,
+            min_cells: 1,
+            wave_speed_reference_m_s: None,
+            samples_per_cycle: 500,
+            tolerance_mmhg: 0.1,
+            min_cycles: 2,
+            max_cycles: 40,
+            warm_start_coarsening: 4,
+            warm_start_tolerance_mmhg: 0.2,
+            initial_state: InitialState::Linear,
+            extrapolate: true,
+        }
+    }
+}
+
+impl SolverConfig {
+    /// Checks every setting's range.
+    pub(super) fn validate(&self) -> Result<(), SolverError> {
+        let bad = |field, value, expected| Err(SolverError::Config { field, value, expected });
+        if !(self.cfl > 0.0 && self.cfl <= 1.0) {
+            return bad("cfl", self.cfl, "must lie in (0, 1]");
+        }
+        if let Some(c) = self.wave_speed_reference_m_s
+            && !(c > 0.0 && c.is_finite())
+        {
+            return bad("wave_speed_reference_m_s", c, "must be positive");
+        }
+        if !(self.dx_max_m > 0.0 && self.dx_max_m.is_finite()) {
+            return bad("dx_max_m", self.dx_max_m, "must be positive");
+        }
+        if self.min_cells < 1 {
+            return bad("min_cells", self.min_cells as f64, "must be at least 1");
+        }
+        if self.samples_per_cycle < 4 {
+            return bad("samples_per_cycle", self.samples_per_cycle as f64, "must be at least 4");
+        }
+        if self.tolerance_mmhg.is_nan() || self.tolerance_mmhg <= 0.0 {
+            return bad("tolerance_mmhg", self.tolerance_mmhg, "must be positive");
+        }
+        if self.warm_start_coarsening < 1 {
+            return bad(
+                "warm_start_coarsening",
+                self.warm_start_coarsening as f64,
+                "must be at least 1",
+            );
+        }
+        if self.min_cycles < 2 || self.max_cycles < self.min_cycles {
+            return bad(
+                "max_cycles",
+                self.max_cycles as f64,
+                "need 2 <= min_cycles <= max_cycles",
+            );
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,166 @@
+//! One time step of the whole network, t^n -> t^{n+1}: the predictor in every vessel, then at
+//! every node the vessel ends' characteristics, the Windkessels and the inflow solved for the
+//! junction pressure, then the corrector; with the scratch space the junction solves reuse.
+
+use super::discretisation::with_law;
+use super::junction::{self, EndRelation};
+use super::solution::{Trace, VolumeBudget};
+use super::state::sample_probe;
+use super::{Solver, step, windkessel};
+use crate::SolverError;
+
+/// Scratch space of the junction solves, refilled at every node.
+pub(super) struct Scratch {
+    /// The vessel ends meeting at the node.
+    pub ends: Vec<EndRelation>,
+    /// The Windkessels' affine flows (q0, q1) at the node.
+    pub wk_affine: Vec<(f64, f64)>,
+}
+
+impl Scratch {
+    /// Empty, with room for a typical junction.
+    pub fn new() -> Self {
+        Self {
+            ends: Vec::with_capacity(8),
+            wk_affine: Vec::with_capacity(4),
+        }
+    }
+}
+
+impl Solver<'_> {
+    /// Runs `n` steps from time `t0` without recording.
+    pub(super) fn advance(&mut self, t0: f64, dt: f64, n: usize) -> Result<(), SolverError> {
+        let mut traces = Vec::new();
+        let mut budget = VolumeBudget::empty(self.tree);
+        for k in 0..n {
+            self.step(t0 + k as f64 * dt, dt, 0, None, &mut traces, &mut budget)?;
+        }
+        Ok(())
+    }
+
+    /// One time step t^n -> t^{n+1}.
+    pub(super) fn step(
+        &mut self,
+        t: f64,
+        dt: f64,
+        cycle: usize,
+        sample: Option<usize>,
+        traces: &mut [Trace],
+        budget: &mut VolumeBudget,
+    ) -> Result<(), SolverError> {
+        let flow = self.disc.flow;
+        for v in 0..self.disc.grids.len() {
+            with_law!(self.disc, v, |law| step::predictor(
+                &law,
+                &self.disc.grids[v],
+                &mut self.state.vessels[v],
+                flow,
+                dt
+            ));
+        }
+        if sample.is_some() {
+            self.check_states(t, dt, cycle)?;
+        }
+        let t_half = t + 0.5 * dt;
+        let q_in = self.tree.inflow.at(t_half);
+        let p_out = self.tree.venous_pressure_pa;
+        for (k, node) in self.tree.nodes().iter().enumerate() {
+            self.scratch.ends.clear();
+            for (&v, distal) in node
+                .incoming
+                .iter()
+                .map(|v| (v, true))
+                .chain(node.outgoing.iter().map(|v| (v, false)))
+            {
+                let (q0, m) = with_law!(self.disc, v, |law| step::end_characteristic(
+                    &law,
+                    &self.disc.grids[v],
+                    &self.state.vessels[v],
+                    flow,
+                    dt,
+                    distal
+                ));
+                let law = self.disc.end_laws[v][distal as usize];
+                self.scratch.ends.push(EndRelation {
+                    sign: if distal { 1.0 } else { -1.0 },
+                    q0,
+                    m,
+                    law,
+                });
+            }
+            self.scratch.wk_affine.clear();
+            for &w in &node.windkessels {
+                self.scratch.wk_affine.push(windkessel::affine_flow(
+                    &self.tree.windkessels[w],
+                    &self.state.wk[w],
+                    dt,
+                    p_out,
+                ));
+            }
+            let inflow = if node.inlet { q_in } else { 0.0 };
+            let p = junction::solve(
+                &self.scratch.ends,
+                &self.scratch.wk_affine,
+                inflow,
+                self.disc.table.as_ref(),
+                self.state.node_p[k],
+            )
+            .ok_or(SolverError::Junction {
+                vessel: self.tree.vessels[*node.incoming.first().or(node.outgoing.first()).unwrap()].id,
+                time_s: t_half,
+            })?;
+            self.state.node_p[k] = p;
+            let (mut vin, mut vout) = (inflow, 0.0);
+            let g = self.disc.table.as_ref().map_or(0.0, |t| t.constants().g(p));
+            for (e, (&v, distal)) in self.scratch.ends.iter().zip(
+                node.incoming
+                    .iter()
+                    .map(|v| (v, true))
+                    .chain(node.outgoing.iter().map(|v| (v, false))),
+            ) {
+                let a = e.law.area(p, g);
+                let q = e.q0 + e.m * a;
+                let st = &mut self.state.vessels[v];
+                let j = if distal { st.af.len() - 1 } else { 0 };
+                st.af[j] = a;
+                st.qf[j] = q;
+                st.p_end[distal as usize] = p;
+                if distal {
+                    vin += q;
+                } else {
+                    vout += q;
+                }
+            }
+            for &w in &node.windkessels {
+                let q = windkessel::advance(&self.tree.windkessels[w], &mut self.state.wk[w], dt, p_out, p);
+                budget.windkessel_m3[w] += q * dt;
+                vout += q;
+            }
+            budget.node_in_m3[k] += vin * dt;
+            budget.node_out_m3[k] += vout * dt;
+        }
+        budget.inflow_m3 += q_in * dt;
+        if let Some(i) = sample {
+            for (probe, trace) in self.disc.probes.iter().zip(traces.iter_mut()) {
+                let [a, q, p] = sample_probe(
+                    &self.disc.grids[probe.vessel],
+                    &self.state.vessels[probe.vessel],
+                    probe.xi,
+                );
+                trace.a_m2[i] = a;
+                trace.q_m3_s[i] = q;
+                trace.p_pa[i] = p;
+            }
+        }
+        for v in 0..self.disc.grids.len() {
+            with_law!(self.disc, v, |law| step::corrector(
+                &law,
+                &self.disc.grids[v],
+                &mut self.state.vessels[v],
+                flow,
+                dt
+            ));
+        }
+        Ok(())
+    }
+}
