@@ -133,3 +133,175 @@ fn newton(residual: impl Fn(f64) -> (f64, f64), guess: f64) -> Option<f64> {
     }
     None
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tube_law::{ElasticSection, ReymondConstants, ReymondSection, Section, TubeLaw};
+    use crate::units::mmhg_to_pa;
+
+    const RHO: f64 = 1060.0;
+
+    fn reymond_constants() -> ReymondConstants {
+        ReymondConstants {
+            a: 0.4,
+            b: 5.0,
+            p_m_pa: mmhg_to_pa(20.0),
+            p_w_pa: mmhg_to_pa(30.0),
+            p_ref_pa: mmhg_to_pa(100.0),
+        }
+    }
+
+    /// A wall as the junction sees it and as the tube law writes it.
+    type EndWall = (EndLaw, Section);
+
+    fn elastic(a_ref: f64, youngs_modulus_pa: f64, wall_thickness_m: f64) -> EndWall {
+        let s = ElasticSection::new(a_ref, youngs_modulus_pa, wall_thickness_m, 0.0, RHO);
+        let law = EndLaw::Elastic {
+            a_ref,
+            beta: s.beta_pa_m,
+            p_ext: 0.0,
+        };
+        (law, Section::Elastic(s))
+    }
+
+    fn reymond(a_ref: f64, pwv_m_s: f64) -> EndWall {
+        let s = ReymondSection {
+            consts: reymond_constants(),
+            a_ref_m2: a_ref,
+            pwv_m_s,
+            rho: RHO,
+        };
+        let law = EndLaw::Reymond {
+            a_ref,
+            k: s.stiffness_pa(),
+        };
+        (law, Section::Reymond(s))
+    }
+
+    /// The vessel end whose outgoing characteristic passes through the state at pressure `p`
+    /// and velocity `u` (alpha = 1): Q_b = q0 + m A_b with m = u - c at an incoming (distal)
+    /// end and m = u + c at an outgoing (proximal) one.
+    fn end_through(wall: &EndWall, incoming: bool, p: f64, u: f64) -> EndRelation {
+        let s = &wall.1;
+        let (a, c) = (s.area(p), s.wave_speed(p));
+        let m = if incoming { u - c } else { u + c };
+        EndRelation {
+            sign: if incoming { 1.0 } else { -1.0 },
+            q0: a * u - m * a,
+            m,
+            law: wall.0,
+        }
+    }
+
+    /// Flow through each end at junction pressure `p`, from the tube law's own A(P).
+    fn flows(ends: &[EndRelation], walls: &[EndWall], p: f64) -> Vec<f64> {
+        ends.iter().zip(walls).map(|(e, w)| e.q0 + e.m * w.1.area(p)).collect()
+    }
+
+    /// The root of the mass balance written with the tube law's A(P), by bisection.
+    fn root_by_bisection(ends: &[EndRelation], walls: &[EndWall], wk: &[(f64, f64)]) -> f64 {
+        let residual = |p: f64| {
+            let q = flows(ends, walls, p);
+            let vessels: f64 = ends.iter().zip(&q).map(|(e, q)| e.sign * q).sum();
+            vessels - wk.iter().map(|(q0, q1)| q0 + q1 * p).sum::<f64>()
+        };
+        let (mut lo, mut hi) = (-5_000.0, 40_000.0);
+        assert!(residual(lo) > 0.0 && residual(hi) < 0.0, "bracket");
+        for _ in 0..200 {
+            let mid = 0.5 * (lo + hi);
+            if residual(mid) > 0.0 { lo = mid } else { hi = mid }
+        }
+        0.5 * (lo + hi)
+    }
+
+    fn table_for(walls: &[EndWall]) -> Option<ReymondTable> {
+        matches!(walls[0].0, EndLaw::Reymond { .. }).then(|| ReymondTable::new(reymond_constants()))
+    }
+
+    /// The area the junction gives an end at pressure `p` (what the solver writes to the face).
+    fn end_area(e: &EndRelation, table: Option<&ReymondTable>, p: f64) -> f64 {
+        e.law.area(p, table.map_or(0.0, |t| t.constants().g(p)))
+    }
+
+    #[test]
+    fn one_to_two_junction_conserves_mass_and_equalises_pressure() {
+        for walls in [
+            [
+                elastic(4e-4, 4e5, 1.5e-3),
+                elastic(2.5e-4, 5e5, 1e-3),
+                elastic(1.8e-4, 6e5, 8e-4),
+            ],
+            [reymond(4e-4, 5.0), reymond(2.5e-4, 6.0), reymond(1.8e-4, 7.0)],
+        ] {
+            // Three ends whose characteristics come from different states: the junction has to
+            // find the one pressure at which they balance.
+            let ends = [
+                end_through(&walls[0], true, 12_000.0, 0.4),
+                end_through(&walls[1], false, 11_000.0, 0.3),
+                end_through(&walls[2], false, 11_500.0, 0.5),
+            ];
+            let table = table_for(&walls);
+            let p = solve(&ends, &[], 0.0, table.as_ref(), 8_000.0).expect("junction converges");
+            let q = flows(&ends, &walls, p);
+            let net = q[0] - q[1] - q[2];
+            println!("{:?}: P = {p:.6} Pa, Q = {q:?}, mass defect {net:e}", walls[0].0);
+            assert!(q.iter().all(|&q| q > 0.0), "flow runs parent -> daughters: {q:?}");
+            assert!(net.abs() <= 1e-10 * q[0], "mass defect {net:e} m^3/s of {:e}", q[0]);
+            let root = root_by_bisection(&ends, &walls, &[]);
+            assert!(
+                (p - root).abs() <= 1e-6,
+                "P = {p} Pa, root of the mass balance {root} Pa"
+            );
+            // Every end's face area is the area of its own wall at the one junction pressure.
+            for (e, w) in ends.iter().zip(&walls) {
+                let p_end = w.1.pressure(end_area(e, table.as_ref(), p));
+                assert!((p_end - p).abs() <= 1e-6, "end pressure {p_end} Pa vs junction {p} Pa");
+            }
+        }
+    }
+
+    #[test]
+    fn straight_junction_of_identical_vessels_passes_the_characteristic_through() {
+        let (p_star, u_star) = (13_000.0, 0.5);
+        for wall in [elastic(3e-4, 4e5, 1.2e-3), reymond(3e-4, 5.5)] {
+            let walls = [wall, wall];
+            let ends = [
+                end_through(&wall, true, p_star, u_star),
+                end_through(&wall, false, p_star, u_star),
+            ];
+            let table = table_for(&walls);
+            let p = solve(&ends, &[], 0.0, table.as_ref(), 5_000.0).expect("junction converges");
+            let (a_star, q_star) = (wall.1.area(p_star), wall.1.area(p_star) * u_star);
+            println!("{:?}: P = {p:.9} Pa (state {p_star} Pa)", wall.0);
+            assert!((p - p_star).abs() <= 1e-6, "P = {p} Pa, through state {p_star} Pa");
+            for e in &ends {
+                let a = end_area(e, table.as_ref(), p);
+                let q = e.q0 + e.m * a;
+                assert!((a / a_star - 1.0).abs() <= 1e-9, "A = {a:e} vs {a_star:e}");
+                assert!((q / q_star - 1.0).abs() <= 1e-9, "Q = {q:e} vs {q_star:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn terminal_junction_balances_vessel_and_windkessel() {
+        // Q_wk = (P - 1330 Pa) / 1.1e8 Pa s/m^3 - 2e-6 m^3/s, affine as the trapezoidal rule gives.
+        let wk = [(-1330.0 / 1.1e8 - 2e-6, 1.0 / 1.1e8)];
+        for wall in [elastic(2e-5, 8e5, 5e-4), reymond(2e-5, 8.0)] {
+            let walls = [wall];
+            let ends = [end_through(&wall, true, 10_000.0, 0.3)];
+            let table = table_for(&walls);
+            let p = solve(&ends, &wk, 0.0, table.as_ref(), 12_000.0).expect("junction converges");
+            let q_vessel = flows(&ends, &walls, p)[0];
+            let q_wk = wk[0].0 + wk[0].1 * p;
+            println!("{:?}: P = {p:.6} Pa, Q vessel {q_vessel:e}, Q wk {q_wk:e}", wall.0);
+            assert!(
+                q_wk > 0.0 && (q_vessel - q_wk).abs() <= 1e-10 * q_wk,
+                "{q_vessel:e} vs {q_wk:e}"
+            );
+            let root = root_by_bisection(&ends, &walls, &wk);
+            assert!((p - root).abs() <= 1e-6, "P = {p} Pa, root {root} Pa");
+        }
+    }
+}
