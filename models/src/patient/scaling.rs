@@ -6,11 +6,12 @@
 //!   x D(age) / D(25); other vessels keep their diameters (no relation in our data). The data
 //!   are for men; women get the same relations (documented limitation);
 //! - aortic segments' PWV x an age factor of proximal stiffening
-//!   ([`population::aortic_stiffening_factor`]), then every PWV x one global multiplier chosen
-//!   so that the full tree's carotid-to-femoral PWV equals the measured cfPWV;
+//!   ([`super::population::aortic_stiffening_factor`]), then every PWV x one global
+//!   multiplier chosen so that the full tree's carotid-to-femoral PWV equals the measured
+//!   cfPWV;
 //! - terminal resistances x (MAP / CO)_prior / (MAP / CO)_reference, with MAP from the cuff
 //!   (one-third rule) and the prior CO = HR x SV_prior(age), SV_prior = Poppe 2015's median
-//!   ([`population::poppe_sv_ml`]); the reference is the network with its own inflow (CO
+//!   ([`super::population::poppe_sv_ml`]); the reference is the network with its own inflow (CO
 //!   6.2 L/min) and its simulated cuff pressures. R1 follows the terminal vessel's
 //!   characteristic impedance rho c / A; terminal compliances x McVeigh's age factor;
 //!   the lumped outlets of a truncated tree follow their removed subtrees

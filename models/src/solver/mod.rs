@@ -1,9 +1,9 @@
 //! The nonlinear 1-D forward solver.
 //!
 //! Each vessel is discretised by cell-centred finite volumes and advanced with the two-step
-//! Lax-Wendroff scheme ([`step`]); vessel ends meet at junctions solved by Newton's method on
-//! characteristics + mass + pressure ([`junction`]); outlets are three-element Windkessels
-//! ([`windkessel`]); the inflow is prescribed. One global time step, limited by the CFL
+//! Lax-Wendroff scheme (`step.rs`); vessel ends meet at junctions solved by Newton's method on
+//! characteristics + mass + pressure (`junction.rs`); outlets are three-element Windkessels
+//! (`windkessel.rs`); the inflow is prescribed. One global time step, limited by the CFL
 //! condition, advances all vessels. Cycles are repeated until the cycle-to-cycle RMS change of
 //! the pressure at every vessel midpoint falls below a tolerance.
 //!
