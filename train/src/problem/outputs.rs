@@ -3,7 +3,7 @@
 
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::PressureSummary;
-use hemopinn_models::tube_law::{Section, TubeLaw};
+use hemopinn_models::tube_law::TubeLaw;
 use serde::{Deserialize, Serialize};
 
 use super::Problem;
@@ -39,7 +39,7 @@ impl Problem {
 
     /// Area from the closed-form tube law (the models crate's section), m^2.
     pub fn area(&self, v: usize, xi: f64, p_pa: f64) -> f64 {
-        Section::of(&self.tree, v, xi * self.tree.vessels[v].length_m).area(p_pa)
+        self.tree.section(v, xi * self.tree.vessels[v].length_m).area(p_pa)
     }
 
     /// Cardiac output for an inlet multiplier: HR x lambda_u x SV_prior, L/min.

@@ -3,7 +3,7 @@
 
 use hemopinn_models::Tree;
 use hemopinn_models::inflow::Inflow;
-use hemopinn_models::solver::steady::steady_state;
+use hemopinn_models::steady::steady_state;
 use hemopinn_models::units::mmhg_to_pa;
 use serde::{Deserialize, Serialize};
 
