@@ -62,7 +62,7 @@ fn frozen() -> FrozenModel {
 }
 
 /// Picks one field of the reference evaluation.
-type Pick = fn(&hemopinn_export::model::Fields) -> f64;
+type Pick = fn(&hemopinn_export::evaluate::Fields) -> f64;
 
 fn bytes() -> Vec<u8> {
     hemopinn_export::weights::to_safetensors(&frozen()).unwrap()
