@@ -1,9 +1,11 @@
 //! The plain-Rust f64 evaluation of a frozen model, the reference every exported format is
 //! checked against: the MLP on the Fourier features, the output scaling, and A(P) by the
-//! closed-form Reymond law.
+//! Reymond law of `hemopinn_models::tube_law::reymond` (the one implementation of the law).
+
+use hemopinn_models::tube_law::{ReymondConstants, ReymondSection, TubeLaw};
 
 use crate::ExportError;
-use crate::model::FrozenModel;
+use crate::model::{FrozenModel, Law};
 
 /// u (m/s), P (Pa), A (m^2), Q (m^3/s) at one point.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,6 +20,18 @@ pub struct Fields {
     pub q: f64,
 }
 
+impl From<Law> for ReymondConstants {
+    fn from(c: Law) -> Self {
+        ReymondConstants {
+            a: c.a,
+            b: c.b,
+            p_m_pa: c.p_m_pa,
+            p_w_pa: c.p_w_pa,
+            p_ref_pa: c.p_ref_pa,
+        }
+    }
+}
+
 impl FrozenModel {
     /// Reference area at (vessel, x), m^2 (radius linear in x).
     pub fn reference_area(&self, vessel: usize, x_m: f64) -> f64 {
@@ -28,11 +42,13 @@ impl FrozenModel {
 
     /// Area from pressure by the closed-form Reymond law, m^2.
     pub fn area(&self, vessel: usize, x_m: f64, p_pa: f64) -> f64 {
-        let c = &self.law;
-        let g = c.a * (p_pa - c.p_ref_pa)
-            + c.b * c.p_w_pa * (((p_pa - c.p_m_pa) / c.p_w_pa).atan() - ((c.p_ref_pa - c.p_m_pa) / c.p_w_pa).atan());
-        let pwv = self.vessels[vessel].pwv_m_s;
-        self.reference_area(vessel, x_m) * (1.0 + g / (self.density_kg_m3 * pwv * pwv))
+        let section = ReymondSection {
+            consts: self.law.into(),
+            a_ref_m2: self.reference_area(vessel, x_m),
+            pwv_m_s: self.vessels[vessel].pwv_m_s,
+            rho: self.density_kg_m3,
+        };
+        section.area(p_pa)
     }
 
     /// Raw network outputs (u_hat, p_hat) at (vessel, xi, t).
@@ -119,5 +135,19 @@ mod tests {
                 .contains("outside [0, 0.05]")
         );
         assert!(matches!(m.evaluate(0, 0.01, f64::NAN), Err(ExportError::Time { .. })));
+    }
+
+    /// The law as export wrote it before it used the models crate's: the same bits.
+    #[test]
+    fn area_is_the_closed_form_bit_for_bit() {
+        let m = reference_model();
+        let c = m.law;
+        for (k, p) in [0.0, 5e3, 13332.2, 2e4, -3e3].into_iter().enumerate() {
+            let v = k % 3;
+            let g = c.a * (p - c.p_ref_pa) + c.b * c.p_w_pa * (((p - c.p_m_pa) / c.p_w_pa).atan() - c.atan_ref());
+            let pwv = m.vessels[v].pwv_m_s;
+            let want = m.reference_area(v, 0.01) * (1.0 + g / (m.density_kg_m3 * pwv * pwv));
+            assert_eq!(m.area(v, 0.01, p).to_bits(), want.to_bits(), "P = {p}");
+        }
     }
 }
