@@ -203,6 +203,7 @@ pub enum ExportError {
         t_s: f64,
     },
     /// protobuf failed to encode a graph.
+    #[cfg(feature = "onnx")]
     #[error("protobuf: {0}")]
     Protobuf(#[from] protobuf::Error),
     /// A file could not be written.

@@ -1,17 +1,22 @@
 //! # hemopinn-export
 //!
-//! The frozen per-patient model ([`model::FrozenModel`], checked by [`FrozenModel::validate`])
-//! with its plain-Rust f64 evaluation ([`evaluate`]), and its files: `model.safetensors`
-//! ([`weights`]: the writer and reader of the format, schema in `export/SCHEMA.md`),
-//! `model.onnx` / `model.f64.onnx` ([`onnx`]: the whole model as one graph) and `model.json`
-//! (the card), all written by [`write_all`]. Light on purpose: no burn, no candle.
+//! The frozen per-patient model ([`model::FrozenModel`], checked by [`FrozenModel::validate`]) and its
+//! files: `model.safetensors` ([`weights`]: the one writer and reader of the format, schema in
+//! `export/SCHEMA.md`), and with the default feature `onnx`, `model.onnx` / `model.f64.onnx`
+//! (`onnx`: the whole model as one graph) and `model.json` (the card), all written by
+//! `write_all`. The default feature `evaluate` adds the plain-Rust f64 evaluation
+//! (`evaluate`), the reference of every format. Light on purpose: no burn, no candle; without
+//! default features, no protobuf and no models crate (what the edge runtime takes).
 
 mod error;
+#[cfg(feature = "evaluate")]
 pub mod evaluate;
+#[cfg(feature = "onnx")]
 mod files;
 #[cfg(any(test, feature = "fixture"))]
 mod fixture;
 pub mod model;
+#[cfg(feature = "onnx")]
 pub mod onnx;
 pub mod tables;
 mod validate;
@@ -20,6 +25,7 @@ pub mod weights;
 use std::path::Path;
 
 pub use error::ExportError;
+#[cfg(feature = "onnx")]
 pub use files::{FILES, write_all};
 #[cfg(feature = "fixture")]
 pub use fixture::reference_model;

@@ -1,7 +1,7 @@
 //! The frozen per-patient model: network weights, vessel embedding, learned lambdas and the
 //! per-vessel tables that turn the network's (u_hat, p_hat) into u, P, A, Q. Its checks are
-//! [`FrozenModel::validate`], its files in [`crate::weights`] and [`crate::onnx`], its
-//! plain-Rust evaluation in [`crate::evaluate`].
+//! [`FrozenModel::validate`], its files in [`crate::weights`] (and `onnx`), its plain-Rust
+//! evaluation in `evaluate` (feature `evaluate`).
 
 use serde::{Deserialize, Serialize};
 
