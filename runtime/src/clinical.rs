@@ -5,6 +5,12 @@ use serde_json::json;
 
 use crate::{Fields, Model, RuntimeError};
 
+/// Pa per mmHg as the models crate defines it (`hemopinn_models::units::PA_PER_MMHG`: 13.5951
+/// g/cm^3 x 9.80665 m/s^2 x 1 mm; a test holds them equal), so that the runtime's summary and
+/// the training summary agree digit for digit. Not taken from there: the runtime does not
+/// depend on the models crate.
+const PA_PER_MMHG: f64 = 133.322_387_415;
+
 /// Uniform times over one cycle, s.
 pub fn cycle_times(model: &Model, samples: usize) -> Vec<f64> {
     (0..samples)
@@ -14,13 +20,9 @@ pub fn cycle_times(model: &Model, samples: usize) -> Vec<f64> {
 
 /// Fields at (vessel, xi) over one cycle.
 pub fn waveform(model: &Model, vessel: usize, xi: f64, samples: usize) -> Result<Fields, RuntimeError> {
-    let len = model
-        .vessels()
-        .get(vessel)
-        .ok_or_else(|| RuntimeError::Input(format!("vessel index {vessel} out of range")))?
-        .length_m;
+    let len = model.vessel(vessel)?.length_m;
     if !(0.0..=1.0).contains(&xi) {
-        return Err(RuntimeError::Input(format!("xi = {xi} outside [0, 1]")));
+        return Err(RuntimeError::Xi { xi });
     }
     let t = cycle_times(model, samples);
     model.evaluate(&vec![vessel; samples], &vec![xi * len; samples], &t)
@@ -28,11 +30,7 @@ pub fn waveform(model: &Model, vessel: usize, xi: f64, samples: usize) -> Result
 
 /// A vessel's fields on an `nx` x `nt` grid (x fastest): returns (x, t, fields).
 pub fn grid(model: &Model, vessel: usize, nx: usize, nt: usize) -> Result<(Vec<f64>, Vec<f64>, Fields), RuntimeError> {
-    let len = model
-        .vessels()
-        .get(vessel)
-        .ok_or_else(|| RuntimeError::Input(format!("vessel index {vessel} out of range")))?
-        .length_m;
+    let len = model.vessel(vessel)?.length_m;
     let times = cycle_times(model, nt);
     let (mut xs, mut ts) = (Vec::with_capacity(nx * nt), Vec::with_capacity(nx * nt));
     for &t in &times {
@@ -48,20 +46,20 @@ pub fn grid(model: &Model, vessel: usize, nx: usize, nt: usize) -> Result<(Vec<f
 /// CO, SV, central (aortic root) and cuff SBP/DBP/MAP from the fields, as JSON (mmHg, L/min,
 /// ml). CO integrates Q over the cycle at the aortic root.
 pub fn summary(model: &Model, samples: usize) -> Result<serde_json::Value, RuntimeError> {
-    let site = |name: &str| {
+    let site = |name: &'static str| {
         model
             .sites()
             .get(name)
             .copied()
-            .ok_or_else(|| RuntimeError::Input(format!("the model has no '{name}' site")))
+            .ok_or_else(|| RuntimeError::UnknownSite {
+                site: name,
+                known: model.sites().keys().cloned().collect(),
+            })
     };
-    // Pa per mmHg as the models crate defines it (13.5951 g/cm^3 x 9.80665 m/s^2 x 1 mm),
-    // so that the runtime's summary and the training summary agree digit for digit.
-    let mmhg = 133.322_387_415;
     let pressures = |f: &Fields| {
-        let sbp = f.p.iter().copied().fold(f64::MIN, f64::max) / mmhg;
-        let dbp = f.p.iter().copied().fold(f64::MAX, f64::min) / mmhg;
-        let map = f.p.iter().sum::<f64>() / f.p.len() as f64 / mmhg;
+        let sbp = f.p.iter().copied().fold(f64::MIN, f64::max) / PA_PER_MMHG;
+        let dbp = f.p.iter().copied().fold(f64::MAX, f64::min) / PA_PER_MMHG;
+        let map = f.p.iter().sum::<f64>() / f.p.len() as f64 / PA_PER_MMHG;
         json!({"sbp_mmhg": sbp, "dbp_mmhg": dbp, "map_mmhg": map, "pp_mmhg": sbp - dbp})
     };
     let (rv, rxi) = site("aortic_root")?;
@@ -77,4 +75,12 @@ pub fn summary(model: &Model, samples: usize) -> Result<serde_json::Value, Runti
         "central": pressures(&root),
         "cuff": pressures(&cuff),
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn mmhg_is_the_models_crates() {
+        assert_eq!(super::PA_PER_MMHG, hemopinn_models::units::PA_PER_MMHG);
+    }
 }

@@ -2,7 +2,7 @@
 //! (`hemopinn-export`), bad files, and a bounded mutation fuzz of the loader.
 
 use hemopinn_export::model::{Dense, FrozenModel, Law, Multipliers, VesselTable};
-use hemopinn_runtime::{Model, Precision};
+use hemopinn_runtime::{Model, Precision, RuntimeError};
 use rand::{Rng, SeedableRng};
 use safetensors::SafeTensors;
 use safetensors::tensor::{Dtype, TensorView};
@@ -64,6 +64,27 @@ fn frozen() -> FrozenModel {
 /// Picks one field of the reference evaluation.
 type Pick = fn(&hemopinn_export::evaluate::Fields) -> f64;
 
+/// max |candle - reference| / max |reference| of u, P, A, Q.
+fn relative_errors(
+    f: &hemopinn_runtime::Fields,
+    refs: &[hemopinn_export::evaluate::Fields],
+) -> [(&'static str, f64); 4] {
+    let fields: [(&str, &Vec<f64>, Pick); 4] = [
+        ("u", &f.u, |r| r.u),
+        ("P", &f.p, |r| r.p),
+        ("A", &f.a, |r| r.a),
+        ("Q", &f.q, |r| r.q),
+    ];
+    fields.map(|(name, got, want)| {
+        let scale = refs.iter().map(|r| want(r).abs()).fold(0.0, f64::max);
+        let err = (0..refs.len())
+            .map(|i| (got[i] - want(&refs[i])).abs())
+            .fold(0.0, f64::max)
+            / scale;
+        (name, err)
+    })
+}
+
 fn bytes() -> Vec<u8> {
     hemopinn_export::weights::to_safetensors(&frozen()).unwrap()
 }
@@ -85,18 +106,30 @@ fn candle_equals_the_reference_evaluation_in_f64_and_f32() {
     for (precision, tol) in [(Precision::F64, 1e-12), (Precision::F32, 1e-5)] {
         let rt = Model::from_bytes(&b, precision).unwrap();
         let f = rt.evaluate(&v, &x, &t).unwrap();
-        let fields: [(&str, &Vec<f64>, Pick); 4] = [
-            ("u", &f.u, |r| r.u),
-            ("P", &f.p, |r| r.p),
-            ("A", &f.a, |r| r.a),
-            ("Q", &f.q, |r| r.q),
-        ];
-        for (name, got, want) in fields {
-            let scale = refs.iter().map(|r| want(r).abs()).fold(0.0, f64::max);
-            let err = (0..n).map(|i| (got[i] - want(&refs[i])).abs()).fold(0.0, f64::max) / scale;
+        for (name, err) in relative_errors(&f, &refs) {
             println!("{precision:?} {name}: max relative error {err:.3e}");
             assert!(err <= tol, "{precision:?} {name}: {err:e} > {tol:e}");
         }
+    }
+}
+
+/// The committed `models/reference/tiny/model.safetensors` loads and evaluates as the seeded
+/// model it was written from (`hemopinn_export::reference_model`).
+#[test]
+fn the_committed_reference_model_equals_its_fixture() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../models/reference/tiny/model.safetensors");
+    let rt = Model::load(&path, Precision::F64).unwrap();
+    let m = hemopinn_export::reference_model();
+    assert_eq!(rt.metadata()["tree_id"], m.tree_id);
+    let v: Vec<usize> = (0..300).map(|i| i % 3).collect();
+    let x: Vec<f64> = (0..300)
+        .map(|i| m.vessels[i % 3].length_m * (i as f64 / 299.0))
+        .collect();
+    let t: Vec<f64> = (0..300).map(|i| 0.003 * i as f64).collect();
+    let f = rt.evaluate(&v, &x, &t).unwrap();
+    let refs: Vec<_> = (0..v.len()).map(|i| m.evaluate(v[i], x[i], t[i]).unwrap()).collect();
+    for (name, err) in relative_errors(&f, &refs) {
+        assert!(err <= 1e-12, "{name}: {err:e}");
     }
 }
 
@@ -146,8 +179,23 @@ fn bad_files_and_inputs_are_clear_errors() {
     assert!(e.contains("vessel index 8 out of range"), "{e}");
     let e = m.evaluate(&[0], &[0.5], &[0.0]).unwrap_err().to_string();
     assert!(e.contains("outside [0, 0.02] m"), "{e}");
-    assert!(m.evaluate(&[0, 1], &[0.0], &[0.0]).is_err());
-    assert!(Model::load(std::path::Path::new("/nonexistent/model.safetensors"), Precision::F64).is_err());
+    assert!(matches!(
+        m.evaluate(&[0, 1], &[0.0], &[0.0]),
+        Err(RuntimeError::Lengths {
+            vessels: 2,
+            positions: 1,
+            times: 1
+        })
+    ));
+    let e = m
+        .evaluate(&[0, 1], &[0.0, 0.0], &[0.0, f64::NAN])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("point 1: t = NaN"), "{e}");
+    assert!(matches!(
+        Model::load(std::path::Path::new("/nonexistent/model.safetensors"), Precision::F64),
+        Err(RuntimeError::Io { .. })
+    ));
 }
 
 /// Bounded fuzz: 4000 mutated files (byte flips in the header and the data, truncations,

@@ -1,6 +1,7 @@
 //! `model.safetensors`: the frozen model as named f64 tensors plus `__metadata__` (schema in
-//! `export/SCHEMA.md`): the writer ([`to_safetensors`]) and the reader
-//! ([`ModelFile::from_bytes`], [`from_safetensors`]) of the format.
+//! `export/SCHEMA.md`): the one writer ([`to_safetensors`]) and the one reader
+//! ([`ModelFile::from_bytes`], [`from_safetensors`]) of the format, used by the export and by
+//! the candle runtime.
 
 mod read;
 mod write;
