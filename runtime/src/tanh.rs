@@ -1,5 +1,5 @@
 //! A vectorisable f32 tanh as a candle custom op: candle's CPU tanh calls the scalar libm
-//! function per element (~80% of an evaluation, ../shared/STACK.md). Here tanh(x) = x P(x^2) /
+//! function per element (~80% of an evaluation, `docs/stack.md`). Here tanh(x) = x P(x^2) /
 //! Q(x^2), a [13/6] odd rational minimax approximation on |x| <= 7.905 (beyond which tanh is
 //! +-1 in f32), written as straight-line arithmetic that the compiler turns into SIMD (plain
 //! multiply-adds: `mul_add` without the FMA target feature is a slow libm call). Max
