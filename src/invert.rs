@@ -95,7 +95,6 @@ pub fn run(args: &Args) -> Result<()> {
                     ssbroyden: args.iters as usize,
                 },
             };
-            request.settings.validate().context("settings")?;
             let out = args.out.clone().expect("clap requires --out without --resume");
             if args.method == Method::Classical {
                 return classical(&request, &RunDir::new(out));

@@ -258,6 +258,29 @@ fn invert_bad_arguments_are_clear_errors() {
 }
 
 #[test]
+fn a_study_in_forward_mode_and_an_unknown_method_are_clear_errors() {
+    let out = tmp("validate-forward");
+    let dir = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 2] = [
+        (
+            &["validate", "--cohort", dir, "--mode", "forward", "--out", dir],
+            "use 'validation' or 'clinical'",
+        ),
+        (
+            &["invert", "--method", "sideways", "--out", dir],
+            "unknown method 'sideways'",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = hemopinn(args);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+    assert!(!out.join("validation.json").exists(), "nothing is written on failure");
+}
+
+#[test]
 fn export_of_a_missing_or_unfinished_run_is_a_clear_error() {
     let out = tmp("export-bad");
     let target = out.join("model");

@@ -207,3 +207,33 @@ pub fn invert_classical(request: &Request, max_iters: usize) -> Result<Classical
         tree: problem.tree.id.clone(),
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network::{Backend, Precision};
+
+    #[test]
+    fn names_on_the_command_line_are_parsed_or_named_in_the_error() {
+        assert_eq!("classical".parse::<Method>().unwrap(), Method::Classical);
+        assert_eq!("f32".parse::<Precision>().unwrap(), Precision::F32);
+        assert_eq!("wgpu".parse::<Backend>().unwrap(), Backend::Wgpu);
+        for (e, needle) in [
+            ("sideways".parse::<Method>().unwrap_err(), "unknown method 'sideways'"),
+            ("f16".parse::<Precision>().unwrap_err(), "unknown precision 'f16'"),
+            ("cuda".parse::<Backend>().unwrap_err(), "unknown backend 'cuda'"),
+        ] {
+            assert!(e.to_string().contains(needle), "{e}");
+        }
+    }
+
+    #[test]
+    fn a_request_without_iterations_or_classical_budget_is_refused() {
+        let mut request = Request::new(Patient::default_patient(), Mode::Validation);
+        request.schedule.ssbroyden = 0;
+        assert!(request.problem().err().unwrap().to_string().contains("iters"));
+        let request = Request::new(Patient::default_patient(), Mode::Validation);
+        let e = invert_classical(&request, 0).err().unwrap();
+        assert!(e.to_string().contains("classical iterations"), "{e}");
+    }
+}

@@ -89,6 +89,19 @@ fn read_json<T: DeserializeOwned>(path: &Path, what: &'static str) -> Result<T, 
     })
 }
 
+/// An error unless the file at `path` holding a `what` has the version this build reads.
+fn check_version(path: PathBuf, what: &'static str, found: u32, expected: u32) -> Result<(), TrainError> {
+    if found == expected {
+        return Ok(());
+    }
+    Err(TrainError::Version {
+        path,
+        what,
+        found,
+        expected,
+    })
+}
+
 /// Serialises `value` as pretty JSON and writes it atomically.
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), TrainError> {
     // Our types serialise infallibly (string keys only; non-finite floats become null).
@@ -147,14 +160,7 @@ impl RunDir {
     pub fn load_checkpoint(&self) -> Result<Checkpoint, TrainError> {
         let path = self.file("checkpoint.json");
         let c: Checkpoint = read_json(&path, "checkpoint")?;
-        if c.schema_version != CHECKPOINT_VERSION {
-            return Err(TrainError::Version {
-                path,
-                what: "checkpoint",
-                found: c.schema_version,
-                expected: CHECKPOINT_VERSION,
-            });
-        }
+        check_version(path, "checkpoint", c.schema_version, CHECKPOINT_VERSION)?;
         Ok(c)
     }
 
@@ -184,14 +190,7 @@ impl RunDir {
             });
         }
         let s: Summary = read_json(&path, "summary")?;
-        if s.schema_version != SUMMARY_VERSION {
-            return Err(TrainError::Version {
-                path,
-                what: "summary",
-                found: s.schema_version,
-                expected: SUMMARY_VERSION,
-            });
-        }
+        check_version(path, "summary", s.schema_version, SUMMARY_VERSION)?;
         Ok(s)
     }
 
