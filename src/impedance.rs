@@ -57,6 +57,7 @@ pub fn run(args: &Args) -> Result<()> {
                 x_label: "f [Hz]".into(),
                 y_label: "|Z| [Pa s/m^3]".into(),
                 series: vec![Series {
+                    dashed_as: None,
                     label: "modulus".into(),
                     x: &f,
                     y: m,
@@ -67,6 +68,7 @@ pub fn run(args: &Args) -> Result<()> {
                 x_label: "f [Hz]".into(),
                 y_label: "phase [rad]".into(),
                 series: vec![Series {
+                    dashed_as: None,
                     label: "phase".into(),
                     x: &f,
                     y: ph,

@@ -10,11 +10,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, Result, bail};
 use hemopinn_models::patient::Patient;
 use hemopinn_models::units::pa_to_mmhg;
-use hemopinn_train::check::{CUFF_MISFIT_TOLERANCE_MMHG, PDE_RATIO_TOLERANCE};
+use hemopinn_train::check::{
+    CUFF_SAMPLING_TOLERANCE_MMHG, MASS_TOLERANCE, PDE_RATIO_TOLERANCE, RESOLVE_TOLERANCE_MMHG,
+};
 use hemopinn_train::classical::DEFAULT_MAX_ITERS;
 use hemopinn_train::inversion::{Method, Request, invert_classical};
 use hemopinn_train::network::{Backend, Precision};
-use hemopinn_train::problem::{Mode, Settings, Terms};
+use hemopinn_train::problem::{Mode, Settings, Terms, Weights};
 use hemopinn_train::run_dir::{Checkpoint, Finished, RunDir, RunEnd, Summary, prepare};
 use hemopinn_train::trainer::{Record, Schedule};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -37,6 +39,16 @@ pub struct Args {
     /// Rprop warm-up iterations.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(0..))]
     rprop: u64,
+    /// A fresh collocation design every this many SSBroyden2 iterations (0: one design).
+    #[arg(long, default_value_t = Schedule::default().redraw_every)]
+    redraw_every: usize,
+    /// Penalty continuation: the cuff weight starts this many decades higher and falls a decade
+    /// per redraw to --cuff-weight.
+    #[arg(long, default_value_t = Schedule::default().cuff_decades)]
+    cuff_decades: usize,
+    /// Weight of the cuff misfit against the equations' residuals (each of weight 1).
+    #[arg(long, default_value_t = Settings::default().weights.cuff)]
+    cuff_weight: f64,
     /// Seed of the network initialisation and the collocation design.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -60,7 +72,7 @@ pub struct Args {
     #[arg(long, default_value = "pinn")]
     method: Method,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["patient", "mode", "seed", "interior_points", "precision", "backend", "method"])]
+    #[arg(long, conflicts_with_all = ["patient", "mode", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades"])]
     resume: Option<PathBuf>,
 }
 
@@ -88,11 +100,17 @@ pub fn run(args: &Args) -> Result<()> {
                     seed: args.seed,
                     precision: args.precision,
                     backend: args.backend,
+                    weights: Weights {
+                        cuff: args.cuff_weight,
+                        ..Settings::default().weights
+                    },
                     ..Settings::default()
                 },
                 schedule: Schedule {
                     rprop: args.rprop as usize,
                     ssbroyden: args.iters as usize,
+                    redraw_every: args.redraw_every,
+                    cuff_decades: args.cuff_decades,
                 },
             };
             let out = args.out.clone().expect("clap requires --out without --resume");
@@ -199,16 +217,41 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
     let check = &pinn.fit_check;
     if !check.passed {
         println!(
-            "warning: fit check failed: the dense cuff trace misses the reading by {:.1} mmHg (limit {CUFF_MISFIT_TOLERANCE_MMHG}), \
+            "warning: fit check failed: the dense cuff trace peaks {:.1} mmHg away from its training times (limit {CUFF_SAMPLING_TOLERANCE_MMHG}), \
              the held-out PDE residual is {:.1}x the training one (limit {PDE_RATIO_TOLERANCE}): the network may fit its collocation \
              points but not the equations between them; rerun with more points (e.g. --interior-points {})",
-            check.cuff_misfit_mmhg,
+            check.cuff_sampling_mmhg,
             check.pde_ratio,
             4 * pinn.settings.interior_points
         );
     }
     println!(
-        "wrote {}/{{summary.json, history.csv, waveforms.csv, convergence.png, waveforms.png, checkpoint.json, model.safetensors, model.onnx, model.f64.onnx, model.json}}",
+        "cuff misfit {:.1} mmHg (the model's cuff {:.1}/{:.1} against the reading {}/{}: what the physical solution nearest to the reading leaves)",
+        check.cuff_misfit_mmhg, c.cuff.sbp_mmhg, c.cuff.dbp_mmhg, s.patient.cuff_sbp_mmhg, s.patient.cuff_dbp_mmhg
+    );
+    let physics = &pinn.physics_check;
+    println!(
+        "physics check: mean flow conserved to {:.2}% (worst at {}; limit {:.1}%), forward re-solve at the inferred parameters RMS {} mmHg (limit {RESOLVE_TOLERANCE_MMHG}), cSBP {:+.1} mmHg against it",
+        100.0 * physics.mass.worst,
+        physics.mass.worst_at,
+        100.0 * MASS_TOLERANCE,
+        physics
+            .resolve
+            .sites
+            .iter()
+            .map(|s| format!("{} {:.2}", s.site, s.rms_mmhg))
+            .collect::<Vec<_>>()
+            .join(", "),
+        physics.resolve.csbp_difference_mmhg
+    );
+    if !physics.passed {
+        println!(
+            "WARNING: physics check failed: this answer is not a solution of the model's equations ({}); do not use it",
+            physics.failures()
+        );
+    }
+    println!(
+        "wrote {}/{{summary.json, history.csv, waveforms.csv, resolve.csv, convergence.png, waveforms.png, checkpoint.json, model.safetensors, model.onnx, model.f64.onnx, model.json}}",
         dir.display()
     );
     Ok(())
@@ -218,6 +261,7 @@ fn plot_convergence(records: &[Record], path: &Path) -> Result<()> {
     let it: Vec<f64> = records.iter().map(|r| r.iteration as f64).collect();
     let log = |f: &dyn Fn(&Record) -> f64| records.iter().map(|r| f(r).max(1e-30).log10()).collect::<Vec<_>>();
     let mut series = vec![Series {
+        dashed_as: None,
         label: "total".into(),
         x: &it,
         y: log(&|r| r.loss),
@@ -225,6 +269,7 @@ fn plot_convergence(records: &[Record], path: &Path) -> Result<()> {
     for (k, name) in Terms::<f64>::NAMES.iter().enumerate() {
         if records.iter().any(|r| r.terms.into_array()[k] > 0.0) {
             series.push(Series {
+                dashed_as: None,
                 label: (*name).into(),
                 x: &it,
                 y: log(&|r| r.terms.into_array()[k]),
@@ -232,6 +277,7 @@ fn plot_convergence(records: &[Record], path: &Path) -> Result<()> {
         }
     }
     let co = Series {
+        dashed_as: None,
         label: "CO".into(),
         x: &it,
         y: records.iter().map(|r| r.co_l_min).collect(),
@@ -255,7 +301,8 @@ fn plot_convergence(records: &[Record], path: &Path) -> Result<()> {
     )
 }
 
-/// Pressure and velocity over one cycle at the sites of `waveforms.csv`.
+/// Pressure and velocity over one cycle at the sites of `waveforms.csv`, with the forward
+/// re-solve's pressure at its sites dashed (on top of the PINN's when the PINN is physical).
 fn plot_waveforms(f: &Finished, path: &Path) -> Result<()> {
     let w = &f.waveforms;
     if w.sites.is_empty() {
@@ -268,17 +315,30 @@ fn plot_waveforms(f: &Finished, path: &Path) -> Result<()> {
                 label: (*site).into(),
                 x: &w.times,
                 y: v.iter().map(|f| scale(f[k])).collect(),
+                dashed_as: None,
             })
-            .collect()
+            .collect::<Vec<_>>()
     };
+    let mut pressure = series(1, pa_to_mmhg);
+    let r = &f.resolve;
+    for (site, forward, _) in &r.sites {
+        if let Some(k) = w.sites.iter().position(|(s, _)| s == site) {
+            pressure.push(Series {
+                label: format!("{site} (forward re-solve)"),
+                x: &r.times,
+                y: forward.iter().map(|&p| pa_to_mmhg(p)).collect(),
+                dashed_as: Some(k),
+            });
+        }
+    }
     panels_png(
         path,
         &[
             Panel {
-                title: "Pressure (PINN)".into(),
+                title: "Pressure (PINN solid, forward solver at the PINN's parameters dashed)".into(),
                 x_label: "t, s".into(),
                 y_label: "P, mmHg".into(),
-                series: series(1, pa_to_mmhg),
+                series: pressure,
             },
             Panel {
                 title: "Velocity (PINN)".into(),

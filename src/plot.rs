@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use anyhow::Result;
+use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
@@ -49,6 +50,9 @@ pub struct Series<'a> {
     pub x: &'a [f64],
     /// y values.
     pub y: Vec<f64>,
+    /// Drawn dashed in the colour of the panel's series at this index (None: solid, in its
+    /// own colour).
+    pub dashed_as: Option<usize>,
 }
 
 /// A panel: title, axis labels and curves.
@@ -94,14 +98,25 @@ pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
                 .label_style(("sans-serif", 14))
                 .draw()?;
             for (i, s) in panel.series.iter().enumerate() {
-                let color = colors[i % colors.len()];
-                chart
-                    .draw_series(LineSeries::new(
-                        s.x.iter().copied().zip(s.y.iter().copied()),
-                        color.stroke_width(2),
-                    ))?
-                    .label(s.label.clone())
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                let points = s.x.iter().copied().zip(s.y.iter().copied());
+                match s.dashed_as {
+                    None => {
+                        let color = colors[i % colors.len()];
+                        chart
+                            .draw_series(LineSeries::new(points, color.stroke_width(2)))?
+                            .label(s.label.clone())
+                            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+                    }
+                    Some(k) => {
+                        let color = colors[k % colors.len()];
+                        chart
+                            .draw_series(DashedLineSeries::new(points, 6, 4, color.stroke_width(2)))?
+                            .label(s.label.clone())
+                            .legend(move |(x, y)| {
+                                DashedPathElement::new(vec![(x, y), (x + 20, y)], 6, 4, color.stroke_width(2))
+                            });
+                    }
+                }
             }
             chart
                 .configure_series_labels()

@@ -6,11 +6,12 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
-use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::{Scaling, patient_tree};
+use hemopinn_models::patient::{Known, Patient};
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
+use hemopinn_train::run_dir::RunDir;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
@@ -47,6 +48,11 @@ pub struct Args {
     /// reymond96 / reymond8 always run unscaled.
     #[arg(long)]
     unscaled: bool,
+    /// Simulate the patient of a finished `hemopinn invert` run at its inferred parameters
+    /// (its tree, SV, lambda_RT and lambda_CT), as the run's physics check does (that check
+    /// uses `--grid uniform`).
+    #[arg(long, conflicts_with_all = ["tree", "patient", "unscaled"])]
+    from_run: Option<PathBuf>,
 }
 
 /// Grid choice on the command line.
@@ -76,7 +82,32 @@ struct Summary<'a> {
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
-    let base = Tree::named_or_file(&args.tree).with_context(|| format!("loading tree '{}'", args.tree))?;
+    let (tree_id, patient_file) = match &args.from_run {
+        Some(dir) => {
+            let summary = RunDir::new(dir).load_summary().context("--from-run")?;
+            let mut patient = summary.patient.clone();
+            let l = summary.clinical.lambdas;
+            patient.known = Some(Known {
+                sv_ml: Some(summary.clinical.sv_ml),
+                co_l_min: None,
+                lambda_rt: Some(l.rt),
+                lambda_ct: Some(l.ct),
+                ..patient.known.unwrap_or_default()
+            });
+            println!(
+                "run {}: {} on {}, inferred SV {:.2} ml, lambda_RT {:.4}, lambda_CT {:.4}",
+                dir.display(),
+                summary.method.name(),
+                summary.tree,
+                summary.clinical.sv_ml,
+                l.rt,
+                l.ct
+            );
+            (summary.tree, Some(patient))
+        }
+        None => (args.tree.clone(), None),
+    };
+    let base = Tree::named_or_file(&tree_id).with_context(|| format!("loading tree '{tree_id}'"))?;
     let scalable = [REFERENCE_FULL, REFERENCE_TRUNCATED].contains(&base.id.as_str());
     let (tree, patient, scaling) = if args.unscaled || !scalable {
         if !scalable && args.patient.is_some() {
@@ -87,15 +118,20 @@ pub fn run(args: &Args) -> Result<()> {
         }
         (base, None, None)
     } else {
-        let patient = match &args.patient {
-            Some(path) => Patient::load(path)?,
-            None => Patient::default_patient(),
+        let patient = match (patient_file, &args.patient) {
+            (Some(p), _) => p,
+            (None, Some(path)) => Patient::load(path)?,
+            (None, None) => Patient::default_patient(),
         };
         let full = Tree::named_or_file(REFERENCE_FULL)?;
-        let sv = patient.known.as_ref().and_then(|k| k.sv_ml);
-        let (tree, scaling) = patient_tree(&full, &base, &patient, 1.0, 1.0, sv)?;
+        let known = patient.known.clone().unwrap_or_default();
+        let sv = known
+            .sv_ml
+            .or(known.co_l_min.map(|co| co * 1e3 / patient.heart_rate_bpm));
+        let (lrt, lct) = (known.lambda_rt.unwrap_or(1.0), known.lambda_ct.unwrap_or(1.0));
+        let (tree, scaling) = patient_tree(&full, &base, &patient, lrt, lct, sv)?;
         println!(
-            "patient {}: {:.1} y, HR {:.1} bpm, cfPWV {:.2} m/s -> stiffness x{:.3}, resistance x{:.3}, SV {:.1} ml",
+            "patient {}: {:.1} y, HR {:.1} bpm, cfPWV {:.2} m/s -> stiffness x{:.3}, resistance x{:.3}, SV {:.1} ml, lambda_RT {lrt:.4}, lambda_CT {lct:.4}",
             patient.id,
             patient.age_years,
             patient.heart_rate_bpm,
@@ -199,18 +235,21 @@ fn write_waveforms(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Resul
 fn plot_pressures(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Result<()> {
     let root = sol.trace(tree.inlet_vessel, 0.0).expect("inlet is recorded");
     let mut pressure = vec![Series {
+        dashed_as: None,
         label: "aortic root".into(),
         x: &sol.time_s,
         y: root.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect(),
     }];
     if let Some(c) = sol.trace_labelled("cuff") {
         pressure.push(Series {
+            dashed_as: None,
             label: "cuff site (brachial)".into(),
             x: &sol.time_s,
             y: c.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect(),
         });
     }
     let flow = vec![Series {
+        dashed_as: None,
         label: "aortic root".into(),
         x: &sol.time_s,
         y: root.q_m3_s.iter().map(|&q| m3s_to_mls(q)).collect(),

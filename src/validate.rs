@@ -63,6 +63,7 @@ pub fn run(args: &Args) -> Result<()> {
         schedule: Schedule {
             rprop: args.rprop as usize,
             ssbroyden: args.iters as usize,
+            ..Schedule::default()
         },
         interior_points: args.interior_points as usize,
         refine_points: args.refine_points as usize,

@@ -313,19 +313,27 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     let v = validate_quick(&cohort, &out, &["--refine-points", "64"]);
     assert_eq!(v["subjects"], 3);
     assert_eq!(v["per_subject"].as_array().unwrap().len(), 3);
-    // Ten iterations cannot fit the cuff: every subject fails the fit check and is trained
-    // again with the refinement's points; the rejected first fit is kept in the record.
+    // Ten iterations give no solution of the equations: every subject fails the physics check
+    // and is trained again with the refinement's points; the rejected first fit's checks are
+    // kept in the record.
     assert_eq!(v["refined_subjects"], 3);
     let failing = v["per_subject"]
         .as_array()
         .unwrap()
         .iter()
-        .filter(|s| s["pinn"]["fit_check"]["passed"] == false)
+        .filter(|s| s["pinn"]["fit_check"]["passed"] == false || s["pinn"]["physics_check"]["passed"] == false)
         .count();
     assert_eq!(v["failing_final_check"], failing);
     for s in v["per_subject"].as_array().unwrap() {
         assert_eq!(s["pinn"]["interior_points"], 64);
-        assert!(s["pinn"]["rejected"]["cuff_misfit_mmhg"].as_f64().unwrap() > 2.0);
+        assert_eq!(s["pinn"]["rejected"]["physics_check"]["passed"], false);
+        assert!(
+            s["pinn"]["rejected"]["physics_check"]["mass"]["worst"]
+                .as_f64()
+                .unwrap()
+                > 0.005
+        );
+        assert!(s["pinn"]["rejected"]["fit_check"]["cuff_misfit_mmhg"].as_f64().unwrap() > 2.0);
         assert!(s["pinn"]["fit_check"]["pde_ratio"].as_f64().unwrap() > 0.0);
     }
     // The classical baseline converges even on this budget: CO within 10% of the truth.
@@ -372,6 +380,28 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     }
     let md = std::fs::read_to_string(out.join("VALIDATION.md")).unwrap();
     assert!(md.contains("Report only: every subject was finished by an earlier invocation"));
+    // Records of other settings are never mixed in: another schedule on the same folder is an
+    // error naming the record.
+    let o = hemopinn(&[
+        "validate",
+        "--cohort",
+        cohort.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--rprop",
+        "5",
+        "--iters",
+        "6",
+        "--interior-points",
+        "32",
+        "--refine-points",
+        "64",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("other study settings") && err.contains("subject_00"),
+        "{err}"
+    );
     let o = hemopinn(&["validate", "--cohort", "/nonexistent", "--out", out.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("cohort generate"));
     let o = hemopinn(&[

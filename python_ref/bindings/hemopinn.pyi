@@ -66,7 +66,7 @@ def invert(
     lambda_RT, lambda_CT learned) or "forward". Returns the summary, as in ``summary.json`` of ``hemopinn invert``:
     patient, tree, mode, method, scaling, clinical (co_l_min, sv_ml, central and cuff pressures,
     lambdas, totals), wall_time_s, and pinn (loss: the seven terms by name and the total,
-    stop_reason, iterations, evaluations, settings, schedule, parameters, fit_check). Ctrl-C
+    stop_reason, iterations, evaluations, settings, schedule, parameters, fit_check, physics_check (mass conservation, forward re-solve), trusted). Ctrl-C
     stops the run and raises KeyboardInterrupt."""
 
 def parity_case(

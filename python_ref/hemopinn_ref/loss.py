@@ -125,7 +125,9 @@ class Problem:
         xi = xs / length
         out = net(v, xi, ts, self.period)
         u = lu * (self.u_offset[v] + self.u_scale[v] * out[:, 0])
-        p = m["p_offset_pa"] + m["p_scale_pa"] * out[:, 1]
+        # P - P_venous follows lambda_u, as the velocity does.
+        pv = m["venous_pressure_pa"]
+        p = pv + lu * (m["p_offset_pa"] - pv + m["p_scale_pa"] * out[:, 1])
         a_ref = reference_area(self.r_prox[v], self.r_dist[v], xi)
         area = self.law.area(a_ref, self.pwv[v], m["density_kg_m3"], p)
         q = u * area
@@ -143,10 +145,12 @@ class Problem:
         ni = self.blocks["interior"]
         inner = slice(0, ni)
         mom = (q_t + flux_x + area / rho * p_x + kr * q / area) / area * (l0 / (u0 * u0))
-        cont = (a_t + q_x) / area * (l0 / u0)
+        # Continuity in units of each vessel's prior velocity scale; every residual of the
+        # equations in units of the flow level lambda_u.
+        cont = (a_t + q_x) / area * (l0 / u0) / (self.u_offset[v].abs() + self.u_scale[v].abs())
         terms: dict[str, torch.Tensor | None] = {name: None for name in m["terms"]}
-        terms["momentum"] = (mom[inner] ** 2).mean()
-        terms["continuity"] = (cont[inner] ** 2).mean()
+        terms["momentum"] = ((mom[inner] / lu) ** 2).mean()
+        terms["continuity"] = ((cont[inner] / lu) ** 2).mean()
 
         nb = self.blocks["boundary_times"]
         ps, po = m["p_scale_pa"], m["p_offset_pa"]
@@ -192,9 +196,9 @@ class Problem:
                 wk.append(res / q_node)
         for name, parts in (("mass", mass), ("pressure", pressure), ("windkessel", wk)):
             if parts:
-                terms[name] = (torch.cat(parts) ** 2).mean()
+                terms[name] = ((torch.cat(parts) / lu) ** 2).mean()
         q_in = end(m["inlet_vessel"], False)[0]
-        terms["inlet"] = (((q_in - lu * self.template) / m["q_pulse_m3_s"]) ** 2).mean()
+        terms["inlet"] = (((q_in - lu * self.template) / m["q_pulse_m3_s"] / lu) ** 2).mean()
         if m["mode"] != "forward":
             b = self.blocks
             pc = (p[b["cuff_start"] : b["cuff_start"] + b["cuff"]] - po) / ps

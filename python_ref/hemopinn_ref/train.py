@@ -56,7 +56,8 @@ def clinical(problem: Problem, x: torch.Tensor, samples: int = 512) -> dict:
             v, xi = m["sites"][site]
             vessel = torch.full((samples,), v, dtype=torch.long)
             out = net(vessel, torch.full((samples,), float(xi), dtype=problem.dtype), times, problem.period)
-            return (m["p_offset_pa"] + m["p_scale_pa"] * out[:, 1]) / m["pa_per_mmhg"]
+            pv = m["venous_pressure_pa"]
+            return (pv + lam_u * (m["p_offset_pa"] - pv + m["p_scale_pa"] * out[:, 1])) / m["pa_per_mmhg"]
 
         central, cuff = pressure("aortic_root"), pressure("cuff")
     sv = lam_u * m["stroke_volume_m3"]

@@ -99,6 +99,10 @@ def test_invert_from_python_is_deterministic_and_reports_the_fit():
     loss = s["pinn"]["loss"]
     assert np.isfinite(loss["total"]) and len(loss) == 7 + 1
     assert c["lambdas"]["rt"] == 1.0 and c["lambdas"]["ct"] == 1.0
+    # Twelve iterations give no solution of the equations: the physics check says so.
+    physics = s["pinn"]["physics_check"]
+    assert not physics["passed"] and not s["pinn"]["trusted"]
+    assert physics["mass"]["worst"] > 0.005 and len(physics["resolve"]["sites"]) == 3
 
 
 def test_torch_training_reference_runs_and_lowers_the_loss(hemopinn, tmp_path):

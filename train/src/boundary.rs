@@ -46,12 +46,12 @@ pub fn junction(
     (mass, pressure)
 }
 
-/// Cuff misfit ((max_t P - SBP)^2 + (min_t P - DBP)^2) / 2 over the cuff-site pressures of one
-/// cycle (a 1-D tensor, same units as SBP/DBP).
+/// Cuff residuals [max_t P - SBP, min_t P - DBP] over the cuff-site pressures of one cycle (a
+/// 1-D tensor, same units as SBP/DBP); the misfit is the mean of their squares.
 pub fn cuff(p: Tensor<1>, sbp: f64, dbp: f64) -> Tensor<1> {
     let hi = p.clone().max() - sbp;
     let lo = p.min() - dbp;
-    (hi.square() + lo.square()).mul_scalar(0.5)
+    Tensor::cat(vec![hi, lo], 0)
 }
 
 #[cfg(test)]
@@ -137,6 +137,6 @@ mod tests {
         assert_eq!(vals(m), vec![0.5]);
         assert_eq!(p.into_iter().map(|t| vals(t)[0]).collect::<Vec<_>>(), vec![0.5, 0.0]);
         let l = vals(cuff(t1(vec![80.0, 95.0, 121.0, 100.0]), 120.0, 78.0));
-        assert!((l[0] - 0.5 * (1.0 + 4.0)).abs() < 1e-12);
+        assert_eq!(l, vec![1.0, 2.0]);
     }
 }

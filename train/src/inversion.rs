@@ -13,7 +13,7 @@ use hemopinn_models::patient::scaling::Scaling;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
-use crate::check::FitCheck;
+use crate::check::{FitCheck, PhysicsCheck, ResolveTraces, trusted};
 use crate::classical::{Classical, classical_inverse};
 use crate::problem::{Clinical, Mode, Problem, Settings, Terms};
 use crate::trainer::{Monitor, Schedule, Trained, train};
@@ -26,6 +26,16 @@ pub enum Method {
     Pinn,
     /// Repeated forward solves of the same tree ([`crate::classical`]).
     Classical,
+}
+
+impl Method {
+    /// The method's name (as on the command line and in files).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Pinn => "pinn",
+            Self::Classical => "classical",
+        }
+    }
 }
 
 impl std::str::FromStr for Method {
@@ -77,7 +87,8 @@ impl Request {
 }
 
 /// What a trained network gives, checked: its clinical outputs, its loss and terms on the
-/// training design, and its fit check on an independent denser one.
+/// training design, its fit check on an independent denser one and its physics check (mass
+/// conservation, forward re-solve).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Assessment {
     /// CO, SV, central and cuff pressures, multipliers, totals.
@@ -88,6 +99,34 @@ pub struct Assessment {
     pub terms: Terms<f64>,
     /// Held-out residuals and the dense cuff misfit.
     pub fit_check: FitCheck,
+    /// Mass conservation and the forward re-solve.
+    pub physics_check: PhysicsCheck,
+    /// The re-solve's and the network's pressure traces at the compared sites.
+    pub resolve_traces: ResolveTraces,
+}
+
+impl Assessment {
+    /// Whether the answer is trusted ([`crate::check::trusted`]).
+    pub fn trusted(&self) -> bool {
+        trusted(&self.fit_check, &self.physics_check)
+    }
+
+    /// The checks of a rejected first fit.
+    pub fn rejected(&self) -> Rejected {
+        Rejected {
+            fit_check: self.fit_check,
+            physics_check: self.physics_check.clone(),
+        }
+    }
+}
+
+/// The checks of a first network that was not trusted and trained again.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Rejected {
+    /// Its fit check.
+    pub fit_check: FitCheck,
+    /// Its physics check.
+    pub physics_check: PhysicsCheck,
 }
 
 /// Assesses the network of `problem` at `x`.
@@ -95,11 +134,14 @@ pub fn assess(problem: &Problem, x: &[f64]) -> Result<Assessment, TrainError> {
     let clinical = problem.clinical(x);
     let e = problem.evaluate(x);
     let fit_check = FitCheck::of(problem, x, &clinical, &e.terms)?;
+    let (physics_check, resolve_traces) = PhysicsCheck::of(problem, x)?;
     Ok(Assessment {
         clinical,
         loss: e.loss,
         terms: e.terms,
         fit_check,
+        physics_check,
+        resolve_traces,
     })
 }
 
@@ -137,16 +179,17 @@ pub struct Refined {
     pub assessment: Assessment,
     /// Interior points per vessel of that network.
     pub interior_points: usize,
-    /// The first network's fit check, when it failed and the request was trained again.
-    pub rejected: Option<FitCheck>,
+    /// The first network's checks, when it was not trusted and the request was trained again.
+    pub rejected: Option<Rejected>,
     /// Seconds of training and assessment, both trainings counted.
     pub wall_s: f64,
 }
 
-/// Trains and assesses the PINN of `request`; when its fit check fails and `refine_points`
-/// is not 0, trains it again from scratch with `refine_points` interior points per vessel
-/// (a network that fits its collocation points but not the equations between them needs a
-/// denser design) and answers with the second network, keeping the first one's check.
+/// Trains and assesses the PINN of `request`; when it is not trusted (a check failed) and
+/// `refine_points` is not 0, trains it again from scratch with `refine_points` interior
+/// points per vessel (a network that fits its collocation points but not the equations
+/// between them needs a denser design) and answers with the second network, keeping the
+/// first one's checks.
 pub fn invert_refined(request: &Request, refine_points: usize) -> Result<Refined, TrainError> {
     let once = |request: &Request| -> Result<(PinnFit, Assessment, f64), TrainError> {
         let mut fit = train_pinn(request, &mut crate::trainer::Unmonitored)?;
@@ -157,8 +200,7 @@ pub fn invert_refined(request: &Request, refine_points: usize) -> Result<Refined
         Ok((fit, assessment, wall_s))
     };
     let (fit, assessment, wall_s) = once(request)?;
-    let first = assessment.fit_check;
-    if first.passed || refine_points == 0 {
+    if assessment.trusted() || refine_points == 0 {
         return Ok(Refined {
             fit,
             assessment,
@@ -174,6 +216,7 @@ pub fn invert_refined(request: &Request, refine_points: usize) -> Result<Refined
         },
         ..request.clone()
     };
+    let first = assessment.rejected();
     let (fit, assessment, again_s) = once(&denser)?;
     Ok(Refined {
         fit,

@@ -5,6 +5,12 @@
 //! The Rprop warm-up keeps the lambdas at their priors (their gradient is masked) and trains
 //! the network and the outlet flow coefficients; SSBroyden2 then learns everything.
 //!
+//! With `redraw_every` > 0 the SSBroyden2 phase trains on a fresh collocation design every
+//! `redraw_every` iterations (segments); the inverse Hessian is carried across a redraw
+//! (checked for positive definiteness) with the line search restarted, so that no curvature
+//! update mixes two designs. The best iterate is tracked within a segment, and the answer is
+//! the segment-best with the lowest loss on an independent, denser design.
+//!
 //! Resuming from a checkpoint restarts the current optimiser's internal state (Rprop step
 //! sizes, SSBroyden2's inverse Hessian = I): the parameters and the iteration count carry
 //! over, the curvature model does not (a 2.8k x 2.8k matrix per checkpoint is 63 MB).
@@ -18,6 +24,12 @@ use crate::optim::ssbroyden::SsBroyden;
 use crate::optim::{Objective, StopReason};
 use crate::problem::{Lambdas, Problem, Terms};
 
+/// Default SSBroyden2 iterations between collocation redraws.
+pub const DEFAULT_REDRAW_EVERY: usize = 500;
+
+/// Default decades of the cuff-weight continuation (from 1e3 x the final weight).
+pub const DEFAULT_CUFF_DECADES: usize = 3;
+
 /// How many iterations of each optimiser.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Schedule {
@@ -25,6 +37,15 @@ pub struct Schedule {
     pub rprop: usize,
     /// SSBroyden2 iterations.
     pub ssbroyden: usize,
+    /// A fresh collocation design every this many SSBroyden2 iterations (0: one design).
+    #[serde(default)]
+    pub redraw_every: usize,
+    /// Penalty continuation: the first SSBroyden2 segment weights the cuff misfit this many
+    /// decades above its final weight, every later segment one decade less, until the final
+    /// weight (the cuff holds the inflow multiplier while the fields are still far from a
+    /// solution, then the equations take over). Needs redraws (segments).
+    #[serde(default)]
+    pub cuff_decades: usize,
 }
 
 impl Default for Schedule {
@@ -32,6 +53,8 @@ impl Default for Schedule {
         Self {
             rprop: 100,
             ssbroyden: 4000,
+            redraw_every: DEFAULT_REDRAW_EVERY,
+            cuff_decades: DEFAULT_CUFF_DECADES,
         }
     }
 }
@@ -46,12 +69,30 @@ impl Schedule {
                 "must be at least 1",
             ));
         }
+        if self.cuff_decades > 0 && self.redraw_every == 0 {
+            return Err(crate::TrainError::setting(
+                "cuff decades",
+                self.cuff_decades,
+                "needs collocation redraws (the continuation steps at each redraw): set redraw_every too",
+            ));
+        }
         Ok(())
     }
 
     /// Total iterations.
     pub fn total(&self) -> usize {
         self.rprop + self.ssbroyden
+    }
+
+    /// The iterations after which a fresh collocation design is drawn.
+    pub fn redraw_points(&self) -> Vec<usize> {
+        if self.redraw_every == 0 {
+            return vec![];
+        }
+        (1..)
+            .map(|j| self.rprop + j * self.redraw_every)
+            .take_while(|&i| i < self.total())
+            .collect()
     }
 }
 
@@ -117,6 +158,10 @@ impl Monitor for Unmonitored {
         true
     }
 }
+
+/// How much denser than the training design the design is on which segment-best iterates
+/// are compared.
+pub const SELECTION_DENSITY: usize = 2;
 
 /// The result of a training run.
 #[derive(Debug, Clone)]
@@ -193,7 +238,32 @@ impl Objective for Tracked<'_> {
 
 /// Trains from `x0`, `done` iterations of the schedule having been run already (0 for a fresh
 /// start, the checkpoint's count on resume).
+///
+/// The SSBroyden2 phase runs in segments between design redraws; the inverse Hessian is
+/// carried across segment ends and the line search restarted. With more than one segment, the
+/// answer is the segment-best iterate with the lowest loss on an independent dense design
+/// (the training losses of different designs are not comparable).
 pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, monitor: &mut dyn Monitor) -> Trained {
+    let redraws = schedule.redraw_points();
+    // Design d is used after the d-th redraw; draw 0 is the problem's own.
+    let final_weight = problem.settings.weights.cuff;
+    let variant = |draw: u64, density: usize, weight: f64| {
+        problem
+            .variant(draw, density, weight)
+            .expect("a problem's own settings build again")
+    };
+    // Segment k trains on draw k with the continuation's cuff weight (draw 0 at the final
+    // weight is the problem itself).
+    let designs: Vec<Option<Problem>> = (0..=redraws.len())
+        .map(|k| {
+            let weight = final_weight * 10f64.powi(schedule.cuff_decades.saturating_sub(k) as i32);
+            (k > 0 || weight != final_weight).then(|| variant(k as u64, 1, weight))
+        })
+        .collect();
+    let design = |iteration: usize| -> &Problem {
+        let k = redraws.iter().filter(|&&r| r <= iteration).count();
+        designs[k].as_ref().unwrap_or(problem)
+    };
     let mut obj = Tracked {
         problem,
         monitor,
@@ -214,12 +284,41 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
             reason = out.reason;
         }
     }
-    let left = schedule.total() - obj.iteration.max(schedule.rprop);
-    if reason == StopReason::MaxIterations && left > 0 {
-        obj.phase = "ssbroyden";
-        reason = SsBroyden::default().run(&mut obj, &x, left).reason;
+    obj.phase = "ssbroyden";
+    let mut ends = redraws.clone();
+    ends.push(schedule.total());
+    // Selection among segment-best iterates, on a design independent of every training one.
+    let selector = (ends.len() > 1).then(|| variant(u64::MAX, SELECTION_DENSITY, final_weight));
+    let mut chosen: Option<(f64, Vec<f64>)> = None;
+    let mut h = None;
+    for end in ends {
+        let from = obj.iteration.max(schedule.rprop);
+        if reason != StopReason::MaxIterations || from >= end {
+            continue;
+        }
+        obj.problem = design(from);
+        let (out, h_end) = SsBroyden::default().run_from(&mut obj, &x, end - from, h.take());
+        reason = out.reason;
+        x = out.x;
+        h = Some(h_end);
+        if let Some(sel) = &selector {
+            let candidate = obj.best.1.clone();
+            let f = sel.evaluate(&candidate).loss;
+            if chosen.as_ref().is_none_or(|(best, _)| f < *best || best.is_nan()) {
+                chosen = Some((f, candidate));
+            }
+        }
+        if end < schedule.total() && matches!(reason, StopReason::MaxIterations | StopReason::Converged) {
+            // A segment that converged early on its design ends here too: the next design
+            // follows.
+            reason = StopReason::MaxIterations;
+            obj.best = (f64::INFINITY, x.clone());
+        }
     }
-    let (loss, x) = obj.best;
+    let (loss, x) = match chosen {
+        Some((_, x)) => (problem.evaluate(&x).loss, x),
+        None => obj.best,
+    };
     Trained {
         x,
         loss,
@@ -250,7 +349,12 @@ mod tests {
             .0
     }
 
-    const SHORT: Schedule = Schedule { rprop: 4, ssbroyden: 4 };
+    const SHORT: Schedule = Schedule {
+        rprop: 4,
+        ssbroyden: 4,
+        redraw_every: 0,
+        cuff_decades: 0,
+    };
 
     struct StopAfter(usize);
 

@@ -215,6 +215,7 @@ fn invert<'py>(
         schedule: Schedule {
             rprop,
             ssbroyden: iters,
+            ..Schedule::default()
         },
     };
     let mut monitor = Interruptible { interrupted: None };

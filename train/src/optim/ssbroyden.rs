@@ -219,14 +219,39 @@ fn update_block(
 impl SsBroyden {
     /// Runs up to `iterations` iterations from `x`.
     pub fn run<O: Objective>(&self, obj: &mut O, x0: &[f64], iterations: usize) -> Outcome {
+        self.run_from(obj, x0, iterations, None).0
+    }
+
+    /// Runs up to `iterations` iterations from `x`, starting from the inverse Hessian `h0`
+    /// (of an earlier run on a nearby objective, e.g. before a multiplier update) when it is
+    /// given, symmetric and positive definite (Cholesky), else from I; the line search starts
+    /// afresh. Returns the outcome and the final inverse Hessian (full, symmetric).
+    pub fn run_from<O: Objective>(
+        &self,
+        obj: &mut O,
+        x0: &[f64],
+        iterations: usize,
+        h0: Option<DMatrix<f64>>,
+    ) -> (Outcome, DMatrix<f64>) {
         let n = x0.len();
         let mut x = x0.to_vec();
         let mut g = vec![0.0; n];
         let mut f = obj.value_and_gradient(&x, &mut g);
         let mut evaluations = 1;
         let mut history = Vec::new();
+        let mut h = match h0 {
+            Some(mut h) if h.shape() == (n, n) => {
+                mirror_upper(&mut h);
+                if h.clone().cholesky().is_some() {
+                    h
+                } else {
+                    DMatrix::identity(n, n)
+                }
+            }
+            _ => DMatrix::identity(n, n),
+        };
         if !f.is_finite() {
-            return Outcome {
+            let outcome = Outcome {
                 x,
                 f,
                 iterations: 0,
@@ -234,8 +259,8 @@ impl SsBroyden {
                 reason: StopReason::NonFinite,
                 history,
             };
+            return (outcome, h);
         }
-        let mut h = DMatrix::<f64>::identity(n, n);
         let norm = |g: &[f64]| dot(g, g).sqrt();
         // f_{k-1} at a (re)start: f_0 + ||g_0|| / 2, so that alpha0 = min(1, 1.01 / ||g_0||).
         let mut f_prev = f + 0.5 * norm(&g);
@@ -319,14 +344,16 @@ impl SsBroyden {
                 break;
             }
         }
-        Outcome {
+        mirror_upper(&mut h);
+        let outcome = Outcome {
             x,
             f,
             iterations: history.len(),
             evaluations,
             reason,
             history,
-        }
+        };
+        (outcome, h)
     }
 }
 
@@ -345,6 +372,25 @@ mod tests {
             out.iterations,
             out.reason
         );
+    }
+
+    #[test]
+    fn a_carried_inverse_hessian_continues_the_run_and_a_bad_one_is_replaced() {
+        // Two halves with the inverse Hessian carried reach the minimum as one run does.
+        let s = SsBroyden::default();
+        let (a, h) = s.run_from(&mut quadratic, &[0.0; 50], 20, None);
+        assert!((&h - h.transpose()).norm() < 1e-12 * h.norm());
+        let (b, _) = s.run_from(&mut quadratic, &a.x, 480, Some(h));
+        assert!((b.f - quadratic_min(50)).abs() < 1e-12, "{}", b.f);
+        // An indefinite or mis-sized H is reset to I: the first step is then steepest descent,
+        // the same as a fresh run's.
+        let fresh = s.run(&mut quadratic, &[0.0; 50], 1);
+        let mut bad = DMatrix::identity(50, 50);
+        bad[(3, 3)] = -1.0;
+        for h0 in [bad, DMatrix::identity(7, 7)] {
+            let (c, _) = s.run_from(&mut quadratic, &[0.0; 50], 1, Some(h0));
+            assert_eq!(c.x, fresh.x);
+        }
     }
 
     #[test]

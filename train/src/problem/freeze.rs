@@ -51,8 +51,8 @@ impl Problem {
             layers,
             embedding,
             vessels,
-            p_offset_pa: s.p_offset_pa,
-            p_scale_pa: s.p_scale_pa,
+            p_offset_pa: self.pressure_affine(l.u).0,
+            p_scale_pa: self.pressure_affine(l.u).1,
             density_kg_m3: self.tree.blood.density_kg_m3,
             law: Law {
                 a: c.a,

@@ -13,8 +13,9 @@ use crate::network::{Outputs, tensor};
 use crate::physics::{self, State, Wall};
 
 impl Problem {
-    /// The loss terms as tensors (None where absent).
-    pub(super) fn terms(&self, out: &Outputs, extra: Option<&Tensor<2>>) -> Terms<Option<Tensor<1>>> {
+    /// The residuals of the loss terms as columns (N_k x 1, None where absent); each term is
+    /// the mean of its squares (the cuff's two residuals are SBP's and DBP's).
+    pub(super) fn residuals(&self, out: &Outputs, extra: Option<&Tensor<2>>) -> Terms<Option<Tensor<2>>> {
         let b = &self.batch;
         let n = b.inputs.len();
         let s = &self.scales;
@@ -31,10 +32,18 @@ impl Problem {
             col(&out.d_dx, 0).mul(u_scale.clone()),
             col(&out.d_dt, 0).mul(u_scale),
         ];
+        // P = P_v + lambda_u (MAP - P_v + (PP/2) p_hat): the pressure above the venous one
+        // follows the inflow multiplier, as the velocity does.
+        let pv = self.tree.venous_pressure_pa;
+        let l = lambdas.u.clone();
         let p = [
-            col(&out.value, 1).mul_scalar(ps).add_scalar(po),
-            col(&out.d_dx, 1).mul_scalar(ps),
-            col(&out.d_dt, 1).mul_scalar(ps),
+            col(&out.value, 1)
+                .mul_scalar(ps)
+                .add_scalar(po - pv)
+                .mul(l.clone())
+                .add_scalar(pv),
+            col(&out.d_dx, 1).mul_scalar(ps).mul(l.clone()),
+            col(&out.d_dt, 1).mul_scalar(ps).mul(l),
         ];
         let area = physics::area(&b.wall, &p);
         // Interior residuals.
@@ -51,7 +60,11 @@ impl Problem {
             p: p.clone().map(|t| head(&t)),
         };
         let (mom, cont) = physics::residuals(&wall_i, &state, &area.clone().map(|t| head(&t)));
-        let (momentum, continuity) = (mom.square().mean(), cont.square().mean());
+        // Continuity in units of each vessel's prior velocity scale (mean + pulsatile amplitude)
+        // instead of U0: a mean-flow defect in a small, slow vessel costs what it costs in the
+        // aorta.
+        let continuity = cont.mul((head(&b.u_offset).abs() + head(&b.u_scale).abs()).recip());
+        let momentum = mom;
         // Boundary blocks: (Q, Q_t, P, P_t) at a vessel end.
         let nb = self.settings.boundary_times;
         let end = |v: usize, distal: bool| {
@@ -122,12 +135,12 @@ impl Problem {
                 wk.push(r.mul_scalar(1.0 / q_node));
             }
         }
-        let mean_sq = |v: Vec<Tensor<2>>| (!v.is_empty()).then(|| Tensor::cat(v, 0).square().mean());
-        let (mass, pressure, windkessel) = (mean_sq(mass), mean_sq(pressure), mean_sq(wk));
+        let column = |v: Vec<Tensor<2>>| (!v.is_empty()).then(|| Tensor::cat(v, 0));
+        let (mass, pressure, windkessel) = (column(mass), column(pressure), column(wk));
         // Inlet: Q(0, t) = lambda_u Q_tmpl(t).
         let (q_in, _, _, _) = end(self.inlet_vessel, false);
         let target = b.template.clone().mul(lambdas.u.clone());
-        let inlet = (q_in - target).mul_scalar(1.0 / s.q_pulse_m3_s).square().mean();
+        let inlet = (q_in - target).mul_scalar(1.0 / s.q_pulse_m3_s);
         // Cuff: ((max P - SBP)^2 + (min P - DBP)^2) / 2, in units of PP/2.
         let cuff = (self.mode != Mode::Forward).then(|| {
             let pc = p[0].clone().narrow(0, b.cuff_start, b.n_cuff).reshape([b.n_cuff]);
@@ -137,18 +150,25 @@ impl Problem {
                 (mmhg_to_pa(sbp) - po) / ps,
                 (mmhg_to_pa(dbp) - po) / ps,
             )
+            .reshape([2, 1])
         });
         debug_assert_eq!(n, b.cuff_start + b.n_cuff);
         debug_assert_eq!(b.cuff_start, ni + b.n_boundary);
-        Terms {
+        let t = Terms {
             momentum: Some(momentum),
             continuity: Some(continuity),
             mass,
             pressure,
             windkessel,
             inlet: Some(inlet),
-            cuff,
-        }
+            cuff: None,
+        };
+        // Every residual of the equations in units of the flow level lambda_u: they scale with
+        // it, and unscaled they would make a lower flow cheaper to fit (the low-flow basin).
+        let inv = lambdas.u.clone().recip();
+        let mut t = t.map(|r| r.map(|r| r.mul(inv.clone())));
+        t.cuff = cuff;
+        t
     }
 
     /// lambda tensors ([1, 1]) at the current parameters.

@@ -32,7 +32,7 @@
 //! backward is off by ~1e-8 relative in f64 (measured: 9e-9 for c = 1.23e-4), which broke the
 //! 1e-7 finite-difference check of the gradient.
 
-use burn::tensor::{Device, Tensor};
+use burn::tensor::Device;
 use hemopinn_models::Tree;
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::{Scaling, patient_tree};
@@ -41,9 +41,10 @@ use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_models::tube_law::ReymondConstants;
 
 use crate::TrainError;
-use crate::network::{Net, Shape, device_for, tensor, values};
+use crate::network::{Shape, device_for};
 
 mod design;
+mod evaluate;
 mod freeze;
 mod loss;
 mod multipliers;
@@ -56,12 +57,13 @@ mod terms;
 mod tests;
 
 use design::{Batch, build_batch};
+pub use evaluate::Evaluation;
 use multipliers::Physical;
 pub use multipliers::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas, lambda_of, theta_for};
 pub use outputs::{Clinical, outlet_totals};
 pub use scales::Scales;
 use scales::prior_scales;
-pub use settings::{Mode, Settings, Weights};
+pub use settings::{DEFAULT_CUFF_WEIGHT, Mode, Settings, Weights};
 pub use terms::Terms;
 
 /// R1 of a Windkessel with a learned lambda_RT is capped at this fraction of R_T, as in the
@@ -85,17 +87,6 @@ struct NodePlan {
     incoming: Vec<usize>,
     outgoing: Vec<usize>,
     outlets: Vec<Outlet>,
-}
-
-/// Loss value, its terms (unweighted) and the gradient.
-#[derive(Debug, Clone)]
-pub struct Evaluation {
-    /// Weighted total.
-    pub loss: f64,
-    /// Unweighted terms (0 where a term is absent).
-    pub terms: Terms<f64>,
-    /// Gradient with respect to the whole parameter vector.
-    pub gradient: Vec<f64>,
 }
 
 /// The PINN problem of one patient.
@@ -251,6 +242,31 @@ impl Problem {
         Ok(dense.evaluate(x).terms)
     }
 
+    /// The same problem on another collocation design and with another cuff weight: draw 0 at
+    /// density 1 is this problem's own design, every other draw a fresh one, `density` times
+    /// the interior points and boundary times, from a seed derived from this one's.
+    pub fn variant(&self, draw: u64, density: usize, cuff_weight: f64) -> Result<Self, TrainError> {
+        // The design's generator (`seed_from_u64`) scrambles its seed, so neighbouring seeds
+        // give unrelated designs.
+        let seed = self.settings.seed ^ draw.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        Problem::new(
+            self.tree.clone(),
+            &self.patient,
+            self.mode,
+            Settings {
+                seed,
+                interior_points: density * self.settings.interior_points,
+                boundary_times: density * self.settings.boundary_times,
+                weights: Weights {
+                    cuff: cuff_weight,
+                    ..self.settings.weights
+                },
+                ..self.settings
+            },
+            self.forward_lambda_u,
+        )
+    }
+
     /// Where the physics thetas (lambda_u, lambda_RT, lambda_CT) sit in the parameter vector.
     pub fn physics_range(&self) -> std::ops::Range<usize> {
         let base = self.shape.parameters();
@@ -303,41 +319,12 @@ impl Problem {
         l
     }
 
-    /// Loss terms, weighted loss and gradient at `x`.
-    pub fn evaluate(&self, x: &[f64]) -> Evaluation {
-        let np = self.shape.parameters();
-        let prec = self.settings.precision;
-        let net = Net::new(&self.shape, &x[..np], &self.device, prec);
-        let extra = (self.extra_len > 0)
-            .then(|| tensor(x[np..].to_vec(), [self.extra_len, 1], &self.device, prec).require_grad());
-        let out = net.forward(&self.batch.inputs);
-        let terms = self.terms(&out, extra.as_ref()).into_array();
-        let weights = self.settings.weights.into_array();
-        let mut total: Option<Tensor<1>> = None;
-        let mut values_out = [0.0; 7];
-        for (i, t) in terms.into_iter().enumerate() {
-            if let Some(t) = t {
-                values_out[i] = values(t.clone())[0];
-                let wt = t.mul_scalar(weights[i]);
-                total = Some(match total {
-                    Some(s) => s + wt,
-                    None => wt,
-                });
-            }
-        }
-        let total = total.expect("momentum and continuity are always present");
-        let loss = values(total.clone())[0];
-        let grads = total.backward();
-        let mut gradient = net.gradient(&grads);
-        if let Some(e) = &extra {
-            let dims = e.dims();
-            gradient.extend(e.grad(&grads).map(values).unwrap_or_else(|| vec![0.0; dims[0]]));
-        }
-        Evaluation {
-            loss,
-            terms: Terms::from_array(values_out),
-            gradient,
-        }
+    /// (offset, scale) of the pressure P = offset + scale p_hat at the inflow multiplier
+    /// `lambda_u`: P - P_venous follows lambda_u (module docs), Pa.
+    pub fn pressure_affine(&self, lambda_u: f64) -> (f64, f64) {
+        let s = &self.scales;
+        let pv = self.tree.venous_pressure_pa;
+        (pv + lambda_u * (s.p_offset_pa - pv), lambda_u * s.p_scale_pa)
     }
 
     /// The cuff site (vessel, xi).

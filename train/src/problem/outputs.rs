@@ -26,11 +26,12 @@ impl Problem {
         let out = values(net.forward(&Inputs::new(&self.shape, &pts, &self.device, prec)).value);
         let s = &self.scales;
         let lambda_u = self.lambdas(x).u;
+        let (po, ps) = self.pressure_affine(lambda_u);
         (0..vessel.len())
             .map(|i| {
                 let v = vessel[i];
                 let u = lambda_u * (s.u_offset_m_s[v] + s.u_scale_m_s[v] * out[2 * i]);
-                let p = s.p_offset_pa + s.p_scale_pa * out[2 * i + 1];
+                let p = po + ps * out[2 * i + 1];
                 let a = self.area(v, xi[i], p);
                 [u, p, a, u * a]
             })

@@ -46,8 +46,16 @@ impl std::str::FromStr for Mode {
     }
 }
 
-/// Weights of the loss terms (default 1 each).
+/// Weights of the loss terms: 1 for every residual of the equations, [`DEFAULT_CUFF_WEIGHT`]
+/// for the cuff misfit.
 pub type Weights = Terms<f64>;
+
+/// Default weight of the cuff misfit (in units of PP/2) against the equations' residuals:
+/// small enough that the data cannot buy a visible violation of the equations (measured on the
+/// default patient: 1e-4 left a 0.76% mean-flow defect along the brachial artery, 3e-5 0.64%,
+/// 1e-5 0.30%; BENCHMARKS.md), large enough that the cuff still steers the inflow multiplier
+/// within the schedule (with the continuation of [`crate::trainer::Schedule::cuff_decades`]).
+pub const DEFAULT_CUFF_WEIGHT: f64 = 1e-5;
 
 /// Collocation design and precision.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -78,7 +86,10 @@ impl Default for Settings {
             boundary_times: 96,
             cuff_times: 96,
             outlet_harmonics: 16,
-            weights: Weights::splat(1.0),
+            weights: Weights {
+                cuff: DEFAULT_CUFF_WEIGHT,
+                ..Weights::splat(1.0)
+            },
             seed: 1,
             precision: Precision::F64,
             backend: Backend::Flex,

@@ -1,11 +1,11 @@
 //! The run folder of one inversion: `checkpoint.json` (written during training; a run resumes
 //! from it), `summary.json` (the typed [`Summary`]), `history.csv` (every iteration's loss
 //! terms), `waveforms.csv` (pressure and velocity at the aortic root, the cuff and the radial
-//! site) and the frozen model (`model.safetensors`, `model.onnx`, `model.f64.onnx`,
+//! site), `resolve.csv` (the forward re-solve's pressures there, against the network's) and
+//! the frozen model (`model.safetensors`, `model.onnx`, `model.f64.onnx`,
 //! `model.json`), exported from memory at the end of training. Every file is written
 //! atomically (temporary name, then rename).
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
@@ -14,6 +14,7 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use crate::TrainError;
+use crate::check::ResolveTraces;
 use crate::inversion::assess;
 use crate::optim::StopReason;
 use crate::problem::Problem;
@@ -21,16 +22,12 @@ use crate::trainer::{Record, train};
 
 mod checkpoint;
 mod summary;
+mod waveforms;
 
 use checkpoint::Checkpointing;
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint};
 pub use summary::{ClassicalRun, LossReport, PinnRun, SUMMARY_VERSION, Summary, TrainingFacts};
-
-/// The sites of `waveforms.csv`.
-pub const WAVEFORM_SITES: [&str; 3] = ["aortic_root", "cuff", "radial"];
-
-/// Samples per cycle of `waveforms.csv`.
-pub const WAVEFORM_SAMPLES: usize = 256;
+pub use waveforms::{WAVEFORM_SAMPLES, WAVEFORM_SITES, Waveforms};
 
 /// A run folder.
 #[derive(Debug, Clone)]
@@ -69,37 +66,33 @@ pub struct Finished {
     pub records: Vec<Record>,
     /// What `waveforms.csv` holds.
     pub waveforms: Waveforms,
+    /// What `resolve.csv` holds: the forward re-solve's pressures against the network's.
+    pub resolve: ResolveTraces,
 }
 
-/// Fields over one cycle at the [`WAVEFORM_SITES`].
-pub struct Waveforms {
-    /// Sample times, s.
-    pub times: Vec<f64>,
-    /// Per site: its name and the fields u (m/s), P (Pa), A (m^2), Q (m^3/s) at each time.
-    pub sites: Vec<(&'static str, Vec<[f64; 4]>)>,
-}
-
-/// Reads a JSON file of a run folder.
-fn read_json<T: DeserializeOwned>(path: &Path, what: &'static str) -> Result<T, TrainError> {
+/// Reads a versioned JSON file of a run folder: its `schema_version` is checked before the
+/// rest is parsed, so a file of another version is named as such, not as malformed.
+fn read_versioned<T: DeserializeOwned>(path: &Path, what: &'static str, expected: u32) -> Result<T, TrainError> {
     let text = std::fs::read_to_string(path).map_err(|e| TrainError::io(path, e))?;
-    serde_json::from_str(&text).map_err(|e| TrainError::Format {
+    let malformed = |message: String| TrainError::Format {
         path: path.into(),
         what,
-        message: e.to_string(),
-    })
-}
-
-/// An error unless the file at `path` holding a `what` has the version this build reads.
-fn check_version(path: PathBuf, what: &'static str, found: u32, expected: u32) -> Result<(), TrainError> {
-    if found == expected {
-        return Ok(());
+        message,
+    };
+    let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| malformed(e.to_string()))?;
+    let found = value
+        .get("schema_version")
+        .and_then(serde_json::Value::as_u64)
+        .ok_or_else(|| malformed("no schema_version".into()))?;
+    if found != u64::from(expected) {
+        return Err(TrainError::Version {
+            path: path.into(),
+            what,
+            found: u32::try_from(found).unwrap_or(u32::MAX),
+            expected,
+        });
     }
-    Err(TrainError::Version {
-        path,
-        what,
-        found,
-        expected,
-    })
+    serde_json::from_value(value).map_err(|e| malformed(e.to_string()))
 }
 
 /// Serialises `value` as pretty JSON and writes it atomically.
@@ -159,9 +152,7 @@ impl RunDir {
     /// Reads `checkpoint.json`, checking its version.
     pub fn load_checkpoint(&self) -> Result<Checkpoint, TrainError> {
         let path = self.file("checkpoint.json");
-        let c: Checkpoint = read_json(&path, "checkpoint")?;
-        check_version(path, "checkpoint", c.schema_version, CHECKPOINT_VERSION)?;
-        Ok(c)
+        read_versioned(&path, "checkpoint", CHECKPOINT_VERSION)
     }
 
     /// The checkpoint to continue with `ssbroyden` SSBroyden2 iterations in all.
@@ -189,9 +180,7 @@ impl RunDir {
                 ),
             });
         }
-        let s: Summary = read_json(&path, "summary")?;
-        check_version(path, "summary", s.schema_version, SUMMARY_VERSION)?;
-        Ok(s)
+        read_versioned(&path, "summary", SUMMARY_VERSION)
     }
 
     /// Writes `summary.json`.
@@ -270,6 +259,7 @@ impl RunDir {
         self.save_summary(&summary)?;
         self.write_history(&checkpoint.records)?;
         let waveforms = self.write_waveforms(&problem, &trained.x)?;
+        self.write_resolve(&assessment.resolve_traces)?;
         // The model is exported from the parameters and summary as read back from their files,
         // as `hemopinn export` of this folder does, so that both give the same bytes: serde_json
         // parses a float to within one ulp of the value written, not always to it exactly.
@@ -278,6 +268,7 @@ impl RunDir {
             summary,
             records: checkpoint.records,
             waveforms,
+            resolve: assessment.resolve_traces,
         })))
     }
 
@@ -290,38 +281,6 @@ impl RunDir {
             s.push('\n');
         }
         Ok(hemopinn_export::write_atomic(&self.file("history.csv"), s.as_bytes())?)
-    }
-
-    /// Writes `waveforms.csv`: the fields of the network at `x` over one cycle at the
-    /// [`WAVEFORM_SITES`], [`WAVEFORM_SAMPLES`] times.
-    pub fn write_waveforms(&self, problem: &Problem, x: &[f64]) -> Result<Waveforms, TrainError> {
-        use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
-        let tree = &problem.tree;
-        let n = WAVEFORM_SAMPLES;
-        let period = tree.inflow.period_s();
-        let times: Vec<f64> = (0..n).map(|k| k as f64 * period / n as f64).collect();
-        let mut csv = String::from("site,vessel_id,xi,t_s,p_mmhg,u_m_s,q_ml_s,a_m2\n");
-        let mut sites = vec![];
-        for site in WAVEFORM_SITES {
-            let s = tree.site(site)?;
-            let f = problem.fields(x, &vec![s.vessel; n], &vec![s.xi; n], &times);
-            for (t, v) in times.iter().zip(&f) {
-                writeln!(
-                    csv,
-                    "{site},{},{},{t:.6},{:.4},{:.5},{:.5},{:.6e}",
-                    tree.vessels[s.vessel].id,
-                    s.xi,
-                    pa_to_mmhg(v[1]),
-                    v[0],
-                    m3s_to_mls(v[3]),
-                    v[2]
-                )
-                .expect("writing to a String");
-            }
-            sites.push((site, f));
-        }
-        hemopinn_export::write_atomic(&self.file("waveforms.csv"), csv.as_bytes())?;
-        Ok(Waveforms { times, sites })
     }
 
     /// Writes the frozen network of `problem` at `x`, with `summary` in its metadata, into

@@ -6,7 +6,7 @@ use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::Scaling;
 use serde::{Deserialize, Serialize};
 
-use crate::check::FitCheck;
+use crate::check::{FitCheck, PhysicsCheck};
 use crate::classical::Classical;
 use crate::inversion::{Assessment, Method, Request};
 use crate::optim::StopReason;
@@ -14,7 +14,7 @@ use crate::problem::{Clinical, Mode, Settings, Terms};
 use crate::trainer::Schedule;
 
 /// Version of `summary.json`.
-pub const SUMMARY_VERSION: u32 = 2;
+pub const SUMMARY_VERSION: u32 = 3;
 
 /// The summary of one inversion.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -72,6 +72,11 @@ pub struct PinnRun {
     pub parameters: usize,
     /// The a posteriori check: held-out residuals and the dense cuff misfit.
     pub fit_check: FitCheck,
+    /// Is the answer a solution of its own equations: mass conservation on a dense grid and
+    /// the forward re-solve at the inferred multipliers.
+    pub physics_check: PhysicsCheck,
+    /// Whether both checks passed: only a trusted answer should be used.
+    pub trusted: bool,
 }
 
 /// What a classical run did.
@@ -128,6 +133,8 @@ impl Summary {
                 schedule: request.schedule,
                 parameters: facts.parameters,
                 fit_check: assessment.fit_check,
+                physics_check: assessment.physics_check.clone(),
+                trusted: assessment.trusted(),
             }),
             classical: None,
         }

@@ -12,9 +12,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
-use crate::check::FitCheck;
+use crate::check::{FitCheck, PhysicsCheck};
 use crate::classical::Classical;
-use crate::inversion::{Refined, Request, invert_classical, invert_refined};
+use crate::inversion::{Refined, Rejected, Request, invert_classical, invert_refined};
 use crate::problem::{Clinical, Mode, Settings};
 use crate::run_dir::write_json;
 use crate::trainer::Schedule;
@@ -60,9 +60,12 @@ pub struct Estimate {
     /// Interior points per vessel of the PINN that gave this estimate.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub interior_points: Option<usize>,
-    /// The first PINN's fit check when it failed and the subject was trained again.
+    /// The PINN's physics check (none for the classical baseline).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub rejected: Option<FitCheck>,
+    pub physics_check: Option<PhysicsCheck>,
+    /// The first PINN's checks when it was not trusted and the subject was trained again.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rejected: Option<Rejected>,
 }
 
 impl Estimate {
@@ -75,6 +78,7 @@ impl Estimate {
             lambda_ct: c.lambdas.ct,
             wall_s,
             fit_check: None,
+            physics_check: None,
             interior_points: None,
             rejected: None,
         }
@@ -84,9 +88,18 @@ impl Estimate {
     pub fn of_pinn(r: &Refined) -> Self {
         Self {
             fit_check: Some(r.assessment.fit_check),
+            physics_check: Some(r.assessment.physics_check.clone()),
             interior_points: Some(r.interior_points),
-            rejected: r.rejected,
+            rejected: r.rejected.clone(),
             ..Self::of(&r.assessment.clinical, r.wall_s)
+        }
+    }
+
+    /// Whether the PINN estimate passed every check (false for an estimate without them).
+    pub fn trusted(&self) -> bool {
+        match (&self.fit_check, &self.physics_check) {
+            (Some(f), Some(p)) => crate::check::trusted(f, p),
+            _ => false,
         }
     }
 
@@ -127,6 +140,12 @@ pub struct SubjectResult {
     /// The cohort's true terminal-compliance multiplier.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub true_lambda_ct: Option<f64>,
+    /// How the subject was inverted (absent in records of versions before it was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config: Option<StudyConfig>,
+    /// The PINN's design, weights and seed of the first fit.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub settings: Option<Settings>,
     /// Read back from an earlier invocation's record rather than computed by this one.
     #[serde(skip)]
     pub reused: bool,
@@ -169,10 +188,7 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
     let request = Request {
         patient: patient.clone(),
         mode: config.mode,
-        settings: Settings {
-            interior_points: config.interior_points,
-            ..Settings::default()
-        },
+        settings: settings_of(config),
         schedule: config.schedule,
     };
     let pinn = invert_refined(&request, config.refine_points)?;
@@ -195,8 +211,18 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
         classical_converged: Some(k.converged),
         true_lambda_rt: known.lambda_rt,
         true_lambda_ct: known.lambda_ct,
+        config: Some(*config),
+        settings: Some(request.settings),
         reused: false,
     })
+}
+
+/// The PINN settings of every subject of a study.
+fn settings_of(config: &StudyConfig) -> Settings {
+    Settings {
+        interior_points: config.interior_points,
+        ..Settings::default()
+    }
 }
 
 /// Runs the study of `patients` on `jobs` threads, reading finished subjects from and writing
@@ -221,6 +247,16 @@ pub fn run(
                 if let Ok(text) = std::fs::read_to_string(&path)
                     && let Ok(mut done) = serde_json::from_str::<SubjectResult>(&text)
                 {
+                    // A record is reused only when it was made with this study's settings.
+                    if done.config.as_ref() != Some(config) || done.settings != Some(settings_of(config)) {
+                        return Err(TrainError::Run {
+                            path,
+                            reason: "this subject's record was made with other study settings (or by an older version \
+                                     that did not record them); results of different settings are not mixed: \
+                                     write the study to another --out folder, or remove the old records"
+                                .into(),
+                        });
+                    }
                     // Records from before the true multipliers were kept take them from the cohort.
                     let known = p.known.as_ref();
                     done.true_lambda_rt = done.true_lambda_rt.or(known.and_then(|k| k.lambda_rt));

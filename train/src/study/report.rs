@@ -8,7 +8,7 @@ use serde::Serialize;
 
 use super::{Agreement, Estimate, StudyConfig, SubjectResult};
 use crate::TrainError;
-use crate::check::FitCheck;
+use crate::check::{FitCheck, PhysicsCheck};
 use crate::problem::Mode;
 use crate::run_dir::write_json;
 use crate::trainer::Schedule;
@@ -48,10 +48,13 @@ pub struct Report {
     pub refine_points: usize,
     /// Classical optimiser iteration budget.
     pub classical_iters: usize,
-    /// Subjects whose first PINN failed its check and was trained again.
+    /// Subjects whose first PINN was not trusted and was trained again.
     pub refined_subjects: usize,
-    /// Subjects whose final PINN fails its check.
+    /// Subjects whose final PINN is not trusted (a fit or physics check fails).
     pub failing_final_check: usize,
+    /// Subjects whose first PINN passed every check (no refinement).
+    #[serde(default)]
+    pub first_fit_trusted: usize,
     /// The PINN's agreement.
     pub pinn: MethodReport,
     /// The classical baseline's agreement.
@@ -99,9 +102,10 @@ impl Report {
             refine_points: config.refine_points,
             classical_iters: config.classical_iters,
             refined_subjects: results.iter().filter(|r| r.pinn.rejected.is_some()).count(),
-            failing_final_check: results
+            failing_final_check: results.iter().filter(|r| !r.pinn.trusted()).count(),
+            first_fit_trusted: results
                 .iter()
-                .filter(|r| r.pinn.fit_check.as_ref().is_some_and(|c| !c.passed))
+                .filter(|r| r.pinn.rejected.is_none() && r.pinn.trusted())
                 .count(),
             pinn: method(|r| &r.pinn, None),
             classical: method(|r| &r.classical, Some(solves)),
@@ -150,8 +154,9 @@ impl Report {
         let mut md = format!(
             "# Validation study ({:?} mode, {} subjects)\n\nTruth: forward 1-D solver on the full patient-scaled reymond96. Both methods see only the \
              truncated reymond8, the patient's characteristics and the cuff SBP/DBP. PINN: {} Rprop + {} SSBroyden2 iterations per subject, \
-             {} interior points per vessel; a PINN that fails the fit check (dense cuff trace off the reading by > 2 mmHg, or held-out PDE residual > 5x the training one) is trained again with {} \
-             ({} of {} subjects; {} subjects' final fits fail the check too and are reported as they are); classical: {} on repeated forward solves of reymond8, at most {} iterations{}. {}\n\n\
+             {} interior points per vessel; a PINN that fails a check (fit: dense cuff trace peaking > 2 mmHg away from its training times, or held-out PDE residual > 5x the training one; \
+             physics: mean flow not conserved within 0.5% along a vessel, at a junction or outlet or in total, or the forward re-solve at its parameters > 1 mmHg RMS away at root, cuff or radial) \
+             is trained again with {} ({} of {} subjects; {} first fits passed every check; {} subjects' final fits fail a check too and are reported as they are); classical: {} on repeated forward solves of reymond8, at most {} iterations{}. {}\n\n\
              | method | quantity | Pearson r | bias | SD | limits of agreement | MAE | mean relative error |\n|---|---|---|---|---|---|---|---|\n",
             self.mode,
             self.subjects,
@@ -165,6 +170,7 @@ impl Report {
             },
             self.refined_subjects,
             self.subjects,
+            self.first_fit_trusted,
             self.failing_final_check,
             if clinical {
                 "Nelder-Mead on (lambda_u, lambda_RT, lambda_CT)"
@@ -203,21 +209,29 @@ impl Report {
         let _ = writeln!(
             md,
             "\nMean wall time per subject: PINN {:.1} s, classical {:.1} s ({:.1} forward solves).\n\n\
-             | subject | age | cuff | true CO | PINN CO | classical CO | true cSBP | PINN cSBP | classical cSBP | PINN points | PINN fit check: cuff misfit (mmHg), PDE ratio [rejected first fit] | PINN s | classical s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+             | subject | age | cuff | true CO | PINN CO | classical CO | true cSBP | PINN cSBP | classical cSBP | PINN points | PINN checks: cuff misfit (mmHg), PDE ratio, mass defect, re-solve RMS (mmHg) [rejected first fit] | PINN s | classical s |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|",
             self.pinn.mean_wall_s,
             self.classical.mean_wall_s,
             self.classical.mean_forward_solves.unwrap_or(f64::NAN)
         );
-        let misfit = |c: Option<&FitCheck>| {
-            c.map_or("-".to_string(), |c| {
+        let misfit = |c: Option<&FitCheck>, p: Option<&PhysicsCheck>| {
+            let fit = c.map_or("-".to_string(), |c| {
                 format!("{:.1}, {:.1}x", c.cuff_misfit_mmhg, c.pde_ratio)
-            })
+            });
+            let physics = p.map_or("-".to_string(), |p| {
+                format!("{:.2}%, {:.2}", 100.0 * p.mass.worst, p.resolve.worst_rms_mmhg)
+            });
+            format!("{fit}, {physics}")
         };
         for r in &self.per_subject {
             let points = r.pinn.interior_points.map_or("-".to_string(), |n| n.to_string());
+            let last = misfit(r.pinn.fit_check.as_ref(), r.pinn.physics_check.as_ref());
             let checks = match &r.pinn.rejected {
-                Some(first) => format!("{} [{}]", misfit(r.pinn.fit_check.as_ref()), misfit(Some(first))),
-                None => misfit(r.pinn.fit_check.as_ref()),
+                Some(first) => format!(
+                    "{last} [{}]",
+                    misfit(Some(&first.fit_check), Some(&first.physics_check))
+                ),
+                None => last,
             };
             let _ = writeln!(
                 md,

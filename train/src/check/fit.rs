@@ -1,5 +1,5 @@
 //! A posteriori check of a trained network: does it satisfy the equations between its
-//! collocation points, and does its dense cuff trace match the reading?
+//! collocation points, and does its cuff trace peak between its training cuff times?
 //!
 //! The PINN's cuff term sees the cuff pressure only at the training times, and the equations
 //! only at the training points. With too few points the optimiser can meet the cuff SBP with a
@@ -9,15 +9,22 @@
 //! visible on an independent dense design, which this module evaluates. A fit can also meet
 //! the cuff and still break the equations between its points elsewhere (measured: held-out
 //! PDE residual 1e4 times the training one, cSBP 6.4 mmHg low): the held-out ratio catches it.
+//!
+//! The dense trace's misfit to the reading is reported, not judged: a reading the model cannot
+//! meet (fixed Windkessels, one free inflow) leaves a misfit at its physical optimum, and a
+//! network that meets it anyway is caught by the physics check ([`super::PhysicsCheck`]).
 
 use serde::{Deserialize, Serialize};
+
+use hemopinn_models::metrics::PressureSummary;
 
 use crate::TrainError;
 use crate::problem::{Clinical, Problem, Terms};
 
-/// Largest accepted difference between the dense (512 samples per cycle) cuff SBP/DBP of the
-/// trained network and the reading, mmHg.
-pub const CUFF_MISFIT_TOLERANCE_MMHG: f64 = 2.0;
+/// Largest accepted difference between the cuff SBP/DBP of the trained network over a dense
+/// trace (512 samples per cycle) and over its training cuff times, mmHg: a larger one is a
+/// peak the training times miss.
+pub const CUFF_SAMPLING_TOLERANCE_MMHG: f64 = 2.0;
 
 /// Largest accepted ratio of the held-out to the training PDE residual (momentum +
 /// continuity). A network that satisfies the equations between its points has a ratio near 1
@@ -35,10 +42,15 @@ pub struct FitCheck {
     /// Held-out over training PDE residual (momentum + continuity).
     pub pde_ratio: f64,
     /// Largest |fitted - measured| of the cuff SBP and DBP, the fit taken over 512 samples per
-    /// cycle, mmHg.
+    /// cycle, mmHg. Not a criterion: where the model cannot meet the reading, the answer is
+    /// the physical solution nearest to it and this is what remains.
     pub cuff_misfit_mmhg: f64,
-    /// Whether the cuff misfit is within [`CUFF_MISFIT_TOLERANCE_MMHG`] and the PDE ratio
-    /// within [`PDE_RATIO_TOLERANCE`].
+    /// Largest difference of the cuff SBP and DBP over the dense trace and over the training
+    /// cuff times, mmHg.
+    #[serde(default)]
+    pub cuff_sampling_mmhg: f64,
+    /// Whether the cuff sampling difference is within [`CUFF_SAMPLING_TOLERANCE_MMHG`] and the
+    /// PDE ratio within [`PDE_RATIO_TOLERANCE`].
     pub passed: bool,
 }
 
@@ -48,15 +60,20 @@ impl FitCheck {
     pub fn of(problem: &Problem, x: &[f64], clinical: &Clinical, terms: &Terms<f64>) -> Result<Self, TrainError> {
         let held_out_terms = problem.held_out_terms(x)?;
         let (sbp, dbp) = problem.cuff_mmhg;
-        let cuff_misfit_mmhg = (clinical.cuff.sbp_mmhg - sbp)
+        let dense = &clinical.cuff;
+        let cuff_misfit_mmhg = (dense.sbp_mmhg - sbp).abs().max((dense.dbp_mmhg - dbp).abs());
+        let (vessel, xi) = problem.cuff_site();
+        let trained = PressureSummary::of(&problem.pressure_trace(x, vessel, xi, problem.settings.cuff_times));
+        let cuff_sampling_mmhg = (dense.sbp_mmhg - trained.sbp_mmhg)
             .abs()
-            .max((clinical.cuff.dbp_mmhg - dbp).abs());
+            .max((dense.dbp_mmhg - trained.dbp_mmhg).abs());
         let pde_ratio = held_out_terms.pde() / terms.pde();
         Ok(Self {
             held_out_terms,
             pde_ratio,
             cuff_misfit_mmhg,
-            passed: cuff_misfit_mmhg <= CUFF_MISFIT_TOLERANCE_MMHG && pde_ratio <= PDE_RATIO_TOLERANCE,
+            cuff_sampling_mmhg,
+            passed: cuff_sampling_mmhg <= CUFF_SAMPLING_TOLERANCE_MMHG && pde_ratio <= PDE_RATIO_TOLERANCE,
         })
     }
 }
@@ -81,8 +98,10 @@ mod tests {
         let c = FitCheck::of(&p, &x, &p.clinical(&x), &e.terms).unwrap();
         // Same network, other points: the PDE residual is of the same size but not identical.
         assert!(c.pde_ratio > 0.3 && c.pde_ratio < 3.0 && c.pde_ratio != 1.0, "{c:?}");
-        // The untrained network's flat pressure misses the 128/80 reading by far.
-        assert!(c.cuff_misfit_mmhg > CUFF_MISFIT_TOLERANCE_MMHG && !c.passed, "{c:?}");
+        // The untrained network's flat pressure misses the 128/80 reading by far; it is smooth,
+        // so its dense and training-time extremes agree.
+        assert!(c.cuff_misfit_mmhg > 10.0, "{c:?}");
+        assert!(c.cuff_sampling_mmhg < CUFF_SAMPLING_TOLERANCE_MMHG, "{c:?}");
         assert!(c.held_out_terms.cuff > 0.0);
     }
 }

@@ -1,0 +1,78 @@
+//! A posteriori checks of a trained network, none of which is a loss term.
+//!
+//! - [`FitCheck`]: the loss terms on an independent, denser design (does the network satisfy
+//!   the equations between its collocation points?) and the dense cuff trace.
+//! - [`PhysicsCheck`]: is the answer a solution of its own equations? Mass conservation of the
+//!   trained field on a dense grid ([`MassCheck`]) and the forward 1-D solver on the same
+//!   tree at the inferred multipliers ([`ResolveCheck`]).
+//!
+//! A network is trusted when both pass ([`trusted`]).
+
+mod fit;
+mod mass;
+mod resolve;
+
+pub use fit::{CUFF_SAMPLING_TOLERANCE_MMHG, FitCheck, PDE_RATIO_TOLERANCE};
+pub use mass::{Balance, MASS_POSITIONS, MASS_TIMES, MASS_TOLERANCE, MassCheck, VesselFlow};
+pub use resolve::{RESOLVE_SITES, RESOLVE_TOLERANCE_MMHG, ResolveCheck, ResolveTraces, SiteAgreement, resolve};
+
+use serde::{Deserialize, Serialize};
+
+use crate::TrainError;
+use crate::problem::Problem;
+
+/// Is a trained network a solution of its own equations?
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PhysicsCheck {
+    /// Mean-flow conservation along vessels, at junctions and outlets, and in total.
+    pub mass: MassCheck,
+    /// The forward re-solve at the inferred multipliers.
+    pub resolve: ResolveCheck,
+    /// Whether both passed.
+    pub passed: bool,
+}
+
+impl PhysicsCheck {
+    /// Checks the network of `problem` at `x`; also returns the re-solve's traces.
+    pub fn of(problem: &Problem, x: &[f64]) -> Result<(Self, ResolveTraces), TrainError> {
+        let mass = MassCheck::of(problem, x);
+        let (resolve, traces) = resolve(problem, x)?;
+        let passed = mass.passed && resolve.passed;
+        Ok((Self { mass, resolve, passed }, traces))
+    }
+
+    /// One line naming what failed, with the numbers and the limits ("" when passed).
+    pub fn failures(&self) -> String {
+        let mut out = vec![];
+        if !self.mass.passed {
+            out.push(format!(
+                "mean flow not conserved: {:.2}% at {} (limit {:.1}%)",
+                100.0 * self.mass.worst,
+                self.mass.worst_at,
+                100.0 * MASS_TOLERANCE
+            ));
+        }
+        if !self.resolve.passed {
+            let s = self
+                .resolve
+                .sites
+                .iter()
+                .map(|s| format!("{} {:.2}", s.site, s.rms_mmhg))
+                .collect::<Vec<_>>()
+                .join(", ");
+            out.push(format!(
+                "the forward solver at the inferred parameters differs by RMS {s} mmHg (limit {RESOLVE_TOLERANCE_MMHG})"
+            ));
+        }
+        out.join("; ")
+    }
+}
+
+/// Whether a network with these checks is trusted: it satisfies the equations between its
+/// points and is a solution of them.
+pub fn trusted(fit: &FitCheck, physics: &PhysicsCheck) -> bool {
+    fit.passed && physics.passed
+}
+
+#[cfg(test)]
+mod tests;

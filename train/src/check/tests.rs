@@ -1,0 +1,103 @@
+use super::*;
+use crate::problem::{LAMBDA_U_BOUNDS, Mode, Settings, theta_for};
+use crate::trainer::{Schedule, Unmonitored, train};
+use hemopinn_models::patient::Patient;
+use hemopinn_models::units::m3s_to_mls;
+
+fn small() -> Problem {
+    let settings = Settings {
+        interior_points: 32,
+        boundary_times: 16,
+        cuff_times: 16,
+        ..Settings::default()
+    };
+    Problem::for_patient(&Patient::default_patient(), Mode::Validation, settings)
+        .unwrap()
+        .0
+}
+
+/// Cycle-mean flow at (v, xi) by the trapezoid rule on `n` times (periodic: the plain mean).
+fn mean_flow(p: &Problem, x: &[f64], v: usize, xi: f64, n: usize) -> f64 {
+    let period = p.tree.inflow.period_s();
+    let t: Vec<f64> = (0..n).map(|k| (k as f64 + 0.5) * period / n as f64).collect();
+    p.fields(x, &vec![v; n], &vec![xi; n], &t)
+        .iter()
+        .map(|f| f[3])
+        .sum::<f64>()
+        / n as f64
+}
+
+#[test]
+fn mass_check_matches_an_independent_cycle_mean_and_the_junction_sums() {
+    let p = small();
+    let x = p.initial();
+    let m = MassCheck::of(&p, &x);
+    assert_eq!(m.vessels.len(), p.tree.vessels.len());
+    // Another time grid (offset midpoints, 2000 samples): the same means to 1e-9 relative.
+    for (v, f) in m.vessels.iter().enumerate() {
+        for (xi, got) in [(0.0, f.proximal_ml_s), (1.0, f.distal_ml_s)] {
+            let want = m3s_to_mls(mean_flow(&p, &x, v, xi, 2000));
+            assert!(
+                (got - want).abs() <= 1e-9 * want.abs().max(1e-3),
+                "vessel {v} xi {xi}: {got} vs {want}"
+            );
+        }
+    }
+    // A junction's inflow is the sum of its incoming vessels' distal means.
+    let nodes = p.tree.nodes();
+    for b in m.junctions.iter().chain(&m.outlets) {
+        let distal: f64 = nodes[b.node].incoming.iter().map(|&v| m.vessels[v].distal_ml_s).sum();
+        let proximal: f64 = nodes[b.node].outgoing.iter().map(|&v| m.vessels[v].proximal_ml_s).sum();
+        let expect = if nodes[b.node].windkessels.is_empty() {
+            distal
+        } else {
+            distal - proximal
+        };
+        assert!((b.in_ml_s - expect).abs() < 1e-12 * expect.abs().max(1.0));
+    }
+    // The untrained network conserves nothing; the worst defect is named and fails.
+    assert!(m.worst > MASS_TOLERANCE && !m.passed && !m.worst_at.is_empty(), "{m:?}");
+    assert!(m.worst >= m.total_defect);
+}
+
+#[test]
+fn resolve_runs_the_solver_at_the_inferred_inflow() {
+    let p = small();
+    let mut x = p.initial();
+    let (r1, traces) = resolve(&p, &x).unwrap();
+    // The inflow is imposed in the solver at lambda_u = 1: its CO is the prior's.
+    assert!(
+        (r1.co_l_min - p.cardiac_output_l_min(1.0)).abs() < 1e-3 * r1.co_l_min,
+        "{r1:?}"
+    );
+    assert_eq!(traces.sites.len(), RESOLVE_SITES.len());
+    assert_eq!(traces.times.len(), traces.sites[0].1.len());
+    // The same network at lambda_u = 1.2: the re-solve follows the inferred multiplier.
+    x[p.physics_range().start] = theta_for(1.2, LAMBDA_U_BOUNDS);
+    let (r2, _) = resolve(&p, &x).unwrap();
+    assert!(
+        (r2.co_l_min / r1.co_l_min - 1.2).abs() < 1e-3,
+        "{} vs {}",
+        r2.co_l_min,
+        r1.co_l_min
+    );
+    assert!(r2.csbp_mmhg > r1.csbp_mmhg + 2.0, "more flow, higher pressure");
+    // The flat untrained pressure is far from any physical trace.
+    assert!(r1.worst_rms_mmhg > RESOLVE_TOLERANCE_MMHG && !r1.passed);
+}
+
+#[test]
+fn a_short_run_is_not_trusted() {
+    // The short run (20 Rprop + 200 SSBroyden2 iterations) reported CO 1.41 L/min
+    // with no warning; its field is not a solution of its equations.
+    let p = small();
+    let schedule = Schedule {
+        rprop: 20,
+        ssbroyden: 200,
+        ..Schedule::default()
+    };
+    let t = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
+    let (physics, _) = PhysicsCheck::of(&p, &t.x).unwrap();
+    assert!(!physics.passed, "{physics:?}");
+    assert!(!physics.failures().is_empty());
+}
