@@ -231,7 +231,7 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
     );
     let physics = &pinn.physics_check;
     println!(
-        "physics check: mean flow conserved to {:.2}% (worst at {}; limit {:.1}%), forward re-solve at the inferred parameters RMS {} mmHg (limit {RESOLVE_TOLERANCE_MMHG}), cSBP {:+.1} mmHg against it",
+        "physics check: mean flow conserved to {:.2}% (worst at {}; limit {:.1}%), forward re-solve at the inferred parameters RMS {} mmHg (limit {RESOLVE_TOLERANCE_MMHG}), cSBP {:+.1} mmHg against it; its cuff misfit RMS {:.2} mmHg, best neighbour {:.2} ({})",
         100.0 * physics.mass.worst,
         physics.mass.worst_at,
         100.0 * MASS_TOLERANCE,
@@ -242,7 +242,10 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
             .map(|s| format!("{} {:.2}", s.site, s.rms_mmhg))
             .collect::<Vec<_>>()
             .join(", "),
-        physics.resolve.csbp_difference_mmhg
+        physics.resolve.csbp_difference_mmhg,
+        physics.optimality.misfit_rms_mmhg,
+        physics.optimality.best_neighbour_rms_mmhg,
+        physics.optimality.best_neighbour
     );
     if !physics.passed {
         println!(

@@ -2,18 +2,21 @@
 //!
 //! - [`FitCheck`]: the loss terms on an independent, denser design (does the network satisfy
 //!   the equations between its collocation points?) and the dense cuff trace.
-//! - [`PhysicsCheck`]: is the answer a solution of its own equations? Mass conservation of the
-//!   trained field on a dense grid ([`MassCheck`]) and the forward 1-D solver on the same
-//!   tree at the inferred multipliers ([`ResolveCheck`]).
+//! - [`PhysicsCheck`]: is the answer a solution of its own equations, and the one nearest to
+//!   the reading? Mass conservation of the trained field on a dense grid ([`MassCheck`]), the
+//!   forward 1-D solver on the same tree at the inferred multipliers ([`ResolveCheck`]) and
+//!   at neighbouring multipliers ([`OptimalityCheck`]).
 //!
 //! A network is trusted when both pass ([`trusted`]).
 
 mod fit;
 mod mass;
+mod optimality;
 mod resolve;
 
 pub use fit::{CUFF_SAMPLING_TOLERANCE_MMHG, FitCheck, PDE_RATIO_TOLERANCE};
 pub use mass::{Balance, MASS_POSITIONS, MASS_TIMES, MASS_TOLERANCE, MassCheck, VesselFlow};
+pub use optimality::{OPTIMALITY_STEP, OPTIMALITY_TOLERANCE_MMHG, OptimalityCheck};
 pub use resolve::{RESOLVE_SITES, RESOLVE_TOLERANCE_MMHG, ResolveCheck, ResolveTraces, SiteAgreement, resolve};
 
 use serde::{Deserialize, Serialize};
@@ -28,7 +31,9 @@ pub struct PhysicsCheck {
     pub mass: MassCheck,
     /// The forward re-solve at the inferred multipliers.
     pub resolve: ResolveCheck,
-    /// Whether both passed.
+    /// No neighbouring multipliers fit the reading clearly better.
+    pub optimality: OptimalityCheck,
+    /// Whether all three passed.
     pub passed: bool,
 }
 
@@ -37,8 +42,17 @@ impl PhysicsCheck {
     pub fn of(problem: &Problem, x: &[f64]) -> Result<(Self, ResolveTraces), TrainError> {
         let mass = MassCheck::of(problem, x);
         let (resolve, traces) = resolve(problem, x)?;
-        let passed = mass.passed && resolve.passed;
-        Ok((Self { mass, resolve, passed }, traces))
+        let optimality = OptimalityCheck::of(problem, problem.lambdas(x))?;
+        let passed = mass.passed && resolve.passed && optimality.passed;
+        Ok((
+            Self {
+                mass,
+                resolve,
+                optimality,
+                passed,
+            },
+            traces,
+        ))
     }
 
     /// One line naming what failed, with the numbers and the limits ("" when passed).
@@ -62,6 +76,13 @@ impl PhysicsCheck {
                 .join(", ");
             out.push(format!(
                 "the forward solver at the inferred parameters differs by RMS {s} mmHg (limit {RESOLVE_TOLERANCE_MMHG})"
+            ));
+        }
+        let o = &self.optimality;
+        if !o.passed {
+            out.push(format!(
+                "not the physical solution nearest to the reading: the forward solver at {} misses it by RMS {:.2} mmHg against {:.2} at the inferred parameters (limit {OPTIMALITY_TOLERANCE_MMHG} mmHg better)",
+                o.best_neighbour, o.best_neighbour_rms_mmhg, o.misfit_rms_mmhg
             ));
         }
         out.join("; ")

@@ -51,8 +51,6 @@ pub struct ResolveCheck {
     pub worst_rms_mmhg: f64,
     /// Whether every site's RMS is within [`RESOLVE_TOLERANCE_MMHG`].
     pub passed: bool,
-    /// Wall time of the forward solve, s.
-    pub wall_s: f64,
 }
 
 /// Pressure over the cycle at each of [`RESOLVE_SITES`], from the re-solve and the network,
@@ -108,7 +106,6 @@ pub fn resolve(problem: &Problem, x: &[f64]) -> Result<(ResolveCheck, ResolveTra
             csbp_difference_mmhg: clinical.central.sbp_mmhg - metrics.central.sbp_mmhg,
             worst_rms_mmhg: worst,
             passed: worst <= RESOLVE_TOLERANCE_MMHG,
-            wall_s: sol.wall_time_s,
         },
         ResolveTraces {
             times: sol.time_s.clone(),

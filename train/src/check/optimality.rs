@@ -1,0 +1,80 @@
+//! Is the answer the physical solution nearest to the reading? A network can be a solution of
+//! its equations (mass conserved, forward re-solve within 1 mmHg) at an inflow multiplier the
+//! cuff has not finished steering: the equations alone do not fix lambda_u, and a small cuff
+//! weight pulls it slowly. The forward solver decides: the cuff misfit of the re-solve at the
+//! inferred multipliers against re-solves with each learned multiplier moved by
+//! +-[`OPTIMALITY_STEP`]. If a neighbour fits the reading clearly better, the answer is not the
+//! nearest physical solution.
+
+use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::solver::{Solver, SolverConfig};
+use serde::{Deserialize, Serialize};
+
+use crate::TrainError;
+use crate::classical::scaled_tree;
+use crate::problem::{Lambdas, Mode, Problem};
+
+/// Relative step of each learned multiplier.
+pub const OPTIMALITY_STEP: f64 = 0.01;
+
+/// Largest accepted improvement of the re-solve's RMS cuff misfit by a neighbour, mmHg.
+pub const OPTIMALITY_TOLERANCE_MMHG: f64 = 0.25;
+
+/// The optimality check of one answer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OptimalityCheck {
+    /// RMS of the re-solve's cuff SBP and DBP errors at the inferred multipliers, mmHg.
+    pub misfit_rms_mmhg: f64,
+    /// The lowest RMS misfit among the neighbours, mmHg.
+    pub best_neighbour_rms_mmhg: f64,
+    /// Which neighbour that is (e.g. `lambda_u x 0.99`).
+    pub best_neighbour: String,
+    /// Whether no neighbour improves the misfit by more than [`OPTIMALITY_TOLERANCE_MMHG`].
+    pub passed: bool,
+}
+
+/// RMS cuff misfit of a forward solve of `problem`'s tree at `l`, mmHg (infinite if the solve
+/// fails: no better neighbour).
+fn misfit(problem: &Problem, l: Lambdas) -> Result<f64, TrainError> {
+    let tree = scaled_tree(&problem.tree, l);
+    let sol = Solver::new(&tree, &SolverConfig::default())?.run_periodic(&mut |_| true);
+    let Ok(sol) = sol else { return Ok(f64::INFINITY) };
+    let Some(cuff) = ClinicalMetrics::of(&tree, &sol).cuff else {
+        return Ok(f64::INFINITY);
+    };
+    let (sbp, dbp) = problem.cuff_mmhg;
+    Ok((0.5 * ((cuff.sbp_mmhg - sbp).powi(2) + (cuff.dbp_mmhg - dbp).powi(2))).sqrt())
+}
+
+impl OptimalityCheck {
+    /// Checks the multipliers `l` of `problem` (forward mode learns none: passed).
+    pub fn of(problem: &Problem, l: Lambdas) -> Result<Self, TrainError> {
+        let at = misfit(problem, l)?;
+        let mut neighbours: Vec<(String, Lambdas)> = vec![];
+        for factor in [1.0 - OPTIMALITY_STEP, 1.0 + OPTIMALITY_STEP] {
+            let mut add = |name: &str, m: Lambdas| neighbours.push((format!("{name} x {factor}"), m));
+            match problem.mode {
+                Mode::Forward => {}
+                Mode::Validation => add("lambda_u", Lambdas { u: l.u * factor, ..l }),
+                Mode::Clinical => {
+                    add("lambda_u", Lambdas { u: l.u * factor, ..l });
+                    add("lambda_rt", Lambdas { rt: l.rt * factor, ..l });
+                    add("lambda_ct", Lambdas { ct: l.ct * factor, ..l });
+                }
+            }
+        }
+        let mut best = (at, "none".to_string());
+        for (name, m) in neighbours {
+            let f = misfit(problem, m)?;
+            if f < best.0 {
+                best = (f, name);
+            }
+        }
+        Ok(Self {
+            misfit_rms_mmhg: at,
+            best_neighbour_rms_mmhg: best.0,
+            best_neighbour: best.1,
+            passed: at - best.0 <= OPTIMALITY_TOLERANCE_MMHG,
+        })
+    }
+}
