@@ -235,13 +235,7 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
         100.0 * physics.mass.worst,
         physics.mass.worst_at,
         100.0 * MASS_TOLERANCE,
-        physics
-            .resolve
-            .sites
-            .iter()
-            .map(|s| format!("{} {:.2}", s.site, s.rms_mmhg))
-            .collect::<Vec<_>>()
-            .join(", "),
+        physics.resolve.rms_by_site(),
         physics.resolve.csbp_difference_mmhg,
         physics.optimality.misfit_rms_mmhg,
         physics.optimality.best_neighbour_rms_mmhg,

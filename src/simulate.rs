@@ -103,7 +103,10 @@ pub fn run(args: &Args) -> Result<()> {
                 l.rt,
                 l.ct
             );
-            (summary.tree, Some(patient))
+            // A patient-scaled tree is named `base@patient`: the run's base tree is scaled
+            // to its patient again below.
+            let base = summary.tree.split('@').next().unwrap_or(&summary.tree).to_string();
+            (base, Some(patient))
         }
         None => (args.tree.clone(), None),
     };

@@ -169,6 +169,37 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     }
     let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
     assert_eq!(history.lines().count(), 7);
+    // Six iterations are no solution of the equations: the physics check says so, loudly, and
+    // the re-solve's traces are written; `simulate --from-run` runs the inferred patient.
+    assert_eq!(s["pinn"]["trusted"], false);
+    assert_eq!(s["pinn"]["physics_check"]["passed"], false);
+    assert!(stdout.contains("WARNING: physics check failed"), "{stdout}");
+    let resolve = std::fs::read_to_string(out.join("resolve.csv")).unwrap();
+    assert!(resolve.starts_with("site,t_s,p_forward_mmhg,p_pinn_mmhg") && resolve.contains("\nradial,"));
+    let sim = tmp("simulate-from-run");
+    let o = hemopinn(&[
+        "simulate",
+        "--from-run",
+        dir,
+        "--out",
+        sim.to_str().unwrap(),
+        "--grid",
+        "uniform",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let simulated: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(sim.join("summary.json")).unwrap()).unwrap();
+    let (co_sim, co_run) = (simulated["metrics"]["co_l_min"].as_f64().unwrap(), co);
+    assert!(
+        (co_sim - co_run).abs() < 1e-3 * co_run,
+        "simulate {co_sim} vs run {co_run}"
+    );
+    let resolved = s["pinn"]["physics_check"]["resolve"]["csbp_mmhg"].as_f64().unwrap();
+    let simulated_csbp = simulated["metrics"]["central"]["sbp_mmhg"].as_f64().unwrap();
+    assert!(
+        (simulated_csbp - resolved).abs() < 1e-6,
+        "{simulated_csbp} vs {resolved}"
+    );
     // The run exported itself; exporting again elsewhere gives the same bytes.
     let again = tmp("export-again");
     let o = hemopinn(&["export", "--run", dir, "--out", again.to_str().unwrap()]);

@@ -47,13 +47,7 @@ fn default_patient_answer_obeys_its_equations_and_agrees_with_the_classical_inve
         c.cuff.dbp_mmhg,
         100.0 * physics.mass.worst,
         physics.mass.worst_at,
-        physics
-            .resolve
-            .sites
-            .iter()
-            .map(|s| format!("{} {:.2}", s.site, s.rms_mmhg))
-            .collect::<Vec<_>>()
-            .join(", "),
+        physics.resolve.rms_by_site(),
         a.fit_check.pde_ratio,
         pinn.wall_s
     );

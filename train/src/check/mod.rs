@@ -67,15 +67,9 @@ impl PhysicsCheck {
             ));
         }
         if !self.resolve.passed {
-            let s = self
-                .resolve
-                .sites
-                .iter()
-                .map(|s| format!("{} {:.2}", s.site, s.rms_mmhg))
-                .collect::<Vec<_>>()
-                .join(", ");
             out.push(format!(
-                "the forward solver at the inferred parameters differs by RMS {s} mmHg (limit {RESOLVE_TOLERANCE_MMHG})"
+                "the forward solver at the inferred parameters differs by RMS {} mmHg (limit {RESOLVE_TOLERANCE_MMHG})",
+                self.resolve.rms_by_site()
             ));
         }
         let o = &self.optimality;

@@ -53,6 +53,17 @@ pub struct ResolveCheck {
     pub passed: bool,
 }
 
+impl ResolveCheck {
+    /// The per-site RMS differences as one line (`aortic_root 0.07, cuff 0.27, radial 0.30`).
+    pub fn rms_by_site(&self) -> String {
+        self.sites
+            .iter()
+            .map(|s| format!("{} {:.2}", s.site, s.rms_mmhg))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
 /// Pressure over the cycle at each of [`RESOLVE_SITES`], from the re-solve and the network,
 /// at the re-solve's sample times (for plots).
 #[derive(Debug, Clone, PartialEq)]

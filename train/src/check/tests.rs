@@ -107,7 +107,11 @@ fn optimality_finds_the_better_neighbour_of_a_multiplier_off_the_optimum() {
     // lambda_u = 1.3 for the default reading (whose classical optimum is ~0.95): the re-solve
     // at 1.3 x 0.99 fits clearly better, so the answer is not the nearest physical solution.
     let p = small();
-    let l = crate::problem::Lambdas { u: 1.3, rt: 1.0, ct: 1.0 };
+    let l = crate::problem::Lambdas {
+        u: 1.3,
+        rt: 1.0,
+        ct: 1.0,
+    };
     let o = OptimalityCheck::of(&p, l).unwrap();
     assert!(!o.passed && o.best_neighbour == "lambda_u x 0.99", "{o:?}");
     assert!(o.misfit_rms_mmhg - o.best_neighbour_rms_mmhg > OPTIMALITY_TOLERANCE_MMHG);
