@@ -42,7 +42,14 @@ impl PhysicsCheck {
     pub fn of(problem: &Problem, x: &[f64]) -> Result<(Self, ResolveTraces), TrainError> {
         let mass = MassCheck::of(problem, x);
         let (resolve, traces) = resolve(problem, x)?;
-        let optimality = OptimalityCheck::of(problem, problem.lambdas(x))?;
+        let cuff_at = resolve
+            .sites
+            .iter()
+            .find(|s| s.site == "cuff")
+            .map(|s| s.forward)
+            .expect("the re-solve compares the cuff site");
+        // The re-solve at the answer is the optimality check's centre: not solved again.
+        let optimality = OptimalityCheck::of(problem, problem.lambdas(x), &cuff_at)?;
         let passed = mass.passed && resolve.passed && optimality.passed;
         Ok((
             Self {

@@ -6,7 +6,7 @@
 //! +-[`OPTIMALITY_STEP`]. If a neighbour fits the reading clearly better, the answer is not the
 //! nearest physical solution.
 
-use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::metrics::{ClinicalMetrics, PressureSummary};
 use hemopinn_models::solver::{Solver, SolverConfig};
 use serde::{Deserialize, Serialize};
 
@@ -33,23 +33,28 @@ pub struct OptimalityCheck {
     pub passed: bool,
 }
 
+/// RMS of the SBP and DBP errors of a cuff summary against `problem`'s reading, mmHg.
+fn rms(problem: &Problem, cuff: &PressureSummary) -> f64 {
+    let (sbp, dbp) = problem.cuff_mmhg;
+    (0.5 * ((cuff.sbp_mmhg - sbp).powi(2) + (cuff.dbp_mmhg - dbp).powi(2))).sqrt()
+}
+
 /// RMS cuff misfit of a forward solve of `problem`'s tree at `l`, mmHg (infinite if the solve
 /// fails: no better neighbour).
 fn misfit(problem: &Problem, l: Lambdas) -> Result<f64, TrainError> {
     let tree = scaled_tree(&problem.tree, l);
     let sol = Solver::new(&tree, &SolverConfig::default())?.run_periodic(&mut |_| true);
     let Ok(sol) = sol else { return Ok(f64::INFINITY) };
-    let Some(cuff) = ClinicalMetrics::of(&tree, &sol).cuff else {
-        return Ok(f64::INFINITY);
-    };
-    let (sbp, dbp) = problem.cuff_mmhg;
-    Ok((0.5 * ((cuff.sbp_mmhg - sbp).powi(2) + (cuff.dbp_mmhg - dbp).powi(2))).sqrt())
+    Ok(ClinicalMetrics::of(&tree, &sol)
+        .cuff
+        .map_or(f64::INFINITY, |c| rms(problem, &c)))
 }
 
 impl OptimalityCheck {
-    /// Checks the multipliers `l` of `problem` (forward mode learns none: passed).
-    pub fn of(problem: &Problem, l: Lambdas) -> Result<Self, TrainError> {
-        let at = misfit(problem, l)?;
+    /// Checks the multipliers `l` of `problem`, whose re-solve gave the cuff pressures
+    /// `cuff_at` (forward mode learns none: passed).
+    pub fn of(problem: &Problem, l: Lambdas, cuff_at: &PressureSummary) -> Result<Self, TrainError> {
+        let at = rms(problem, cuff_at);
         let mut neighbours: Vec<(String, Lambdas)> = vec![];
         for factor in [1.0 - OPTIMALITY_STEP, 1.0 + OPTIMALITY_STEP] {
             let mut add = |name: &str, m: Lambdas| neighbours.push((format!("{name} x {factor}"), m));

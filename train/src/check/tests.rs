@@ -112,7 +112,13 @@ fn optimality_finds_the_better_neighbour_of_a_multiplier_off_the_optimum() {
         rt: 1.0,
         ct: 1.0,
     };
-    let o = OptimalityCheck::of(&p, l).unwrap();
+    let tree = crate::classical::scaled_tree(&p.tree, l);
+    let sol = hemopinn_models::solver::Solver::new(&tree, &Default::default())
+        .unwrap()
+        .run_periodic(&mut |_| true)
+        .unwrap();
+    let cuff = hemopinn_models::metrics::ClinicalMetrics::of(&tree, &sol).cuff.unwrap();
+    let o = OptimalityCheck::of(&p, l, &cuff).unwrap();
     assert!(!o.passed && o.best_neighbour == "lambda_u x 0.99", "{o:?}");
     assert!(o.misfit_rms_mmhg - o.best_neighbour_rms_mmhg > OPTIMALITY_TOLERANCE_MMHG);
 }
