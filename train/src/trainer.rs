@@ -392,6 +392,17 @@ mod tests {
     }
 
     #[test]
+    fn a_continuation_without_redraws_is_refused_by_name() {
+        let s = Schedule {
+            redraw_every: 0,
+            ..Schedule::default()
+        };
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("cuff decades") && e.contains("redraw_every"), "{e}");
+        assert!(Schedule::default().validate().is_ok());
+    }
+
+    #[test]
     fn a_non_finite_loss_stops_with_the_best_point() {
         // Weights at the edge of f64: the weighted sum overflows to infinity.
         let p = small(Weights {
