@@ -46,6 +46,10 @@ pub struct Args {
     /// per redraw to --cuff-weight.
     #[arg(long, default_value_t = Schedule::default().cuff_decades)]
     cuff_decades: usize,
+    /// Do not move lambda_u to the cuff's least-squares fit of the field shape at each redraw
+    /// (the gradient alone moves it).
+    #[arg(long)]
+    no_cuff_projection: bool,
     /// Weight of the cuff misfit against the equations' residuals (each of weight 1).
     #[arg(long, default_value_t = Settings::default().weights.cuff)]
     cuff_weight: f64,
@@ -72,7 +76,7 @@ pub struct Args {
     #[arg(long, default_value = "pinn")]
     method: Method,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["patient", "mode", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades"])]
+    #[arg(long, conflicts_with_all = ["patient", "mode", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection"])]
     resume: Option<PathBuf>,
 }
 
@@ -111,6 +115,7 @@ pub fn run(args: &Args) -> Result<()> {
                     ssbroyden: args.iters as usize,
                     redraw_every: args.redraw_every,
                     cuff_decades: args.cuff_decades,
+                    cuff_projection: !args.no_cuff_projection,
                 },
             };
             let out = args.out.clone().expect("clap requires --out without --resume");

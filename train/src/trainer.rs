@@ -22,7 +22,7 @@ use serde::{Deserialize, Serialize};
 use crate::optim::rprop::Rprop;
 use crate::optim::ssbroyden::SsBroyden;
 use crate::optim::{Objective, StopReason};
-use crate::problem::{Lambdas, Problem, Terms};
+use crate::problem::{Lambdas, Mode, Problem, Terms};
 
 /// Default SSBroyden2 iterations between collocation redraws.
 pub const DEFAULT_REDRAW_EVERY: usize = 500;
@@ -46,6 +46,13 @@ pub struct Schedule {
     /// solution, then the equations take over). Needs redraws (segments).
     #[serde(default)]
     pub cuff_decades: usize,
+    /// lambda_u by projection: at the start of every SSBroyden2 segment lambda_u moves to the
+    /// least-squares fit of the cuff for the field shape reached
+    /// ([`Problem::cuff_projection`]) and is held there while the segment trains the fields
+    /// (its gradient masked, its inverse-Hessian row and column decoupled). Records without it
+    /// predate it (false).
+    #[serde(default)]
+    pub cuff_projection: bool,
 }
 
 impl Default for Schedule {
@@ -55,6 +62,7 @@ impl Default for Schedule {
             ssbroyden: 4000,
             redraw_every: DEFAULT_REDRAW_EVERY,
             cuff_decades: DEFAULT_CUFF_DECADES,
+            cuff_projection: true,
         }
     }
 }
@@ -185,6 +193,8 @@ struct Tracked<'a> {
     problem: &'a Problem,
     monitor: &'a mut dyn Monitor,
     phase: &'static str,
+    /// A parameter held fixed (gradient masked): lambda_u's theta under projection.
+    held: Option<usize>,
     iteration: usize,
     evaluations: usize,
     recent: Vec<(u64, Terms<f64>)>,
@@ -201,6 +211,8 @@ impl Objective for Tracked<'_> {
             // The warm-up fits the fields at the prior lambdas: Rprop's sign steps would drive
             // a bounded lambda into its saturated tail (zero gradient) within a few steps.
             g[self.problem.physics_range()].fill(0.0);
+        } else if let Some(i) = self.held {
+            g[i] = 0.0;
         }
         self.evaluations += 1;
         self.recent.push((e.loss.to_bits(), e.terms));
@@ -268,6 +280,7 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         problem,
         monitor,
         phase: "rprop",
+        held: None,
         iteration: done,
         evaluations: 0,
         recent: Vec::new(),
@@ -285,6 +298,10 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         }
     }
     obj.phase = "ssbroyden";
+    let projecting = schedule.cuff_projection && problem.mode != Mode::Forward;
+    if projecting {
+        obj.held = problem.physics_range().next();
+    }
     let mut ends = redraws.clone();
     ends.push(schedule.total());
     // Selection among segment-best iterates, on a design independent of every training one.
@@ -295,6 +312,16 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         let from = obj.iteration.max(schedule.rprop);
         if reason != StopReason::MaxIterations || from >= end {
             continue;
+        }
+        let segment_start = from == schedule.rprop || redraws.contains(&from);
+        if projecting && segment_start {
+            if let Some(projected) = problem.cuff_projection(&x) {
+                x = projected;
+                obj.best = (f64::INFINITY, x.clone());
+            }
+        }
+        if let (Some(i), Some(h)) = (obj.held, h.as_mut()) {
+            decouple(h, i);
         }
         obj.problem = design(from);
         let (out, h_end) = SsBroyden::default().run_from(&mut obj, &x, end - from, h.take());
@@ -329,10 +356,21 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
     }
 }
 
+/// Zeroes row and column `i` of the inverse Hessian but its diagonal: with the gradient's
+/// entry `i` masked, the steps -H g then never move parameter `i`, and SSBroyden2's rank-two
+/// updates (built from H y and s, both zero in entry `i`) keep the row and column zero.
+/// Block-diagonal with positive blocks, it stays positive definite.
+fn decouple(h: &mut nalgebra::DMatrix<f64>, i: usize) {
+    let d = h[(i, i)];
+    h.row_mut(i).fill(0.0);
+    h.column_mut(i).fill(0.0);
+    h[(i, i)] = d;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::{Mode, Settings, Weights};
+    use crate::problem::{Settings, Weights};
     use hemopinn_models::patient::Patient;
 
     fn small(weights: Weights) -> Problem {
@@ -354,6 +392,7 @@ mod tests {
         ssbroyden: 4,
         redraw_every: 0,
         cuff_decades: 0,
+        cuff_projection: false,
     };
 
     struct StopAfter(usize);
@@ -389,6 +428,29 @@ mod tests {
         let b = train(&p, a.x.clone(), 6, &SHORT, &mut Unmonitored);
         assert_eq!(b.records.first().unwrap().iteration, 7);
         assert_eq!(b.records.last().unwrap().iteration, 8);
+    }
+
+    #[test]
+    fn under_projection_lambda_u_moves_only_at_segment_starts_to_the_cuff_fit() {
+        let p = small(Weights::splat(1.0));
+        let schedule = Schedule {
+            rprop: 4,
+            ssbroyden: 8,
+            redraw_every: 4,
+            cuff_decades: 0,
+            cuff_projection: true,
+        };
+        let t = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
+        let l: Vec<f64> = t.records.iter().map(|r| r.lambdas.u).collect();
+        assert_eq!(l.len(), 12);
+        // Held through each segment (iterations 5-8 and 9-12), moved between them.
+        assert!(
+            l[4..8].iter().all(|&v| v == l[4]) && l[8..].iter().all(|&v| v == l[8]),
+            "{l:?}"
+        );
+        assert!(l[4] != 1.0 && l[8] != l[4], "{l:?}");
+        let same = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
+        assert_eq!(same.x, t.x, "deterministic");
     }
 
     #[test]

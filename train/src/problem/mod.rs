@@ -50,6 +50,7 @@ mod loss;
 mod multipliers;
 mod outputs;
 pub mod parity;
+mod projection;
 mod scales;
 mod settings;
 mod terms;

@@ -110,3 +110,35 @@ fn bounded_lambda_round_trips() {
         }
     }
 }
+
+#[test]
+fn cuff_projection_is_the_least_squares_fit_of_the_reading() {
+    let p = small(Mode::Validation);
+    let mut x = p.initial();
+    for (i, v) in x.iter_mut().enumerate() {
+        *v += 0.05 * ((i as f64) * 0.71).sin();
+    }
+    let misfit = |x: &[f64]| {
+        let c = p.clinical(x).cuff;
+        let (sbp, dbp) = p.cuff_mmhg;
+        (c.sbp_mmhg - sbp).powi(2) + (c.dbp_mmhg - dbp).powi(2)
+    };
+    let y = p.cuff_projection(&x).unwrap();
+    // Only lambda_u moves.
+    let moved: Vec<usize> = (0..x.len()).filter(|&i| x[i] != y[i]).collect();
+    assert_eq!(moved, vec![p.physics_range().start]);
+    assert!(misfit(&y) < misfit(&x), "{} !< {}", misfit(&y), misfit(&x));
+    // A minimum over lambda_u: both neighbours fit worse, and projecting again stays put.
+    let at = |lambda: f64| {
+        let mut z = y.clone();
+        z[p.physics_range().start] = theta_for(lambda, LAMBDA_U_BOUNDS);
+        misfit(&z)
+    };
+    let l = p.lambdas(&y).u;
+    assert!(at(0.999 * l) > misfit(&y) && at(1.001 * l) > misfit(&y));
+    let again = p.lambdas(&p.cuff_projection(&y).unwrap()).u;
+    assert!((again - l).abs() < 1e-9 * l, "{again} vs {l}");
+    // Forward mode has nothing to project.
+    let f = small(Mode::Forward);
+    assert!(f.cuff_projection(&f.initial()).is_none());
+}
