@@ -54,6 +54,21 @@ pub fn scaled_tree(tree: &Tree, l: Lambdas) -> Tree {
     t
 }
 
+/// Relative step of [`cuff_sensitivity`]'s central differences.
+const SENSITIVITY_STEP: f64 = 0.01;
+
+/// How the forward solver's cuff SBP and DBP on `tree` change with lambda_u at `l`, mmHg per
+/// unit lambda_u (central differences at lambda_u x (1 -/+ 1%), two forward solves); None if a
+/// solve fails. The PINN's projection of lambda_u ([`Problem::cuff_projection`]) needs it: one
+/// trained field solves the equations at one lambda_u and cannot say how its own shape would
+/// change with it.
+pub fn cuff_sensitivity(tree: &Tree, l: Lambdas) -> Option<(f64, f64)> {
+    let at = |f: f64| solve(tree, Lambdas { u: l.u * f, ..l }).and_then(|m| m.cuff);
+    let (lo, hi) = (at(1.0 - SENSITIVITY_STEP)?, at(1.0 + SENSITIVITY_STEP)?);
+    let h = 2.0 * SENSITIVITY_STEP * l.u;
+    Some(((hi.sbp_mmhg - lo.sbp_mmhg) / h, (hi.dbp_mmhg - lo.dbp_mmhg) / h))
+}
+
 fn solve(tree: &Tree, l: Lambdas) -> Option<ClinicalMetrics> {
     let t = scaled_tree(tree, l);
     let sol = Solver::new(&t, &SolverConfig::default())
@@ -207,5 +222,43 @@ fn optimiser(optimiser: &'static str, message: impl std::fmt::Display) -> TrainE
     TrainError::Optimiser {
         optimiser,
         message: message.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use hemopinn_models::patient::Patient;
+    use hemopinn_models::units::pa_to_mmhg;
+
+    use super::*;
+    use crate::problem::Settings;
+
+    #[test]
+    fn the_cuff_pulse_pressure_rises_faster_than_the_flow_as_the_wall_stiffens() {
+        let p = Problem::for_patient(&Patient::default_patient(), Mode::Validation, Settings::default())
+            .unwrap()
+            .0;
+        let l = Lambdas {
+            u: 0.95,
+            rt: 1.0,
+            ct: 1.0,
+        };
+        let (js, jd) = cuff_sensitivity(&p.tree, l).unwrap();
+        let c = solve(&p.tree, l).unwrap().cuff.unwrap();
+        let pv = pa_to_mmhg(p.tree.venous_pressure_pa);
+        // Both rise with the flow, the pulse pressure more than in proportion and the DBP less
+        // (a linear tree would give (P - P_v) / lambda_u for both; measured J (138.1, 65.4)
+        // against (138.7, 76.8)).
+        let (gs, gd) = ((c.sbp_mmhg - pv) / l.u, (c.dbp_mmhg - pv) / l.u);
+        assert!(
+            js > 0.0 && jd > 0.0 && jd < 0.95 * gd,
+            "J ({js:.1}, {jd:.1}) against scaling ({gs:.1}, {gd:.1})"
+        );
+        assert!(
+            js - jd > 1.1 * (gs - gd),
+            "pulse pressure slope {:.1} vs {:.1}",
+            js - jd,
+            gs - gd
+        );
     }
 }

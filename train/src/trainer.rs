@@ -27,8 +27,11 @@ use crate::problem::{Lambdas, Mode, Problem, Terms};
 /// Default SSBroyden2 iterations between collocation redraws.
 pub const DEFAULT_REDRAW_EVERY: usize = 500;
 
-/// Default decades of the cuff-weight continuation (from 1e3 x the final weight).
-pub const DEFAULT_CUFF_DECADES: usize = 3;
+/// Default decades of the cuff-weight continuation: none. With lambda_u by projection the
+/// continuation only delays it (its early large cuff weight bends the field to meet the reading
+/// at the warm-up's lambda_u, and the projection then has nothing to correct; measured: the
+/// elderly patient's lambda_u at 1.75 after 1000 iterations with 3 decades, BENCHMARKS.md).
+pub const DEFAULT_CUFF_DECADES: usize = 0;
 
 /// How many iterations of each optimiser.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -46,8 +49,8 @@ pub struct Schedule {
     /// solution, then the equations take over). Needs redraws (segments).
     #[serde(default)]
     pub cuff_decades: usize,
-    /// lambda_u by projection: at the start of every SSBroyden2 segment lambda_u moves to the
-    /// least-squares fit of the cuff for the field shape reached
+    /// lambda_u by projection: at the start of every SSBroyden2 segment lambda_u moves by a
+    /// Gauss-Newton step on the network's cuff misfit with the forward solver's sensitivity
     /// ([`Problem::cuff_projection`]) and is held there while the segment trains the fields
     /// (its gradient masked, its inverse-Hessian row and column decoupled). Records without it
     /// predate it (false).
@@ -315,7 +318,8 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         }
         let segment_start = from == schedule.rprop || redraws.contains(&from);
         if projecting && segment_start {
-            if let Some(projected) = problem.cuff_projection(&x) {
+            let sensitivity = crate::classical::cuff_sensitivity(&problem.tree, problem.lambdas(&x));
+            if let Some(projected) = problem.cuff_projection(&x, sensitivity) {
                 x = projected;
                 obj.best = (f64::INFINITY, x.clone());
             }
@@ -457,6 +461,7 @@ mod tests {
     fn a_continuation_without_redraws_is_refused_by_name() {
         let s = Schedule {
             redraw_every: 0,
+            cuff_decades: 3,
             ..Schedule::default()
         };
         let e = s.validate().unwrap_err().to_string();

@@ -19,9 +19,9 @@ use hemopinn_train::trainer::{Schedule, Unmonitored, train};
 /// Largest accepted relative CO difference from the classical inverse of the same tree.
 const CO_AGREEMENT: f64 = 0.01;
 
-/// Largest accepted cSBP difference from the classical inverse, mmHg (issue 17 asks 1 mmHg;
-/// measured +1.06 mmHg on this patient, BENCHMARKS.md: the inflow multiplier ends 0.7% high).
-const CSBP_AGREEMENT_MMHG: f64 = 1.5;
+/// Largest accepted cSBP difference from the classical inverse, mmHg (issue 17; measured
+/// +0.60 mmHg on this patient with lambda_u by projection, BENCHMARKS.md).
+const CSBP_AGREEMENT_MMHG: f64 = 1.0;
 
 #[test]
 fn default_patient_answer_obeys_its_equations_and_agrees_with_the_classical_inverse() {

@@ -1,18 +1,26 @@
-//! The inflow multiplier that fits the cuff best for the network's current field shape.
+//! The inflow multiplier that fits the cuff best for the network's current field.
 //!
 //! The pressure above the venous one and every velocity follow lambda_u (module docs of
-//! [`super`]): at fixed network weights the cuff trace is P(t) = P_v + lambda_u g(t). Its SBP
-//! and DBP are then linear in lambda_u, and the least-squares fit of the reading,
-//! min over lambda of (P_v + lambda g_max - SBP)^2 + (P_v + lambda g_min - DBP)^2, has the closed
-//! form lambda = ((SBP - P_v) g_max + (DBP - P_v) g_min) / (g_max^2 + g_min^2). The
-//! Windkessel, junction and (to first order) the PDE residuals are homogeneous in the same
-//! scaling, so moving lambda_u there leaves the field nearly a solution, and training goes on
-//! from it. The trainer does this at every collocation redraw: with a small cuff weight the
-//! gradient moves lambda_u too slowly (measured: a young low-HR patient ended 6.4% above the
-//! classical optimum), while the equations alone decide the field's shape.
+//! [`super`]): at fixed network weights the cuff trace is P(t) = P_v + lambda_u g(t). The
+//! trainer sets lambda_u at every collocation redraw by one Gauss-Newton step on the cuff
+//! misfit r = (SBP_fit - SBP, DBP_fit - DBP) of the network's dense cuff trace,
+//! lambda_u <- lambda_u - (J . r) / (J . J), and holds it while the segment trains the fields:
+//! with a small cuff weight the gradient moves lambda_u too slowly and the equations' own
+//! preference for a flow level wins (measured: a young low-HR patient ended 6.4% above the
+//! classical optimum).
+//!
+//! J is how the physical cuff SBP and DBP change with lambda_u. At fixed weights it is g's
+//! extremes, and the step is then the closed-form least-squares fit for the field's shape; but
+//! the shape of the physical solution changes with the flow level too (the Reymond wall
+//! stiffens with pressure: the elderly patient's cuff SBP rises 196 mmHg per unit lambda_u where
+//! g_max is 176), and with a misfit of 10+ mmHg that shifts the optimum by about 1% (forward
+//! solves: fixed point of the shape-only fit at lambda_u 0.955, least-squares optimum 0.947).
+//! So J comes from the forward solver when given ([`crate::classical::cuff_sensitivity`]):
+//! the field gives the values, the solver the sensitivity. Both are needed at the optimum
+//! (J . r = 0); the answer's own numbers are still the network's.
 
 use hemopinn_models::metrics::PressureSummary;
-use hemopinn_models::units::mmhg_to_pa;
+use hemopinn_models::units::pa_to_mmhg;
 
 use super::multipliers::{Physical, theta_for};
 use super::{Mode, Problem};
@@ -21,23 +29,25 @@ use super::{Mode, Problem};
 const TRACE_SAMPLES: usize = 512;
 
 impl Problem {
-    /// `x` with lambda_u moved to the least-squares fit of the cuff reading for the network's
-    /// field shape at `x` (module docs), kept inside its bounds; None in forward mode, or if
-    /// the trace is not above the venous pressure (no fit exists).
-    pub fn cuff_projection(&self, x: &[f64]) -> Option<Vec<f64>> {
+    /// `x` with lambda_u moved by one Gauss-Newton step on the network's cuff misfit (module
+    /// docs), kept inside its bounds. `sensitivity` is (dSBP, dDBP) per unit lambda_u, mmHg;
+    /// None takes the field's own scaling (the least-squares fit for its shape). None in
+    /// forward mode, or if the step is not defined (no sensitivity, a trace not above the
+    /// venous pressure).
+    pub fn cuff_projection(&self, x: &[f64], sensitivity: Option<(f64, f64)>) -> Option<Vec<f64>> {
         if self.mode == Mode::Forward {
             return None;
         }
         let i = self.physical.iter().position(|p| *p == Physical::LambdaU)?;
         let (vessel, xi) = self.cuff_site;
         let cuff = PressureSummary::of(&self.pressure_trace(x, vessel, xi, TRACE_SAMPLES));
-        let pv = self.tree.venous_pressure_pa;
         let lambda = self.lambdas(x).u;
-        let g_max = (mmhg_to_pa(cuff.sbp_mmhg) - pv) / lambda;
-        let g_min = (mmhg_to_pa(cuff.dbp_mmhg) - pv) / lambda;
+        let pv_mmhg = pa_to_mmhg(self.tree.venous_pressure_pa);
+        let (js, jd) = sensitivity.unwrap_or(((cuff.sbp_mmhg - pv_mmhg) / lambda, (cuff.dbp_mmhg - pv_mmhg) / lambda));
         let (sbp, dbp) = self.cuff_mmhg;
-        let fit = ((mmhg_to_pa(sbp) - pv) * g_max + (mmhg_to_pa(dbp) - pv) * g_min) / (g_max * g_max + g_min * g_min);
-        if !(g_min > 0.0 && fit.is_finite()) {
+        let (rs, rd) = (cuff.sbp_mmhg - sbp, cuff.dbp_mmhg - dbp);
+        let fit = lambda - (js * rs + jd * rd) / (js * js + jd * jd);
+        if !(cuff.dbp_mmhg > pv_mmhg && fit.is_finite()) {
             return None;
         }
         let (min, max) = Physical::LambdaU.bounds();

@@ -53,8 +53,8 @@ pub type Weights = Terms<f64>;
 /// Default weight of the cuff misfit (in units of PP/2) against the equations' residuals:
 /// small enough that the data cannot buy a visible violation of the equations (measured on the
 /// default patient: 1e-4 left a 0.76% mean-flow defect along the brachial artery, 3e-5 0.64%,
-/// 1e-5 0.30%; BENCHMARKS.md), large enough that the cuff still steers the inflow multiplier
-/// within the schedule (with the continuation of [`crate::trainer::Schedule::cuff_decades`]).
+/// 1e-5 0.30%; BENCHMARKS.md). The inflow multiplier is set by the cuff's projection at every
+/// redraw ([`crate::trainer::Schedule::cuff_projection`]), not by this term's gradient.
 pub const DEFAULT_CUFF_WEIGHT: f64 = 1e-5;
 
 /// Collocation design and precision.

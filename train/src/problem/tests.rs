@@ -123,7 +123,7 @@ fn cuff_projection_is_the_least_squares_fit_of_the_reading() {
         let (sbp, dbp) = p.cuff_mmhg;
         (c.sbp_mmhg - sbp).powi(2) + (c.dbp_mmhg - dbp).powi(2)
     };
-    let y = p.cuff_projection(&x).unwrap();
+    let y = p.cuff_projection(&x, None).unwrap();
     // Only lambda_u moves.
     let moved: Vec<usize> = (0..x.len()).filter(|&i| x[i] != y[i]).collect();
     assert_eq!(moved, vec![p.physics_range().start]);
@@ -136,9 +136,16 @@ fn cuff_projection_is_the_least_squares_fit_of_the_reading() {
     };
     let l = p.lambdas(&y).u;
     assert!(at(0.999 * l) > misfit(&y) && at(1.001 * l) > misfit(&y));
-    let again = p.lambdas(&p.cuff_projection(&y).unwrap()).u;
+    let again = p.lambdas(&p.cuff_projection(&y, None).unwrap()).u;
     assert!((again - l).abs() < 1e-9 * l, "{again} vs {l}");
+    // With a given sensitivity J the step is lambda - (J . r) / (J . J) on the field's misfit.
+    let c = p.clinical(&y).cuff;
+    let (sbp, dbp) = p.cuff_mmhg;
+    let j = (190.0, 60.0);
+    let step = (j.0 * (c.sbp_mmhg - sbp) + j.1 * (c.dbp_mmhg - dbp)) / (j.0 * j.0 + j.1 * j.1);
+    let gn = p.lambdas(&p.cuff_projection(&y, Some(j)).unwrap()).u;
+    assert!((gn - (l - step)).abs() < 1e-9, "{gn} vs {}", l - step);
     // Forward mode has nothing to project.
     let f = small(Mode::Forward);
-    assert!(f.cuff_projection(&f.initial()).is_none());
+    assert!(f.cuff_projection(&f.initial(), None).is_none());
 }
