@@ -44,10 +44,10 @@ pub struct Args {
     /// Interior collocation points per vessel of the PINN.
     #[arg(long, default_value_t = Settings::default().interior_points as u64, value_parser = clap::value_parser!(u64).range(8..))]
     interior_points: u64,
-    /// When a trained PINN fails the fit check (its dense cuff trace misses the reading by
-    /// more than 2 mmHg, or its held-out PDE residual is over 5x the training one: it fits its
-    /// collocation points but not the equations between them), train it again from scratch
-    /// with this many interior points per vessel; 0: never.
+    /// When a trained PINN is not trusted (a failed fit check: its held-out PDE residual is
+    /// over 5x the training one, or its dense cuff trace and its cuff times disagree by more
+    /// than 2 mmHg; or a failed physics check: mass, forward re-solve, optimality), train it
+    /// again from scratch with this many interior points per vessel; 0: never.
     #[arg(long, default_value_t = 1024)]
     refine_points: u64,
 }

@@ -13,7 +13,7 @@ what the Rust side evaluates, so the two must agree to round-off.
 
 The normalisations and the junction plan (which Windkessel sits where, which outlet flows are
 Fourier series) come from the case: they are our choices where the paper says only "O(1)":
-junction mass by the prior mean inflow; the inlet by the inflow's pulsatile amplitude;
+junction mass by the prior mean inflow, each vessel's cycle-mean balance by its prior mean flow; the inlet by the inflow's pulsatile amplitude;
 junction pressure and the cuff by PP/2; each Windkessel residual by the prior mean flow into
 its node. The Windkessel residual is the RCR equation of docs/pinn.md multiplied by R1 C:
 ``R1 C Q_t - C P_t - (P - P_out)/R2 + (1 + R1/R2) Q``.
@@ -194,6 +194,15 @@ class Problem:
                 # docs/pinn.md: Q_t = P_t/R1 + (P - P_out)/(R1 R2 C) - (1 + R1/R2) Q/(R1 C), times R1 C.
                 res = r1 * c * qk_t - c * p_node_t - (p_node - m["venous_pressure_pa"]) / r2 + (1.0 + r1 / r2) * qk
                 wk.append(res / q_node)
+        # Each vessel's cycle-mean balance: the change of the mean flow over every stretch
+        # between consecutive positions (proximal end, interior stations, distal end), over its
+        # prior mean flow, times sqrt(boundary times): a stretch weighs a junction's cycle.
+        for i in range(len(self.vessel_mean)):
+            means = [end(i, False)[0].mean()]
+            means += [q[start : start + nb].mean() for v, start in self.blocks["stations"] if v == i]
+            means.append(end(i, True)[0].mean())
+            for lo, hi in zip(means, means[1:]):
+                mass.append(((hi - lo) * math.sqrt(nb) / self.vessel_mean[i]).reshape(1))
         for name, parts in (("mass", mass), ("pressure", pressure), ("windkessel", wk)):
             if parts:
                 terms[name] = ((torch.cat(parts) / lu) ** 2).mean()

@@ -2,7 +2,8 @@
 //!
 //! 1. The paper's network alone (10 -> 4 x 28 tanh -> 2, x and t tangents), N = 8192 points, f64.
 //! 2. The whole default problem (`Problem::evaluate`: network, residuals, every boundary and
-//!    data term, backward pass) on the default patient's design (3680 points), f64 and f32.
+//!    data term, backward pass) on the default patient's design (4256 points; 3680 before
+//!    the vessel-balance stations), f64 and f32.
 
 use burn::tensor::Tensor;
 use hemopinn_models::patient::Patient;

@@ -19,6 +19,9 @@ pub(super) struct Batch {
     pub(super) points: Points,
     pub(super) n_interior: usize,
     pub(super) n_boundary: usize,
+    /// (vessel, first row) of every interior station: the boundary times at one position
+    /// inside a long vessel ([`stations_along`]), in vessel order.
+    pub(super) stations: Vec<(usize, usize)>,
     pub(super) cuff_start: usize,
     pub(super) n_cuff: usize,
     pub(super) wall: Wall,
@@ -26,6 +29,14 @@ pub(super) struct Batch {
     pub(super) u_scale: Tensor<2>,
     pub(super) template: Tensor<2>,
     pub(super) fourier: [Tensor<2>; 2],
+}
+
+/// Interior stations of a vessel of length `length_m`: positions k / (n + 1), k = 1..n, with
+/// n = ceil(L / L0) - 1, so that no stretch between two positions at which the cycle-mean flow
+/// is balanced (the ends and these) is longer than L0 = 0.1 m. Only the arm vessels of
+/// `reymond8` (0.42 and 0.24 m) have any.
+pub(super) fn stations_along(length_m: f64) -> usize {
+    ((length_m / crate::physics::L0_M).ceil() as usize).saturating_sub(1)
 }
 
 /// Latin hypercube in [0, 1)^2: n points, one per row and column stratum, jittered.
@@ -71,6 +82,18 @@ pub(super) fn build_batch(
             for &tj in &tb {
                 vessel.push(v);
                 xi.push(end);
+                t.push(tj);
+            }
+        }
+    }
+    let mut stations = vec![];
+    for (v, vv) in tree.vessels.iter().enumerate() {
+        let n = stations_along(vv.length_m);
+        for k in 1..=n {
+            stations.push((v, vessel.len()));
+            for &tj in &tb {
+                vessel.push(v);
+                xi.push(k as f64 / (n + 1) as f64);
                 t.push(tj);
             }
         }
@@ -127,6 +150,7 @@ pub(super) fn build_batch(
         points: pts,
         n_interior,
         n_boundary: 2 * nv * nb,
+        stations,
         cuff_start,
         n_cuff: settings.cuff_times,
         wall,

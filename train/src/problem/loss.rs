@@ -135,6 +135,28 @@ impl Problem {
                 wk.push(r.mul_scalar(1.0 / q_node));
             }
         }
+        // Each vessel's cycle-mean balance: in a periodic field the mean flow is the same all
+        // along a vessel; between two positions its change is the integral of the cycle-mean
+        // continuity residual (its weak form with test function 1). One row per stretch
+        // between consecutive positions (proximal end, interior stations, distal end), in
+        // units of the vessel's prior mean flow: the relative defect the physics check
+        // measures. Pointwise residuals at scattered points bound it only loosely in a long
+        // vessel (the 0.42 m brachial artery kept 0.2-0.64% without these rows). Times
+        // sqrt(boundary times): a stretch weighs what a junction's mass over the cycle does.
+        let root_nb = (nb as f64).sqrt();
+        let station_flow = |start: usize| {
+            let at = |t: &Tensor<2>| t.clone().narrow(0, start, nb);
+            at(&u[0]).mul(at(&area[0])).mean_dim(0)
+        };
+        for v in 0..self.tree.vessels.len() {
+            let mut means = vec![end(v, false).0.mean_dim(0)];
+            means.extend(b.stations.iter().filter(|st| st.0 == v).map(|st| station_flow(st.1)));
+            means.push(end(v, true).0.mean_dim(0));
+            for w in means.windows(2) {
+                let change = w[1].clone() - w[0].clone();
+                mass.push(change.mul_scalar(root_nb / s.vessel_mean_m3_s[v]));
+            }
+        }
         let column = |v: Vec<Tensor<2>>| (!v.is_empty()).then(|| Tensor::cat(v, 0));
         let (mass, pressure, windkessel) = (column(mass), column(pressure), column(wk));
         // Inlet: Q(0, t) = lambda_u Q_tmpl(t).
@@ -153,7 +175,7 @@ impl Problem {
             .reshape([2, 1])
         });
         debug_assert_eq!(n, b.cuff_start + b.n_cuff);
-        debug_assert_eq!(b.cuff_start, ni + b.n_boundary);
+        debug_assert_eq!(b.cuff_start, ni + b.n_boundary + b.stations.len() * nb);
         let t = Terms {
             momentum: Some(momentum),
             continuity: Some(continuity),

@@ -64,7 +64,7 @@ pub use multipliers::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambd
 pub use outputs::{Clinical, outlet_totals};
 pub use scales::Scales;
 use scales::prior_scales;
-pub use settings::{DEFAULT_CUFF_WEIGHT, Mode, Settings, Weights};
+pub use settings::{DEFAULT_CUFF_WEIGHT, FORMULATION, Mode, Settings, Weights};
 pub use terms::Terms;
 
 /// R1 of a Windkessel with a learned lambda_RT is capped at this fraction of R_T, as in the

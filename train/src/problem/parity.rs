@@ -204,6 +204,7 @@ impl Problem {
             "blocks": {
                 "interior": b.n_interior,
                 "boundary_times": self.settings.boundary_times,
+                "stations": b.stations,
                 "cuff_start": b.cuff_start,
                 "cuff": b.n_cuff,
             },

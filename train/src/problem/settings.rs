@@ -57,6 +57,12 @@ pub type Weights = Terms<f64>;
 /// redraw ([`crate::trainer::Schedule::cuff_projection`]), not by this term's gradient.
 pub const DEFAULT_CUFF_WEIGHT: f64 = 1e-5;
 
+/// Revision of the loss formulation (the residuals' normalisations) this version builds.
+/// Records and checkpoints carry it; one made by another revision is neither resumed nor mixed
+/// with this one's results. 0: records written before it was kept; 1: the mass term holds each
+/// vessel's cycle-mean balance as well as the junctions.
+pub const FORMULATION: u32 = 1;
+
 /// Collocation design and precision.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -77,6 +83,9 @@ pub struct Settings {
     /// Backend (device) of the tensors.
     #[serde(default)]
     pub backend: Backend,
+    /// The loss formulation's revision ([`FORMULATION`]; 0 in records that predate it).
+    #[serde(default)]
+    pub formulation: u32,
 }
 
 impl Default for Settings {
@@ -93,6 +102,7 @@ impl Default for Settings {
             seed: 1,
             precision: Precision::F64,
             backend: Backend::Flex,
+            formulation: FORMULATION,
         }
     }
 }
@@ -107,6 +117,16 @@ impl Settings {
                 Ok(())
             }
         };
+        if self.formulation != FORMULATION {
+            return Err(TrainError::setting(
+                "formulation",
+                self.formulation,
+                format!(
+                    "was made by another loss formulation than this version's ({FORMULATION}); \
+                     start a fresh run (results of different formulations are not mixed)"
+                ),
+            ));
+        }
         check("interior_points", self.interior_points, 8)?;
         check("boundary_times", self.boundary_times, 8)?;
         check("cuff_times", self.cuff_times, 8)?;

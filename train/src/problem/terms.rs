@@ -13,7 +13,8 @@ pub struct Terms<T> {
     pub momentum: T,
     /// Continuity residual at the interior points.
     pub continuity: T,
-    /// Junction mass (nodes without lumped outlets).
+    /// Mass: junctions without lumped outlets (at every boundary time) and each vessel's
+    /// cycle-mean balance (mean flow in = mean flow out).
     pub mass: T,
     /// Junction pressure continuity.
     pub pressure: T,

@@ -92,6 +92,13 @@ fn bad_settings_and_modes_are_named() {
         ..Settings::default()
     };
     assert!(s.validate().unwrap_err().to_string().contains("cuff"));
+    // A record written before the formulation was kept reads as revision 0 and is refused.
+    let mut old = serde_json::to_value(Settings::default()).unwrap();
+    old.as_object_mut().unwrap().remove("formulation");
+    let old: Settings = serde_json::from_value(old).unwrap();
+    assert_eq!(old.formulation, 0);
+    assert!(old.validate().unwrap_err().to_string().contains("formulation"));
+    assert!(Settings::default().validate().is_ok());
     assert!(
         "sideways"
             .parse::<Mode>()
@@ -148,4 +155,55 @@ fn cuff_projection_is_the_least_squares_fit_of_the_reading() {
     // Forward mode has nothing to project.
     let f = small(Mode::Forward);
     assert!(f.cuff_projection(&f.initial(), None).is_none());
+}
+
+#[test]
+fn vessel_balance_rows_are_the_mean_flow_changes_between_stations() {
+    use crate::network::{Net, tensor, values};
+    assert_eq!(
+        [0.422, 0.235, 0.1, 0.02].map(design::stations_along),
+        [4, 2, 0, 0],
+        "stations: ceil(L / L0) - 1"
+    );
+    let p = Problem::for_patient(&Patient::default_patient(), Mode::Validation, Settings::default())
+        .unwrap()
+        .0;
+    let nb = p.settings.boundary_times;
+    let b = &p.batch;
+    assert_eq!(b.stations.len(), 6, "4 in the brachial artery, 2 in the radial");
+    assert_eq!(b.cuff_start, b.n_interior + b.n_boundary + 6 * nb);
+    // A field with non-trivial mean-flow changes along every vessel.
+    let x = parity::perturbed(&p.initial(), 0.05, 5);
+    let np = p.shape.parameters();
+    let net = Net::new(&p.shape, &x[..np], &p.device, p.settings.precision);
+    let extra = tensor(x[np..].to_vec(), [p.extra_len, 1], &p.device, p.settings.precision);
+    let rows = values(p.residuals(&net.forward(&b.inputs), Some(&extra)).mass.unwrap());
+    // Expected, independently: the cycle mean of Q (512 times) at each vessel's ends and
+    // stations, from the evaluated fields.
+    let period = p.tree.inflow.period_s();
+    let lu = p.lambdas(&x).u;
+    let mut expected = vec![];
+    for v in 0..p.tree.vessels.len() {
+        let n = design::stations_along(p.tree.vessels[v].length_m);
+        let means: Vec<f64> = (0..=n + 1)
+            .map(|k| {
+                let xi = k as f64 / (n + 1) as f64;
+                let t: Vec<f64> = (0..512).map(|j| j as f64 * period / 512.0).collect();
+                let f = p.fields(&x, &[v; 512], &[xi; 512], &t);
+                f.iter().map(|f| f[3]).sum::<f64>() / 512.0
+            })
+            .collect();
+        for w in means.windows(2) {
+            expected.push((w[1] - w[0]) * (nb as f64).sqrt() / p.scales.vessel_mean_m3_s[v] / lu);
+        }
+    }
+    assert_eq!(expected.len(), 8 + 6);
+    let got = &rows[rows.len() - expected.len()..];
+    let scale = expected.iter().fold(0.0f64, |a, e| a.max(e.abs()));
+    assert!(scale > 1e-2, "the perturbed field has mean-flow changes ({scale:e})");
+    // The rows take the mean over the 96 boundary times, the check over 512: equal up to
+    // the aliasing of the field's harmonics above 95 (measured: 4e-10 of the largest row).
+    for (g, e) in got.iter().zip(&expected) {
+        assert!((g - e).abs() <= 1e-8 * scale, "balance row {g:e} against {e:e}");
+    }
 }
