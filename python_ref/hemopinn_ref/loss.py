@@ -13,8 +13,8 @@ what the Rust side evaluates, so the two must agree to round-off.
 
 The normalisations and the junction plan (which Windkessel sits where, which outlet flows are
 Fourier series) come from the case: they are our choices where the paper says only "O(1)":
-junction mass by the prior mean inflow, each vessel's cycle-mean balance by its prior mean flow; the inlet by the inflow's pulsatile amplitude;
-junction pressure and the cuff by PP/2; each Windkessel residual by the prior mean flow into
+junction mass by the prior mean inflow, each vessel's cycle-mean balance by its prior mean
+flow; the inlet by the inflow's pulsatile amplitude; junction pressure and the cuff by PP/2; each Windkessel residual by the prior mean flow into
 its node. The Windkessel residual is the RCR equation of docs/pinn.md multiplied by R1 C:
 ``R1 C Q_t - C P_t - (P - P_out)/R2 + (1 + R1/R2) Q``.
 """

@@ -67,8 +67,9 @@ impl Problem {
         let momentum = mom;
         // Boundary blocks: (Q, Q_t, P, P_t) at a vessel end.
         let nb = self.settings.boundary_times;
+        let end_start = |v: usize, distal: bool| ni + (2 * v + usize::from(distal)) * nb;
         let end = |v: usize, distal: bool| {
-            let start = ni + (2 * v + usize::from(distal)) * nb;
+            let start = end_start(v, distal);
             let at = |t: &Tensor<2>| t.clone().narrow(0, start, nb);
             let (uu, ut, a, at_) = (at(&u[0]), at(&u[2]), at(&area[0]), at(&area[2]));
             let q = uu.clone().mul(a.clone());
@@ -144,14 +145,15 @@ impl Problem {
         // vessel (the 0.42 m brachial artery kept 0.2-0.64% without these rows). Times
         // sqrt(boundary times): a stretch weighs what a junction's mass over the cycle does.
         let root_nb = (nb as f64).sqrt();
-        let station_flow = |start: usize| {
+        // Cycle-mean Q over the nb rows from `start` (a vessel end's block or a station's).
+        let mean_flow = |start: usize| {
             let at = |t: &Tensor<2>| t.clone().narrow(0, start, nb);
             at(&u[0]).mul(at(&area[0])).mean_dim(0)
         };
         for v in 0..self.tree.vessels.len() {
-            let mut means = vec![end(v, false).0.mean_dim(0)];
-            means.extend(b.stations.iter().filter(|st| st.0 == v).map(|st| station_flow(st.1)));
-            means.push(end(v, true).0.mean_dim(0));
+            let mut means = vec![mean_flow(end_start(v, false))];
+            means.extend(b.stations.iter().filter(|st| st.0 == v).map(|st| mean_flow(st.1)));
+            means.push(mean_flow(end_start(v, true)));
             for w in means.windows(2) {
                 let change = w[1].clone() - w[0].clone();
                 mass.push(change.mul_scalar(root_nb / s.vessel_mean_m3_s[v]));
