@@ -2,7 +2,7 @@
 //! patient-scaled `reymond96`, patient files, `cohort.csv`, a pair plot).
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 use anyhow::{Context, Result};
@@ -13,6 +13,9 @@ use rayon::prelude::*;
 
 use crate::output::write_atomic;
 use crate::plot::scatter_matrix_png;
+
+/// Largest cohort one command draws (each subject is a full-tree forward solve, ~10 s).
+const MAX_SUBJECTS: usize = 10_000;
 
 /// `cohort` subcommands.
 #[derive(clap::Subcommand)]
@@ -33,12 +36,48 @@ pub struct Args {
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
+    /// Replace the cohort already in --out (its patient files, table and plot are removed
+    /// first, so that no subject of the old cohort is left among the new).
+    #[arg(long)]
+    force: bool,
+}
+
+/// Refuses an --out that holds a cohort unless `force`, then removes that cohort's files.
+fn clear_old_cohort(out: &Path, force: bool) -> Result<()> {
+    let patients = out.join("patients");
+    let old: Vec<PathBuf> = match std::fs::read_dir(&patients) {
+        Ok(entries) => entries
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .collect(),
+        Err(_) => vec![],
+    };
+    let owned = [out.join("cohort.csv"), out.join("pairplot.png")];
+    if old.is_empty() && !owned.iter().any(|f| f.exists()) {
+        return Ok(());
+    }
+    anyhow::ensure!(
+        force,
+        "--out {} already holds a cohort ({} patient files); write the new one to another folder, or pass --force to replace it",
+        out.display(),
+        old.len()
+    );
+    for f in old.iter().chain(owned.iter().filter(|f| f.exists())) {
+        std::fs::remove_file(f).with_context(|| format!("removing {} of the old cohort", f.display()))?;
+    }
+    Ok(())
 }
 
 /// Runs the subcommand.
 pub fn run(cmd: &Command) -> Result<()> {
     let Command::Generate(args) = cmd;
     anyhow::ensure!(args.n >= 1, "--n must be at least 1");
+    anyhow::ensure!(
+        args.n <= MAX_SUBJECTS,
+        "--n {} is more than {MAX_SUBJECTS} subjects; split the cohort over seeds",
+        args.n
+    );
+    clear_old_cohort(&args.out, args.force)?;
     let full = Tree::named_or_file(hemopinn_models::tree::builtin::REFERENCE_FULL)?;
     let draws = draw(args.n, args.seed);
     let cfg = solver_config(&full);

@@ -8,6 +8,11 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use hemopinn_runtime::{Fields, Model, Precision, clinical};
 
+/// Most samples per cycle (a --grid is 101 times as many points).
+const MAX_SAMPLES: usize = 100_000;
+/// Most cycles of a --site waveform.
+const MAX_CYCLES: usize = 1000;
+
 /// Arguments of `eval`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -72,8 +77,12 @@ pub fn run(args: &Args) -> Result<()> {
         Precision::F64
     };
     let model = Model::load(&args.model, precision).with_context(|| format!("--model {}", args.model.display()))?;
-    if args.samples == 0 || args.cycle == 0 {
-        bail!("--samples and --cycle must be at least 1");
+    if !(1..=MAX_SAMPLES).contains(&args.samples) || !(1..=MAX_CYCLES).contains(&args.cycle) {
+        bail!(
+            "--samples ({}) must lie in [1, {MAX_SAMPLES}] and --cycle ({}) in [1, {MAX_CYCLES}]",
+            args.samples,
+            args.cycle
+        );
     }
     let json = args.format == "json";
     if args.summary {

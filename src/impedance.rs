@@ -34,7 +34,11 @@ pub fn run(args: &Args) -> Result<()> {
     let v = tree
         .vessel_index(args.vessel)
         .with_context(|| format!("--vessel {}: no such vessel in tree {}", args.vessel, tree.id))?;
-    anyhow::ensure!(args.harmonics >= 1, "--harmonics must be at least 1");
+    anyhow::ensure!(
+        (1..=10_000).contains(&args.harmonics),
+        "--harmonics {} must lie in [1, 10000]",
+        args.harmonics
+    );
     let net = LinearNetwork::new(&tree, None);
     let f0 = 1.0 / tree.inflow.period_s();
     let mut csv = String::from("harmonic,frequency_hz,modulus_pa_s_m3,phase_rad\n");

@@ -33,12 +33,13 @@ pub struct Args {
     /// learned) or `forward` (inflow known: the patient's known SV or CO, else the prior).
     #[arg(long, default_value = "validation")]
     mode: Mode,
-    /// SSBroyden2 iterations (after the Rprop warm-up).
-    #[arg(long, default_value_t = 4000, value_parser = clap::value_parser!(u64).range(1..))]
-    iters: u64,
-    /// Rprop warm-up iterations.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(0..))]
-    rprop: u64,
+    /// SSBroyden2 iterations (after the Rprop warm-up) [default: 4000; with --resume: the
+    /// run's own schedule, or this many in all].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    iters: Option<u64>,
+    /// Rprop warm-up iterations [default: 100].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..))]
+    rprop: Option<u64>,
     /// A fresh collocation design every this many SSBroyden2 iterations (0: one design).
     #[arg(long, default_value_t = Schedule::default().redraw_every)]
     redraw_every: usize,
@@ -76,7 +77,7 @@ pub struct Args {
     #[arg(long, default_value = "pinn")]
     method: Method,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["patient", "mode", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection"])]
+    #[arg(long, conflicts_with_all = ["patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection"])]
     resume: Option<PathBuf>,
 }
 
@@ -91,10 +92,35 @@ pub(crate) fn load_patient(path: Option<&Path>) -> Result<Patient> {
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     let (checkpoint, dir) = match &args.resume {
-        Some(dir) => (
-            RunDir::new(dir).resume(args.iters as usize).context("--resume")?,
-            RunDir::new(args.out.clone().unwrap_or_else(|| dir.clone())),
-        ),
+        Some(dir) => {
+            let c = RunDir::new(dir)
+                .resume(args.iters.map(|n| n as usize))
+                .context("--resume")?;
+            let s = c.schedule;
+            let told = if args.iters.is_some() {
+                "as asked by --iters"
+            } else {
+                "its own schedule"
+            };
+            if c.iteration >= s.total() {
+                println!(
+                    "resuming {}: training is complete ({} of {} iterations) but the run was stopped before its summary was written; finishing it",
+                    dir.display(),
+                    c.iteration,
+                    s.total()
+                );
+            } else {
+                println!(
+                    "resuming {}: {} of {} iterations done ({} Rprop + {} SSBroyden2, {told})",
+                    dir.display(),
+                    c.iteration,
+                    s.total(),
+                    s.rprop,
+                    s.ssbroyden
+                );
+            }
+            (c, RunDir::new(args.out.clone().unwrap_or_else(|| dir.clone())))
+        }
         None => {
             let request = Request {
                 patient: load_patient(args.patient.as_deref())?,
@@ -111,8 +137,8 @@ pub fn run(args: &Args) -> Result<()> {
                     ..Settings::default()
                 },
                 schedule: Schedule {
-                    rprop: args.rprop as usize,
-                    ssbroyden: args.iters as usize,
+                    rprop: args.rprop.map_or(Schedule::default().rprop, |n| n as usize),
+                    ssbroyden: args.iters.map_or(Schedule::default().ssbroyden, |n| n as usize),
                     redraw_every: args.redraw_every,
                     cuff_decades: args.cuff_decades,
                     cuff_projection: !args.no_cuff_projection,
@@ -164,16 +190,40 @@ pub fn run(args: &Args) -> Result<()> {
     let end = dir.train(prepared, args.checkpoint_every as usize, &stop, &mut on_record);
     bar.finish_and_clear();
     match end? {
-        RunEnd::Interrupted { iteration } => {
-            println!(
-                "interrupted after {iteration} iterations; resume with: hemopinn invert --resume {}",
-                dir.path().display()
-            );
-            Ok(())
+        RunEnd::Interrupted { iteration } => Err(Interrupted {
+            iteration,
+            dir: dir.path().to_path_buf(),
         }
+        .into()),
         RunEnd::Finished(f) => finished(&f, dir.path()),
     }
 }
+
+/// A run stopped by Ctrl-C, SIGTERM or SIGHUP after checkpointing: the process exits with
+/// [`Interrupted::EXIT_CODE`] so that scripts and schedulers see the run is unfinished.
+#[derive(Debug)]
+pub struct Interrupted {
+    iteration: usize,
+    dir: PathBuf,
+}
+
+impl Interrupted {
+    /// Exit status of an interrupted run (128 + SIGINT, the shells' convention).
+    pub const EXIT_CODE: i32 = 130;
+}
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "interrupted after {} iterations (checkpoint written); resume with: hemopinn invert --resume {}",
+            self.iteration,
+            self.dir.display()
+        )
+    }
+}
+
+impl std::error::Error for Interrupted {}
 
 /// The classical baseline: summary.json only.
 fn classical(request: &Request, dir: &RunDir) -> Result<()> {

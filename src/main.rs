@@ -56,6 +56,13 @@ enum Command {
 }
 
 fn main() {
+    // Writing into a closed pipe (`hemopinn eval ... | head`) ends the process quietly, as
+    // command-line tools do, instead of panicking in `println!`.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread exists.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Invert(args) => invert::run(&args),
@@ -76,6 +83,11 @@ fn main() {
     };
     if let Err(e) = result {
         eprintln!("error: {e:#}");
-        std::process::exit(1);
+        let code = if e.is::<invert::Interrupted>() {
+            invert::Interrupted::EXIT_CODE
+        } else {
+            1
+        };
+        std::process::exit(code);
     }
 }

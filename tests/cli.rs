@@ -1,29 +1,8 @@
 //! End-to-end checks of the `hemopinn` command line.
 
-use std::process::Command;
+mod common;
 
-fn hemopinn(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_hemopinn"))
-        .args(args)
-        .output()
-        .expect("binary runs")
-}
-
-/// Makes a cohort of `n` subjects in `dir` with `hemopinn cohort generate`.
-fn generate_cohort(dir: &std::path::Path, n: u32, seed: u64) {
-    let (n, seed) = (n.to_string(), seed.to_string());
-    let o = hemopinn(&[
-        "cohort",
-        "generate",
-        "--n",
-        &n,
-        "--seed",
-        &seed,
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-}
+use common::{generate_cohort, hemopinn, tmp};
 
 /// Runs `hemopinn validate` on `cohort` into `out` with a 5 + 5 iteration schedule and 32
 /// interior points per vessel, plus `extra` arguments; returns the `validation.json` written.
@@ -45,12 +24,6 @@ fn validate_quick(cohort: &std::path::Path, out: &std::path::Path, extra: &[&str
     let o = hemopinn(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     serde_json::from_str(&std::fs::read_to_string(out.join("validation.json")).unwrap()).unwrap()
-}
-
-fn tmp(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("hemopinn-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
 }
 
 #[test]

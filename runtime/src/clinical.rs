@@ -43,9 +43,21 @@ pub fn grid(model: &Model, vessel: usize, nx: usize, nt: usize) -> Result<(Vec<f
     Ok((xs, ts, f))
 }
 
+/// Fewest samples per cycle [`summary`] accepts: 10 ms apart at 60 bpm, so that the sampled
+/// maximum and minimum and the rectangle-rule SV are those of the waveform (with 1-8 samples
+/// the SV came out at a third of the true one).
+pub const MIN_SUMMARY_SAMPLES: usize = 100;
+
 /// CO, SV, central (aortic root) and cuff SBP/DBP/MAP from the fields, as JSON (mmHg, L/min,
-/// ml). CO integrates Q over the cycle at the aortic root.
+/// ml), from `samples` (at least [`MIN_SUMMARY_SAMPLES`]) times over the cycle. CO integrates
+/// Q over the cycle at the aortic root.
 pub fn summary(model: &Model, samples: usize) -> Result<serde_json::Value, RuntimeError> {
+    if samples < MIN_SUMMARY_SAMPLES {
+        return Err(RuntimeError::Samples {
+            samples,
+            min: MIN_SUMMARY_SAMPLES,
+        });
+    }
     let site = |name: &'static str| {
         model
             .sites()

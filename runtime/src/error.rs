@@ -87,6 +87,17 @@ pub enum RuntimeError {
         /// The model's sites.
         known: Vec<String>,
     },
+    /// Too few samples per cycle for the clinical summary.
+    #[error(
+        "samples = {samples}: the clinical summary needs at least {min} samples per cycle to resolve the \
+         pressure peak and the flow integral (the default is 256)"
+    )]
+    Samples {
+        /// Samples asked for.
+        samples: usize,
+        /// Fewest accepted.
+        min: usize,
+    },
     /// candle failed.
     #[error("candle: {0}")]
     Candle(#[from] candle_core::Error),

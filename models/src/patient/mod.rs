@@ -119,6 +119,17 @@ pub enum PatientError {
         /// What is wrong and how to fix it.
         message: String,
     },
+    /// An id that cannot name the patient's files.
+    #[error(
+        "patient id {id:?}: {reason}; an id names the patient's result files, so it must be 1 to {MAX_ID_LEN} \
+         letters, digits, '_', '-' or '.' (not first)"
+    )]
+    BadId {
+        /// The id as given.
+        id: String,
+        /// What is wrong with it.
+        reason: &'static str,
+    },
     /// Wrong schema version.
     #[error("patient file {origin}: schema_version {found} is not supported (this build reads {supported})")]
     SchemaVersion {
@@ -169,8 +180,10 @@ impl Patient {
         toml::to_string(self).expect("a patient always serialises")
     }
 
-    /// Checks every field against its physiological range.
+    /// Checks the id (a safe file name: [`check_id`]) and every field against its
+    /// physiological range.
     pub fn validate(&self) -> Result<(), PatientError> {
+        check_id(&self.id)?;
         let check = |field: &'static str, value: f64, min: f64, max: f64| {
             if value.is_finite() && value >= min && value <= max {
                 Ok(())
@@ -225,6 +238,29 @@ impl Patient {
     }
 }
 
+/// Longest accepted patient id.
+pub const MAX_ID_LEN: usize = 64;
+
+/// Checks that `id` can name files inside an output folder: 1 to [`MAX_ID_LEN`] ASCII
+/// letters, digits, `_`, `-` or `.`, not starting with `.` (so no path separators, no `..`,
+/// no hidden files).
+pub fn check_id(id: &str) -> Result<(), PatientError> {
+    let bad = |reason| Err(PatientError::BadId { id: id.into(), reason });
+    if id.is_empty() {
+        return bad("is empty");
+    }
+    if id.len() > MAX_ID_LEN {
+        return bad("is too long");
+    }
+    if id.starts_with('.') {
+        return bad("starts with '.'");
+    }
+    if !id.chars().all(|c| c.is_ascii_alphanumeric() || "_-.".contains(c)) {
+        return bad("holds a character other than a letter, a digit, '_', '-' or '.'");
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -264,6 +300,27 @@ mod tests {
         assert!(e.contains("shoe_size"), "unknown field: {e}");
         let e = with("sex = \"male\"", "sex = \"other\"").unwrap_err().to_string();
         assert!(e.contains("sex") || e.contains("male"), "{e}");
+    }
+
+    #[test]
+    fn ids_that_cannot_name_a_file_are_refused() {
+        for bad in [
+            "../../escaped_subject",
+            "a/b",
+            "",
+            ".hidden",
+            "semi;colon",
+            "sp ace",
+            &"x".repeat(65),
+        ] {
+            let e = with("id = \"default\"", &format!("id = {bad:?}"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("patient id") && e.contains("letters, digits"), "{bad}: {e}");
+        }
+        for good in ["subject_001", "py-patient", "P.12", &"x".repeat(64)] {
+            assert_eq!(with("id = \"default\"", &format!("id = {good:?}")).unwrap().id, good);
+        }
     }
 
     #[test]

@@ -6,6 +6,15 @@ use serde::{Deserialize, Serialize};
 use super::GridMode;
 use crate::SolverError;
 
+/// Finest accepted `dx_max_m`, m (0.05 mm; a reymond8 solve at 0.25 mm already takes ~1 min).
+pub const MIN_DX_M: f64 = 5e-5;
+/// Coarsest accepted `dx_max_m`, m (a cell longer than this resolves no pulse wave).
+pub const MAX_DX_M: f64 = 0.05;
+/// Most output samples per cycle.
+pub const MAX_SAMPLES: usize = 100_000;
+/// Most cycles.
+pub const MAX_CYCLES: usize = 1000;
+
 /// Settings of the forward solver.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
@@ -86,14 +95,22 @@ impl SolverConfig {
         {
             return bad("wave_speed_reference_m_s", c, "must be positive");
         }
-        if !(self.dx_max_m > 0.0 && self.dx_max_m.is_finite()) {
-            return bad("dx_max_m", self.dx_max_m, "must be positive");
+        if !(MIN_DX_M..=MAX_DX_M).contains(&self.dx_max_m) {
+            return bad(
+                "dx_max_m",
+                self.dx_max_m,
+                "must lie in [5e-5, 0.05] m (0.05 to 50 mm: finer runs for hours, coarser resolves no wave)",
+            );
         }
         if self.min_cells < 1 {
             return bad("min_cells", self.min_cells as f64, "must be at least 1");
         }
-        if self.samples_per_cycle < 4 {
-            return bad("samples_per_cycle", self.samples_per_cycle as f64, "must be at least 4");
+        if !(4..=MAX_SAMPLES).contains(&self.samples_per_cycle) {
+            return bad(
+                "samples_per_cycle",
+                self.samples_per_cycle as f64,
+                "must lie in [4, 100000]",
+            );
         }
         if self.tolerance_mmhg.is_nan() || self.tolerance_mmhg <= 0.0 {
             return bad("tolerance_mmhg", self.tolerance_mmhg, "must be positive");
@@ -105,11 +122,11 @@ impl SolverConfig {
                 "must be at least 1",
             );
         }
-        if self.min_cycles < 2 || self.max_cycles < self.min_cycles {
+        if self.min_cycles < 2 || self.max_cycles < self.min_cycles || self.max_cycles > MAX_CYCLES {
             return bad(
                 "max_cycles",
                 self.max_cycles as f64,
-                "need 2 <= min_cycles <= max_cycles",
+                "need 2 <= min_cycles <= max_cycles <= 1000",
             );
         }
         Ok(())

@@ -15,7 +15,7 @@ impl Solver<'_> {
     /// run's (steps, cell updates).
     pub(super) fn warm_start(&mut self) -> Result<(usize, u64), SolverError> {
         let mut cfg = self.cfg.clone();
-        cfg.dx_max_m *= self.cfg.warm_start_coarsening as f64;
+        cfg.dx_max_m = (cfg.dx_max_m * self.cfg.warm_start_coarsening as f64).min(super::config::MAX_DX_M);
         cfg.min_cells = 1;
         cfg.warm_start_coarsening = 1;
         cfg.tolerance_mmhg = self.cfg.warm_start_tolerance_mmhg;

@@ -240,6 +240,7 @@ fn invert<'py>(
         iterations: trained.records.last().map_or(0, |r| r.iteration),
         evaluations: trained.evaluations,
         wall_s: trained.wall_s,
+        total_wall_s: trained.wall_s,
         parameters: fit.problem.parameters(),
     };
     let summary = Summary::of_pinn(&request, &fit.problem.tree.id, &fit.scaling, &assessment, facts);

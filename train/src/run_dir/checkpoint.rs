@@ -64,11 +64,13 @@ impl Checkpoint {
     }
 }
 
-/// Keeps the checkpoint current during training: every record is appended, the parameters of
-/// every finite iterate kept, and the file written every `every` iterations and when the run
+/// Keeps the checkpoint current during training: every record is appended (its wall time
+/// counted from the run's first invocation), the parameters of every finite iterate kept, and the file written every `every` iterations and when the run
 /// is stopped (the `stop` flag, e.g. set by Ctrl-C).
 pub(super) struct Checkpointing<'a> {
     pub(super) dir: &'a RunDir,
+    /// Wall time of the run's earlier invocations, s.
+    pub(super) earlier_wall_s: f64,
     pub(super) every: usize,
     pub(super) stop: &'a AtomicBool,
     pub(super) checkpoint: Checkpoint,
@@ -87,7 +89,11 @@ impl Checkpointing<'_> {
 
 impl Monitor for Checkpointing<'_> {
     fn iteration(&mut self, record: &Record, x: &[f64]) -> bool {
-        (self.on_record)(record);
+        let record = Record {
+            wall_s: self.earlier_wall_s + record.wall_s,
+            ..record.clone()
+        };
+        (self.on_record)(&record);
         self.checkpoint.records.push(record.clone());
         let finite = record.loss.is_finite();
         if finite {

@@ -104,7 +104,8 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), TrainError
 }
 
 /// Builds the problem of `checkpoint` and its starting point, checking that the checkpoint
-/// fits the problem and has iterations left to do.
+/// fits the problem. One with no iterations left trains no more: [`RunDir::train`] then
+/// finishes the run from its parameters.
 pub fn prepare(checkpoint: Checkpoint) -> Result<Prepared, TrainError> {
     let (problem, scaling) = checkpoint.request().problem()?;
     let x0 = if checkpoint.x.is_empty() {
@@ -118,14 +119,6 @@ pub fn prepare(checkpoint: Checkpoint) -> Result<Prepared, TrainError> {
             found: checkpoint.x.len(),
         });
     };
-    let total = checkpoint.schedule.total();
-    if checkpoint.iteration >= total {
-        return Err(TrainError::setting(
-            "--resume: iterations",
-            format!("{} of {total} done", checkpoint.iteration),
-            "ask for more with --iters",
-        ));
-    }
     Ok(Prepared {
         problem,
         scaling,
@@ -155,10 +148,39 @@ impl RunDir {
         read_versioned(&path, "checkpoint", CHECKPOINT_VERSION)
     }
 
-    /// The checkpoint to continue with `ssbroyden` SSBroyden2 iterations in all.
-    pub fn resume(&self, ssbroyden: usize) -> Result<Checkpoint, TrainError> {
+    /// The checkpoint to continue: its own schedule, or `ssbroyden` SSBroyden2 iterations in
+    /// all when given (not fewer than are done). A checkpoint whose training is complete but
+    /// whose summary was never written (a kill between the two) is returned as it is, so that
+    /// the run is finished without more training; one whose summary is there is refused
+    /// unless more iterations are asked for, and then its summary is removed (it no longer
+    /// describes the checkpoint).
+    pub fn resume(&self, ssbroyden: Option<usize>) -> Result<Checkpoint, TrainError> {
         let mut c = self.load_checkpoint()?;
-        c.schedule.ssbroyden = ssbroyden;
+        let done = c.iteration.saturating_sub(c.schedule.rprop);
+        if let Some(s) = ssbroyden {
+            if s < done {
+                return Err(TrainError::setting(
+                    "--iters",
+                    s,
+                    format!(
+                        "is fewer than the {done} SSBroyden2 iterations this run has done; ask for at least that many"
+                    ),
+                ));
+            }
+            c.schedule.ssbroyden = s;
+        }
+        let summary = self.file("summary.json");
+        if summary.exists() {
+            if c.iteration >= c.schedule.total() {
+                return Err(TrainError::setting(
+                    "--resume: iterations",
+                    format!("{} of {} done", c.iteration, c.schedule.total()),
+                    "this run has finished (summary.json is there); ask for more with --iters",
+                ));
+            }
+            // The run goes on: its old summary no longer describes the checkpoint.
+            std::fs::remove_file(&summary).map_err(|e| TrainError::io(&summary, e))?;
+        }
         Ok(c)
     }
 
@@ -213,8 +235,11 @@ impl RunDir {
         let done = checkpoint.iteration;
         let schedule = checkpoint.schedule;
         checkpoint.x = x0.clone();
+        // Wall time of the invocations before this one (the records' times run on from it).
+        let earlier_wall_s = checkpoint.records.last().map_or(0.0, |r| r.wall_s);
         let mut monitor = Checkpointing {
             dir: self,
+            earlier_wall_s,
             every: every.max(1),
             stop,
             checkpoint,
@@ -253,6 +278,7 @@ impl RunDir {
             iterations: checkpoint.records.len(),
             evaluations: trained.evaluations,
             wall_s: trained.wall_s,
+            total_wall_s: earlier_wall_s + trained.wall_s,
             parameters: problem.parameters(),
         };
         let summary = Summary::of_pinn(&checkpoint.request(), &problem.tree.id, &scaling, &assessment, facts);

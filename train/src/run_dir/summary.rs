@@ -35,6 +35,10 @@ pub struct Summary {
     pub clinical: Clinical,
     /// Wall time of the inversion (this invocation's, for a resumed PINN), s.
     pub wall_time_s: f64,
+    /// Wall time of the inversion over all its invocations (a resumed PINN's included), s;
+    /// absent in summaries written before it was kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub total_wall_time_s: Option<f64>,
     /// The PINN's training and check (PINN runs only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub pinn: Option<PinnRun>,
@@ -99,6 +103,8 @@ pub struct TrainingFacts {
     pub evaluations: usize,
     /// Wall time of this invocation, s.
     pub wall_s: f64,
+    /// Wall time over all invocations, s.
+    pub total_wall_s: f64,
     /// Length of the parameter vector.
     pub parameters: usize,
 }
@@ -121,6 +127,7 @@ impl Summary {
             scaling: scaling.clone(),
             clinical: assessment.clinical.clone(),
             wall_time_s: facts.wall_s,
+            total_wall_time_s: Some(facts.total_wall_s),
             pinn: Some(PinnRun {
                 loss: LossReport {
                     terms: assessment.terms,
@@ -151,6 +158,7 @@ impl Summary {
             scaling: scaling.clone(),
             clinical: c.clinical.clone(),
             wall_time_s: c.wall_s,
+            total_wall_time_s: Some(c.wall_s),
             pinn: None,
             classical: Some(ClassicalRun {
                 forward_solves: c.forward_solves,

@@ -169,7 +169,22 @@ pub fn load_cohort(cohort: &Path) -> Result<Vec<Patient>, TrainError> {
             reason: "patients/ holds no .toml files".into(),
         });
     }
-    files.iter().map(|f| Ok(Patient::load(f)?)).collect()
+    let patients: Vec<Patient> = files.iter().map(|f| Patient::load(f)).collect::<Result<_, _>>()?;
+    // Records are keyed on the id: two files of one id would share (and overwrite) a record.
+    let mut first: std::collections::HashMap<&str, &Path> = std::collections::HashMap::new();
+    for (p, f) in patients.iter().zip(&files) {
+        if let Some(other) = first.insert(&p.id, f) {
+            return Err(TrainError::Run {
+                path: f.clone(),
+                reason: format!(
+                    "patient id {:?} is also the id of {}; ids name the subjects' records and must be unique within a cohort",
+                    p.id,
+                    other.display()
+                ),
+            });
+        }
+    }
+    Ok(patients)
 }
 
 /// Inverts one subject with both methods.

@@ -1,0 +1,275 @@
+//! Regression tests of the reliability pass (issue 22): stopped and resumed runs, ids that
+//! name files, stale cohort files, bounded sizes, closed pipes, summaries that cannot resolve
+//! the waveform. Each failed on the main branch before its fix.
+
+mod common;
+
+use std::io::Read as _;
+use std::path::Path;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use common::{command, hemopinn, read_json, tmp};
+
+/// A short PINN schedule on the smallest design (8 interior points per vessel).
+const QUICK: [&str; 6] = ["--rprop", "2", "--iters", "4", "--interior-points", "8"];
+
+fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+/// Waits until `dir/checkpoint.json` records at least `iteration` iterations.
+fn wait_for_checkpoint(dir: &Path, iteration: u64) {
+    let start = Instant::now();
+    loop {
+        let done = std::fs::read_to_string(dir.join("checkpoint.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|c| c["iteration"].as_u64());
+        if done.is_some_and(|d| d >= iteration) {
+            return;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(300),
+            "no checkpoint in {}",
+            dir.display()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn sigterm_checkpoints_the_run_and_exits_non_zero() {
+    let out = tmp("sigterm");
+    let dir = out.to_str().unwrap();
+    let mut child = command(&[
+        "invert",
+        "--rprop",
+        "2",
+        "--iters",
+        "100000",
+        "--interior-points",
+        "8",
+        "--checkpoint-every",
+        "1",
+        "--out",
+        dir,
+    ])
+    .stdout(Stdio::null())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
+    wait_for_checkpoint(&out, 3);
+    // SAFETY: signalling our own child process.
+    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
+    let status = child.wait().unwrap();
+    let mut err = String::new();
+    child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+    assert_eq!(status.code(), Some(130), "{err}");
+    assert!(err.contains("interrupted after") && err.contains("--resume"), "{err}");
+    assert!(!out.join("summary.json").exists());
+    let c = read_json(&out.join("checkpoint.json"));
+    let done = c["iteration"].as_u64().unwrap();
+    assert!(done >= 3 && c["records"].as_array().unwrap().len() as u64 == done);
+    // Resumed with a budget just above what is done, it finishes.
+    let iters = (done - 2 + 1).to_string();
+    let o = hemopinn(&["invert", "--resume", dir, "--iters", &iters]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(read_json(&out.join("summary.json"))["pinn"]["iterations"], done + 1);
+}
+
+#[test]
+fn resume_keeps_the_saved_schedule_and_finishes_a_run_stopped_before_its_summary() {
+    let out = tmp("resume-schedule");
+    let dir = out.to_str().unwrap();
+    let mut args = vec!["invert", "--out", dir];
+    args.extend(QUICK);
+    let o = hemopinn(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let finished = read_json(&out.join("summary.json"));
+    assert_eq!(finished["pinn"]["iterations"], 6);
+    // A run stopped after 3 of its 6 iterations (the checkpoint of that moment).
+    let mut c = read_json(&out.join("checkpoint.json"));
+    c["iteration"] = 3.into();
+    c["records"].as_array_mut().unwrap().truncate(3);
+    std::fs::write(out.join("checkpoint.json"), c.to_string()).unwrap();
+    std::fs::remove_file(out.join("summary.json")).unwrap();
+    let o = hemopinn(&["invert", "--resume", dir]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("3 of 6 iterations done (2 Rprop + 4 SSBroyden2, its own schedule)"),
+        "{}",
+        stdout(&o)
+    );
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(s["pinn"]["iterations"], 6);
+    assert_eq!(s["pinn"]["schedule"]["ssbroyden"], 4);
+    // Wall time: this invocation's, and all invocations' (the first one's three iterations
+    // included).
+    let (this, total) = (
+        s["wall_time_s"].as_f64().unwrap(),
+        s["total_wall_time_s"].as_f64().unwrap(),
+    );
+    let first = c["records"][2]["wall_s"].as_f64().unwrap();
+    assert!(
+        total >= this + first - 1e-9 && first > 0.0,
+        "{this} + {first} vs {total}"
+    );
+    // A kill between the last checkpoint and the summary: the run is finished, not trained on.
+    std::fs::remove_file(out.join("summary.json")).unwrap();
+    let o = hemopinn(&["invert", "--resume", dir]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("finishing it"), "{}", stdout(&o));
+    let again = read_json(&out.join("summary.json"));
+    assert_eq!(again["pinn"]["iterations"], 6);
+    assert_eq!(again["clinical"]["co_l_min"], s["clinical"]["co_l_min"]);
+    let o = hemopinn(&["export", "--run", dir, "--out", out.join("exported").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Finished with its summary: nothing to do unless more is asked for; never fewer than done.
+    let o = hemopinn(&["invert", "--resume", dir]);
+    assert!(!o.status.success() && stderr(&o).contains("has finished") && stderr(&o).contains("--iters"));
+    let o = hemopinn(&["invert", "--resume", dir, "--iters", "1"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("fewer than the 4"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// The default patient file with another id.
+fn patient_with_id(path: &Path, id: &str) {
+    let text = include_str!("../models/patients/default.toml").replacen("id = \"default\"", &format!("id = {id:?}"), 1);
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(path, text).unwrap();
+}
+
+#[test]
+fn ids_must_name_a_file_inside_the_output_and_be_unique_in_a_cohort() {
+    let dir = tmp("ids");
+    let escaping = dir.join("escaping.toml");
+    patient_with_id(&escaping, "../../escaped_subject");
+    let out = dir.join("run");
+    let o = hemopinn(&[
+        "invert",
+        "--patient",
+        escaping.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("patient id \"../../escaped_subject\""),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+    let cohort = dir.join("cohort");
+    patient_with_id(&cohort.join("patients/a.toml"), "twin");
+    patient_with_id(&cohort.join("patients/b.toml"), "twin");
+    let report = dir.join("report");
+    let o = hemopinn(&[
+        "validate",
+        "--cohort",
+        cohort.to_str().unwrap(),
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert!(
+        !o.status.success() && err.contains("\"twin\" is also the id of") && err.contains("a.toml"),
+        "{err}"
+    );
+    assert!(!report.exists());
+}
+
+#[test]
+fn cohort_generate_refuses_a_folder_holding_another_cohort() {
+    let dir = tmp("stale-cohort");
+    let stale = dir.join("patients/subject_003.toml");
+    patient_with_id(&stale, "subject_003");
+    let out = dir.to_str().unwrap();
+    let o = hemopinn(&["cohort", "generate", "--n", "1", "--out", out]);
+    assert!(!o.status.success() && stderr(&o).contains("--force"), "{}", stderr(&o));
+    assert!(stale.exists());
+    let o = hemopinn(&["cohort", "generate", "--n", "1", "--out", out, "--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stale.exists(), "a subject of the old cohort was left");
+    assert!(dir.join("patients/subject_001.toml").exists());
+}
+
+#[test]
+fn size_arguments_are_bounded() {
+    let out = tmp("bounds");
+    let dir = out.to_str().unwrap();
+    let model = "models/reference/tiny/model.safetensors";
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["simulate", "--tree", "boileau_ibif", "--dx-max-mm", "1e9", "--out", dir],
+            "dx_max_m",
+        ),
+        (
+            &[
+                "simulate",
+                "--tree",
+                "boileau_ibif",
+                "--samples",
+                "1000000000",
+                "--out",
+                dir,
+            ],
+            "samples_per_cycle",
+        ),
+        (&["impedance", "--harmonics", "100000000", "--out", dir], "--harmonics"),
+        (
+            &[
+                "eval",
+                "--model",
+                model,
+                "--vessel",
+                "1",
+                "--grid",
+                "--samples",
+                "1000000000",
+            ],
+            "--samples",
+        ),
+        // Eight samples put the SV at a third of the true one: the summary refuses them.
+        (
+            &["eval", "--model", model, "--summary", "--samples", "8"],
+            "at least 100 samples",
+        ),
+    ];
+    for (args, needle) in cases {
+        let o = hemopinn(args);
+        assert!(!o.status.success(), "{args:?} succeeded");
+        assert!(stderr(&o).contains(needle), "{args:?}: {}", stderr(&o));
+    }
+    assert!(!out.exists(), "nothing is written on failure");
+}
+
+#[test]
+fn a_closed_pipe_ends_eval_quietly() {
+    let mut child = command(&[
+        "eval",
+        "--model",
+        "models/reference/tiny/model.safetensors",
+        "--vessel",
+        "1",
+        "--grid",
+        "--samples",
+        "2000",
+    ])
+    .stdout(Stdio::piped())
+    .stderr(Stdio::piped())
+    .spawn()
+    .unwrap();
+    let mut first = [0u8; 16];
+    child.stdout.as_mut().unwrap().read_exact(&mut first).unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    assert!(first.starts_with(b"vessel_id"));
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+}
