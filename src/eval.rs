@@ -19,7 +19,9 @@ pub struct Args {
     /// The exported model.
     #[arg(long)]
     model: PathBuf,
-    /// Vessel id or name (with --x and --t, or with --grid).
+    /// Vessel: its id in the tree file (as in `model.json`'s vessels, e.g. 7 for the brachial
+    /// artery of reymond8) or its name, with --x and --t, or with --grid. (The ONNX graph's
+    /// `vessel` input is instead the 0-based network index: export/SCHEMA.md.)
     #[arg(long)]
     vessel: Option<String>,
     /// Position along the vessel, m.
@@ -40,7 +42,9 @@ pub struct Args {
     /// The vessel's space-time field on a 101-position grid (needs --vessel).
     #[arg(long, requires = "vessel")]
     grid: bool,
-    /// The clinical summary (CO, SV, central and cuff pressures) as JSON.
+    /// The clinical summary as JSON: central and cuff pressures, and CO and SV as the integral
+    /// of the aortic-root flow (`co_root_flow_l_min`, `sv_root_flow_ml`; the run's
+    /// summary.json `co_l_min` is lambda_u x the prior SV instead).
     #[arg(long, conflicts_with_all = ["vessel", "x", "t", "site", "grid"])]
     summary: bool,
     /// Evaluation precision: f64 or f32.

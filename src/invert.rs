@@ -76,8 +76,11 @@ pub struct Args {
     /// Brent on lambda_u or Nelder-Mead on the three multipliers; writes summary.json only).
     #[arg(long, default_value = "pinn")]
     method: Method,
+    /// Replace the run already in --out (its files are removed first).
+    #[arg(long)]
+    force: bool,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection"])]
+    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection"])]
     resume: Option<PathBuf>,
 }
 
@@ -144,11 +147,12 @@ pub fn run(args: &Args) -> Result<()> {
                     cuff_projection: !args.no_cuff_projection,
                 },
             };
-            let out = args.out.clone().expect("clap requires --out without --resume");
+            let dir = RunDir::new(args.out.clone().expect("clap requires --out without --resume"));
+            dir.claim(args.force).context("--out")?;
             if args.method == Method::Classical {
-                return classical(&request, &RunDir::new(out));
+                return classical(&request, &dir);
             }
-            (Checkpoint::new(request), RunDir::new(out))
+            (Checkpoint::new(request), dir)
         }
     };
     let prepared = prepare(checkpoint)?;
@@ -228,7 +232,8 @@ impl std::error::Error for Interrupted {}
 /// The classical baseline: summary.json only.
 fn classical(request: &Request, dir: &RunDir) -> Result<()> {
     let fit = invert_classical(request, DEFAULT_MAX_ITERS)?;
-    dir.save_summary(&Summary::of_classical(request, &fit.tree, &fit.scaling, &fit.result))?;
+    let summary = Summary::of_classical(request, &fit.tree, &fit.scaling, &fit.result);
+    dir.save_summary(&summary)?;
     let c = &fit.result;
     let k = &c.clinical;
     println!(
@@ -244,6 +249,12 @@ fn classical(request: &Request, dir: &RunDir) -> Result<()> {
         request.patient.cuff_dbp_mmhg,
         dir.path().display()
     );
+    if let Some(w) = summary.cuff_misfit_warning() {
+        println!("WARNING: {w}");
+    }
+    if !c.converged {
+        println!("WARNING: the optimiser stopped at its iteration budget before meeting its tolerance");
+    }
     Ok(())
 }
 
@@ -284,6 +295,9 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
         "cuff misfit {:.1} mmHg (the model's cuff {:.1}/{:.1} against the reading {}/{}: what the physical solution nearest to the reading leaves)",
         check.cuff_misfit_mmhg, c.cuff.sbp_mmhg, c.cuff.dbp_mmhg, s.patient.cuff_sbp_mmhg, s.patient.cuff_dbp_mmhg
     );
+    if let Some(w) = s.cuff_misfit_warning() {
+        println!("WARNING: {w}");
+    }
     let physics = &pinn.physics_check;
     println!(
         "physics check: mean flow conserved to {:.2}% (worst at {}; limit {:.1}%), forward re-solve at the inferred parameters RMS {} mmHg (limit {RESOLVE_TOLERANCE_MMHG}), cSBP {:+.1} mmHg against it; its cuff misfit RMS {:.2} mmHg, best neighbour {:.2} ({})",

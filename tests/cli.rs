@@ -190,7 +190,7 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     let o = hemopinn(&["eval", "--model", m, "--summary"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!(e["co_l_min"].as_f64().unwrap() > 0.0 && e["cuff"]["sbp_mmhg"].as_f64().unwrap() > 0.0);
+    assert!(e["co_root_flow_l_min"].as_f64().unwrap() > 0.0 && e["cuff"]["sbp_mmhg"].as_f64().unwrap() > 0.0);
     let o = hemopinn(&["eval", "--model", m, "--site", "cuff", "--samples", "8", "--cycle", "2"]);
     assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 17);
     let o = hemopinn(&["eval", "--model", m, "--vessel", "8", "--grid", "--samples", "3"]);

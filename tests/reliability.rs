@@ -273,3 +273,101 @@ fn a_closed_pipe_ends_eval_quietly() {
     assert!(first.starts_with(b"vessel_id"));
     assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_run_folder_holds_one_run() {
+    let dir = tmp("one-run");
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    let run = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["invert", "--out", out.to_str().unwrap()];
+        args.extend(QUICK);
+        args.extend(extra);
+        hemopinn(&args)
+    };
+    assert!(run(&a, &[]).status.success());
+    // Another run into the same folder is refused, and replaces it only with --force.
+    let o = run(&a, &["--seed", "3"]);
+    assert!(!o.status.success() && stderr(&o).contains("holds another run") && stderr(&o).contains("--force"));
+    assert_eq!(read_json(&a.join("summary.json"))["pinn"]["settings"]["seed"], 1);
+    let o = run(&a, &["--seed", "3", "--force"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = read_json(&a.join("summary.json"));
+    assert_eq!(s["pinn"]["settings"]["seed"], 3);
+    assert_eq!(s["run_id"], read_json(&a.join("checkpoint.json"))["run_id"]);
+    // A summary of one run beside the checkpoint of another is never exported.
+    assert!(run(&b, &[]).status.success());
+    std::fs::copy(a.join("summary.json"), b.join("summary.json")).unwrap();
+    let o = hemopinn(&[
+        "export",
+        "--run",
+        b.to_str().unwrap(),
+        "--out",
+        dir.join("m").to_str().unwrap(),
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("belong to different runs"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn a_reading_the_model_cannot_meet_is_a_warning_with_the_misfit() {
+    let dir = tmp("unreachable");
+    let patient = dir.join("p.toml");
+    let text = include_str!("../models/patients/default.toml")
+        .replacen("cuff_sbp_mmhg = 128.0", "cuff_sbp_mmhg = 260.0", 1)
+        .replacen("cuff_dbp_mmhg = 80.0", "cuff_dbp_mmhg = 30.0", 1);
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(&patient, text).unwrap();
+    let out = dir.join("run");
+    let o = hemopinn(&[
+        "invert",
+        "--method",
+        "classical",
+        "--patient",
+        patient.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("WARNING: the answer leaves the cuff reading"),
+        "{}",
+        stdout(&o)
+    );
+    let misfit = read_json(&out.join("summary.json"))["cuff_misfit_mmhg"]
+        .as_f64()
+        .unwrap();
+    assert!(misfit > 20.0, "misfit {misfit}");
+}
+
+#[test]
+fn a_corrupted_model_is_refused_not_evaluated() {
+    let dir = tmp("corrupt");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut bytes = std::fs::read("models/reference/tiny/model.safetensors").unwrap();
+    let end = bytes.len();
+    for b in &mut bytes[end - 48..] {
+        *b = !*b;
+    }
+    let model = dir.join("model.safetensors");
+    std::fs::write(&model, bytes).unwrap();
+    let o = hemopinn(&[
+        "eval",
+        "--model",
+        model.to_str().unwrap(),
+        "--vessel",
+        "1",
+        "--x",
+        "0",
+        "--t",
+        "0",
+    ]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("content hash"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(o.stdout.is_empty());
+}

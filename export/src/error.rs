@@ -38,6 +38,35 @@ pub enum ExportError {
         /// The parser's message.
         source: serde_json::Error,
     },
+    /// A value outside its physical range.
+    #[error("'{name}' = {value} is outside the plausible range [{min}, {max}]")]
+    OutOfRange {
+        /// Tensor name.
+        name: String,
+        /// Value.
+        value: f64,
+        /// Lower bound.
+        min: f64,
+        /// Upper bound.
+        max: f64,
+    },
+    /// Two vessels of one id.
+    #[error("vessel id {id} appears twice in 'vessel.id': ids must be unique")]
+    DuplicateVesselId {
+        /// The id.
+        id: u32,
+    },
+    /// The file's content does not match the hash recorded at export.
+    #[error(
+        "the model file is corrupt or was edited: its content hash is {found}, not the {recorded} recorded at \
+         export; export the model again (`hemopinn export --run DIR --out DIR`)"
+    )]
+    ContentHash {
+        /// The hash in the metadata.
+        recorded: String,
+        /// The hash of the content as read.
+        found: String,
+    },
     /// The `format` key names another format.
     #[error("format '{found}' is not {expected}")]
     Format {

@@ -39,6 +39,31 @@ fn size(name: impl Into<String>, expected: usize, found: usize) -> Result<(), Ex
     }
 }
 
+/// Accepted cardiac period, s: heart rates 30-220 bpm (the patient file's range).
+const PERIOD_S: (f64, f64) = (60.0 / 220.0, 2.0);
+/// Accepted blood density, kg/m^3.
+const DENSITY_KG_M3: (f64, f64) = (500.0, 2000.0);
+/// Accepted vessel length, m (upper bound; the lower is > 0).
+const MAX_LENGTH_M: f64 = 5.0;
+/// Accepted vessel radius, m (upper bound; the lower is > 0).
+const MAX_RADIUS_M: f64 = 0.05;
+/// Accepted pulse wave velocity, m/s.
+const PWV_M_S: (f64, f64) = (0.5, 100.0);
+
+/// `Err(OutOfRange)` unless `value` lies in `[min, max]`.
+fn within(name: &str, value: f64, (min, max): (f64, f64)) -> Result<(), ExportError> {
+    if value >= min && value <= max {
+        Ok(())
+    } else {
+        Err(ExportError::OutOfRange {
+            name: name.into(),
+            value,
+            min,
+            max,
+        })
+    }
+}
+
 impl FrozenModel {
     /// Checks shapes, finiteness and physical ranges.
     pub fn validate(&self) -> Result<(), ExportError> {
@@ -60,10 +85,10 @@ impl FrozenModel {
         }
         finite("net.embedding", &self.embedding)?;
         self.validate_vessels()?;
-        positive("time.period_s", self.period_s)?;
+        within("time.period_s", self.period_s, PERIOD_S)?;
         finite("scale.pressure_pa", &[self.p_offset_pa])?;
         positive("scale.pressure_pa[1]", self.p_scale_pa)?;
-        positive("blood.density_kg_m3", self.density_kg_m3)?;
+        within("blood.density_kg_m3", self.density_kg_m3, DENSITY_KG_M3)?;
         let law = self.law;
         finite("law.reymond", &[law.a, law.b, law.p_m_pa, law.p_ref_pa])?;
         positive("law.reymond[3]", law.p_w_pa)?;
@@ -102,25 +127,46 @@ impl FrozenModel {
         Ok(())
     }
 
-    /// Per-vessel tables: lengths, radii and PWV finite and positive, velocity scalings finite.
+    /// Per-vessel tables: unique ids; lengths, radii and PWV within their physical ranges,
+    /// velocity scalings finite.
     fn validate_vessels(&self) -> Result<(), ExportError> {
+        let mut seen = std::collections::HashSet::new();
         for v in &self.vessels {
+            if !seen.insert(v.id) {
+                return Err(ExportError::DuplicateVesselId { id: v.id });
+            }
+            let any = (f64::NEG_INFINITY, f64::INFINITY);
             let entries = [
-                ("vessel.length_m", v.length_m, true),
-                ("vessel.radius_proximal_m", v.radius_proximal_m, true),
-                ("vessel.radius_distal_m", v.radius_distal_m, true),
-                ("vessel.pwv_m_s", v.pwv_m_s, true),
-                ("vessel.u_offset_m_s", v.u_offset_m_s, false),
-                ("vessel.u_scale_m_s", v.u_scale_m_s, false),
+                (
+                    "vessel.length_m",
+                    v.length_m,
+                    (f64::MIN_POSITIVE, MAX_LENGTH_M),
+                    "in (0, 5] m",
+                ),
+                (
+                    "vessel.radius_proximal_m",
+                    v.radius_proximal_m,
+                    (f64::MIN_POSITIVE, MAX_RADIUS_M),
+                    "in (0, 0.05] m",
+                ),
+                (
+                    "vessel.radius_distal_m",
+                    v.radius_distal_m,
+                    (f64::MIN_POSITIVE, MAX_RADIUS_M),
+                    "in (0, 0.05] m",
+                ),
+                ("vessel.pwv_m_s", v.pwv_m_s, PWV_M_S, "in [0.5, 100] m/s"),
+                ("vessel.u_offset_m_s", v.u_offset_m_s, any, "finite"),
+                ("vessel.u_scale_m_s", v.u_scale_m_s, any, "finite"),
             ];
-            for (field, value, must_be_positive) in entries {
-                if !value.is_finite() || (must_be_positive && value <= 0.0) {
+            for (field, value, (min, max), expected) in entries {
+                if !(value.is_finite() && value >= min && value <= max) {
                     return Err(ExportError::VesselValue {
                         vessel: v.id,
                         vessel_name: v.name.clone(),
                         field,
                         value,
-                        expected: if must_be_positive { "finite and > 0" } else { "finite" },
+                        expected,
                     });
                 }
             }
@@ -162,6 +208,12 @@ mod tests {
             "vessel 2 (vessel 1): vessel.pwv_m_s = 0",
         );
         check(&|m| m.lambdas.rt = -1.0, "'lambda[1]' = -1");
+        check(
+            &|m| m.period_s = 2.5,
+            "'time.period_s' = 2.5 is outside the plausible range",
+        );
+        check(&|m| m.vessels[2].id = 1, "vessel id 1 appears twice");
+        check(&|m| m.vessels[0].radius_distal_m = 0.2, "vessel.radius_distal_m = 0.2");
         check(&|m| m.law.b = f64::INFINITY, "'law.reymond' contains NaN or Inf");
         check(
             &|m| m.sites.extend([("radial".into(), (3, 0.5))]),

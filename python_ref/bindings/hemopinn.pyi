@@ -36,7 +36,9 @@ class Model:
     def waveform(self, site: str, samples: int = 512) -> dict[str, npt.NDArray[np.float64]]:
         """u, P, A, Q and t over one cycle at a named site (e.g. "aortic_root", "cuff")."""
     def summary(self, samples: int = 512) -> dict[str, Any]:
-        """co_l_min, sv_ml, hr_bpm, and central / cuff {sbp,dbp,map,pp}_mmhg from the fields."""
+        """co_root_flow_l_min, sv_root_flow_ml (the integral of the aortic-root flow; summary.json's
+        co_l_min is lambda_u x the prior SV), hr_bpm, and central / cuff {sbp,dbp,map,pp}_mmhg
+        from the fields. At least 100 samples (ValueError otherwise)."""
     def vessel_index(self, key: str) -> int:
         """Network index of a vessel given by its name or tree id."""
     @property

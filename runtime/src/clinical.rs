@@ -49,8 +49,11 @@ pub fn grid(model: &Model, vessel: usize, nx: usize, nt: usize) -> Result<(Vec<f
 pub const MIN_SUMMARY_SAMPLES: usize = 100;
 
 /// CO, SV, central (aortic root) and cuff SBP/DBP/MAP from the fields, as JSON (mmHg, L/min,
-/// ml), from `samples` (at least [`MIN_SUMMARY_SAMPLES`]) times over the cycle. CO integrates
-/// Q over the cycle at the aortic root.
+/// ml), from `samples` (at least [`MIN_SUMMARY_SAMPLES`]) times over the cycle. CO and SV are
+/// named `co_root_flow_l_min` and `sv_root_flow_ml`: they integrate the network's Q over the
+/// cycle at the aortic root, whereas `summary.json`'s `co_l_min` and `sv_ml` are lambda_u
+/// times the prior SV (the inflow the inlet condition imposes); the two differ by the inlet
+/// residual (0.18% measured on a 600-iteration default run).
 pub fn summary(model: &Model, samples: usize) -> Result<serde_json::Value, RuntimeError> {
     if samples < MIN_SUMMARY_SAMPLES {
         return Err(RuntimeError::Samples {
@@ -81,8 +84,8 @@ pub fn summary(model: &Model, samples: usize) -> Result<serde_json::Value, Runti
     let (cv, cxi) = site("cuff")?;
     let cuff = waveform(model, cv, cxi, samples)?;
     Ok(json!({
-        "co_l_min": sv_m3 * 1e3 * hr,
-        "sv_ml": sv_m3 * 1e6,
+        "co_root_flow_l_min": sv_m3 * 1e3 * hr,
+        "sv_root_flow_ml": sv_m3 * 1e6,
         "hr_bpm": hr,
         "central": pressures(&root),
         "cuff": pressures(&cuff),

@@ -2,6 +2,7 @@
 //! (`hemopinn-export`), bad files, and a bounded mutation fuzz of the loader.
 
 use hemopinn_export::model::{Dense, FrozenModel, Law, Multipliers, VesselTable};
+use hemopinn_export::weights::{CONTENT_HASH_KEY, content_hash};
 use hemopinn_runtime::{Model, Precision, RuntimeError};
 use rand::{Rng, SeedableRng};
 use safetensors::SafeTensors;
@@ -133,7 +134,8 @@ fn the_committed_reference_model_equals_its_fixture() {
     }
 }
 
-/// Rebuilds the file with one tensor replaced or removed, and optional metadata changes.
+/// Rebuilds the file with one tensor replaced or removed, and optional metadata changes, its
+/// content hash made again (so that the loader sees the change itself, not a corrupt file).
 fn rebuild(b: &[u8], name: &str, with: Option<(Vec<usize>, Vec<f64>)>, meta: Option<(&str, &str)>) -> Vec<u8> {
     let st = SafeTensors::deserialize(b).unwrap();
     let (_, header) = SafeTensors::read_metadata(b).unwrap();
@@ -153,6 +155,10 @@ fn rebuild(b: &[u8], name: &str, with: Option<(Vec<usize>, Vec<f64>)>, meta: Opt
             tensors.push((n, t));
         }
     }
+    let unsealed = safetensors::serialize(tensors.clone(), Some(md.clone())).unwrap();
+    let n = u64::from_le_bytes(unsealed[..8].try_into().unwrap()) as usize;
+    let sorted: std::collections::BTreeMap<String, String> = md.clone().into_iter().collect();
+    md.insert(CONTENT_HASH_KEY.into(), content_hash(&sorted, &unsealed[8 + n..]));
     safetensors::serialize(tensors, Some(md)).unwrap()
 }
 

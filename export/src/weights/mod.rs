@@ -9,8 +9,30 @@ mod write;
 pub use read::{ModelFile, from_safetensors};
 pub use write::{canonical_header, to_safetensors};
 
-/// Schema version of the file: `major.minor`. Readers refuse another major version.
-pub const SCHEMA_VERSION: &str = "1.0";
+/// Schema version of the file: `major.minor`. Readers refuse another major version. 1.1 added
+/// the content hash ([`CONTENT_HASH_KEY`]).
+pub const SCHEMA_VERSION: &str = "1.1";
+
+/// Metadata key of the content hash: the SHA-256 (hex) of every other metadata entry and the
+/// data section ([`content_hash`]), written at export and checked on every load, so that a
+/// corrupted or edited file is refused rather than evaluated.
+pub const CONTENT_HASH_KEY: &str = "content_sha256";
+
+/// The content hash of a file: SHA-256 over its metadata entries other than
+/// [`CONTENT_HASH_KEY`] (sorted by key, each `key NUL value NUL`) and then its data section
+/// (the tensor bytes after the header), as lowercase hex.
+pub fn content_hash(metadata: &std::collections::BTreeMap<String, String>, data: &[u8]) -> String {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    for (k, v) in metadata.iter().filter(|(k, _)| k.as_str() != CONTENT_HASH_KEY) {
+        h.update(k.as_bytes());
+        h.update([0]);
+        h.update(v.as_bytes());
+        h.update([0]);
+    }
+    h.update(data);
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
 
 /// The major version of [`SCHEMA_VERSION`], the one the reader accepts.
 pub const SCHEMA_MAJOR: &str = "1";
@@ -26,13 +48,53 @@ mod tests {
     use crate::ExportError;
     use crate::fixture::reference_model as model;
 
-    /// Rebuilds a file with one metadata value replaced (through the crate's own writer).
+    /// Rebuilds a file with one metadata value replaced (through the crate's own writer),
+    /// its content hash made again so that the reader sees the edit itself.
     fn with_metadata(bytes: &[u8], key: &str, value: &str) -> Vec<u8> {
         let st = SafeTensors::deserialize(bytes).unwrap();
         let (_, header) = SafeTensors::read_metadata(bytes).unwrap();
         let mut meta = header.metadata().clone().unwrap();
         meta.insert(key.into(), value.into());
-        safetensors::serialize(st.tensors(), Some(meta)).unwrap()
+        sealed(st.tensors(), meta)
+    }
+
+    /// A file of `tensors` and `meta` with its content hash made for them.
+    fn sealed(tensors: Vec<(String, TensorView<'_>)>, meta: std::collections::HashMap<String, String>) -> Vec<u8> {
+        let unsealed = safetensors::serialize(tensors.clone(), Some(meta.clone())).unwrap();
+        let n = u64::from_le_bytes(unsealed[..8].try_into().unwrap()) as usize;
+        let mut meta: std::collections::BTreeMap<String, String> = meta.into_iter().collect();
+        meta.insert(CONTENT_HASH_KEY.into(), content_hash(&meta, &unsealed[8 + n..]));
+        safetensors::serialize(tensors, Some(meta.into_iter().collect())).unwrap()
+    }
+
+    #[test]
+    fn a_changed_byte_or_metadata_value_fails_the_content_hash() {
+        let bytes = to_safetensors(&model()).unwrap();
+        let err = |b: &[u8]| from_safetensors(b).unwrap_err().to_string();
+        // The last 64 bytes of the data section (tensor values) flipped.
+        let mut flipped = bytes.clone();
+        let end = flipped.len();
+        for b in &mut flipped[end - 64..] {
+            *b = !*b;
+        }
+        assert!(err(&flipped).contains("content hash"), "{}", err(&flipped));
+        // A metadata value edited without the hash (the period as a 30 bpm heart rate).
+        let st = SafeTensors::deserialize(&bytes).unwrap();
+        let (_, header) = SafeTensors::read_metadata(&bytes).unwrap();
+        let mut meta = header.metadata().clone().unwrap();
+        meta.insert("heart_rate_bpm".into(), "30".into());
+        let edited = safetensors::serialize(st.tensors(), Some(meta.clone())).unwrap();
+        assert!(err(&edited).contains("content hash"), "{}", err(&edited));
+        // A 1.1 file without its hash is refused; a 1.0 file (before hashes) is read.
+        meta.remove(CONTENT_HASH_KEY);
+        meta.insert(
+            "heart_rate_bpm".into(),
+            header.metadata().as_ref().unwrap()["heart_rate_bpm"].clone(),
+        );
+        let unsealed = safetensors::serialize(st.tensors(), Some(meta.clone())).unwrap();
+        assert!(err(&unsealed).contains("content_sha256"), "{}", err(&unsealed));
+        meta.insert("schema_version".into(), "1.0".into());
+        assert!(from_safetensors(&safetensors::serialize(st.tensors(), Some(meta)).unwrap()).is_ok());
     }
 
     #[test]
@@ -66,9 +128,9 @@ mod tests {
         // A missing tensor and a wrong shape.
         let st = SafeTensors::deserialize(&bytes).unwrap();
         let (_, header) = SafeTensors::read_metadata(&bytes).unwrap();
-        let meta = header.metadata().clone();
+        let meta = header.metadata().clone().unwrap();
         let fewer: Vec<_> = st.tensors().into_iter().filter(|(n, _)| n != "lambda").collect();
-        assert!(err(&safetensors::serialize(fewer, meta.clone()).unwrap()).contains("missing tensor 'lambda'"));
+        assert!(err(&sealed(fewer, meta.clone())).contains("missing tensor 'lambda'"));
         let two = 2.0f64.to_le_bytes().repeat(2);
         let reshaped: Vec<_> = st
             .tensors()
@@ -81,10 +143,7 @@ mod tests {
                 }
             })
             .collect();
-        assert!(
-            err(&safetensors::serialize(reshaped, meta).unwrap())
-                .contains("tensor 'lambda' has shape [2], expected [3]")
-        );
+        assert!(err(&sealed(reshaped, meta)).contains("tensor 'lambda' has shape [2], expected [3]"));
     }
 
     #[test]

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
-use super::{FORMAT, SCHEMA_MAJOR, SCHEMA_VERSION};
+use super::{CONTENT_HASH_KEY, FORMAT, SCHEMA_MAJOR, SCHEMA_VERSION, content_hash};
 use crate::ExportError;
 use crate::model::{Dense, FrozenModel, Law, Multipliers, VesselTable};
 
@@ -146,7 +146,7 @@ impl ModelFile {
     /// version, missing metadata keys or tensors, wrong dtypes or shapes, and models that fail
     /// [`FrozenModel::validate`] (NaN or Inf weights, non-positive tables, sites out of range).
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, ExportError> {
-        let (_, header) = SafeTensors::read_metadata(bytes)?;
+        let (n, header) = SafeTensors::read_metadata(bytes)?;
         let metadata: BTreeMap<String, String> = header
             .metadata()
             .clone()
@@ -168,6 +168,23 @@ impl ModelFile {
                 supported: SCHEMA_VERSION,
                 major: SCHEMA_MAJOR,
             });
+        }
+        // Schema 1.0 files predate the hash; from 1.1 on it must be there and match.
+        let minor: u32 = version.split('.').nth(1).and_then(|m| m.parse().ok()).unwrap_or(0);
+        match metadata.get(CONTENT_HASH_KEY) {
+            Some(recorded) => {
+                let found = content_hash(&metadata, &bytes[8 + n..]);
+                if *recorded != found {
+                    return Err(ExportError::ContentHash {
+                        recorded: recorded.clone(),
+                        found,
+                    });
+                }
+            }
+            None if minor >= 1 => {
+                return Err(ExportError::MetadataKey { key: CONTENT_HASH_KEY });
+            }
+            None => {}
         }
         let st = SafeTensors::deserialize(bytes)?;
         let harmonics = meta.integer("harmonics")?;

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 
 use safetensors::tensor::{Dtype, TensorView};
 
-use super::{FORMAT, SCHEMA_VERSION};
+use super::{CONTENT_HASH_KEY, FORMAT, SCHEMA_VERSION, content_hash};
 use crate::ExportError;
 use crate::model::{FrozenModel, VesselTable};
 
@@ -94,8 +94,12 @@ pub fn to_safetensors(model: &FrozenModel) -> Result<Vec<u8>, ExportError> {
         .iter()
         .map(|(n, d, s, b)| Ok((n.clone(), TensorView::new(*d, s.clone(), b)?)))
         .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
-    let meta: std::collections::HashMap<String, String> = metadata(model).into_iter().collect();
-    let bytes = safetensors::serialize(views, Some(meta))?;
+    let mut meta = metadata(model);
+    // The data section does not depend on the metadata: serialise once to hash it.
+    let unsealed = safetensors::serialize(views.clone(), Some(meta.clone().into_iter().collect()))?;
+    let n = u64::from_le_bytes(unsealed[..8].try_into().expect("8-byte length")) as usize;
+    meta.insert(CONTENT_HASH_KEY.into(), content_hash(&meta, &unsealed[8 + n..]));
+    let bytes = safetensors::serialize(views, Some(meta.into_iter().collect()))?;
     Ok(canonical_header(&bytes))
 }
 

@@ -241,6 +241,7 @@ fn invert<'py>(
         evaluations: trained.evaluations,
         wall_s: trained.wall_s,
         total_wall_s: trained.wall_s,
+        run_id: None,
         parameters: fit.problem.parameters(),
     };
     let summary = Summary::of_pinn(&request, &fit.problem.tree.id, &fit.scaling, &assessment, facts);

@@ -21,6 +21,12 @@ use hemopinn_models::metrics::PressureSummary;
 use crate::TrainError;
 use crate::problem::{Clinical, Problem, Terms};
 
+/// Largest cuff misfit (|model - reading| of SBP or DBP) an answer leaves without a warning,
+/// mmHg: the mean error a validated cuff device may have (ISO 81060-2: mean <= 5 mmHg, SD
+/// <= 8 mmHg). Not a failed check: the answer is still the physical solution nearest to the
+/// reading, but the model at that answer does not reproduce it.
+pub const CUFF_MISFIT_TOLERANCE_MMHG: f64 = 5.0;
+
 /// Largest accepted difference between the cuff SBP/DBP of the trained network over a dense
 /// trace (512 samples per cycle) and over its training cuff times, mmHg: a larger one is a
 /// peak the training times miss.

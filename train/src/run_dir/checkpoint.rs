@@ -21,6 +21,11 @@ pub const CHECKPOINT_VERSION: u32 = 1;
 pub struct Checkpoint {
     /// Format version ([`CHECKPOINT_VERSION`]).
     pub schema_version: u32,
+    /// The run's id ([`new_run_id`]), also in its summary: a summary and a checkpoint of
+    /// different ids in one folder are never exported together. Empty in checkpoints written
+    /// before it was kept.
+    #[serde(default)]
+    pub run_id: String,
     /// The patient.
     pub patient: Patient,
     /// What is learned.
@@ -43,6 +48,7 @@ impl Checkpoint {
     pub fn new(request: Request) -> Self {
         Self {
             schema_version: CHECKPOINT_VERSION,
+            run_id: new_run_id(),
             patient: request.patient,
             mode: request.mode,
             settings: request.settings,
@@ -62,6 +68,15 @@ impl Checkpoint {
             schedule: self.schedule,
         }
     }
+}
+
+/// A fresh run id: the start time (ns since the Unix epoch) and the process id, in hex. It
+/// names a run, it does not enter any result (the same seed gives the same numbers).
+pub fn new_run_id() -> String {
+    let ns = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    format!("{ns:x}-{:x}", std::process::id())
 }
 
 /// Keeps the checkpoint current during training: every record is appended (its wall time

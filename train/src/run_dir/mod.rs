@@ -24,8 +24,8 @@ mod checkpoint;
 mod summary;
 mod waveforms;
 
-use checkpoint::Checkpointing;
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint};
+use checkpoint::{Checkpointing, new_run_id};
 pub use summary::{ClassicalRun, LossReport, PinnRun, SUMMARY_VERSION, Summary, TrainingFacts};
 pub use waveforms::{WAVEFORM_SAMPLES, WAVEFORM_SITES, Waveforms};
 
@@ -103,6 +103,17 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), TrainError
     Ok(hemopinn_export::write_atomic(path, text.as_bytes())?)
 }
 
+/// The files of a run folder besides the exported model ([`hemopinn_export::FILES`]).
+pub const RUN_FILES: [&str; 7] = [
+    "checkpoint.json",
+    "summary.json",
+    "history.csv",
+    "waveforms.csv",
+    "resolve.csv",
+    "convergence.png",
+    "waveforms.png",
+];
+
 /// Builds the problem of `checkpoint` and its starting point, checking that the checkpoint
 /// fits the problem. One with no iterations left trains no more: [`RunDir::train`] then
 /// finishes the run from its parameters.
@@ -142,6 +153,38 @@ impl RunDir {
         self.path.join(name)
     }
 
+    /// Makes this folder the home of a new run: a folder holding another run's files is
+    /// refused unless `force`, and then those files are removed (a folder never holds the
+    /// files of two runs).
+    pub fn claim(&self, force: bool) -> Result<(), TrainError> {
+        let held: Vec<PathBuf> = RUN_FILES
+            .iter()
+            .chain(hemopinn_export::FILES.iter())
+            .map(|f| self.file(f))
+            .filter(|f| f.exists())
+            .collect();
+        if held.is_empty() {
+            return Ok(());
+        }
+        if !force {
+            return Err(TrainError::Run {
+                path: self.path.clone(),
+                reason: format!(
+                    "holds another run ({}); continue it with `hemopinn invert --resume {}`, write to another folder, \
+                     or pass --force to replace it",
+                    held[0]
+                        .file_name()
+                        .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+                    self.path.display()
+                ),
+            });
+        }
+        for f in held {
+            std::fs::remove_file(&f).map_err(|e| TrainError::io(&f, e))?;
+        }
+        Ok(())
+    }
+
     /// Reads `checkpoint.json`, checking its version.
     pub fn load_checkpoint(&self) -> Result<Checkpoint, TrainError> {
         let path = self.file("checkpoint.json");
@@ -156,6 +199,9 @@ impl RunDir {
     /// describes the checkpoint).
     pub fn resume(&self, ssbroyden: Option<usize>) -> Result<Checkpoint, TrainError> {
         let mut c = self.load_checkpoint()?;
+        if c.run_id.is_empty() {
+            c.run_id = new_run_id();
+        }
         let done = c.iteration.saturating_sub(c.schedule.rprop);
         if let Some(s) = ssbroyden {
             if s < done {
@@ -279,6 +325,7 @@ impl RunDir {
             evaluations: trained.evaluations,
             wall_s: trained.wall_s,
             total_wall_s: earlier_wall_s + trained.wall_s,
+            run_id: Some(checkpoint.run_id.clone()),
             parameters: problem.parameters(),
         };
         let summary = Summary::of_pinn(&checkpoint.request(), &problem.tree.id, &scaling, &assessment, facts);
@@ -327,6 +374,20 @@ impl RunDir {
         }
         let checkpoint = self.load_checkpoint()?;
         let summary = self.load_summary()?;
+        if let Some(id) = &summary.run_id
+            && !checkpoint.run_id.is_empty()
+            && *id != checkpoint.run_id
+        {
+            return Err(TrainError::Run {
+                path: self.path.clone(),
+                reason: format!(
+                    "summary.json (run {id}) and checkpoint.json (run {}) belong to different runs; \
+                     finish the checkpoint's run with `hemopinn invert --resume {}`",
+                    checkpoint.run_id,
+                    self.path.display()
+                ),
+            });
+        }
         let (problem, _) = checkpoint.request().problem()?;
         if checkpoint.x.len() != problem.parameters() {
             return Err(TrainError::Parameters {

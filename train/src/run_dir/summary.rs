@@ -6,7 +6,7 @@ use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::Scaling;
 use serde::{Deserialize, Serialize};
 
-use crate::check::{FitCheck, PhysicsCheck};
+use crate::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck, PhysicsCheck};
 use crate::classical::Classical;
 use crate::inversion::{Assessment, Method, Request};
 use crate::optim::StopReason;
@@ -21,6 +21,14 @@ pub const SUMMARY_VERSION: u32 = 3;
 pub struct Summary {
     /// Format version ([`SUMMARY_VERSION`]).
     pub schema_version: u32,
+    /// The run's id (a PINN run's is its checkpoint's); absent in summaries written before
+    /// it was kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub run_id: Option<String>,
+    /// Largest |model - reading| of the cuff SBP and DBP at the answer, mmHg: what the
+    /// physical solution nearest to the reading leaves of it (absent in older summaries).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cuff_misfit_mmhg: Option<f64>,
     /// The patient.
     pub patient: Patient,
     /// Id of the tree inverted on.
@@ -93,7 +101,7 @@ pub struct ClassicalRun {
 }
 
 /// What [`Summary::of_pinn`] needs of a training run.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct TrainingFacts {
     /// Why training stopped.
     pub stop_reason: StopReason,
@@ -105,6 +113,8 @@ pub struct TrainingFacts {
     pub wall_s: f64,
     /// Wall time over all invocations, s.
     pub total_wall_s: f64,
+    /// The run's id (a run folder's; none for a run that has no folder).
+    pub run_id: Option<String>,
     /// Length of the parameter vector.
     pub parameters: usize,
 }
@@ -120,6 +130,8 @@ impl Summary {
     ) -> Self {
         Self {
             schema_version: SUMMARY_VERSION,
+            run_id: facts.run_id,
+            cuff_misfit_mmhg: Some(assessment.fit_check.cuff_misfit_mmhg),
             patient: request.patient.clone(),
             tree: tree.into(),
             mode: request.mode,
@@ -147,10 +159,33 @@ impl Summary {
         }
     }
 
+    /// The warning for a cuff misfit above [`CUFF_MISFIT_TOLERANCE_MMHG`]: the model at this
+    /// answer does not meet the reading (in validation mode, lambda_u alone often cannot).
+    pub fn cuff_misfit_warning(&self) -> Option<String> {
+        let m = self.cuff_misfit_mmhg?;
+        let c = &self.clinical.cuff;
+        (m > CUFF_MISFIT_TOLERANCE_MMHG).then(|| {
+            format!(
+                "the answer leaves the cuff reading {m:.1} mmHg away (the model's cuff {:.1}/{:.1} against {:.1}/{:.1}; \
+                 limit {CUFF_MISFIT_TOLERANCE_MMHG}): in {:?} mode the model cannot meet this reading, and the \
+                 answer is the physical solution nearest to it",
+                c.sbp_mmhg, c.dbp_mmhg, self.patient.cuff_sbp_mmhg, self.patient.cuff_dbp_mmhg, self.mode
+            )
+        })
+    }
+
     /// The summary of a classical inversion of `request` on `tree`.
     pub fn of_classical(request: &Request, tree: &str, scaling: &Scaling, c: &Classical) -> Self {
+        let p = &request.patient;
+        let cuff = &c.clinical.cuff;
         Self {
             schema_version: SUMMARY_VERSION,
+            run_id: None,
+            cuff_misfit_mmhg: Some(
+                (cuff.sbp_mmhg - p.cuff_sbp_mmhg)
+                    .abs()
+                    .max((cuff.dbp_mmhg - p.cuff_dbp_mmhg).abs()),
+            ),
             patient: request.patient.clone(),
             tree: tree.into(),
             mode: request.mode,
