@@ -94,7 +94,9 @@ pub enum TreeError {
         vessel: u32,
     },
     /// A vessel has no parent but is not the inlet vessel.
-    #[error("vessel {vessel} has no parent and is not the inlet vessel {inlet}")]
+    #[error(
+        "vessel {vessel} has no parent (no vessel lists it in its `daughters`) and is not the inlet vessel {inlet} (`inlet_vessel`)"
+    )]
     Orphan {
         /// The vessel.
         vessel: u32,

@@ -75,9 +75,9 @@ pub struct ProfileSpec {
     pub gamma: f64,
 }
 
-/// The wall law (pressure-area relation) of the whole tree.
+/// The wall law (pressure-area relation) of the whole tree. Read through [`TubeLawTable`].
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "snake_case", try_from = "TubeLawTable")]
 pub enum TubeLawSpec {
     /// Reymond 2009 compliance law integrated in closed form; needs `pwv_m_s` on every vessel.
     Reymond {
@@ -98,6 +98,62 @@ pub enum TubeLawSpec {
         /// External (reference) pressure, Pa.
         external_pressure_pa: f64,
     },
+}
+
+/// The `[tube_law]` table as written: the kind and every constant any kind takes. serde's
+/// internally tagged enums buffer the table and lose the key of a bad value ("invalid type:
+/// sequence, expected f64" pointing at `[tube_law]`); read as a plain table the parser names
+/// the line, and [`TubeLawSpec`]'s conversion names a missing or misplaced key.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TubeLawTable {
+    kind: String,
+    a: Option<f64>,
+    b: Option<f64>,
+    p_m_pa: Option<f64>,
+    p_w_pa: Option<f64>,
+    p_ref_pa: Option<f64>,
+    external_pressure_pa: Option<f64>,
+}
+
+impl TryFrom<TubeLawTable> for TubeLawSpec {
+    type Error = String;
+
+    fn try_from(t: TubeLawTable) -> Result<Self, String> {
+        let kind = t.kind.as_str();
+        let need = |key: &str, v: Option<f64>| v.ok_or_else(|| format!("tube_law kind '{kind}' needs {key}"));
+        let refuse = |present: &[(&str, Option<f64>)]| match present.iter().find(|(_, v)| v.is_some()) {
+            Some((key, _)) => Err(format!("tube_law: {key} is not a constant of kind '{kind}'")),
+            None => Ok(()),
+        };
+        match kind {
+            "reymond" => {
+                refuse(&[("external_pressure_pa", t.external_pressure_pa)])?;
+                Ok(Self::Reymond {
+                    a: need("a", t.a)?,
+                    b: need("b", t.b)?,
+                    p_m_pa: need("p_m_pa", t.p_m_pa)?,
+                    p_w_pa: need("p_w_pa", t.p_w_pa)?,
+                    p_ref_pa: need("p_ref_pa", t.p_ref_pa)?,
+                })
+            }
+            "elastic" => {
+                refuse(&[
+                    ("a", t.a),
+                    ("b", t.b),
+                    ("p_m_pa", t.p_m_pa),
+                    ("p_w_pa", t.p_w_pa),
+                    ("p_ref_pa", t.p_ref_pa),
+                ])?;
+                Ok(Self::Elastic {
+                    external_pressure_pa: need("external_pressure_pa", t.external_pressure_pa)?,
+                })
+            }
+            other => Err(format!(
+                "tube_law kind '{other}' is unknown: use 'reymond' or 'elastic'"
+            )),
+        }
+    }
 }
 
 /// One vessel (segment), x from 0 (proximal) to `length_m` (distal).
