@@ -56,8 +56,10 @@ impl ReymondTable {
     #[inline(always)]
     pub fn eval(&self, y: f64) -> (f64, f64) {
         let t = (y - self.y0) * self.inv_h;
-        let k = t as usize;
-        if t >= 0.0 && k + 1 < self.nodes.len() {
+        // Compared as floats: an infinite or NaN y (a diverging solve) takes the exact path,
+        // whose NaN the solver reports, instead of indexing with a saturated cast.
+        if t >= 0.0 && t < (self.nodes.len() - 1) as f64 {
+            let k = t as usize;
             let s = t - k as f64;
             let (n0, n1) = (&self.nodes[k], &self.nodes[k + 1]);
             let s2 = s * s;
@@ -101,6 +103,11 @@ mod tests {
             eg = eg.max((tg - c.g_integral(exact_p)).abs() / (1050.0 * 16.0));
         }
         assert!(ep < 1e-8, "max P error {ep} Pa");
+        // A diverging solve's infinite or NaN argument is no index (it used to panic).
+        for y in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1e300] {
+            let (p, _) = t.eval(y);
+            assert!(!p.is_finite() || p > mmhg_to_pa(400.0) || p < mmhg_to_pa(-60.0), "{y}: {p}");
+        }
         assert!(eg < 1e-7, "max G error {eg} Pa-equivalent");
         println!("table: max P error {ep:.2e} Pa, max G/(rho c^2) error {eg:.2e} Pa");
     }
