@@ -371,3 +371,105 @@ fn a_corrupted_model_is_refused_not_evaluated() {
     );
     assert!(o.stdout.is_empty());
 }
+
+/// The folder's files: every one complete (a JSON file parses, the checkpoint's records match
+/// its iteration count), and no temporary left once a run has finished.
+fn assert_no_half_written_file(dir: &Path, finished: bool) {
+    for e in std::fs::read_dir(dir).unwrap().filter_map(Result::ok) {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.starts_with('.') {
+            assert!(!finished, "temporary {name} left after the run finished");
+            continue;
+        }
+        if name.ends_with(".json") {
+            let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(e.path()).unwrap())
+                .unwrap_or_else(|err| panic!("{name} is not complete JSON: {err}"));
+            if name == "checkpoint.json" {
+                assert_eq!(
+                    v["records"].as_array().unwrap().len() as u64,
+                    v["iteration"].as_u64().unwrap()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn a_run_killed_at_random_points_resumes_to_the_uninterrupted_answer() {
+    let schedule = [
+        "--rprop",
+        "4",
+        "--iters",
+        "40",
+        "--interior-points",
+        "8",
+        "--checkpoint-every",
+        "1",
+    ];
+    let reference = tmp("kill-reference");
+    let mut args = vec!["invert", "--out", reference.to_str().unwrap()];
+    args.extend(schedule);
+    let o = hemopinn(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let want = read_json(&reference.join("summary.json"));
+    // Kill points from a fixed seed (an LCG): after 1 to 8 iterations of each invocation.
+    let mut state: u64 = 22;
+    let mut next_kill = || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        1 + (state >> 33) % 8
+    };
+    let out = tmp("kill");
+    let dir = out.to_str().unwrap();
+    let mut kills = 0;
+    for attempt in 0..3 {
+        let args = if attempt == 0 {
+            let mut a = vec!["invert", "--out", dir];
+            a.extend(schedule);
+            a
+        } else {
+            vec!["invert", "--resume", dir, "--checkpoint-every", "1"]
+        };
+        let before = std::fs::read_to_string(out.join("checkpoint.json"))
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .map_or(0, |c| c["iteration"].as_u64().unwrap());
+        let mut child = command(&args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        wait_for_checkpoint(&out, before + next_kill());
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        kills += 1;
+        assert_no_half_written_file(&out, false);
+    }
+    let o = hemopinn(&["invert", "--resume", dir]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_no_half_written_file(&out, true);
+    let got = read_json(&out.join("summary.json"));
+    assert_eq!(kills, 3);
+    assert_eq!(got["pinn"]["iterations"], want["pinn"]["iterations"]);
+    assert_eq!(got["pinn"]["settings"], want["pinn"]["settings"]);
+    // Each resume restarts the optimisers' state (docs/optimisers.md), so the iterates differ
+    // from the uninterrupted run's; the answer agrees to the documented resume difference.
+    let (a, b) = (
+        got["clinical"]["co_l_min"].as_f64().unwrap(),
+        want["clinical"]["co_l_min"].as_f64().unwrap(),
+    );
+    eprintln!(
+        "CO {a} after three kills, {b} uninterrupted: {:.3}%",
+        100.0 * (a / b - 1.0)
+    );
+    assert!(
+        (a - b).abs() <= RESUME_CO_TOLERANCE * b,
+        "CO {a} after kills, {b} uninterrupted"
+    );
+}
+
+/// Largest accepted relative CO difference between a run killed and resumed three times and
+/// the same run uninterrupted, on the 44-iteration schedule above (docs/optimisers.md;
+/// measured: 0.027%).
+const RESUME_CO_TOLERANCE: f64 = 0.02;

@@ -106,7 +106,10 @@ mod tests {
         // A diverging solve's infinite or NaN argument is no index (it used to panic).
         for y in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 1e300] {
             let (p, _) = t.eval(y);
-            assert!(!p.is_finite() || p > mmhg_to_pa(400.0) || p < mmhg_to_pa(-60.0), "{y}: {p}");
+            assert!(
+                !p.is_finite() || p > mmhg_to_pa(400.0) || p < mmhg_to_pa(-60.0),
+                "{y}: {p}"
+            );
         }
         assert!(eg < 1e-7, "max G error {eg} Pa-equivalent");
         println!("table: max P error {ep:.2e} Pa, max G/(rho c^2) error {eg:.2e} Pa");

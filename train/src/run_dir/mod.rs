@@ -153,6 +153,22 @@ impl RunDir {
         self.path.join(name)
     }
 
+    /// Removes the temporary files (`.NAME.PID.tmp`, `.NAME.PID.tmp.png`) that an invocation
+    /// killed while writing left behind: every file is written to one of these and renamed
+    /// into place, so a killed run leaves complete files and, at most, such a temporary.
+    pub fn remove_temporaries(&self) -> Result<(), TrainError> {
+        let Ok(entries) = std::fs::read_dir(&self.path) else {
+            return Ok(());
+        };
+        for e in entries.filter_map(Result::ok) {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with('.') && (name.ends_with(".tmp") || name.ends_with(".tmp.png")) {
+                std::fs::remove_file(e.path()).map_err(|err| TrainError::io(&e.path(), err))?;
+            }
+        }
+        Ok(())
+    }
+
     /// Makes this folder the home of a new run: a folder holding another run's files is
     /// refused unless `force`, and then those files are removed (a folder never holds the
     /// files of two runs).
@@ -164,7 +180,7 @@ impl RunDir {
             .filter(|f| f.exists())
             .collect();
         if held.is_empty() {
-            return Ok(());
+            return self.remove_temporaries();
         }
         if !force {
             return Err(TrainError::Run {
@@ -182,7 +198,7 @@ impl RunDir {
         for f in held {
             std::fs::remove_file(&f).map_err(|e| TrainError::io(&f, e))?;
         }
-        Ok(())
+        self.remove_temporaries()
     }
 
     /// Reads `checkpoint.json`, checking its version.
@@ -278,6 +294,7 @@ impl RunDir {
             mut checkpoint,
         } = prepared;
         self.create()?;
+        self.remove_temporaries()?;
         let done = checkpoint.iteration;
         let schedule = checkpoint.schedule;
         checkpoint.x = x0.clone();
