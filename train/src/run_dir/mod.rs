@@ -163,7 +163,7 @@ impl RunDir {
         for e in entries.filter_map(Result::ok) {
             let name = e.file_name().to_string_lossy().into_owned();
             if name.starts_with('.') && (name.ends_with(".tmp") || name.ends_with(".tmp.png")) {
-                std::fs::remove_file(e.path()).map_err(|err| TrainError::io(&e.path(), err))?;
+                std::fs::remove_file(e.path()).map_err(|err| TrainError::io(e.path(), err))?;
             }
         }
         Ok(())
