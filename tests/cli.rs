@@ -406,6 +406,32 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
         !o.status.success() && err.contains("other study settings") && err.contains("subject_00"),
         "{err}"
     );
+    // Nor records of another hemopinn version, even at the same settings.
+    let record = out.join("subjects/subject_002.json");
+    let mut r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&record).unwrap()).unwrap();
+    assert_eq!(r["version"], env!("CARGO_PKG_VERSION"));
+    r["version"] = "0.0.1-old".into();
+    std::fs::write(&record, r.to_string()).unwrap();
+    let o = hemopinn(&[
+        "validate",
+        "--cohort",
+        cohort.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--rprop",
+        "5",
+        "--iters",
+        "5",
+        "--interior-points",
+        "32",
+        "--refine-points",
+        "64",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("another hemopinn version") && err.contains("subject_002"),
+        "{err}"
+    );
     let o = hemopinn(&["validate", "--cohort", "/nonexistent", "--out", out.to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("cohort generate"));
     let o = hemopinn(&[

@@ -146,6 +146,10 @@ pub struct SubjectResult {
     /// The PINN's design, weights and seed of the first fit.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub settings: Option<Settings>,
+    /// The hemopinn version that made the record (absent in records of versions before it
+    /// was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub version: Option<String>,
     /// Read back from an earlier invocation's record rather than computed by this one.
     #[serde(skip)]
     pub reused: bool,
@@ -186,6 +190,9 @@ pub fn load_cohort(cohort: &Path) -> Result<Vec<Patient>, TrainError> {
     }
     Ok(patients)
 }
+
+/// The version written into every record.
+const VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// Inverts one subject with both methods.
 pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult, TrainError> {
@@ -228,6 +235,7 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
         true_lambda_ct: known.lambda_ct,
         config: Some(*config),
         settings: Some(request.settings),
+        version: Some(VERSION.into()),
         reused: false,
     })
 }
@@ -263,11 +271,12 @@ pub fn run(
                     && let Ok(mut done) = serde_json::from_str::<SubjectResult>(&text)
                 {
                     // A record is reused only when it was made with this study's settings.
-                    if done.config.as_ref() != Some(config) || done.settings != Some(settings_of(config)) {
+                    let other_version = done.version.as_deref().is_some_and(|v| v != VERSION);
+                    if done.config.as_ref() != Some(config) || done.settings != Some(settings_of(config)) || other_version {
                         return Err(TrainError::Run {
                             path,
-                            reason: "this subject's record was made with other study settings (or by an older version \
-                                     that did not record them); results of different settings are not mixed: \
+                            reason: "this subject's record was made with other study settings or another hemopinn version \
+                                     (or by an older version that did not record them); results of different settings are not mixed: \
                                      write the study to another --out folder, or remove the old records"
                                 .into(),
                         });
