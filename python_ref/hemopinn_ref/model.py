@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
+import struct
 from pathlib import Path
 
 import torch
@@ -13,6 +15,36 @@ from .tube_law import Reymond, reference_area
 
 FORMAT = "hemopinn-frozen-model"
 SCHEMA_MAJOR = 1
+
+
+def content_hash(metadata: dict[str, str], data: bytes) -> str:
+    """The model file's content hash (export/SCHEMA.md): SHA-256 over the metadata entries other
+    than ``content_sha256``, sorted by key, each as ``key NUL value NUL``, then the data section."""
+    h = hashlib.sha256()
+    for k in sorted(metadata):
+        if k != "content_sha256":
+            h.update(k.encode() + b"\0" + metadata[k].encode() + b"\0")
+    h.update(data)
+    return h.hexdigest()
+
+
+def verify_content_hash(path: Path) -> None:
+    """Refuses a file whose content hash differs from the one recorded at export, or, at
+    schema 1.1 and later, is missing (1.0 files carry none)."""
+    raw = path.read_bytes()
+    if len(raw) < 8:
+        raise ValueError(f"{path}: not a safetensors file ({len(raw)} bytes)")
+    n = struct.unpack("<Q", raw[:8])[0]
+    meta = json.loads(raw[8 : 8 + n]).get("__metadata__", {})
+    recorded = meta.get("content_sha256")
+    minor = int((meta.get("schema_version", "1.0").split(".") + ["0"])[1] or 0)
+    if recorded is None:
+        if minor >= 1:
+            raise ValueError(f"{path}: schema {meta.get('schema_version')} without its content_sha256")
+        return
+    found = content_hash(meta, raw[8 + n :])
+    if found != recorded:
+        raise ValueError(f"{path}: the model file is corrupt or was edited (content hash {found}, recorded {recorded})")
 
 
 class FrozenModel:
@@ -27,6 +59,7 @@ class FrozenModel:
             major = int(meta.get("schema_version", "0").split(".")[0])
             if major != SCHEMA_MAJOR:
                 raise ValueError(f"{path}: schema {meta.get('schema_version')}, this reader knows {SCHEMA_MAJOR}.x")
+            verify_content_hash(path)
             t = {k: f.get_tensor(k).to(dtype) if k != "vessel.id" else f.get_tensor(k) for k in f.keys()}
         self.meta = meta
         self.dtype = dtype

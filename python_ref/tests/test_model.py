@@ -57,7 +57,7 @@ def test_sites_and_lambdas_are_read():
 def test_other_formats_are_refused(tmp_path):
     raw = (TINY / "model.safetensors").read_bytes()
     n = struct.unpack("<Q", raw[:8])[0]
-    header = raw[8 : 8 + n].replace(b'"schema_version":"1.0"', b'"schema_version":"2.0"')
+    header = raw[8 : 8 + n].replace(b'"schema_version":"1.1"', b'"schema_version":"2.0"')
     assert len(header) == n
     bad = tmp_path / "v2.safetensors"
     bad.write_bytes(raw[:8] + header + raw[8 + n :])
@@ -65,3 +65,9 @@ def test_other_formats_are_refused(tmp_path):
         FrozenModel(bad)
     with pytest.raises(Exception):
         FrozenModel(tmp_path / "missing.safetensors")
+    # A corrupted file (its last tensor bytes flipped) fails the content hash, in this reader
+    # as in the Rust one.
+    flipped = tmp_path / "flipped.safetensors"
+    flipped.write_bytes(raw[:-32] + bytes(b ^ 0xFF for b in raw[-32:]))
+    with pytest.raises(ValueError, match="corrupt"):
+        FrozenModel(flipped)
