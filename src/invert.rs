@@ -35,10 +35,10 @@ pub struct Args {
     mode: Mode,
     /// SSBroyden2 iterations (after the Rprop warm-up) [default: 4000; with --resume: the
     /// run's own schedule, or this many in all].
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     iters: Option<u64>,
     /// Rprop warm-up iterations [default: 100].
-    #[arg(long, value_parser = clap::value_parser!(u64).range(0..))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=1_000_000))]
     rprop: Option<u64>,
     /// A fresh collocation design every this many SSBroyden2 iterations (0: one design).
     #[arg(long, default_value_t = Schedule::default().redraw_every)]

@@ -29,17 +29,17 @@ pub struct Args {
     #[arg(long)]
     out: PathBuf,
     /// SSBroyden2 iterations per subject.
-    #[arg(long, default_value_t = 4000, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 4000, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     iters: u64,
     /// Rprop warm-up iterations per subject.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(0..=1_000_000))]
     rprop: u64,
     /// Subjects solved at once (the PINN uses one core each).
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=256))]
     jobs: u64,
     /// Most optimiser iterations of the classical baseline per subject (Brent in validation
     /// mode: one forward solve each; Nelder-Mead in clinical mode: one to five).
-    #[arg(long, default_value_t = DEFAULT_MAX_ITERS as u64, value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(long, default_value_t = DEFAULT_MAX_ITERS as u64, value_parser = clap::value_parser!(u64).range(1..=100_000))]
     classical_iters: u64,
     /// Interior collocation points per vessel of the PINN.
     #[arg(long, default_value_t = Settings::default().interior_points as u64, value_parser = clap::value_parser!(u64).range(8..))]

@@ -205,7 +205,15 @@ fn size_arguments_are_bounded() {
     let out = tmp("bounds");
     let dir = out.to_str().unwrap();
     let model = "models/reference/tiny/model.safetensors";
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["invert", "--interior-points", "1000000000", "--out", dir],
+            "interior_points",
+        ),
+        (
+            &["validate", "--cohort", dir, "--jobs", "1000000", "--out", dir],
+            "--jobs",
+        ),
         (
             &["simulate", "--tree", "boileau_ibif", "--dx-max-mm", "1e9", "--out", dir],
             "dx_max_m",

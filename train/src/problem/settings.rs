@@ -63,6 +63,10 @@ pub const DEFAULT_CUFF_WEIGHT: f64 = 1e-5;
 /// vessel's cycle-mean balance as well as the junctions.
 pub const FORMULATION: u32 = 1;
 
+/// Most points of any one design block (interior points per vessel, boundary or cuff times):
+/// the held-out check evaluates 4 times as many, ~2 GB of tensors at this bound.
+pub const MAX_POINTS: usize = 16_384;
+
 /// Collocation design and precision.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Settings {
@@ -111,10 +115,14 @@ impl Settings {
     /// Checks the design sizes, the weights and the backend's precision.
     pub fn validate(&self) -> Result<(), TrainError> {
         let check = |name: &str, v: usize, min: usize| {
-            if v < min {
-                Err(TrainError::setting(name, v, format!("must be at least {min}")))
-            } else {
+            if (min..=MAX_POINTS).contains(&v) {
                 Ok(())
+            } else {
+                Err(TrainError::setting(
+                    name,
+                    v,
+                    format!("must lie in [{min}, {MAX_POINTS}]"),
+                ))
             }
         };
         if self.formulation != FORMULATION {

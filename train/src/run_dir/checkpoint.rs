@@ -21,7 +21,7 @@ pub const CHECKPOINT_VERSION: u32 = 1;
 pub struct Checkpoint {
     /// Format version ([`CHECKPOINT_VERSION`]).
     pub schema_version: u32,
-    /// The run's id ([`new_run_id`]), also in its summary: a summary and a checkpoint of
+    /// The run's id (start time and process id), also in its summary: a summary and a checkpoint of
     /// different ids in one folder are never exported together. Empty in checkpoints written
     /// before it was kept.
     #[serde(default)]
