@@ -4,10 +4,10 @@ mod common;
 
 use common::{generate_cohort, hemopinn, tmp};
 
-/// Runs `hemopinn validate` on `cohort` into `out` with a 5 + 5 iteration schedule and 32
-/// interior points per vessel, plus `extra` arguments; returns the `validation.json` written.
-fn validate_quick(cohort: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> serde_json::Value {
-    let mut args = vec![
+/// The arguments of `hemopinn validate` on `cohort` into `out` with 5 Rprop and `iters`
+/// SSBroyden2 iterations at 32 interior points per vessel.
+fn quick_args<'a>(cohort: &'a std::path::Path, out: &'a std::path::Path, iters: &'a str) -> Vec<&'a str> {
+    vec![
         "validate",
         "--cohort",
         cohort.to_str().unwrap(),
@@ -16,10 +16,16 @@ fn validate_quick(cohort: &std::path::Path, out: &std::path::Path, extra: &[&str
         "--rprop",
         "5",
         "--iters",
-        "5",
+        iters,
         "--interior-points",
         "32",
-    ];
+    ]
+}
+
+/// Runs `hemopinn validate` on `cohort` into `out` with a 5 + 5 iteration schedule and 32
+/// interior points per vessel, plus `extra` arguments; returns the `validation.json` written.
+fn validate_quick(cohort: &std::path::Path, out: &std::path::Path, extra: &[&str]) -> serde_json::Value {
+    let mut args = quick_args(cohort, out, "5");
     args.extend_from_slice(extra);
     let o = hemopinn(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -386,21 +392,9 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     assert!(md.contains("Report only: every subject was finished by an earlier invocation"));
     // Records of other settings are never mixed in: another schedule on the same folder is an
     // error naming the record.
-    let o = hemopinn(&[
-        "validate",
-        "--cohort",
-        cohort.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--rprop",
-        "5",
-        "--iters",
-        "6",
-        "--interior-points",
-        "32",
-        "--refine-points",
-        "64",
-    ]);
+    let mut args = quick_args(&cohort, &out, "6");
+    args.extend(["--refine-points", "64"]);
+    let o = hemopinn(&args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && err.contains("other study settings") && err.contains("subject_00"),
@@ -412,21 +406,9 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     assert_eq!(r["version"], env!("CARGO_PKG_VERSION"));
     r["version"] = "0.0.1-old".into();
     std::fs::write(&record, r.to_string()).unwrap();
-    let o = hemopinn(&[
-        "validate",
-        "--cohort",
-        cohort.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--rprop",
-        "5",
-        "--iters",
-        "5",
-        "--interior-points",
-        "32",
-        "--refine-points",
-        "64",
-    ]);
+    let mut args = quick_args(&cohort, &out, "5");
+    args.extend(["--refine-points", "64"]);
+    let o = hemopinn(&args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
         !o.status.success() && err.contains("another hemopinn version") && err.contains("subject_002"),
