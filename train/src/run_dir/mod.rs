@@ -21,11 +21,13 @@ use crate::problem::Problem;
 use crate::trainer::{Record, train};
 
 mod checkpoint;
+mod folder;
 mod summary;
 mod waveforms;
 
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint};
 use checkpoint::{Checkpointing, new_run_id};
+pub use folder::RUN_FILES;
 pub use summary::{ClassicalRun, LossReport, PinnRun, SUMMARY_VERSION, Summary, TrainingFacts};
 pub use waveforms::{WAVEFORM_SAMPLES, WAVEFORM_SITES, Waveforms};
 
@@ -103,17 +105,6 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), TrainError
     Ok(hemopinn_export::write_atomic(path, text.as_bytes())?)
 }
 
-/// The files of a run folder besides the exported model ([`hemopinn_export::FILES`]).
-pub const RUN_FILES: [&str; 7] = [
-    "checkpoint.json",
-    "summary.json",
-    "history.csv",
-    "waveforms.csv",
-    "resolve.csv",
-    "convergence.png",
-    "waveforms.png",
-];
-
 /// Builds the problem of `checkpoint` and its starting point, checking that the checkpoint
 /// fits the problem. One with no iterations left trains no more: [`RunDir::train`] then
 /// finishes the run from its parameters.
@@ -151,54 +142,6 @@ impl RunDir {
 
     fn file(&self, name: &str) -> PathBuf {
         self.path.join(name)
-    }
-
-    /// Removes the temporary files (`.NAME.PID.tmp`, `.NAME.PID.tmp.png`) that an invocation
-    /// killed while writing left behind: every file is written to one of these and renamed
-    /// into place, so a killed run leaves complete files and, at most, such a temporary.
-    pub fn remove_temporaries(&self) -> Result<(), TrainError> {
-        let Ok(entries) = std::fs::read_dir(&self.path) else {
-            return Ok(());
-        };
-        for e in entries.filter_map(Result::ok) {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with('.') && (name.ends_with(".tmp") || name.ends_with(".tmp.png")) {
-                std::fs::remove_file(e.path()).map_err(|err| TrainError::io(e.path(), err))?;
-            }
-        }
-        Ok(())
-    }
-
-    /// Makes this folder the home of a new run: a folder holding another run's files is
-    /// refused unless `force`, and then those files are removed (a folder never holds the
-    /// files of two runs).
-    pub fn claim(&self, force: bool) -> Result<(), TrainError> {
-        let held: Vec<PathBuf> = RUN_FILES
-            .iter()
-            .chain(hemopinn_export::FILES.iter())
-            .map(|f| self.file(f))
-            .filter(|f| f.exists())
-            .collect();
-        if held.is_empty() {
-            return self.remove_temporaries();
-        }
-        if !force {
-            return Err(TrainError::Run {
-                path: self.path.clone(),
-                reason: format!(
-                    "holds another run ({}); continue it with `hemopinn invert --resume {}`, write to another folder, \
-                     or pass --force to replace it",
-                    held[0]
-                        .file_name()
-                        .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
-                    self.path.display()
-                ),
-            });
-        }
-        for f in held {
-            std::fs::remove_file(&f).map_err(|e| TrainError::io(&f, e))?;
-        }
-        self.remove_temporaries()
     }
 
     /// Reads `checkpoint.json`, checking its version.
