@@ -140,11 +140,19 @@ fn resume_keeps_the_saved_schedule_and_finishes_a_run_stopped_before_its_summary
     );
 }
 
-/// The default patient file with another id.
-fn patient_with_id(path: &Path, id: &str) {
-    let text = include_str!("../models/patients/default.toml").replacen("id = \"default\"", &format!("id = {id:?}"), 1);
+/// Writes the default patient file with each `(line, replacement)` applied once.
+fn patient_with(path: &Path, edits: &[(&str, &str)]) {
+    let mut text = include_str!("../models/patients/default.toml").to_string();
+    for (line, replacement) in edits {
+        text = text.replacen(line, replacement, 1);
+    }
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
     std::fs::write(path, text).unwrap();
+}
+
+/// Writes the default patient file with another id.
+fn patient_with_id(path: &Path, id: &str) {
+    patient_with(path, &[("id = \"default\"", &format!("id = {id:?}"))]);
 }
 
 #[test]
@@ -323,11 +331,13 @@ fn a_run_folder_holds_one_run() {
 fn a_reading_the_model_cannot_meet_is_a_warning_with_the_misfit() {
     let dir = tmp("unreachable");
     let patient = dir.join("p.toml");
-    let text = include_str!("../models/patients/default.toml")
-        .replacen("cuff_sbp_mmhg = 128.0", "cuff_sbp_mmhg = 260.0", 1)
-        .replacen("cuff_dbp_mmhg = 80.0", "cuff_dbp_mmhg = 30.0", 1);
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(&patient, text).unwrap();
+    patient_with(
+        &patient,
+        &[
+            ("cuff_sbp_mmhg = 128.0", "cuff_sbp_mmhg = 260.0"),
+            ("cuff_dbp_mmhg = 80.0", "cuff_dbp_mmhg = 30.0"),
+        ],
+    );
     let out = dir.join("run");
     let o = hemopinn(&[
         "invert",

@@ -27,6 +27,12 @@ use crate::problem::{Clinical, Problem, Terms};
 /// reading, but the model at that answer does not reproduce it.
 pub const CUFF_MISFIT_TOLERANCE_MMHG: f64 = 5.0;
 
+/// Largest |model - reading| of the cuff SBP and DBP, mmHg: `model` the answer's cuff
+/// pressures, `(sbp, dbp)` the reading. The one definition of the misfit for both methods.
+pub fn cuff_misfit_mmhg(model: &PressureSummary, (sbp, dbp): (f64, f64)) -> f64 {
+    (model.sbp_mmhg - sbp).abs().max((model.dbp_mmhg - dbp).abs())
+}
+
 /// Largest accepted difference between the cuff SBP/DBP of the trained network over a dense
 /// trace (512 samples per cycle) and over its training cuff times, mmHg: a larger one is a
 /// peak the training times miss.
@@ -65,9 +71,8 @@ impl FitCheck {
     /// `terms`.
     pub fn of(problem: &Problem, x: &[f64], clinical: &Clinical, terms: &Terms<f64>) -> Result<Self, TrainError> {
         let held_out_terms = problem.held_out_terms(x)?;
-        let (sbp, dbp) = problem.cuff_mmhg;
         let dense = &clinical.cuff;
-        let cuff_misfit_mmhg = (dense.sbp_mmhg - sbp).abs().max((dense.dbp_mmhg - dbp).abs());
+        let cuff_misfit_mmhg = cuff_misfit_mmhg(dense, problem.cuff_mmhg);
         let (vessel, xi) = problem.cuff_site();
         let trained = PressureSummary::of(&problem.pressure_trace(x, vessel, xi, problem.settings.cuff_times));
         let cuff_sampling_mmhg = (dense.sbp_mmhg - trained.sbp_mmhg)

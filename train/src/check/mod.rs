@@ -14,7 +14,9 @@ mod mass;
 mod optimality;
 mod resolve;
 
-pub use fit::{CUFF_MISFIT_TOLERANCE_MMHG, CUFF_SAMPLING_TOLERANCE_MMHG, FitCheck, PDE_RATIO_TOLERANCE};
+pub use fit::{
+    CUFF_MISFIT_TOLERANCE_MMHG, CUFF_SAMPLING_TOLERANCE_MMHG, FitCheck, PDE_RATIO_TOLERANCE, cuff_misfit_mmhg,
+};
 pub use mass::{Balance, MASS_POSITIONS, MASS_TIMES, MASS_TOLERANCE, MassCheck, VesselFlow};
 pub use optimality::{OPTIMALITY_STEP, OPTIMALITY_TOLERANCE_MMHG, OptimalityCheck};
 pub use resolve::{RESOLVE_SITES, RESOLVE_TOLERANCE_MMHG, ResolveCheck, ResolveTraces, SiteAgreement, resolve};

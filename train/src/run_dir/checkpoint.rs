@@ -21,9 +21,9 @@ pub const CHECKPOINT_VERSION: u32 = 1;
 pub struct Checkpoint {
     /// Format version ([`CHECKPOINT_VERSION`]).
     pub schema_version: u32,
-    /// The run's id (start time and process id), also in its summary: a summary and a checkpoint of
-    /// different ids in one folder are never exported together. Empty in checkpoints written
-    /// before it was kept.
+    /// The run's id (start time and process id), also in its summary: a summary and a
+    /// checkpoint of different ids in one folder are never exported together. Empty in
+    /// checkpoints written before it was kept.
     #[serde(default)]
     pub run_id: String,
     /// The patient.
@@ -80,8 +80,9 @@ pub fn new_run_id() -> String {
 }
 
 /// Keeps the checkpoint current during training: every record is appended (its wall time
-/// counted from the run's first invocation), the parameters of every finite iterate kept, and the file written every `every` iterations and when the run
-/// is stopped (the `stop` flag, e.g. set by Ctrl-C).
+/// counted from the run's first invocation), the parameters of every finite iterate kept,
+/// and the file written every `every` iterations and when the run is stopped (the `stop`
+/// flag, e.g. set by Ctrl-C).
 pub(super) struct Checkpointing<'a> {
     pub(super) dir: &'a RunDir,
     /// Wall time of the run's earlier invocations, s.

@@ -1,13 +1,11 @@
 //! The run folder's housekeeping: one run per folder ([`RunDir::claim`]) and the temporaries a
 //! killed invocation leaves ([`RunDir::remove_temporaries`]).
 
-use std::path::PathBuf;
-
 use super::RunDir;
 use crate::TrainError;
 
 /// The files of a run folder besides the exported model ([`hemopinn_export::FILES`]).
-pub const RUN_FILES: [&str; 7] = [
+const RUN_FILES: [&str; 7] = [
     "checkpoint.json",
     "summary.json",
     "history.csv",
@@ -38,11 +36,11 @@ impl RunDir {
     /// refused unless `force`, and then those files are removed (a folder never holds the
     /// files of two runs).
     pub fn claim(&self, force: bool) -> Result<(), TrainError> {
-        let held: Vec<PathBuf> = RUN_FILES
+        let held: Vec<&str> = RUN_FILES
             .iter()
             .chain(hemopinn_export::FILES.iter())
-            .map(|f| self.file(f))
-            .filter(|f| f.exists())
+            .copied()
+            .filter(|f| self.file(f).exists())
             .collect();
         if held.is_empty() {
             return self.remove_temporaries();
@@ -53,14 +51,12 @@ impl RunDir {
                 reason: format!(
                     "holds another run ({}); continue it with `hemopinn invert --resume {}`, write to another folder, \
                      or pass --force to replace it",
-                    held[0]
-                        .file_name()
-                        .map_or_else(String::new, |n| n.to_string_lossy().into_owned()),
+                    held[0],
                     self.path.display()
                 ),
             });
         }
-        for f in held {
+        for f in held.into_iter().map(|f| self.file(f)) {
             std::fs::remove_file(&f).map_err(|e| TrainError::io(&f, e))?;
         }
         self.remove_temporaries()

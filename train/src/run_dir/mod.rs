@@ -27,7 +27,6 @@ mod waveforms;
 
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint};
 use checkpoint::{Checkpointing, new_run_id};
-pub use folder::RUN_FILES;
 pub use summary::{ClassicalRun, LossReport, PinnRun, SUMMARY_VERSION, Summary, TrainingFacts};
 pub use waveforms::{WAVEFORM_SAMPLES, WAVEFORM_SITES, Waveforms};
 

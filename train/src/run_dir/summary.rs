@@ -6,7 +6,7 @@ use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::Scaling;
 use serde::{Deserialize, Serialize};
 
-use crate::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck, PhysicsCheck};
+use crate::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck, PhysicsCheck, cuff_misfit_mmhg};
 use crate::classical::Classical;
 use crate::inversion::{Assessment, Method, Request};
 use crate::optim::StopReason;
@@ -177,15 +177,10 @@ impl Summary {
     /// The summary of a classical inversion of `request` on `tree`.
     pub fn of_classical(request: &Request, tree: &str, scaling: &Scaling, c: &Classical) -> Self {
         let p = &request.patient;
-        let cuff = &c.clinical.cuff;
         Self {
             schema_version: SUMMARY_VERSION,
             run_id: None,
-            cuff_misfit_mmhg: Some(
-                (cuff.sbp_mmhg - p.cuff_sbp_mmhg)
-                    .abs()
-                    .max((cuff.dbp_mmhg - p.cuff_dbp_mmhg).abs()),
-            ),
+            cuff_misfit_mmhg: Some(cuff_misfit_mmhg(&c.clinical.cuff, (p.cuff_sbp_mmhg, p.cuff_dbp_mmhg))),
             patient: request.patient.clone(),
             tree: tree.into(),
             mode: request.mode,
