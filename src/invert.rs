@@ -13,7 +13,7 @@ use hemopinn_models::units::pa_to_mmhg;
 use hemopinn_train::check::{
     CUFF_SAMPLING_TOLERANCE_MMHG, MASS_TOLERANCE, PDE_RATIO_TOLERANCE, RESOLVE_TOLERANCE_MMHG,
 };
-use hemopinn_train::classical::DEFAULT_MAX_ITERS;
+use hemopinn_train::classical::default_max_iters;
 use hemopinn_train::inversion::{Method, Request, invert_classical};
 use hemopinn_train::network::{Backend, Precision};
 use hemopinn_train::problem::{Mode, Settings, Terms, Weights};
@@ -22,6 +22,7 @@ use hemopinn_train::trainer::{Record, Schedule};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::plot::{Panel, Series, panels_png};
+use crate::prior_args::PriorArgs;
 
 /// Arguments of `invert`.
 #[derive(clap::Args)]
@@ -51,6 +52,13 @@ pub struct Args {
     /// (the gradient alone moves it).
     #[arg(long)]
     no_cuff_projection: bool,
+    /// Draw every redraw's interior points by the PDE residual of the iterate at the redraw
+    /// from a pool 8 times as large (residual-based adaptive collocation) instead of as a
+    /// plain Latin hypercube.
+    #[arg(long)]
+    adaptive_collocation: bool,
+    #[command(flatten)]
+    prior: PriorArgs,
     /// Weight of the cuff misfit against the equations' residuals (each of weight 1).
     #[arg(long, default_value_t = Settings::default().weights.cuff)]
     cuff_weight: f64,
@@ -80,7 +88,7 @@ pub struct Args {
     #[arg(long)]
     force: bool,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection"])]
+    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct"])]
     resume: Option<PathBuf>,
 }
 
@@ -137,6 +145,7 @@ pub fn run(args: &Args) -> Result<()> {
                         cuff: args.cuff_weight,
                         ..Settings::default().weights
                     },
+                    prior: args.prior.prior()?,
                     ..Settings::default()
                 },
                 schedule: Schedule {
@@ -145,6 +154,7 @@ pub fn run(args: &Args) -> Result<()> {
                     redraw_every: args.redraw_every,
                     cuff_decades: args.cuff_decades,
                     cuff_projection: !args.no_cuff_projection,
+                    adaptive: args.adaptive_collocation,
                 },
             };
             let dir = RunDir::new(args.out.clone().expect("clap requires --out without --resume"));
@@ -231,7 +241,7 @@ impl std::error::Error for Interrupted {}
 
 /// The classical baseline: summary.json only.
 fn classical(request: &Request, dir: &RunDir) -> Result<()> {
-    let fit = invert_classical(request, DEFAULT_MAX_ITERS)?;
+    let fit = invert_classical(request, default_max_iters(request.mode))?;
     let summary = Summary::of_classical(request, &fit.tree, &fit.scaling, &fit.result);
     dir.save_summary(&summary)?;
     let c = &fit.result;
@@ -249,6 +259,9 @@ fn classical(request: &Request, dir: &RunDir) -> Result<()> {
         request.patient.cuff_dbp_mmhg,
         dir.path().display()
     );
+    if let Some(u) = &summary.uncertainty {
+        println!("{}", u.describe());
+    }
     if let Some(w) = summary.cuff_misfit_warning() {
         println!("WARNING: {w}");
     }
@@ -266,7 +279,7 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
     let pinn = s.pinn.as_ref().expect("a PINN run's summary");
     let c = &s.clinical;
     println!(
-        "{} iterations ({:?}) in {:.1} s: CO {:.2} L/min (SV {:.1} ml), cSBP/cDBP {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg (target {}/{}), loss {:.3e}",
+        "{} iterations ({:?}) in {:.1} s: CO {:.2} L/min (SV {:.1} ml), cSBP/cDBP {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg (target {:.1}/{:.1}), loss {:.3e}",
         pinn.iterations,
         pinn.stop_reason,
         s.wall_time_s,
@@ -292,9 +305,12 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
         );
     }
     println!(
-        "cuff misfit {:.1} mmHg (the model's cuff {:.1}/{:.1} against the reading {}/{}: what the physical solution nearest to the reading leaves)",
+        "cuff misfit {:.1} mmHg (the model's cuff {:.1}/{:.1} against the reading {:.1}/{:.1}: what the physical solution nearest to the reading leaves)",
         check.cuff_misfit_mmhg, c.cuff.sbp_mmhg, c.cuff.dbp_mmhg, s.patient.cuff_sbp_mmhg, s.patient.cuff_dbp_mmhg
     );
+    if let Some(u) = &s.uncertainty {
+        println!("{}", u.describe());
+    }
     if let Some(w) = s.cuff_misfit_warning() {
         println!("WARNING: {w}");
     }

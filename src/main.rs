@@ -11,6 +11,7 @@ mod invert;
 mod output;
 mod parity_cmd;
 mod plot;
+mod prior_args;
 mod simulate;
 mod truncate_cmd;
 mod validate;

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use hemopinn_train::classical::DEFAULT_MAX_ITERS;
+use hemopinn_train::classical::default_max_iters;
 use hemopinn_train::problem::{Mode, Settings};
 use hemopinn_train::study::report::Report;
 use hemopinn_train::study::{Agreement, StudyConfig, SubjectResult, load_cohort};
@@ -15,6 +15,7 @@ use hemopinn_train::trainer::Schedule;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::plot::{ScatterPanel, scatter_png};
+use crate::prior_args::PriorArgs;
 
 /// Arguments of `validate`.
 #[derive(clap::Args)]
@@ -38,9 +39,12 @@ pub struct Args {
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=256))]
     jobs: u64,
     /// Most optimiser iterations of the classical baseline per subject (Brent in validation
-    /// mode: one forward solve each; Nelder-Mead in clinical mode: one to five).
-    #[arg(long, default_value_t = DEFAULT_MAX_ITERS as u64, value_parser = clap::value_parser!(u64).range(1..=100_000))]
-    classical_iters: u64,
+    /// mode: one forward solve each; Nelder-Mead in clinical mode: one to five) [default: 60
+    /// in validation mode, 200 in clinical mode].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    classical_iters: Option<u64>,
+    #[command(flatten)]
+    prior: PriorArgs,
     /// Interior collocation points per vessel of the PINN.
     #[arg(long, default_value_t = Settings::default().interior_points as u64, value_parser = clap::value_parser!(u64).range(8..))]
     interior_points: u64,
@@ -67,7 +71,10 @@ pub fn run(args: &Args) -> Result<()> {
         },
         interior_points: args.interior_points as usize,
         refine_points: args.refine_points as usize,
-        classical_iters: args.classical_iters as usize,
+        classical_iters: args
+            .classical_iters
+            .map_or(default_max_iters(args.mode), |n| n as usize),
+        prior: args.prior.prior()?,
     };
     let start = Instant::now();
     let bar = ProgressBar::new(patients.len() as u64);

@@ -1,8 +1,8 @@
 //! The classical inverse baseline (issue 9): the multipliers that make repeated forward 1-D
 //! solves of the problem's own tree reproduce the cuff SBP/DBP. Validation mode fits lambda_u
-//! alone with Brent's method on its bounds; clinical mode fits (lambda_u, lambda_RT, lambda_CT)
-//! with Nelder-Mead (argmin), the multipliers kept inside their bounds by the same arctan map
-//! as the PINN's. Each cost evaluation is one periodic forward solve (~0.4 s for reymond8).
+//! alone with Brent's method on its bounds (least squares); clinical mode finds the posterior
+//! mode of (ln lambda_u, ln lambda_RT, ln lambda_CT) under the problem's [`Prior`]
+//! (`docs/posterior.md`) with Nelder-Mead (argmin), started at the prior's centre. Each cost evaluation is one periodic forward solve (~0.4 s for reymond8).
 //! The budget is in optimiser iterations: one forward solve each for Brent, one to five for
 //! Nelder-Mead (reflection, expansion, contraction, shrink).
 
@@ -19,14 +19,32 @@ use hemopinn_models::tree::capped_resistances;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
+use crate::posterior::{Identifiability, Prior, SOLVES as SENSITIVITY_SOLVES, Uncertainty, sensitivity, uncertainty};
 use crate::problem::{
-    Clinical, LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, lambda_of, outlet_totals,
-    theta_for,
+    Clinical, LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, outlet_totals,
 };
 
-/// Default iteration budget of the baseline's optimiser: Brent meets its tolerance in about 9
-/// (validation mode); Nelder-Mead on three multipliers needs more (clinical mode).
+/// Default iteration budget of the baseline's optimiser in validation mode: Brent meets its
+/// tolerance in about 9.
 pub const DEFAULT_MAX_ITERS: usize = 60;
+
+/// Default iteration budget in clinical mode: Nelder-Mead on the three log multipliers'
+/// posterior to its tolerance.
+pub const DEFAULT_CLINICAL_MAX_ITERS: usize = 200;
+
+/// The default iteration budget of `mode`.
+pub fn default_max_iters(mode: Mode) -> usize {
+    match mode {
+        Mode::Clinical => DEFAULT_CLINICAL_MAX_ITERS,
+        _ => DEFAULT_MAX_ITERS,
+    }
+}
+
+/// Nelder-Mead's tolerance on the SD of the posterior cost over its simplex (the cost is in
+/// units of squared SDs). Along the direction the cuff hardly sees, the cost's curvature is
+/// the prior's alone (1 / 0.2^2): 1e-4 left the mode 0.2% away in ln lambda_u (measured on the
+/// default patient), 1e-6 leaves ~0.03%.
+const MAP_SD_TOLERANCE: f64 = 1e-6;
 
 /// The baseline's answer.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,6 +56,13 @@ pub struct Classical {
     pub forward_solves: usize,
     /// Whether the optimiser met its tolerance (false: it stopped at the iteration budget).
     pub converged: bool,
+    /// 90% credible intervals at the answer (Laplace approximation, `docs/posterior.md`).
+    /// None in records that predate them.
+    #[serde(default)]
+    pub uncertainty: Option<Uncertainty>,
+    /// What the cuff identifies at the answer. None in records that predate it.
+    #[serde(default)]
+    pub identifiability: Option<Identifiability>,
     /// Wall time, s.
     pub wall_s: f64,
 }
@@ -69,7 +94,9 @@ pub fn cuff_sensitivity(tree: &Tree, l: Lambdas) -> Option<(f64, f64)> {
     Some(((hi.sbp_mmhg - lo.sbp_mmhg) / h, (hi.dbp_mmhg - lo.dbp_mmhg) / h))
 }
 
-fn solve(tree: &Tree, l: Lambdas) -> Option<ClinicalMetrics> {
+/// One periodic forward solve of `tree` at the multipliers `l` and its clinical metrics; None if
+/// the solve fails.
+pub(crate) fn solve(tree: &Tree, l: Lambdas) -> Option<ClinicalMetrics> {
     let t = scaled_tree(tree, l);
     let sol = Solver::new(&t, &SolverConfig::default())
         .ok()?
@@ -82,17 +109,27 @@ struct Misfit<'a> {
     tree: &'a Tree,
     target: (f64, f64),
     mode: Mode,
+    prior: Prior,
     solves: &'a Cell<usize>,
 }
 
+/// Cost of a failed forward solve.
+const FAILED_SOLVE_COST: f64 = 1e6;
+
 impl Misfit<'_> {
+    /// The multipliers at the optimiser's parameters: lambda_u itself in validation mode, the
+    /// log multipliers (ln lambda_u, ln lambda_RT, ln lambda_CT) in clinical mode, each
+    /// clamped to its bounds.
     fn lambdas(&self, p: &[f64]) -> Lambdas {
         match self.mode {
-            Mode::Clinical => Lambdas {
-                u: lambda_of(p[0], LAMBDA_U_BOUNDS),
-                rt: lambda_of(p[1], LAMBDA_RT_BOUNDS),
-                ct: lambda_of(p[2], LAMBDA_CT_BOUNDS),
-            },
+            Mode::Clinical => {
+                let at = |v: f64, (lo, hi): (f64, f64)| v.exp().clamp(lo, hi);
+                Lambdas {
+                    u: at(p[0], LAMBDA_U_BOUNDS),
+                    rt: at(p[1], LAMBDA_RT_BOUNDS),
+                    ct: at(p[2], LAMBDA_CT_BOUNDS),
+                }
+            }
             _ => Lambdas {
                 u: p[0],
                 rt: 1.0,
@@ -101,12 +138,20 @@ impl Misfit<'_> {
         }
     }
 
-    /// ((SBP - target)^2 + (DBP - target)^2) / 2 in mmHg^2; a failed solve costs 1e6.
-    fn misfit(&self, l: Lambdas) -> f64 {
+    /// The negative log posterior ([`Prior`]): the cuff misfit in units of the cuff's SD and,
+    /// in clinical mode, the prior of the log multipliers; a failed solve costs
+    /// [`FAILED_SOLVE_COST`].
+    fn misfit(&self, p: &[f64]) -> f64 {
         self.solves.set(self.solves.get() + 1);
-        solve(self.tree, l).and_then(|m| m.cuff).map_or(1e6, |c| {
-            0.5 * ((c.sbp_mmhg - self.target.0).powi(2) + (c.dbp_mmhg - self.target.1).powi(2))
-        })
+        let data = solve(self.tree, self.lambdas(p))
+            .and_then(|m| m.cuff)
+            .map_or(FAILED_SOLVE_COST, |c| {
+                self.prior.data_cost((c.sbp_mmhg, c.dbp_mmhg), self.target)
+            });
+        match self.mode {
+            Mode::Clinical => data + self.prior.prior_cost([p[0], p[1], p[2]]),
+            _ => data,
+        }
     }
 }
 
@@ -114,7 +159,7 @@ impl CostFunction for Misfit<'_> {
     type Param = Vec<f64>;
     type Output = f64;
     fn cost(&self, p: &Vec<f64>) -> Result<f64, argmin::core::Error> {
-        Ok(self.misfit(self.lambdas(p)))
+        Ok(self.misfit(p))
     }
 }
 
@@ -125,7 +170,7 @@ impl CostFunction for Scalar<'_> {
     type Param = f64;
     type Output = f64;
     fn cost(&self, p: &f64) -> Result<f64, argmin::core::Error> {
-        Ok(self.0.misfit(self.0.lambdas(&[*p])))
+        Ok(self.0.misfit(&[*p]))
     }
 }
 
@@ -138,6 +183,7 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
         tree: &problem.tree,
         target: problem.cuff_mmhg,
         mode: problem.mode,
+        prior: problem.settings.prior,
         solves: &solves,
     };
     let met_tolerance = |reason: Option<&TerminationReason>| reason == Some(&TerminationReason::SolverConverged);
@@ -164,19 +210,16 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
             )
         }
         Mode::Clinical => {
-            // Simplex around the prior (theta = theta(1) per multiplier).
-            let t0: Vec<f64> = [LAMBDA_U_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_CT_BOUNDS]
-                .iter()
-                .map(|&b| theta_for(1.0, b))
-                .collect();
-            let mut simplex = vec![t0.clone()];
-            for k in 0..3 {
-                let mut p = t0.clone();
-                p[k] += 0.3;
+            // Simplex in the log multipliers from the prior's centre, one prior SD along each.
+            let sds = problem.settings.prior.log_sds();
+            let mut simplex = vec![vec![0.0; 3]];
+            for (k, sd) in sds.iter().enumerate() {
+                let mut p = vec![0.0; 3];
+                p[k] = *sd;
                 simplex.push(p);
             }
             let solver = NelderMead::new(simplex)
-                .with_sd_tolerance(1e-3)
+                .with_sd_tolerance(MAP_SD_TOLERANCE)
                 .map_err(|e| optimiser("Nelder-Mead", e))?;
             let res = Executor::new(misfit, solver)
                 .configure(|s| s.max_iters(max_iters as u64))
@@ -198,6 +241,9 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
     let m = solve(&problem.tree, lambdas).ok_or_else(|| optimiser("classical", "the final forward solve failed"))?;
     solves.set(solves.get() + 1);
     let (rt_total_pa_s_m3, ct_total_m3_pa) = outlet_totals(&problem.tree, lambdas);
+    let s = sensitivity(&problem.tree, lambdas)?;
+    solves.set(solves.get() + SENSITIVITY_SOLVES);
+    let uncertainty = uncertainty(&s, &problem.settings.prior, problem.mode == Mode::Clinical)?;
     let cuff = m
         .cuff
         .ok_or_else(|| optimiser("classical", "the tree has no cuff site"))?;
@@ -214,6 +260,8 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
         },
         forward_solves: solves.get(),
         converged,
+        uncertainty: Some(uncertainty),
+        identifiability: Some(Identifiability::of(&s)),
         wall_s: start.elapsed().as_secs_f64(),
     })
 }

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::TrainError;
 use crate::check::{FitCheck, PhysicsCheck, ResolveTraces, trusted};
 use crate::classical::{Classical, classical_inverse};
+use crate::posterior::{Identifiability, Uncertainty, sensitivity, uncertainty};
 use crate::problem::{Clinical, Mode, Problem, Settings, Terms};
 use crate::trainer::{Monitor, Schedule, Trained, train};
 
@@ -103,6 +104,12 @@ pub struct Assessment {
     pub physics_check: PhysicsCheck,
     /// The re-solve's and the network's pressure traces at the compared sites.
     pub resolve_traces: ResolveTraces,
+    /// 90% credible intervals at the answer (Laplace approximation from the forward solver's
+    /// sensitivity at the inferred multipliers, `docs/posterior.md`), central SBP's centred
+    /// on the network's.
+    pub uncertainty: Uncertainty,
+    /// What the cuff identifies at the answer.
+    pub identifiability: Identifiability,
 }
 
 impl Assessment {
@@ -135,6 +142,9 @@ pub fn assess(problem: &Problem, x: &[f64]) -> Result<Assessment, TrainError> {
     let e = problem.evaluate(x);
     let fit_check = FitCheck::of(problem, x, &clinical, &e.terms)?;
     let (physics_check, resolve_traces) = PhysicsCheck::of(problem, x)?;
+    let s = sensitivity(&problem.tree, clinical.lambdas)?;
+    let uncertainty = uncertainty(&s, &problem.settings.prior, problem.mode == Mode::Clinical)?
+        .with_central_sbp(clinical.central.sbp_mmhg);
     Ok(Assessment {
         clinical,
         loss: e.loss,
@@ -142,6 +152,8 @@ pub fn assess(problem: &Problem, x: &[f64]) -> Result<Assessment, TrainError> {
         fit_check,
         physics_check,
         resolve_traces,
+        uncertainty,
+        identifiability: Identifiability::of(&s),
     })
 }
 

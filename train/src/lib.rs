@@ -25,6 +25,7 @@ pub mod inversion;
 pub mod network;
 pub mod optim;
 pub mod physics;
+pub mod posterior;
 pub mod problem;
 pub mod run_dir;
 pub mod study;

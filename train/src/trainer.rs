@@ -11,6 +11,10 @@
 //! update mixes two designs. The best iterate is tracked within a segment, and the answer is
 //! the segment-best with the lowest loss on an independent, denser design.
 //!
+//! With `adaptive`, each redraw's interior points follow the PDE residual of the iterate at
+//! the redraw ([`Problem::adaptive_variant`]); a run resumed inside a segment draws that
+//! segment's design again from the resumed iterate.
+//!
 //! Resuming from a checkpoint restarts the current optimiser's internal state (Rprop step
 //! sizes, SSBroyden2's inverse Hessian = I): the parameters and the iteration count carry
 //! over, the curvature model does not (a 2.8k x 2.8k matrix per checkpoint is 63 MB).
@@ -22,6 +26,7 @@ use serde::{Deserialize, Serialize};
 use crate::optim::rprop::Rprop;
 use crate::optim::ssbroyden::SsBroyden;
 use crate::optim::{Objective, StopReason};
+use crate::posterior::sensitivity;
 use crate::problem::{Lambdas, Mode, Problem, Terms};
 
 /// Default SSBroyden2 iterations between collocation redraws.
@@ -32,6 +37,11 @@ pub const DEFAULT_REDRAW_EVERY: usize = 500;
 /// at the warm-up's lambda_u, and the projection then has nothing to correct; measured: the
 /// elderly patient's lambda_u at 1.75 after 1000 iterations with 3 decades, BENCHMARKS.md).
 pub const DEFAULT_CUFF_DECADES: usize = 0;
+
+/// Default of [`Schedule::adaptive`]: off. Measured on subject_001 of the 50-subject cohort
+/// (the high-PP subject whose forward re-solve fails): the radial re-solve RMS was 2.11 mmHg
+/// with it against 1.97 without (BENCHMARKS.md).
+pub const DEFAULT_ADAPTIVE: bool = false;
 
 /// How many iterations of each optimiser.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -49,13 +59,20 @@ pub struct Schedule {
     /// solution, then the equations take over). Needs redraws (segments).
     #[serde(default)]
     pub cuff_decades: usize,
-    /// lambda_u by projection: at the start of every SSBroyden2 segment lambda_u moves by a
+    /// Multipliers by projection: at the start of every SSBroyden2 segment lambda_u moves by a
     /// Gauss-Newton step on the network's cuff misfit with the forward solver's sensitivity
-    /// ([`Problem::cuff_projection`]) and is held there while the segment trains the fields
-    /// (its gradient masked, its inverse-Hessian row and column decoupled). Records without it
-    /// predate it (false).
+    /// ([`Problem::cuff_projection`]; in clinical mode all three multipliers, by a step on the
+    /// posterior, [`Problem::posterior_projection`]) and is held there while the segment trains
+    /// the fields (gradients masked, inverse-Hessian rows and columns decoupled). Records
+    /// without it predate it (false).
     #[serde(default)]
     pub cuff_projection: bool,
+    /// Residual-based adaptive collocation: each redraw's interior points are drawn from a
+    /// large pool by the PDE residual of the iterate at the redraw
+    /// ([`Problem::adaptive_variant`]) instead of a plain Latin hypercube. Records without it
+    /// predate it (false).
+    #[serde(default)]
+    pub adaptive: bool,
 }
 
 impl Default for Schedule {
@@ -66,6 +83,7 @@ impl Default for Schedule {
             redraw_every: DEFAULT_REDRAW_EVERY,
             cuff_decades: DEFAULT_CUFF_DECADES,
             cuff_projection: true,
+            adaptive: DEFAULT_ADAPTIVE,
         }
     }
 }
@@ -85,6 +103,13 @@ impl Schedule {
                 "cuff decades",
                 self.cuff_decades,
                 "needs collocation redraws (the continuation steps at each redraw): set redraw_every too",
+            ));
+        }
+        if self.adaptive && self.redraw_every == 0 {
+            return Err(crate::TrainError::setting(
+                "adaptive collocation",
+                self.adaptive,
+                "draws its designs at redraws: set redraw_every too",
             ));
         }
         Ok(())
@@ -194,10 +219,12 @@ pub struct Trained {
 /// The problem as an optimiser objective, recording every accepted iterate.
 struct Tracked<'a> {
     problem: &'a Problem,
+    /// The current segment's design when it is not the problem's own.
+    segment: Option<Problem>,
     monitor: &'a mut dyn Monitor,
     phase: &'static str,
-    /// A parameter held fixed (gradient masked): lambda_u's theta under projection.
-    held: Option<usize>,
+    /// Parameters held fixed (gradient masked): the projected multipliers' thetas.
+    held: std::ops::Range<usize>,
     iteration: usize,
     evaluations: usize,
     recent: Vec<(u64, Terms<f64>)>,
@@ -206,16 +233,23 @@ struct Tracked<'a> {
     start: Instant,
 }
 
+impl Tracked<'_> {
+    /// The design being trained on.
+    fn design(&self) -> &Problem {
+        self.segment.as_ref().unwrap_or(self.problem)
+    }
+}
+
 impl Objective for Tracked<'_> {
     fn value_and_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64 {
-        let e = self.problem.evaluate(x);
+        let e = self.design().evaluate(x);
         g.copy_from_slice(&e.gradient);
         if self.phase == "rprop" {
             // The warm-up fits the fields at the prior lambdas: Rprop's sign steps would drive
             // a bounded lambda into its saturated tail (zero gradient) within a few steps.
             g[self.problem.physics_range()].fill(0.0);
-        } else if let Some(i) = self.held {
-            g[i] = 0.0;
+        } else {
+            g[self.held.clone()].fill(0.0);
         }
         self.evaluations += 1;
         self.recent.push((e.loss.to_bits(), e.terms));
@@ -260,30 +294,26 @@ impl Objective for Tracked<'_> {
 /// (the training losses of different designs are not comparable).
 pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, monitor: &mut dyn Monitor) -> Trained {
     let redraws = schedule.redraw_points();
-    // Design d is used after the d-th redraw; draw 0 is the problem's own.
     let final_weight = problem.settings.weights.cuff;
-    let variant = |draw: u64, density: usize, weight: f64| {
-        problem
-            .variant(draw, density, weight)
-            .expect("a problem's own settings build again")
-    };
-    // Segment k trains on draw k with the continuation's cuff weight (draw 0 at the final
-    // weight is the problem itself).
-    let designs: Vec<Option<Problem>> = (0..=redraws.len())
-        .map(|k| {
-            let weight = final_weight * 10f64.powi(schedule.cuff_decades.saturating_sub(k) as i32);
-            (k > 0 || weight != final_weight).then(|| variant(k as u64, 1, weight))
-        })
-        .collect();
-    let design = |iteration: usize| -> &Problem {
-        let k = redraws.iter().filter(|&&r| r <= iteration).count();
-        designs[k].as_ref().unwrap_or(problem)
+    // Segment k trains on draw k (draw 0 is the problem's own design) with the continuation's
+    // cuff weight; an adaptive draw is made from the iterate at the segment's start.
+    let segment_design = |k: usize, x: &[f64]| -> Option<Problem> {
+        let weight = final_weight * 10f64.powi(schedule.cuff_decades.saturating_sub(k) as i32);
+        let built = if k > 0 && schedule.adaptive {
+            problem.adaptive_variant(k as u64, x, weight)
+        } else if k > 0 || weight != final_weight {
+            problem.variant(k as u64, 1, weight)
+        } else {
+            return None;
+        };
+        Some(built.expect("a problem's own settings build again"))
     };
     let mut obj = Tracked {
         problem,
+        segment: None,
         monitor,
         phase: "rprop",
-        held: None,
+        held: 0..0,
         iteration: done,
         evaluations: 0,
         recent: Vec::new(),
@@ -303,12 +333,21 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
     obj.phase = "ssbroyden";
     let projecting = schedule.cuff_projection && problem.mode != Mode::Forward;
     if projecting {
-        obj.held = problem.physics_range().next();
+        // Validation mode projects lambda_u; clinical mode all three multipliers.
+        let range = problem.physics_range();
+        obj.held = match problem.mode {
+            Mode::Clinical => range,
+            _ => range.start..range.start + 1,
+        };
     }
     let mut ends = redraws.clone();
     ends.push(schedule.total());
     // Selection among segment-best iterates, on a design independent of every training one.
-    let selector = (ends.len() > 1).then(|| variant(u64::MAX, SELECTION_DENSITY, final_weight));
+    let selector = (ends.len() > 1).then(|| {
+        problem
+            .variant(u64::MAX, SELECTION_DENSITY, final_weight)
+            .expect("a problem's own settings build again")
+    });
     let mut chosen: Option<(f64, Vec<f64>)> = None;
     let mut h = None;
     for end in ends {
@@ -318,16 +357,26 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         }
         let segment_start = from == schedule.rprop || redraws.contains(&from);
         if projecting && segment_start {
-            let sensitivity = crate::classical::cuff_sensitivity(&problem.tree, problem.lambdas(&x));
-            if let Some(projected) = problem.cuff_projection(&x, sensitivity) {
+            let l = problem.lambdas(&x);
+            let projected = if problem.mode == Mode::Clinical {
+                sensitivity(&problem.tree, l)
+                    .ok()
+                    .and_then(|s| problem.posterior_projection(&x, &s))
+            } else {
+                problem.cuff_projection(&x, crate::classical::cuff_sensitivity(&problem.tree, l))
+            };
+            if let Some(projected) = projected {
                 x = projected;
                 obj.best = (f64::INFINITY, x.clone());
             }
         }
-        if let (Some(i), Some(h)) = (obj.held, h.as_mut()) {
-            decouple(h, i);
+        if let Some(h) = h.as_mut() {
+            for i in obj.held.clone() {
+                decouple(h, i);
+            }
         }
-        obj.problem = design(from);
+        let k = redraws.iter().filter(|&&r| r <= from).count();
+        obj.segment = segment_design(k, &x);
         let (out, h_end) = SsBroyden::default().run_from(&mut obj, &x, end - from, h.take());
         reason = out.reason;
         x = out.x;
@@ -397,6 +446,7 @@ mod tests {
         redraw_every: 0,
         cuff_decades: 0,
         cuff_projection: false,
+        adaptive: false,
     };
 
     struct StopAfter(usize);
@@ -443,6 +493,7 @@ mod tests {
             redraw_every: 4,
             cuff_decades: 0,
             cuff_projection: true,
+            adaptive: false,
         };
         let t = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
         let l: Vec<f64> = t.records.iter().map(|r| r.lambdas.u).collect();
@@ -458,7 +509,46 @@ mod tests {
     }
 
     #[test]
-    fn a_continuation_without_redraws_is_refused_by_name() {
+    fn an_adaptive_schedule_is_deterministic_and_trains() {
+        let p = small(Weights::splat(1.0));
+        let schedule = Schedule {
+            rprop: 4,
+            ssbroyden: 8,
+            redraw_every: 4,
+            cuff_decades: 0,
+            cuff_projection: true,
+            adaptive: true,
+        };
+        let a = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
+        let b = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
+        assert_eq!(a.x, b.x);
+        assert_eq!(a.records.len(), 12);
+        assert!(
+            a.loss.is_finite() && a.loss < a.records[0].loss,
+            "{} vs {}",
+            a.loss,
+            a.records[0].loss
+        );
+        // The second segment trains on another design than the uniform schedule's.
+        let uniform = train(
+            &p,
+            p.initial(),
+            0,
+            &Schedule {
+                adaptive: false,
+                ..schedule
+            },
+            &mut Unmonitored,
+        );
+        assert_eq!(
+            uniform.records[7].loss, a.records[7].loss,
+            "the first segment is the same"
+        );
+        assert_ne!(uniform.records[11].loss, a.records[11].loss);
+    }
+
+    #[test]
+    fn options_that_need_redraws_are_refused_by_name_without_them() {
         let s = Schedule {
             redraw_every: 0,
             cuff_decades: 3,
@@ -466,6 +556,13 @@ mod tests {
         };
         let e = s.validate().unwrap_err().to_string();
         assert!(e.contains("cuff decades") && e.contains("redraw_every"), "{e}");
+        let a = Schedule {
+            redraw_every: 0,
+            adaptive: true,
+            ..Schedule::default()
+        };
+        let e = a.validate().unwrap_err().to_string();
+        assert!(e.contains("adaptive collocation") && e.contains("redraw_every"), "{e}");
         assert!(Schedule::default().validate().is_ok());
     }
 

@@ -1,19 +1,21 @@
-//! Complete default inverse solves (validation mode, the full default schedule) against the
-//! forward 1-D solver on the same patient-scaled `reymond8` tree:
+//! Complete default inverse solves (the full default schedule) against the forward 1-D solver
+//! on the same patient-scaled `reymond8` tree:
 //! - the README's main job, the embedded default patient's own reading (128/80 mmHg, which the
 //!   model with fixed Windkessels cannot meet exactly): the answer must be a solution of its
 //!   equations (the physics check) and agree with the classical inverse of the same tree;
 //! - a reading made by the forward solver at a known stroke volume 15% above the prior: the
-//!   PINN, started from the prior, must recover CO and cSBP.
+//!   PINN, started from the prior, must recover CO and cSBP;
+//! - clinical mode on the default patient: the PINN's answer must be the classical baseline's
+//!   posterior mode (docs/posterior.md).
 //!
 //! Prints the figures.
 
 use hemopinn_models::patient::Patient;
 use hemopinn_train::check::{MASS_TOLERANCE, RESOLVE_TOLERANCE_MMHG};
-use hemopinn_train::classical::DEFAULT_MAX_ITERS;
+use hemopinn_train::classical::{DEFAULT_MAX_ITERS, default_max_iters};
 use hemopinn_train::compare::{field_errors, forward_truth};
 use hemopinn_train::inversion::{Request, invert_classical, invert_refined};
-use hemopinn_train::problem::{Mode, Problem, Settings};
+use hemopinn_train::problem::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Mode, Problem, Settings};
 use hemopinn_train::trainer::{Schedule, Unmonitored, train};
 
 /// Largest accepted relative CO difference from the classical inverse of the same tree.
@@ -148,4 +150,51 @@ fn frozen_model_matches_the_training_evaluation() {
         }
     }
     assert!(worst <= 1e-12, "worst relative difference {worst:e}");
+}
+
+#[test]
+fn default_patient_clinical_answer_is_the_classical_posterior_mode() {
+    // Clinical mode (issue 18): both methods estimate the mode of the same posterior
+    // (docs/posterior.md); measured CO 3.718 / 3.720 L/min, cSBP 120.6 / 120.5 mmHg,
+    // multipliers equal to 0.1% (BENCHMARKS.md).
+    let request = Request::new(Patient::default_patient(), Mode::Clinical);
+    let pinn = invert_refined(&request, 0).unwrap();
+    let classical = invert_classical(&request, default_max_iters(Mode::Clinical))
+        .unwrap()
+        .result;
+    let a = &pinn.assessment;
+    let (p, c) = (&a.clinical, &classical.clinical);
+    let co_rel = (p.co_l_min - c.co_l_min) / c.co_l_min;
+    let csbp = p.central.sbp_mmhg - c.central.sbp_mmhg;
+    println!(
+        "default patient, clinical: PINN lambdas {:?}, CO {:.3}, cSBP {:.2}; classical {:?}, CO {:.3} ({:+.2}%), cSBP {:.2} ({csbp:+.2}); {}",
+        p.lambdas,
+        p.co_l_min,
+        p.central.sbp_mmhg,
+        c.lambdas,
+        c.co_l_min,
+        100.0 * co_rel,
+        c.central.sbp_mmhg,
+        a.uncertainty.describe()
+    );
+    assert!(a.trusted(), "{:?}", a.physics_check);
+    assert!(co_rel.abs() <= CO_AGREEMENT, "CO {co_rel:+e}");
+    assert!(csbp.abs() <= CSBP_AGREEMENT_MMHG, "cSBP {csbp:+} mmHg");
+    let bounds = [LAMBDA_U_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_CT_BOUNDS];
+    for ((pv, cv), (lo, hi)) in [
+        (p.lambdas.u, c.lambdas.u),
+        (p.lambdas.rt, c.lambdas.rt),
+        (p.lambdas.ct, c.lambdas.ct),
+    ]
+    .into_iter()
+    .zip(bounds)
+    {
+        assert!((pv / cv - 1.0).abs() < 0.01, "multiplier {pv} against {cv}");
+        assert!(
+            pv > 1.05 * lo && pv < hi / 1.05,
+            "multiplier {pv} near a bound of [{lo}, {hi}]"
+        );
+    }
+    let u = &a.uncertainty;
+    assert!(u.co_l_min.covers(p.co_l_min) && u.central_sbp_mmhg.covers(p.central.sbp_mmhg));
 }

@@ -13,6 +13,9 @@ use super::settings::Settings;
 use crate::network::{Inputs, Points, Shape, tensor};
 use crate::physics::Wall;
 
+/// Interior points of a design given explicitly, per vessel: (xi, t / period) in [0, 1)^2.
+pub(super) type Interior = Vec<Vec<(f64, f64)>>;
+
 /// Per-point constant tensors of the batch.
 pub(super) struct Batch {
     pub(super) inputs: Inputs,
@@ -53,11 +56,23 @@ fn latin_hypercube(n: usize, rng: &mut rand_chacha::ChaCha8Rng) -> Vec<(f64, f64
         .collect()
 }
 
+/// The interior points of `settings`' design: a Latin hypercube of `interior_points` per
+/// vessel from its seed.
+pub(super) fn latin_interior(vessels: usize, settings: &Settings) -> Interior {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.seed ^ 0x5eed_c011_0ca7);
+    (0..vessels)
+        .map(|_| latin_hypercube(settings.interior_points, &mut rng))
+        .collect()
+}
+
+/// The batch of a design: `interior` points per vessel (vessel order), then the boundary
+/// times, stations and cuff times of `settings`.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn build_batch(
     tree: &Tree,
     shape: &Shape,
     settings: &Settings,
+    interior: &Interior,
     scales: &Scales,
     cuff: (usize, f64),
     law: ReymondConstants,
@@ -65,10 +80,9 @@ pub(super) fn build_batch(
     device: &Device,
 ) -> Batch {
     let nv = tree.vessels.len();
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(settings.seed ^ 0x5eed_c011_0ca7);
     let (mut vessel, mut xi, mut t) = (vec![], vec![], vec![]);
-    for v in 0..nv {
-        for (a, b) in latin_hypercube(settings.interior_points, &mut rng) {
+    for (v, points) in interior.iter().enumerate() {
+        for &(a, b) in points {
             vessel.push(v);
             xi.push(a);
             t.push(b * period);

@@ -43,6 +43,7 @@ use hemopinn_models::tube_law::ReymondConstants;
 use crate::TrainError;
 use crate::network::{Shape, device_for};
 
+mod adaptive;
 mod design;
 mod evaluate;
 mod freeze;
@@ -57,7 +58,8 @@ mod terms;
 #[cfg(test)]
 mod tests;
 
-use design::{Batch, build_batch};
+pub use adaptive::{ADAPTIVE_POOL_FACTOR, ADAPTIVE_UNIFORM_SHARE};
+use design::{Batch, Interior, build_batch, latin_interior};
 pub use evaluate::Evaluation;
 use multipliers::Physical;
 pub use multipliers::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas, lambda_of, theta_for};
@@ -130,6 +132,19 @@ impl Problem {
         settings: Settings,
         forward_lambda_u: f64,
     ) -> Result<Self, TrainError> {
+        Self::with_interior(tree, patient, mode, settings, forward_lambda_u, None)
+    }
+
+    /// [`Problem::new`] with the interior points given (per vessel, each vessel's count the
+    /// settings' `interior_points`), or drawn from the settings' seed when `None`.
+    fn with_interior(
+        tree: Tree,
+        patient: &Patient,
+        mode: Mode,
+        settings: Settings,
+        forward_lambda_u: f64,
+        interior: Option<Interior>,
+    ) -> Result<Self, TrainError> {
         settings.validate()?;
         let LawKind::Reymond(law) = tree.law else {
             return Err(TrainError::UnsupportedTree {
@@ -176,7 +191,10 @@ impl Problem {
             });
         }
         let device = device_for(settings.backend)?;
-        let batch = build_batch(&tree, &shape, &settings, &scales, cuff_site, law, period, &device);
+        let interior = interior.unwrap_or_else(|| latin_interior(nv, &settings));
+        let batch = build_batch(
+            &tree, &shape, &settings, &interior, &scales, cuff_site, law, period, &device,
+        );
         Ok(Self {
             inlet_vessel: tree.inlet_vessel,
             tree,

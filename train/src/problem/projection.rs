@@ -21,9 +21,11 @@
 
 use hemopinn_models::metrics::PressureSummary;
 use hemopinn_models::units::pa_to_mmhg;
+use nalgebra::{Matrix3, Vector3};
 
 use super::multipliers::{Physical, theta_for};
 use super::{Mode, Problem};
+use crate::posterior::Sensitivity;
 
 /// Samples per cycle of the cuff trace the projection fits (as the clinical outputs).
 const TRACE_SAMPLES: usize = 512;
@@ -56,6 +58,49 @@ impl Problem {
         let fit = fit.clamp(min + margin, max - margin);
         let mut out = x.to_vec();
         out[self.shape.parameters() + i] = theta_for(fit, (min, max));
+        Some(out)
+    }
+
+    /// Clinical mode: `x` with (lambda_u, lambda_RT, lambda_CT) moved by one Gauss-Newton step
+    /// on the negative log posterior (`docs/posterior.md`: the network's cuff misfit in units
+    /// of the cuff's SD and the log-normal prior of the settings), with the forward solver's
+    /// sensitivity `s` at the current multipliers, each kept inside its bounds. None outside
+    /// clinical mode or if the step is not defined.
+    pub fn posterior_projection(&self, x: &[f64], s: &Sensitivity) -> Option<Vec<f64>> {
+        if self.mode != Mode::Clinical {
+            return None;
+        }
+        let (vessel, xi) = self.cuff_site;
+        let cuff = PressureSummary::of(&self.pressure_trace(x, vessel, xi, TRACE_SAMPLES));
+        let prior = self.settings.prior;
+        let sd = prior.cuff_sd_mmhg;
+        let (sbp, dbp) = self.cuff_mmhg;
+        let r = [(cuff.sbp_mmhg - sbp) / sd, (cuff.dbp_mmhg - dbp) / sd];
+        let l = self.lambdas(x);
+        let theta = Vector3::new(l.u.ln(), l.rt.ln(), l.ct.ln());
+        let sds = Vector3::from(prior.log_sds());
+        // Normal equations of the residuals (r, theta / sd_theta) in theta.
+        let jc = |i: usize, k: usize| s.jacobian[i][k] / sd;
+        let h = Matrix3::from_fn(|a, b| jc(0, a) * jc(0, b) + jc(1, a) * jc(1, b))
+            + Matrix3::from_diagonal(&sds.map(|v| v.powi(-2)));
+        let g = Vector3::from_fn(|k, _| jc(0, k) * r[0] + jc(1, k) * r[1] + theta[k] / sds[k].powi(2));
+        let step = h.lu().solve(&g)?;
+        let fit = theta - step;
+        if !fit.iter().all(|v| v.is_finite()) {
+            return None;
+        }
+        let mut out = x.to_vec();
+        let base = self.shape.parameters();
+        for (i, p) in self.physical.iter().enumerate() {
+            let k = match p {
+                Physical::LambdaU => 0,
+                Physical::LambdaRt => 1,
+                Physical::LambdaCt => 2,
+            };
+            let (min, max) = p.bounds();
+            let margin = 1e-6 * (max - min);
+            out[base + i] = theta_for(fit[k].exp().clamp(min + margin, max - margin), (min, max));
+        }
         Some(out)
     }
 }

@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::terms::Terms;
 use crate::TrainError;
 use crate::network::{Backend, Precision};
+use crate::posterior::Prior;
 
 /// What is learned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -90,6 +91,10 @@ pub struct Settings {
     /// The loss formulation's revision ([`FORMULATION`]; 0 in records that predate it).
     #[serde(default)]
     pub formulation: u32,
+    /// Clinical mode's prior and the cuff's measurement error (unused in the other modes;
+    /// the default in records that predate it).
+    #[serde(default)]
+    pub prior: Prior,
 }
 
 impl Default for Settings {
@@ -107,6 +112,7 @@ impl Default for Settings {
             precision: Precision::F64,
             backend: Backend::Flex,
             formulation: FORMULATION,
+            prior: Prior::default(),
         }
     }
 }
@@ -135,6 +141,7 @@ impl Settings {
                 ),
             ));
         }
+        self.prior.validate()?;
         check("interior_points", self.interior_points, 8)?;
         check("boundary_times", self.boundary_times, 8)?;
         check("cuff_times", self.cuff_times, 8)?;

@@ -207,3 +207,84 @@ fn vessel_balance_rows_are_the_mean_flow_changes_between_stations() {
         assert!((g - e).abs() <= 1e-8 * scale, "balance row {g:e} against {e:e}");
     }
 }
+
+#[test]
+fn adaptive_designs_gather_where_the_residual_is_large_and_repeat() {
+    let settings = Settings {
+        interior_points: 32,
+        boundary_times: 8,
+        cuff_times: 8,
+        outlet_harmonics: 2,
+        ..Settings::default()
+    };
+    let p = Problem::for_patient(&Patient::default_patient(), Mode::Validation, settings)
+        .unwrap()
+        .0;
+    let mut x = p.initial();
+    for (i, v) in x.iter_mut().enumerate() {
+        *v += 0.05 * ((i as f64) * 0.71).sin();
+    }
+    let w = p.settings.weights.cuff;
+    let mean = |q: &Problem| {
+        let r = q.interior_residuals(&x);
+        r.iter().sum::<f64>() / r.len() as f64
+    };
+    // Uniform designs of five draws scatter by ~2% (measured 0.83-0.86 here); half of the
+    // adaptive draw follows the residual (measured 0.95).
+    let uniform = p.variant(1, 1, w).unwrap();
+    let m_uniform = (1..6).map(|d| mean(&p.variant(d, 1, w).unwrap())).fold(0.0, f64::max);
+    let adaptive = p.adaptive_variant(1, &x, w).unwrap();
+    let m_adaptive = mean(&adaptive);
+    assert!(
+        m_adaptive > 1.06 * m_uniform,
+        "mean |residual| {m_adaptive:e} on the adaptive design, at most {m_uniform:e} on uniform ones"
+    );
+    // Every vessel keeps its number of points; the design is a function of (seed, draw, x).
+    assert_eq!(adaptive.points(), uniform.points());
+    let interior = &adaptive.batch.points.vessel[..adaptive.batch.n_interior];
+    for v in 0..p.tree.vessels.len() {
+        assert_eq!(interior.iter().filter(|&&u| u == v).count(), 32, "vessel {v}");
+    }
+    let again = p.adaptive_variant(1, &x, w).unwrap();
+    assert_eq!(again.batch.points.xi, adaptive.batch.points.xi);
+    assert_eq!(again.batch.points.t, adaptive.batch.points.t);
+    let other = p.adaptive_variant(2, &x, w).unwrap();
+    assert_ne!(other.batch.points.xi, adaptive.batch.points.xi);
+}
+
+#[test]
+fn the_posterior_projection_solves_the_linearised_normal_equations() {
+    use crate::posterior::Sensitivity;
+    use hemopinn_models::metrics::PressureSummary;
+    let p = small(Mode::Clinical);
+    let x = p.initial();
+    // A made-up sensitivity: the step must solve the Gauss-Newton normal equations for it.
+    let jacobian = [[150.0, 60.0, -30.0], [90.0, 70.0, 20.0], [0.0; 3], [0.0; 3]];
+    let s = Sensitivity {
+        lambdas: p.lambdas(&x),
+        values: [0.0; 4],
+        jacobian,
+    };
+    let y = p.posterior_projection(&x, &s).unwrap();
+    let (before, after) = (p.lambdas(&x), p.lambdas(&y));
+    let theta0 = [before.u.ln(), before.rt.ln(), before.ct.ln()];
+    let theta = [after.u.ln(), after.rt.ln(), after.ct.ln()];
+    let (vessel, xi) = p.cuff_site();
+    let cuff = PressureSummary::of(&p.pressure_trace(&x, vessel, xi, 512));
+    let prior = p.settings.prior;
+    let sd = prior.cuff_sd_mmhg;
+    let (sbp, dbp) = p.cuff_mmhg;
+    let moved = |i: usize| (0..3).map(|k| jacobian[i][k] * (theta[k] - theta0[k])).sum::<f64>();
+    let r = [
+        (cuff.sbp_mmhg + moved(0) - sbp) / sd,
+        (cuff.dbp_mmhg + moved(1) - dbp) / sd,
+    ];
+    for k in 0..3 {
+        let g = (jacobian[0][k] * r[0] + jacobian[1][k] * r[1]) / sd + theta[k] / prior.log_sds()[k].powi(2);
+        assert!(g.abs() < 1e-6, "normal equation {k}: {g}");
+    }
+    // Only the three multipliers move, and validation mode has no such step.
+    let np = p.shape.parameters();
+    assert_eq!(x[..np], y[..np]);
+    assert!(small(Mode::Validation).posterior_projection(&x, &s).is_none());
+}

@@ -10,6 +10,7 @@ use crate::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck, PhysicsCheck, cuff_misf
 use crate::classical::Classical;
 use crate::inversion::{Assessment, Method, Request};
 use crate::optim::StopReason;
+use crate::posterior::{Identifiability, Uncertainty};
 use crate::problem::{Clinical, Mode, Settings, Terms};
 use crate::trainer::Schedule;
 
@@ -53,6 +54,13 @@ pub struct Summary {
     /// The classical baseline's optimisation (classical runs only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub classical: Option<ClassicalRun>,
+    /// 90% credible intervals of the answer (`docs/posterior.md`); absent in summaries
+    /// written before they were kept.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<Uncertainty>,
+    /// What the cuff identifies at the answer; absent in older summaries.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub identifiability: Option<Identifiability>,
 }
 
 /// Final loss: the unweighted terms by name and the weighted total.
@@ -156,6 +164,8 @@ impl Summary {
                 trusted: assessment.trusted(),
             }),
             classical: None,
+            uncertainty: Some(assessment.uncertainty.clone()),
+            identifiability: Some(assessment.identifiability.clone()),
         }
     }
 
@@ -194,6 +204,8 @@ impl Summary {
                 forward_solves: c.forward_solves,
                 converged: c.converged,
             }),
+            uncertainty: c.uncertainty.clone(),
+            identifiability: c.identifiability.clone(),
         }
     }
 }

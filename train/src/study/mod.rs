@@ -15,6 +15,7 @@ use crate::TrainError;
 use crate::check::{FitCheck, PhysicsCheck};
 use crate::classical::Classical;
 use crate::inversion::{Refined, Rejected, Request, invert_classical, invert_refined};
+use crate::posterior::{Prior, Uncertainty};
 use crate::problem::{Clinical, Mode, Settings};
 use crate::run_dir::write_json;
 use crate::trainer::Schedule;
@@ -37,6 +38,9 @@ pub struct StudyConfig {
     pub refine_points: usize,
     /// Most optimiser iterations of the classical baseline.
     pub classical_iters: usize,
+    /// Clinical mode's prior and the cuff's error (the default in records that predate it).
+    #[serde(default)]
+    pub prior: Prior,
 }
 
 /// One method's estimate for a subject.
@@ -66,6 +70,10 @@ pub struct Estimate {
     /// The first PINN's checks when it was not trusted and the subject was trained again.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rejected: Option<Rejected>,
+    /// 90% credible intervals of the estimate (`docs/posterior.md`); none in records that
+    /// predate them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<Uncertainty>,
 }
 
 impl Estimate {
@@ -81,6 +89,7 @@ impl Estimate {
             physics_check: None,
             interior_points: None,
             rejected: None,
+            uncertainty: None,
         }
     }
 
@@ -91,6 +100,7 @@ impl Estimate {
             physics_check: Some(r.assessment.physics_check.clone()),
             interior_points: Some(r.interior_points),
             rejected: r.rejected.clone(),
+            uncertainty: Some(r.assessment.uncertainty.clone()),
             ..Self::of(&r.assessment.clinical, r.wall_s)
         }
     }
@@ -105,7 +115,10 @@ impl Estimate {
 
     /// The estimate of the classical baseline.
     pub fn of_classical(c: &Classical) -> Self {
-        Self::of(&c.clinical, c.wall_s)
+        Self {
+            uncertainty: c.uncertainty.clone(),
+            ..Self::of(&c.clinical, c.wall_s)
+        }
     }
 }
 
@@ -244,6 +257,7 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
 fn settings_of(config: &StudyConfig) -> Settings {
     Settings {
         interior_points: config.interior_points,
+        prior: config.prior,
         ..Settings::default()
     }
 }

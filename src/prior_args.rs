@@ -1,0 +1,45 @@
+//! The command-line options of the clinical-mode prior and the cuff's error
+//! (`docs/posterior.md`), shared by `invert` and `validate`.
+
+use hemopinn_train::posterior::{DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, Prior};
+
+/// Prior SDs and the cuff's measurement error.
+#[derive(Debug, Clone, clap::Args)]
+pub struct PriorArgs {
+    /// SD of the cuff SBP and DBP errors, mmHg (the data term's unit; the credible intervals
+    /// scale with it).
+    #[arg(long, default_value_t = DEFAULT_CUFF_SD_MMHG)]
+    cuff_sd: f64,
+    /// Clinical mode: prior SD of ln lambda_u (the inflow over the demographic prior).
+    #[arg(long, default_value_t = DEFAULT_LOG_SD_U)]
+    prior_sd_u: f64,
+    /// Clinical mode: prior SD of ln lambda_RT.
+    #[arg(long, default_value_t = DEFAULT_LOG_SD_RT)]
+    prior_sd_rt: f64,
+    /// Clinical mode: prior SD of ln lambda_CT.
+    #[arg(long, default_value_t = DEFAULT_LOG_SD_CT)]
+    prior_sd_ct: f64,
+}
+
+impl PriorArgs {
+    /// The prior, checked (an SD that is not finite and positive is refused by its option).
+    pub fn prior(&self) -> anyhow::Result<Prior> {
+        let prior = Prior {
+            log_sd_u: self.prior_sd_u,
+            log_sd_rt: self.prior_sd_rt,
+            log_sd_ct: self.prior_sd_ct,
+            cuff_sd_mmhg: self.cuff_sd,
+        };
+        for (flag, v) in [
+            ("--cuff-sd", self.cuff_sd),
+            ("--prior-sd-u", self.prior_sd_u),
+            ("--prior-sd-rt", self.prior_sd_rt),
+            ("--prior-sd-ct", self.prior_sd_ct),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                anyhow::bail!("{flag} {v}: must be a finite number > 0");
+            }
+        }
+        Ok(prior)
+    }
+}

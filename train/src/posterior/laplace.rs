@@ -1,0 +1,172 @@
+//! The posterior around an answer: its Laplace (Gauss-Newton) approximation from the forward
+//! solver's sensitivity, the 90% credible intervals it gives, and the identifiability of the
+//! multipliers from the two cuff numbers (`docs/posterior.md`).
+//!
+//! With residuals r = ((cuff - reading) / sd_cuff, theta / sd_theta) the Hessian of the
+//! negative log posterior is approximated by J^T J: H = J_c^T J_c / sd_cuff^2 + diag(1 /
+//! sd_theta^2), J_c the 2 x n Jacobian of the cuff SBP and DBP in the learned log multipliers
+//! (n = 3 in clinical mode; n = 1, lambda_u alone with a flat prior, in validation mode).
+//! Covariance H^-1; an output y with gradient g has variance g^T H^-1 g.
+
+use nalgebra::{DMatrix, DVector, Matrix2x3, Vector3};
+use serde::{Deserialize, Serialize};
+
+use super::prior::Prior;
+use super::sensitivity::Sensitivity;
+use crate::TrainError;
+
+/// The standard normal quantile of 0.95: a central 90% interval is +-1.645 SD.
+pub const Z90: f64 = 1.644_853_626_951_472_2;
+
+/// A central 90% credible interval.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Interval {
+    /// The answer (the posterior mode).
+    pub estimate: f64,
+    /// Lower end.
+    pub low: f64,
+    /// Upper end.
+    pub high: f64,
+}
+
+impl Interval {
+    /// Whether `v` lies inside.
+    pub fn covers(&self, v: f64) -> bool {
+        (self.low..=self.high).contains(&v)
+    }
+}
+
+/// 90% credible intervals of an answer (Laplace approximation at it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Uncertainty {
+    /// Cardiac output, L/min (log-normal: CO is proportional to lambda_u).
+    pub co_l_min: Interval,
+    /// Central SBP, mmHg (normal, linearised).
+    pub central_sbp_mmhg: Interval,
+    /// Inflow multiplier (log-normal).
+    pub lambda_u: Interval,
+    /// Resistance multiplier (log-normal); the known value, a point, in validation mode.
+    pub lambda_rt: Interval,
+    /// Compliance multiplier (log-normal); the known value, a point, in validation mode.
+    pub lambda_ct: Interval,
+    /// Posterior covariance of the learned log multipliers (row-major, n x n).
+    pub covariance: Vec<Vec<f64>>,
+}
+
+impl Uncertainty {
+    /// The same intervals with central SBP's moved to centre on `estimate` (a PINN answer's
+    /// own value; the width is the forward solver's).
+    pub fn with_central_sbp(mut self, estimate: f64) -> Self {
+        let shift = estimate - self.central_sbp_mmhg.estimate;
+        self.central_sbp_mmhg = Interval {
+            estimate,
+            low: self.central_sbp_mmhg.low + shift,
+            high: self.central_sbp_mmhg.high + shift,
+        };
+        self
+    }
+
+    /// One line for people: each interval as `low-high`.
+    pub fn describe(&self) -> String {
+        let i = |v: &Interval, digits: usize| format!("{:.*}-{:.*}", digits, v.low, digits, v.high);
+        format!(
+            "90% credible intervals: CO {} L/min, cSBP {} mmHg, lambda_u {}, lambda_RT {}, lambda_CT {}",
+            i(&self.co_l_min, 2),
+            i(&self.central_sbp_mmhg, 1),
+            i(&self.lambda_u, 3),
+            i(&self.lambda_rt, 3),
+            i(&self.lambda_ct, 3)
+        )
+    }
+}
+
+/// What the two cuff numbers say about the three multipliers at a point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Identifiability {
+    /// Singular values of the cuff Jacobian in (ln lambda_u, ln lambda_RT, ln lambda_CT), mmHg
+    /// per unit ln lambda, largest first (two: two numbers).
+    pub singular_values_mmhg: [f64; 2],
+    /// The unit direction in (ln lambda_u, ln lambda_RT, ln lambda_CT) that leaves the cuff
+    /// SBP and DBP unchanged to first order (sign: + ln lambda_u).
+    pub unidentified: [f64; 3],
+}
+
+impl Identifiability {
+    /// The identifiability at `s` (its cuff rows).
+    pub fn of(s: &Sensitivity) -> Self {
+        let jc = Matrix2x3::from_fn(|i, k| s.jacobian[i][k]);
+        let svd = jc.svd(false, true);
+        let v_t = svd.v_t.expect("requested");
+        let mut order = [0, 1];
+        if svd.singular_values[1] > svd.singular_values[0] {
+            order = [1, 0];
+        }
+        let rows: Vec<Vector3<f64>> = (0..2).map(|i| v_t.row(i).transpose()).collect();
+        let mut null = rows[0].cross(&rows[1]).normalize();
+        if null[0] < 0.0 {
+            null = -null;
+        }
+        Self {
+            singular_values_mmhg: order.map(|i| svd.singular_values[i]),
+            unidentified: [null[0], null[1], null[2]],
+        }
+    }
+}
+
+/// The Laplace intervals at the answer whose forward sensitivity is `s`; `clinical` learns
+/// the three multipliers under `prior`, otherwise lambda_u alone with a flat prior.
+pub fn uncertainty(s: &Sensitivity, prior: &Prior, clinical: bool) -> Result<Uncertainty, TrainError> {
+    let n = if clinical { 3 } else { 1 };
+    let sd = prior.cuff_sd_mmhg;
+    let jc = DMatrix::from_fn(2, n, |i, k| s.jacobian[i][k] / sd);
+    let mut h = jc.transpose() * &jc;
+    if clinical {
+        for (k, lsd) in prior.log_sds().iter().enumerate() {
+            h[(k, k)] += 1.0 / (lsd * lsd);
+        }
+    }
+    let cov = h
+        .try_inverse()
+        .filter(|c| c.iter().all(|v| v.is_finite()))
+        .ok_or_else(|| TrainError::Optimiser {
+            optimiser: "Laplace approximation",
+            message: "the posterior Hessian is singular: the cuff does not move the learned multipliers".into(),
+        })?;
+    let sd_of = |g: &DVector<f64>| (g.transpose() * &cov * g)[(0, 0)].max(0.0).sqrt();
+    let unit = |k: usize| DVector::from_fn(n, |i, _| f64::from(u8::from(i == k)));
+    let log_normal = |estimate: f64, sd: f64| Interval {
+        estimate,
+        low: estimate * (-Z90 * sd).exp(),
+        high: estimate * (Z90 * sd).exp(),
+    };
+    let point = |v: f64| Interval {
+        estimate: v,
+        low: v,
+        high: v,
+    };
+    let l = s.lambdas;
+    let csbp_gradient = DVector::from_fn(n, |k, _| s.jacobian[2][k]);
+    let csbp_sd = sd_of(&csbp_gradient);
+    // CO = HR x SV_prior x lambda_u: d ln CO / d ln lambda_u = 1.
+    let u_sd = sd_of(&unit(0));
+    Ok(Uncertainty {
+        co_l_min: log_normal(s.values[3], u_sd),
+        central_sbp_mmhg: Interval {
+            estimate: s.values[2],
+            low: s.values[2] - Z90 * csbp_sd,
+            high: s.values[2] + Z90 * csbp_sd,
+        },
+        lambda_u: log_normal(l.u, u_sd),
+        lambda_rt: if clinical {
+            log_normal(l.rt, sd_of(&unit(1)))
+        } else {
+            point(l.rt)
+        },
+        lambda_ct: if clinical {
+            log_normal(l.ct, sd_of(&unit(2)))
+        } else {
+            point(l.ct)
+        },
+        covariance: (0..n).map(|i| (0..n).map(|k| cov[(i, k)]).collect()).collect(),
+    })
+}

@@ -1,0 +1,18 @@
+//! The estimate as a posterior (`docs/posterior.md`): in clinical mode the cuff reading (with
+//! its measurement error) and a log-normal prior on each multiplier around the patient
+//! scaling's demographic prior ([`Prior`]); the forward solver's sensitivity to the log
+//! multipliers ([`sensitivity()`]); the Laplace approximation's 90% credible intervals
+//! ([`uncertainty`]) and what the cuff can identify ([`Identifiability`]). Both methods
+//! estimate the same posterior mode: the classical baseline minimises it over forward solves,
+//! the PINN projects its multipliers onto it ([`crate::problem::Problem::cuff_projection`]).
+
+mod laplace;
+mod prior;
+mod sensitivity;
+
+pub use laplace::{Identifiability, Interval, Uncertainty, Z90, uncertainty};
+pub use prior::{DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, Prior};
+pub use sensitivity::{LOG_STEP, OUTPUTS, SOLVES, Sensitivity, sensitivity};
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,143 @@
+//! Tests of the posterior: the prior's errors, the identifiability of the default patient,
+//! the classical posterior mode against its own optimality condition, and the intervals.
+
+use hemopinn_models::patient::Patient;
+
+use super::*;
+use crate::classical::classical_inverse;
+use crate::problem::{Lambdas, Mode, Problem, Settings};
+
+fn problem(mode: Mode) -> Problem {
+    Problem::for_patient(&Patient::default_patient(), mode, Settings::default())
+        .unwrap()
+        .0
+}
+
+#[test]
+fn a_prior_without_spread_is_refused_by_name() {
+    for (prior, name) in [
+        (
+            Prior {
+                log_sd_rt: 0.0,
+                ..Prior::default()
+            },
+            "log_sd_rt",
+        ),
+        (
+            Prior {
+                cuff_sd_mmhg: f64::NAN,
+                ..Prior::default()
+            },
+            "cuff_sd_mmhg",
+        ),
+    ] {
+        let e = prior.validate().unwrap_err().to_string();
+        assert!(e.contains(name), "{e}");
+    }
+    assert!(Prior::default().validate().is_ok());
+}
+
+#[test]
+fn the_cuff_cannot_tell_low_flow_and_high_resistance_from_the_prior() {
+    let p = problem(Mode::Clinical);
+    let s = sensitivity(
+        &p.tree,
+        Lambdas {
+            u: 1.0,
+            rt: 1.0,
+            ct: 1.0,
+        },
+    )
+    .unwrap();
+    // More flow or more resistance raise every pressure; more compliance lowers the SBP.
+    let j = s.jacobian;
+    assert!(
+        j[0][0] > 0.0 && j[1][0] > 0.0 && j[0][1] > 0.0 && j[1][1] > 0.0 && j[0][2] < 0.0,
+        "{j:?}"
+    );
+    // d ln CO / d ln lambda_u = 1 (CO is proportional to the inflow; the central difference
+    // of exp gives sinh(h) / h = 1 + 1.7e-5) and CO does not depend on the outlets.
+    let co = s.values[3];
+    assert!(
+        (j[3][0] / co - 1.0).abs() < 1e-4 && j[3][1].abs() < 1e-6 * co,
+        "{:?}",
+        j[3]
+    );
+    let id = Identifiability::of(&s);
+    let [big, small] = id.singular_values_mmhg;
+    assert!(big > small && small > 1.0, "{big} {small}");
+    // The unidentified direction: more flow with less resistance (MAP ~ CO x R) ...
+    let d = id.unidentified;
+    assert!(d[0] > 0.3 && d[1] < -0.3, "{d:?}");
+    // ... and it leaves the cuff unchanged to first order.
+    for row in &j[..2] {
+        let change: f64 = row.iter().zip(d).map(|(a, b)| a * b).sum();
+        assert!(change.abs() < 1e-9 * big, "{change}");
+    }
+}
+
+#[test]
+fn the_classical_clinical_answer_is_the_posterior_mode_with_intervals_around_it() {
+    let p = problem(Mode::Clinical);
+    let c = classical_inverse(&p, 200).unwrap();
+    let l = c.clinical.lambdas;
+    let s = sensitivity(&p.tree, l).unwrap();
+    // Gradient of the negative log posterior at the answer, per unit ln lambda (units of
+    // squared SDs): J_c^T r / sd^2 + theta / sd_theta^2.
+    let prior = p.settings.prior;
+    let theta = [l.u.ln(), l.rt.ln(), l.ct.ln()];
+    let (sbp, dbp) = p.cuff_mmhg;
+    let r = [s.values[0] - sbp, s.values[1] - dbp];
+    let sd2 = prior.cuff_sd_mmhg.powi(2);
+    let jc = nalgebra::Matrix2x3::from_fn(|i, k| s.jacobian[i][k]);
+    let gradient = nalgebra::Vector3::from_fn(|k, _| {
+        (s.jacobian[0][k] * r[0] + s.jacobian[1][k] * r[1]) / sd2 + theta[k] / prior.log_sds()[k].powi(2)
+    });
+    let hessian = jc.transpose() * jc / sd2
+        + nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::from_fn(|k, _| prior.log_sds()[k].powi(-2)));
+    // The Gauss-Newton step left to the mode, in ln lambda: under 0.1% per multiplier.
+    let step = hessian.lu().solve(&gradient).unwrap();
+    assert!(
+        step.amax() < 1e-3,
+        "step {step:?} from {l:?} (gradient {gradient:?}, converged {}, {} solves)",
+        c.converged,
+        c.forward_solves
+    );
+    // The prior keeps the answer near its centre: no multiplier runs to a bound.
+    for v in [l.u, l.rt, l.ct] {
+        assert!((0.6..1.7).contains(&v), "{l:?}");
+    }
+    let u = c.uncertainty.unwrap();
+    for i in [u.co_l_min, u.central_sbp_mmhg, u.lambda_u, u.lambda_rt, u.lambda_ct] {
+        assert!(i.low < i.estimate && i.estimate < i.high, "{i:?}");
+    }
+    assert!(u.co_l_min.covers(c.clinical.co_l_min));
+    // The posterior of each multiplier is narrower than its prior (the cuff says something)
+    // but not a point (two numbers cannot fix three unknowns).
+    for (k, i) in [u.lambda_u, u.lambda_rt, u.lambda_ct].iter().enumerate() {
+        let half = (i.high / i.low).ln() / (2.0 * Z90);
+        assert!(
+            half < prior.log_sds()[k] && half > 0.02,
+            "multiplier {k}: posterior SD {half}"
+        );
+    }
+}
+
+#[test]
+fn validation_mode_intervals_follow_the_cuff_error_alone() {
+    let p = problem(Mode::Validation);
+    let c = classical_inverse(&p, 60).unwrap();
+    let u = c.uncertainty.unwrap();
+    assert_eq!((u.lambda_rt.low, u.lambda_rt.high), (1.0, 1.0));
+    // Flat prior on lambda_u: SD of ln lambda_u = sd_cuff / |J_u| (J_u the cuff column).
+    let s = sensitivity(&p.tree, c.clinical.lambdas).unwrap();
+    let norm = s.jacobian[0][0].hypot(s.jacobian[1][0]);
+    let expected = p.settings.prior.cuff_sd_mmhg / norm;
+    let half = (u.lambda_u.high / u.lambda_u.low).ln() / (2.0 * Z90);
+    assert!((half / expected - 1.0).abs() < 1e-9, "{half} vs {expected}");
+    // A wider cuff error widens every interval.
+    let mut wide = p.settings.prior;
+    wide.cuff_sd_mmhg *= 2.0;
+    let w = uncertainty(&s, &wide, false).unwrap();
+    assert!(w.co_l_min.high - w.co_l_min.low > 1.9 * (u.co_l_min.high - u.co_l_min.low));
+}
