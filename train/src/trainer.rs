@@ -449,6 +449,16 @@ mod tests {
         adaptive: false,
     };
 
+    /// Two SSBroyden2 segments of 4 iterations after 4 Rprop, lambda_u by projection.
+    const SEGMENTED: Schedule = Schedule {
+        rprop: 4,
+        ssbroyden: 8,
+        redraw_every: 4,
+        cuff_decades: 0,
+        cuff_projection: true,
+        adaptive: false,
+    };
+
     struct StopAfter(usize);
 
     impl Monitor for StopAfter {
@@ -487,14 +497,7 @@ mod tests {
     #[test]
     fn under_projection_lambda_u_moves_only_at_segment_starts_to_the_cuff_fit() {
         let p = small(Weights::splat(1.0));
-        let schedule = Schedule {
-            rprop: 4,
-            ssbroyden: 8,
-            redraw_every: 4,
-            cuff_decades: 0,
-            cuff_projection: true,
-            adaptive: false,
-        };
+        let schedule = SEGMENTED;
         let t = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
         let l: Vec<f64> = t.records.iter().map(|r| r.lambdas.u).collect();
         assert_eq!(l.len(), 12);
@@ -512,12 +515,8 @@ mod tests {
     fn an_adaptive_schedule_is_deterministic_and_trains() {
         let p = small(Weights::splat(1.0));
         let schedule = Schedule {
-            rprop: 4,
-            ssbroyden: 8,
-            redraw_every: 4,
-            cuff_decades: 0,
-            cuff_projection: true,
             adaptive: true,
+            ..SEGMENTED
         };
         let a = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
         let b = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);

@@ -122,3 +122,33 @@ fn optimality_finds_the_better_neighbour_of_a_multiplier_off_the_optimum() {
     assert!(!o.passed && o.best_neighbour == "lambda_u x 0.99", "{o:?}");
     assert!(o.misfit_rms_mmhg - o.best_neighbour_rms_mmhg > OPTIMALITY_TOLERANCE_MMHG);
 }
+
+#[test]
+fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
+    // The default patient's posterior mode (the classical baseline's answer, BENCHMARKS.md)
+    // leaves 2.5 mmHg of cuff misfit on purpose (the prior's pull), and lambda_CT x 1.01 fits
+    // the cuff alone better; by the posterior no neighbour is better.
+    let settings = Settings {
+        interior_points: 16,
+        boundary_times: 8,
+        cuff_times: 8,
+        outlet_harmonics: 2,
+        ..Settings::default()
+    };
+    let p = Problem::for_patient(&Patient::default_patient(), Mode::Clinical, settings)
+        .unwrap()
+        .0;
+    let l = crate::problem::Lambdas {
+        u: 0.8923,
+        rt: 1.0897,
+        ct: 1.1006,
+    };
+    let tree = crate::classical::scaled_tree(&p.tree, l);
+    let sol = hemopinn_models::solver::Solver::new(&tree, &Default::default())
+        .unwrap()
+        .run_periodic(&mut |_| true)
+        .unwrap();
+    let cuff = hemopinn_models::metrics::ClinicalMetrics::of(&tree, &sol).cuff.unwrap();
+    let o = OptimalityCheck::of(&p, l, &cuff).unwrap();
+    assert!(o.passed && o.best_neighbour == "none", "{o:?}");
+}
