@@ -112,12 +112,7 @@ fn optimality_finds_the_better_neighbour_of_a_multiplier_off_the_optimum() {
         rt: 1.0,
         ct: 1.0,
     };
-    let tree = crate::classical::scaled_tree(&p.tree, l);
-    let sol = hemopinn_models::solver::Solver::new(&tree, &Default::default())
-        .unwrap()
-        .run_periodic(&mut |_| true)
-        .unwrap();
-    let cuff = hemopinn_models::metrics::ClinicalMetrics::of(&tree, &sol).cuff.unwrap();
+    let cuff = crate::classical::solve(&p.tree, l).unwrap().cuff.unwrap();
     let o = OptimalityCheck::of(&p, l, &cuff).unwrap();
     assert!(!o.passed && o.best_neighbour == "lambda_u x 0.99", "{o:?}");
     assert!(o.misfit_rms_mmhg - o.best_neighbour_rms_mmhg > OPTIMALITY_TOLERANCE_MMHG);
@@ -143,12 +138,7 @@ fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
         rt: 1.0897,
         ct: 1.1006,
     };
-    let tree = crate::classical::scaled_tree(&p.tree, l);
-    let sol = hemopinn_models::solver::Solver::new(&tree, &Default::default())
-        .unwrap()
-        .run_periodic(&mut |_| true)
-        .unwrap();
-    let cuff = hemopinn_models::metrics::ClinicalMetrics::of(&tree, &sol).cuff.unwrap();
+    let cuff = crate::classical::solve(&p.tree, l).unwrap().cuff.unwrap();
     let o = OptimalityCheck::of(&p, l, &cuff).unwrap();
     assert!(o.passed && o.best_neighbour == "none", "{o:?}");
 }
