@@ -81,7 +81,8 @@ pub struct Args {
     #[arg(long, required_unless_present = "resume")]
     out: Option<PathBuf>,
     /// `pinn` (the inverse PINN) or `classical` (repeated forward solves of the same tree,
-    /// Brent on lambda_u or Nelder-Mead on the three multipliers; writes summary.json only).
+    /// Brent on lambda_u or Gauss-Newton on the three multipliers' posterior; writes
+    /// summary.json only).
     #[arg(long, default_value = "pinn")]
     method: Method,
     /// Replace the run already in --out (its files are removed first).

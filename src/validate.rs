@@ -10,7 +10,7 @@ use anyhow::{Result, bail};
 use hemopinn_train::classical::default_max_iters;
 use hemopinn_train::problem::{Mode, Settings};
 use hemopinn_train::study::report::Report;
-use hemopinn_train::study::{Agreement, StudyConfig, SubjectResult, load_cohort};
+use hemopinn_train::study::{Agreement, Estimate, Methods, StudyConfig, SubjectResult, load_cohort};
 use hemopinn_train::trainer::Schedule;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -35,12 +35,16 @@ pub struct Args {
     /// Rprop warm-up iterations per subject.
     #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(0..=1_000_000))]
     rprop: u64,
+    /// `both` (the PINN and the classical baseline) or `classical` (the baseline alone: forward
+    /// solves, minutes for a cohort).
+    #[arg(long, default_value = "both")]
+    methods: Methods,
     /// Subjects solved at once (the PINN uses one core each).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=256))]
     jobs: u64,
     /// Most optimiser iterations of the classical baseline per subject (Brent in validation
-    /// mode: one forward solve each; Nelder-Mead in clinical mode: one to five) [default: 60
-    /// in validation mode, 200 in clinical mode].
+    /// mode: one forward solve each; Gauss-Newton steps in clinical mode: seven solves, two at
+    /// a time) [default: 60 in validation mode, 20 in clinical mode].
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
     classical_iters: Option<u64>,
     #[command(flatten)]
@@ -64,6 +68,7 @@ pub fn run(args: &Args) -> Result<()> {
     let patients = load_cohort(&args.cohort)?;
     let config = StudyConfig {
         mode: args.mode,
+        methods: args.methods,
         schedule: Schedule {
             rprop: args.rprop as usize,
             ssbroyden: args.iters as usize,
@@ -85,10 +90,8 @@ pub fn run(args: &Args) -> Result<()> {
     let on_subject = |r: &SubjectResult| {
         bar.inc(1);
         if !r.reused {
-            bar.set_message(format!(
-                "last: {} CO {:.2} vs {:.2}",
-                r.id, r.pinn.co_l_min, r.true_co_l_min
-            ));
+            let e = r.pinn.as_ref().unwrap_or(&r.classical);
+            bar.set_message(format!("last: {} CO {:.2} vs {:.2}", r.id, e.co_l_min, r.true_co_l_min));
         }
     };
     let jobs = args.jobs as usize;
@@ -97,12 +100,13 @@ pub fn run(args: &Args) -> Result<()> {
     let report = Report::new(results?, &config, jobs, start.elapsed().as_secs_f64());
     report.write(&args.out)?;
     plots(&report.per_subject, &args.out)?;
+    let pinn = report.pinn.as_ref().map_or(String::new(), |p| {
+        format!("PINN r(CO) {:.4}, r(cSBP) {:.4}; ", p.co.pearson_r, p.csbp.pearson_r)
+    });
     println!(
-        "{} subjects in {:.1} s: PINN r(CO) {:.4}, r(cSBP) {:.4}; classical r(CO) {:.4}, r(cSBP) {:.4}; wrote {}/{{VALIDATION.md, validation.json, correlation.png, bland_altman.png, subjects/}}",
+        "{} subjects in {:.1} s: {pinn}classical r(CO) {:.4}, r(cSBP) {:.4}; wrote {}/{{VALIDATION.md, validation.json, correlation.png, bland_altman.png, subjects/}}",
         report.subjects,
         report.total_wall_s,
-        report.pinn.co.pearson_r,
-        report.pinn.csbp.pearson_r,
         report.classical.co.pearson_r,
         report.classical.csbp.pearson_r,
         args.out.display()
@@ -110,43 +114,47 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// The correlation and Bland-Altman plots; the Bland-Altman panel shows the PINN, or the
+/// classical baseline in a classical-only study.
 fn plots(results: &[SubjectResult], out: &Path) -> Result<()> {
-    type Get = fn(&SubjectResult) -> (f64, f64, f64);
-    let quantities: [(&str, Get); 2] = [
-        ("CO, L/min", |r| {
-            (r.true_co_l_min, r.pinn.co_l_min, r.classical.co_l_min)
-        }),
-        ("cSBP, mmHg", |r| {
-            (r.true_csbp_mmhg, r.pinn.csbp_mmhg, r.classical.csbp_mmhg)
-        }),
+    type Get = fn(&Estimate) -> f64;
+    type Truth = fn(&SubjectResult) -> f64;
+    let quantities: [(&str, Get, Truth); 2] = [
+        ("CO, L/min", |e| e.co_l_min, |r| r.true_co_l_min),
+        ("cSBP, mmHg", |e| e.csbp_mmhg, |r| r.true_csbp_mmhg),
     ];
+    let with_pinn = results.iter().all(|r| r.pinn.is_some());
+    type Of = fn(&SubjectResult) -> &Estimate;
+    let mut methods: Vec<(&str, Of)> = vec![];
+    if with_pinn {
+        methods.push(("PINN", |r| r.pinn.as_ref().expect("checked: every subject has one")));
+    }
+    methods.push(("classical", |r| &r.classical));
+    let (main, main_of) = methods[0];
     let mut corr = vec![];
     let mut ba = vec![];
-    for (name, get) in quantities {
-        let v: Vec<(f64, f64, f64)> = results.iter().map(get).collect();
+    for (name, get, truth) in quantities {
         corr.push(ScatterPanel {
             title: format!("{name}: estimate against truth"),
             x_label: format!("true {name}"),
             y_label: format!("estimated {name}"),
-            series: vec![
-                ("PINN".into(), v.iter().map(|&(t, p, _)| (t, p)).collect()),
-                ("classical".into(), v.iter().map(|&(t, _, c)| (t, c)).collect()),
-            ],
+            series: methods
+                .iter()
+                .map(|&(m, of)| (m.into(), results.iter().map(|r| (truth(r), get(of(r)))).collect()))
+                .collect(),
             identity: true,
             hlines: vec![],
         });
-        let d: Vec<f64> = v.iter().map(|&(t, p, _)| p - t).collect();
-        let a = Agreement::of(
-            &v.iter().map(|x| x.1).collect::<Vec<_>>(),
-            &v.iter().map(|x| x.0).collect::<Vec<_>>(),
-        );
+        let est: Vec<f64> = results.iter().map(|r| get(main_of(r))).collect();
+        let tru: Vec<f64> = results.iter().map(truth).collect();
+        let a = Agreement::of(&est, &tru);
         ba.push(ScatterPanel {
-            title: format!("{name}: Bland-Altman (PINN; bias and 1.96 SD limits)"),
-            x_label: format!("mean of PINN and truth, {name}"),
-            y_label: format!("PINN - truth, {name}"),
+            title: format!("{name}: Bland-Altman ({main}; bias and 1.96 SD limits)"),
+            x_label: format!("mean of {main} and truth, {name}"),
+            y_label: format!("{main} - truth, {name}"),
             series: vec![(
-                "PINN".into(),
-                v.iter().zip(&d).map(|(&(t, p, _), &dd)| (0.5 * (t + p), dd)).collect(),
+                main.into(),
+                est.iter().zip(&tru).map(|(&e, &t)| (0.5 * (t + e), e - t)).collect(),
             )],
             identity: false,
             hlines: vec![a.bias, a.loa_low, a.loa_high],

@@ -1,17 +1,18 @@
 //! The classical inverse baseline (issue 9): the multipliers that make repeated forward 1-D
 //! solves of the problem's own tree reproduce the cuff SBP/DBP. Validation mode fits lambda_u
 //! alone with Brent's method on its bounds (least squares); clinical mode finds the posterior
-//! mode of (ln lambda_u, ln lambda_RT, ln lambda_CT) under the problem's [`Prior`]
-//! (`docs/posterior.md`) with Nelder-Mead (argmin), started at the prior's centre. Each cost evaluation is one periodic forward solve (~0.4 s for reymond8).
-//! The budget is in optimiser iterations: one forward solve each for Brent, one to five for
-//! Nelder-Mead (reflection, expansion, contraction, shrink).
+//! mode of (ln lambda_u, ln lambda_RT, ln lambda_CT) under the problem's prior
+//! (`docs/posterior.md`) by damped Gauss-Newton from the prior's centre
+//! ([`crate::posterior::posterior_mode`]). Each cost evaluation is one periodic forward solve
+//! (0.4-2 s for reymond8, by patient and machine). The budget is in optimiser iterations: one
+//! forward solve each for Brent, seven (one sensitivity, two solves at a time) for each
+//! Gauss-Newton step.
 
 use std::cell::Cell;
 use std::time::Instant;
 
 use argmin::core::{CostFunction, Executor, State, TerminationReason};
 use argmin::solver::brent::BrentOpt;
-use argmin::solver::neldermead::NelderMead;
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::solver::{Solver, SolverConfig};
@@ -19,18 +20,18 @@ use hemopinn_models::tree::capped_resistances;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
-use crate::posterior::{Identifiability, Prior, SOLVES as SENSITIVITY_SOLVES, Uncertainty, sensitivity, uncertainty};
-use crate::problem::{
-    Clinical, LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, outlet_totals,
+use crate::posterior::{
+    Identifiability, Prior, SOLVES as SENSITIVITY_SOLVES, Uncertainty, posterior_mode, sensitivity, uncertainty,
 };
+use crate::problem::{Clinical, LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, outlet_totals};
 
 /// Default iteration budget of the baseline's optimiser in validation mode: Brent meets its
 /// tolerance in about 9.
 pub const DEFAULT_MAX_ITERS: usize = 60;
 
-/// Default iteration budget in clinical mode: Nelder-Mead on the three log multipliers'
-/// posterior to its tolerance.
-pub const DEFAULT_CLINICAL_MAX_ITERS: usize = 200;
+/// Default iteration budget in clinical mode: Gauss-Newton steps on the three log
+/// multipliers' posterior (3-5 reach its tolerance on the cohort's patients).
+pub const DEFAULT_CLINICAL_MAX_ITERS: usize = 20;
 
 /// The default iteration budget of `mode`.
 pub fn default_max_iters(mode: Mode) -> usize {
@@ -39,12 +40,6 @@ pub fn default_max_iters(mode: Mode) -> usize {
         _ => DEFAULT_MAX_ITERS,
     }
 }
-
-/// Nelder-Mead's tolerance on the SD of the posterior cost over its simplex (the cost is in
-/// units of squared SDs). Along the direction the cuff hardly sees, the cost's curvature is
-/// the prior's alone (1 / 0.2^2): 1e-4 left the mode 0.2% away in ln lambda_u (measured on the
-/// default patient), 1e-6 leaves ~0.03%.
-const MAP_SD_TOLERANCE: f64 = 1e-6;
 
 /// The baseline's answer.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -105,10 +100,10 @@ pub(crate) fn solve(tree: &Tree, l: Lambdas) -> Option<ClinicalMetrics> {
     Some(ClinicalMetrics::of(&t, &sol))
 }
 
+/// Validation mode's cost: lambda_u alone, the cuff misfit.
 struct Misfit<'a> {
     tree: &'a Tree,
     target: (f64, f64),
-    mode: Mode,
     prior: Prior,
     solves: &'a Cell<usize>,
 }
@@ -117,60 +112,23 @@ struct Misfit<'a> {
 const FAILED_SOLVE_COST: f64 = 1e6;
 
 impl Misfit<'_> {
-    /// The multipliers at the optimiser's parameters: lambda_u itself in validation mode, the
-    /// log multipliers (ln lambda_u, ln lambda_RT, ln lambda_CT) in clinical mode, each
-    /// clamped to its bounds.
-    fn lambdas(&self, p: &[f64]) -> Lambdas {
-        match self.mode {
-            Mode::Clinical => {
-                let at = |v: f64, (lo, hi): (f64, f64)| v.exp().clamp(lo, hi);
-                Lambdas {
-                    u: at(p[0], LAMBDA_U_BOUNDS),
-                    rt: at(p[1], LAMBDA_RT_BOUNDS),
-                    ct: at(p[2], LAMBDA_CT_BOUNDS),
-                }
-            }
-            _ => Lambdas {
-                u: p[0],
-                rt: 1.0,
-                ct: 1.0,
-            },
-        }
-    }
-
-    /// The negative log posterior ([`Prior`]): the cuff misfit in units of the cuff's SD and,
-    /// in clinical mode, the prior of the log multipliers; a failed solve costs
+    /// The cuff misfit at lambda_u `u` in units of the cuff's SD; a failed solve costs
     /// [`FAILED_SOLVE_COST`].
-    fn misfit(&self, p: &[f64]) -> f64 {
+    fn misfit(&self, u: f64) -> f64 {
         self.solves.set(self.solves.get() + 1);
-        let data = solve(self.tree, self.lambdas(p))
+        solve(self.tree, Lambdas { u, rt: 1.0, ct: 1.0 })
             .and_then(|m| m.cuff)
             .map_or(FAILED_SOLVE_COST, |c| {
                 self.prior.data_cost((c.sbp_mmhg, c.dbp_mmhg), self.target)
-            });
-        match self.mode {
-            Mode::Clinical => data + self.prior.prior_cost([p[0], p[1], p[2]]),
-            _ => data,
-        }
+            })
     }
 }
 
 impl CostFunction for Misfit<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, p: &Vec<f64>) -> Result<f64, argmin::core::Error> {
-        Ok(self.misfit(p))
-    }
-}
-
-/// Brent's method needs a scalar parameter.
-struct Scalar<'a>(Misfit<'a>);
-
-impl CostFunction for Scalar<'_> {
     type Param = f64;
     type Output = f64;
-    fn cost(&self, p: &f64) -> Result<f64, argmin::core::Error> {
-        Ok(self.0.misfit(&[*p]))
+    fn cost(&self, u: &f64) -> Result<f64, argmin::core::Error> {
+        Ok(self.misfit(*u))
     }
 }
 
@@ -179,15 +137,9 @@ impl CostFunction for Scalar<'_> {
 pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classical, TrainError> {
     let start = Instant::now();
     let solves = Cell::new(0);
-    let misfit = Misfit {
-        tree: &problem.tree,
-        target: problem.cuff_mmhg,
-        mode: problem.mode,
-        prior: problem.settings.prior,
-        solves: &solves,
-    };
     let met_tolerance = |reason: Option<&TerminationReason>| reason == Some(&TerminationReason::SolverConverged);
-    let (lambdas, converged) = match problem.mode {
+    let prior = problem.settings.prior;
+    let (lambdas, converged, at_answer) = match problem.mode {
         Mode::Forward => {
             return Err(TrainError::Mode {
                 mode: "forward",
@@ -195,8 +147,14 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
             });
         }
         Mode::Validation => {
+            let misfit = Misfit {
+                tree: &problem.tree,
+                target: problem.cuff_mmhg,
+                prior,
+                solves: &solves,
+            };
             let solver = BrentOpt::new(LAMBDA_U_BOUNDS.0, LAMBDA_U_BOUNDS.1).set_tolerance(1e-4, 1e-5);
-            let res = Executor::new(Scalar(misfit), solver)
+            let res = Executor::new(misfit, solver)
                 .configure(|s| s.max_iters(max_iters as u64))
                 .run()
                 .map_err(|e| optimiser("Brent", e))?;
@@ -207,43 +165,27 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
             (
                 Lambdas { u, rt: 1.0, ct: 1.0 },
                 met_tolerance(res.state().get_termination_reason()),
+                None,
             )
         }
         Mode::Clinical => {
-            // Simplex in the log multipliers from the prior's centre, one prior SD along each.
-            let sds = problem.settings.prior.log_sds();
-            let mut simplex = vec![vec![0.0; 3]];
-            for (k, sd) in sds.iter().enumerate() {
-                let mut p = vec![0.0; 3];
-                p[k] = *sd;
-                simplex.push(p);
-            }
-            let solver = NelderMead::new(simplex)
-                .with_sd_tolerance(MAP_SD_TOLERANCE)
-                .map_err(|e| optimiser("Nelder-Mead", e))?;
-            let res = Executor::new(misfit, solver)
-                .configure(|s| s.max_iters(max_iters as u64))
-                .run()
-                .map_err(|e| optimiser("Nelder-Mead", e))?;
-            let best = res
-                .state()
-                .get_best_param()
-                .cloned()
-                .ok_or_else(|| optimiser("Nelder-Mead", "found no point"))?;
-            let m = res
-                .problem
-                .problem
-                .as_ref()
-                .ok_or_else(|| optimiser("Nelder-Mead", "the executor lost the problem"))?;
-            (m.lambdas(&best), met_tolerance(res.state().get_termination_reason()))
+            let mode = posterior_mode(&problem.tree, &prior, problem.cuff_mmhg, max_iters)?;
+            solves.set(solves.get() + mode.solves);
+            (mode.at.lambdas, mode.converged, Some(mode.at))
         }
     };
     let m = solve(&problem.tree, lambdas).ok_or_else(|| optimiser("classical", "the final forward solve failed"))?;
     solves.set(solves.get() + 1);
     let (rt_total_pa_s_m3, ct_total_m3_pa) = outlet_totals(&problem.tree, lambdas);
-    let s = sensitivity(&problem.tree, lambdas)?;
-    solves.set(solves.get() + SENSITIVITY_SOLVES);
-    let uncertainty = uncertainty(&s, &problem.settings.prior, problem.mode == Mode::Clinical)?;
+    // Clinical mode's iteration ends with the sensitivity at its answer.
+    let s = match at_answer {
+        Some(s) => s,
+        None => {
+            solves.set(solves.get() + SENSITIVITY_SOLVES);
+            sensitivity(&problem.tree, lambdas)?
+        }
+    };
+    let uncertainty = uncertainty(&s, &prior, problem.mode == Mode::Clinical)?;
     let cuff = m
         .cuff
         .ok_or_else(|| optimiser("classical", "the tree has no cuff site"))?;

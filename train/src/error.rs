@@ -123,7 +123,7 @@ pub enum TrainError {
     /// An optimiser of the classical baseline failed.
     #[error("{optimiser}: {message}")]
     Optimiser {
-        /// Brent or Nelder-Mead.
+        /// Brent, Gauss-Newton or the sensitivity.
         optimiser: &'static str,
         /// Its message.
         message: String,

@@ -3,14 +3,16 @@
 //! scaling's demographic prior ([`Prior`]); the forward solver's sensitivity to the log
 //! multipliers ([`sensitivity()`]); the Laplace approximation's 90% credible intervals
 //! ([`uncertainty`]) and what the cuff can identify ([`Identifiability`]). Both methods
-//! estimate the same posterior mode: the classical baseline minimises it over forward solves,
+//! estimate the same posterior mode: the classical baseline finds it by Gauss-Newton over forward solves ([`posterior_mode`]),
 //! the PINN projects its multipliers onto it ([`crate::problem::Problem::cuff_projection`]).
 
 mod laplace;
+mod mode;
 mod prior;
 mod sensitivity;
 
 pub use laplace::{Identifiability, Interval, Uncertainty, Z90, uncertainty};
+pub use mode::{PosteriorMode, STEP_TOLERANCE, gauss_newton_step, log_multipliers, multipliers_at, posterior_mode};
 pub use prior::{DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, Prior};
 pub use sensitivity::{LOG_STEP, OUTPUTS, SOLVES, Sensitivity, sensitivity};
 

@@ -4,7 +4,7 @@
 use hemopinn_models::patient::Patient;
 
 use super::*;
-use crate::classical::classical_inverse;
+use crate::classical::{DEFAULT_CLINICAL_MAX_ITERS, classical_inverse};
 use crate::problem::{Lambdas, Mode, Problem, Settings};
 
 fn problem(mode: Mode) -> Problem {
@@ -79,7 +79,8 @@ fn the_cuff_cannot_tell_low_flow_and_high_resistance_from_the_prior() {
 #[test]
 fn the_classical_clinical_answer_is_the_posterior_mode_with_intervals_around_it() {
     let p = problem(Mode::Clinical);
-    let c = classical_inverse(&p, 200).unwrap();
+    let c = classical_inverse(&p, DEFAULT_CLINICAL_MAX_ITERS).unwrap();
+    assert!(c.converged, "{} solves", c.forward_solves);
     let l = c.clinical.lambdas;
     let s = sensitivity(&p.tree, l).unwrap();
     // Gradient of the negative log posterior at the answer, per unit ln lambda (units of

@@ -21,11 +21,10 @@
 
 use hemopinn_models::metrics::PressureSummary;
 use hemopinn_models::units::pa_to_mmhg;
-use nalgebra::{Matrix3, Vector3};
 
 use super::multipliers::{Physical, theta_for};
 use super::{Mode, Problem};
-use crate::posterior::Sensitivity;
+use crate::posterior::{Sensitivity, gauss_newton_step, log_multipliers, multipliers_at};
 
 /// Samples per cycle of the cuff trace the projection fits (as the clinical outputs).
 const TRACE_SAMPLES: usize = 512;
@@ -72,34 +71,25 @@ impl Problem {
         }
         let (vessel, xi) = self.cuff_site;
         let cuff = PressureSummary::of(&self.pressure_trace(x, vessel, xi, TRACE_SAMPLES));
-        let prior = self.settings.prior;
-        let sd = prior.cuff_sd_mmhg;
-        let (sbp, dbp) = self.cuff_mmhg;
-        let r = [(cuff.sbp_mmhg - sbp) / sd, (cuff.dbp_mmhg - dbp) / sd];
-        let l = self.lambdas(x);
-        let theta = Vector3::new(l.u.ln(), l.rt.ln(), l.ct.ln());
-        let sds = Vector3::from(prior.log_sds());
-        // Normal equations of the residuals (r, theta / sd_theta) in theta.
-        let jc = |i: usize, k: usize| s.jacobian[i][k] / sd;
-        let h = Matrix3::from_fn(|a, b| jc(0, a) * jc(0, b) + jc(1, a) * jc(1, b))
-            + Matrix3::from_diagonal(&sds.map(|v| v.powi(-2)));
-        let g = Vector3::from_fn(|k, _| jc(0, k) * r[0] + jc(1, k) * r[1] + theta[k] / sds[k].powi(2));
-        let step = h.lu().solve(&g)?;
-        let fit = theta - step;
-        if !fit.iter().all(|v| v.is_finite()) {
-            return None;
-        }
+        let theta = log_multipliers(self.lambdas(x));
+        let jac = [s.jacobian[0], s.jacobian[1]];
+        let step = gauss_newton_step(
+            &self.settings.prior,
+            &theta,
+            (cuff.sbp_mmhg, cuff.dbp_mmhg),
+            jac,
+            self.cuff_mmhg,
+        )?;
+        let fit = multipliers_at(&(theta + step));
         let mut out = x.to_vec();
         let base = self.shape.parameters();
         for (i, p) in self.physical.iter().enumerate() {
-            let k = match p {
-                Physical::LambdaU => 0,
-                Physical::LambdaRt => 1,
-                Physical::LambdaCt => 2,
+            let v = match p {
+                Physical::LambdaU => fit.u,
+                Physical::LambdaRt => fit.rt,
+                Physical::LambdaCt => fit.ct,
             };
-            let (min, max) = p.bounds();
-            let margin = 1e-6 * (max - min);
-            out[base + i] = theta_for(fit[k].exp().clamp(min + margin, max - margin), (min, max));
+            out[base + i] = theta_for(v, p.bounds());
         }
         Some(out)
     }

@@ -21,15 +21,47 @@ use crate::run_dir::write_json;
 use crate::trainer::Schedule;
 
 mod agreement;
+pub mod coverage;
+mod markdown;
 pub mod report;
 
 pub use agreement::Agreement;
+
+/// Which methods a study runs on every subject.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Methods {
+    /// The PINN and the classical baseline.
+    #[default]
+    Both,
+    /// The classical baseline alone (forward solves; minutes for a cohort, e.g. a prior
+    /// sensitivity study of the estimate both methods share).
+    Classical,
+}
+
+impl std::str::FromStr for Methods {
+    type Err = TrainError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "both" => Ok(Self::Both),
+            "classical" => Ok(Self::Classical),
+            other => Err(TrainError::Unknown {
+                what: "methods",
+                value: other.into(),
+                expected: "'both' (PINN and classical) or 'classical'",
+            }),
+        }
+    }
+}
 
 /// How every subject is inverted.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StudyConfig {
     /// What is learned (validation or clinical).
     pub mode: Mode,
+    /// The methods run (both in records that predate the choice).
+    #[serde(default)]
+    pub methods: Methods,
     /// The PINN's schedule.
     pub schedule: Schedule,
     /// Interior collocation points per vessel of the PINN.
@@ -137,8 +169,9 @@ pub struct SubjectResult {
     pub true_co_l_min: f64,
     /// True central SBP, mmHg.
     pub true_csbp_mmhg: f64,
-    /// The PINN's estimate.
-    pub pinn: Estimate,
+    /// The PINN's estimate (none in a classical-only study).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pinn: Option<Estimate>,
     /// The classical baseline's estimate.
     pub classical: Estimate,
     /// Forward solves of the classical baseline.
@@ -207,7 +240,7 @@ pub fn load_cohort(cohort: &Path) -> Result<Vec<Patient>, TrainError> {
 /// The version written into every record.
 const VERSION: &str = env!("CARGO_PKG_VERSION");
 
-/// Inverts one subject with both methods.
+/// Inverts one subject with the study's methods.
 pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult, TrainError> {
     let missing = |reason: &str| TrainError::Subject {
         subject: patient.id.clone(),
@@ -226,7 +259,10 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
         settings: settings_of(config),
         schedule: config.schedule,
     };
-    let pinn = invert_refined(&request, config.refine_points)?;
+    let pinn = match config.methods {
+        Methods::Both => Some(invert_refined(&request, config.refine_points)?),
+        Methods::Classical => None,
+    };
     let k = invert_classical(&request, config.classical_iters)
         .map_err(|e| TrainError::Subject {
             subject: patient.id.clone(),
@@ -240,7 +276,7 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
         cuff_dbp_mmhg: patient.cuff_dbp_mmhg,
         true_co_l_min,
         true_csbp_mmhg,
-        pinn: Estimate::of_pinn(&pinn),
+        pinn: pinn.as_ref().map(Estimate::of_pinn),
         classical: Estimate::of_classical(&k),
         forward_solves: k.forward_solves,
         classical_converged: Some(k.converged),

@@ -1,0 +1,154 @@
+//! The posterior mode by Gauss-Newton steps: the step both methods take on the negative log
+//! posterior of `docs/posterior.md` (the PINN at each collocation redraw with its own cuff
+//! values, the classical baseline at each iterate of its forward solves), and the baseline's
+//! damped iteration to the mode.
+//!
+//! Hand-written rather than argmin's `GaussNewton`: that solver asks for the residuals and the
+//! Jacobian separately, while [`sensitivity()`] gets both from one batch of seven forward solves
+//! run in parallel, and the PINN needs the bare step with values that are not the solver's.
+
+use hemopinn_models::Tree;
+use nalgebra::{Matrix3, Vector3};
+
+use super::prior::Prior;
+use super::sensitivity::{Sensitivity, sensitivity};
+use crate::TrainError;
+use crate::problem::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas};
+
+/// The iteration has converged when the step left moves no log multiplier by more than this
+/// (0.05%). The forward solver's periodic state is converged to 0.1 mmHg cycle to cycle, and
+/// near the mode its Jacobian's noise proposes steps of ~1e-4 (default patient: 1.3e-4 at the
+/// third iterate, where the cost is flat to 1e-6).
+pub const STEP_TOLERANCE: f64 = 5e-4;
+
+/// A step is accepted unless it raises the cost (in squared SDs) by more than this: the
+/// cost's noise from the periodic solves, ~1e-6 near the mode.
+const COST_NOISE: f64 = 1e-5;
+
+/// Halvings of a step that raised the posterior cost before the iteration gives up on it.
+const MAX_HALVINGS: usize = 6;
+
+/// theta = (ln lambda_u, ln lambda_RT, ln lambda_CT) of `l`.
+pub fn log_multipliers(l: Lambdas) -> Vector3<f64> {
+    Vector3::new(l.u.ln(), l.rt.ln(), l.ct.ln())
+}
+
+/// The multipliers at log multipliers `theta`, each clamped inside its bounds (by a relative
+/// margin of 1e-6 of its range, where the PINN's arctan map is finite).
+pub fn multipliers_at(theta: &Vector3<f64>) -> Lambdas {
+    let at = |t: f64, (lo, hi): (f64, f64)| {
+        let margin = 1e-6 * (hi - lo);
+        t.exp().clamp(lo + margin, hi - margin)
+    };
+    Lambdas {
+        u: at(theta[0], LAMBDA_U_BOUNDS),
+        rt: at(theta[1], LAMBDA_RT_BOUNDS),
+        ct: at(theta[2], LAMBDA_CT_BOUNDS),
+    }
+}
+
+/// The Gauss-Newton step on the negative log posterior at `theta`, where the model's cuff is
+/// `cuff` = (SBP, DBP) mmHg and its Jacobian in theta is `jacobian` (the cuff rows of a
+/// [`Sensitivity`]), against the reading `reading`: the solution of the normal equations of
+/// the residuals ((cuff - reading) / sd_cuff, theta / sd_theta). None if it is not finite.
+pub fn gauss_newton_step(
+    prior: &Prior,
+    theta: &Vector3<f64>,
+    cuff: (f64, f64),
+    jacobian: [[f64; 3]; 2],
+    reading: (f64, f64),
+) -> Option<Vector3<f64>> {
+    let sd = prior.cuff_sd_mmhg;
+    let r = [(cuff.0 - reading.0) / sd, (cuff.1 - reading.1) / sd];
+    let sds = Vector3::from(prior.log_sds());
+    let jc = |i: usize, k: usize| jacobian[i][k] / sd;
+    let h = Matrix3::from_fn(|a, b| jc(0, a) * jc(0, b) + jc(1, a) * jc(1, b))
+        + Matrix3::from_diagonal(&sds.map(|v| v.powi(-2)));
+    let g = Vector3::from_fn(|k, _| jc(0, k) * r[0] + jc(1, k) * r[1] + theta[k] / sds[k].powi(2));
+    let step = -h.lu().solve(&g)?;
+    step.iter().all(|v| v.is_finite()).then_some(step)
+}
+
+/// The negative log posterior at a sensitivity's point.
+fn cost(prior: &Prior, s: &Sensitivity, reading: (f64, f64)) -> f64 {
+    let t = log_multipliers(s.lambdas);
+    prior.data_cost((s.values[0], s.values[1]), reading) + prior.prior_cost([t[0], t[1], t[2]])
+}
+
+/// Where the iteration ended.
+#[derive(Debug, Clone)]
+pub struct PosteriorMode {
+    /// The sensitivity at the mode (the Laplace approximation's input).
+    pub at: Sensitivity,
+    /// Gauss-Newton iterations taken.
+    pub iterations: usize,
+    /// Forward solves used.
+    pub solves: usize,
+    /// Whether the step left at `at` is below [`STEP_TOLERANCE`] in every log multiplier
+    /// (false: the budget ran out or no step lowered the cost).
+    pub converged: bool,
+}
+
+/// The posterior mode of `tree`'s multipliers for the cuff `reading` under `prior`, by damped
+/// Gauss-Newton from the prior's centre: at each iterate one [`sensitivity()`] (seven forward
+/// solves) gives the cuff and its Jacobian; the iterate is the mode when the step it proposes
+/// is below [`STEP_TOLERANCE`]; a step that raises the cost beyond its noise is halved (up to six times). At
+/// most `max_iters` steps.
+pub fn posterior_mode(
+    tree: &Tree,
+    prior: &Prior,
+    reading: (f64, f64),
+    max_iters: usize,
+) -> Result<PosteriorMode, TrainError> {
+    let mut at = sensitivity(tree, multipliers_at(&Vector3::zeros()))?;
+    let mut solves = super::SOLVES;
+    let mut here = cost(prior, &at, reading);
+    for iterations in 1..=max_iters {
+        let theta = log_multipliers(at.lambdas);
+        let jac = [at.jacobian[0], at.jacobian[1]];
+        let Some(mut step) = gauss_newton_step(prior, &theta, (at.values[0], at.values[1]), jac, reading) else {
+            return Ok(PosteriorMode {
+                at,
+                iterations: iterations - 1,
+                solves,
+                converged: false,
+            });
+        };
+        if step.amax() < STEP_TOLERANCE {
+            return Ok(PosteriorMode {
+                at,
+                iterations: iterations - 1,
+                solves,
+                converged: true,
+            });
+        }
+        let mut accepted = None;
+        for _ in 0..=MAX_HALVINGS {
+            let next = sensitivity(tree, multipliers_at(&(theta + step)));
+            solves += super::SOLVES;
+            if let Ok(next) = next {
+                let c = cost(prior, &next, reading);
+                if c <= here + COST_NOISE {
+                    accepted = Some((next, c));
+                    break;
+                }
+            }
+            step *= 0.5;
+        }
+        let Some((next, c)) = accepted else {
+            return Ok(PosteriorMode {
+                at,
+                iterations,
+                solves,
+                converged: false,
+            });
+        };
+        (at, here) = (next, c);
+    }
+    Ok(PosteriorMode {
+        at,
+        iterations: max_iters,
+        solves,
+        converged: false,
+    })
+}
