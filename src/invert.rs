@@ -30,10 +30,12 @@ pub struct Args {
     /// Patient file (TOML); without it the embedded default patient.
     #[arg(long)]
     patient: Option<PathBuf>,
-    /// `validation` (Windkessels fixed, CO learned), `clinical` (CO, lambda_RT, lambda_CT
-    /// learned) or `forward` (inflow known: the patient's known SV or CO, else the prior).
-    #[arg(long, default_value = "validation")]
-    mode: Mode,
+    /// `clinical` (CO, lambda_RT, lambda_CT learned: a real patient), `validation`
+    /// (Windkessels fixed at the patient file's `[known]` lambda_rt and lambda_ct, CO learned)
+    /// or `forward` (inflow known: the patient's known SV or CO, else the prior) [default:
+    /// validation when the patient file gives both known multipliers, else clinical].
+    #[arg(long)]
+    mode: Option<Mode>,
     /// SSBroyden2 iterations (after the Rprop warm-up) [default: 4000; with --resume: the
     /// run's own schedule, or this many in all].
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
@@ -101,6 +103,18 @@ pub(crate) fn load_patient(path: Option<&Path>) -> Result<Patient> {
     }
 }
 
+/// Why `invert` chose `mode` for a patient when no `--mode` was given.
+fn default_mode_note(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Validation => {
+            "mode validation: the patient file gives the Windkessels ([known] lambda_rt and lambda_ct); --mode clinical learns them instead"
+        }
+        _ => {
+            "mode clinical: the Windkessels are unknown (the patient file has no [known] lambda_rt and lambda_ct), so CO, resistance and compliance are estimated under the population prior (docs/posterior.md); --mode validation fixes them at the prior"
+        }
+    }
+}
+
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     let (checkpoint, dir) = match &args.resume {
@@ -134,9 +148,15 @@ pub fn run(args: &Args) -> Result<()> {
             (c, RunDir::new(args.out.clone().unwrap_or_else(|| dir.clone())))
         }
         None => {
+            let patient = load_patient(args.patient.as_deref())?;
+            let mode = args.mode.unwrap_or_else(|| {
+                let mode = Mode::default_for(&patient);
+                println!("{}", default_mode_note(mode));
+                mode
+            });
             let request = Request {
-                patient: load_patient(args.patient.as_deref())?,
-                mode: args.mode,
+                patient,
+                mode,
                 settings: Settings {
                     interior_points: args.interior_points,
                     seed: args.seed,
@@ -305,8 +325,12 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
             4 * pinn.settings.interior_points
         );
     }
+    let what = match s.mode {
+        Mode::Clinical => "the posterior mode's balance of the cuff's error against the prior",
+        _ => "what the physical solution nearest to the reading leaves",
+    };
     println!(
-        "cuff misfit {:.1} mmHg (the model's cuff {:.1}/{:.1} against the reading {:.1}/{:.1}: what the physical solution nearest to the reading leaves)",
+        "cuff misfit {:.1} mmHg (the model's cuff {:.1}/{:.1} against the reading {:.1}/{:.1}: {what})",
         check.cuff_misfit_mmhg, c.cuff.sbp_mmhg, c.cuff.dbp_mmhg, s.patient.cuff_sbp_mmhg, s.patient.cuff_dbp_mmhg
     );
     if let Some(u) = &s.uncertainty {

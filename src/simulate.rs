@@ -11,6 +11,8 @@ use hemopinn_models::patient::{Known, Patient};
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
+use hemopinn_train::classical::scaled_tree;
+use hemopinn_train::problem::{Lambdas, Mode};
 use hemopinn_train::run_dir::RunDir;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -82,11 +84,18 @@ struct Summary<'a> {
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
+    // A clinical run's multipliers act on the lumped outlets of the tree scaled at the prior
+    // (as its physics check re-solves it); a patient file's `[known]` ones on the full tree's
+    // terminals before truncation (as the cohort's truth).
+    let mut lumped: Option<Lambdas> = None;
     let (tree_id, patient_file) = match &args.from_run {
         Some(dir) => {
             let summary = RunDir::new(dir).load_summary().context("--from-run")?;
             let mut patient = summary.patient.clone();
             let l = summary.clinical.lambdas;
+            if summary.mode == Mode::Clinical {
+                lumped = Some(l);
+            }
             patient.known = Some(Known {
                 sv_ml: Some(summary.clinical.sv_ml),
                 co_l_min: None,
@@ -132,7 +141,13 @@ pub fn run(args: &Args) -> Result<()> {
             .sv_ml
             .or(known.co_l_min.map(|co| co * 1e3 / patient.heart_rate_bpm));
         let (lrt, lct) = (known.lambda_rt.unwrap_or(1.0), known.lambda_ct.unwrap_or(1.0));
-        let (tree, scaling) = patient_tree(&full, &base, &patient, lrt, lct, sv)?;
+        let (tree, scaling) = match lumped {
+            Some(l) => {
+                let (prior, scaling) = patient_tree(&full, &base, &patient, 1.0, 1.0, None)?;
+                (scaled_tree(&prior, l), scaling)
+            }
+            None => patient_tree(&full, &base, &patient, lrt, lct, sv)?,
+        };
         println!(
             "patient {}: {:.1} y, HR {:.1} bpm, cfPWV {:.2} m/s -> stiffness x{:.3}, resistance x{:.3}, SV {:.1} ml, lambda_RT {lrt:.4}, lambda_CT {lct:.4}",
             patient.id,

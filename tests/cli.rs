@@ -131,8 +131,14 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     };
     let s = read("summary.json");
     assert_eq!(s["pinn"]["iterations"], 6);
-    assert_eq!(s["mode"], "validation");
+    // The default patient has no known Windkessels: a real patient, inverted in clinical mode.
+    assert_eq!(s["mode"], "clinical");
+    assert!(
+        stdout.contains("mode clinical: the Windkessels are unknown"),
+        "{stdout}"
+    );
     let co = s["clinical"]["co_l_min"].as_f64().unwrap();
+    assert!(s["uncertainty"]["co_l_min"]["low"].as_f64().unwrap() < co);
     assert!(co > 0.5 && co < 15.0, "CO {co}");
     for term in [
         "momentum",
@@ -225,7 +231,15 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
 #[test]
 fn invert_classical_fits_the_cuff_by_forward_solves() {
     let out = tmp("classical");
-    let o = hemopinn(&["invert", "--method", "classical", "--out", out.to_str().unwrap()]);
+    let o = hemopinn(&[
+        "invert",
+        "--method",
+        "classical",
+        "--mode",
+        "validation",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
@@ -235,6 +249,43 @@ fn invert_classical_fits_the_cuff_by_forward_solves() {
     let sbp = s["clinical"]["cuff"]["sbp_mmhg"].as_f64().unwrap();
     assert!(sbp < 140.0 && sbp > 120.0, "cuff SBP {sbp}");
     assert!(s["classical"]["forward_solves"].as_u64().unwrap() >= 5);
+}
+
+#[test]
+fn a_reading_out_of_the_priors_reach_is_a_warning_with_its_misfit() {
+    // The default patient with a pulse pressure of 110 mmHg, its multipliers held within 5%
+    // of the population's: the posterior mode cannot come near the reading, and says so.
+    let dir = tmp("unreachable");
+    std::fs::create_dir_all(&dir).unwrap();
+    let patient = dir.join("p.toml");
+    let text = include_str!("../models/patients/default.toml")
+        .replace("cuff_sbp_mmhg = 128.0", "cuff_sbp_mmhg = 170.0")
+        .replace("cuff_dbp_mmhg = 80.0", "cuff_dbp_mmhg = 60.0");
+    std::fs::write(&patient, text).unwrap();
+    let out = dir.join("run");
+    let mut args = vec![
+        "invert",
+        "--method",
+        "classical",
+        "--patient",
+        patient.to_str().unwrap(),
+    ];
+    args.extend(["--prior-sd-u", "0.05", "--prior-sd-rt", "0.05", "--prior-sd-ct", "0.05"]);
+    args.extend(["--out", out.to_str().unwrap()]);
+    let o = hemopinn(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["mode"], "clinical");
+    let misfit = s["cuff_misfit_mmhg"].as_f64().unwrap();
+    assert!(misfit > 10.0, "misfit {misfit}");
+    assert!(
+        stdout.contains("WARNING: the reading cannot be reached within the prior")
+            && stdout.contains(&format!("leaves the cuff {misfit:.1} mmHg away")),
+        "{stdout}"
+    );
+    assert_eq!(s["prior"]["log_sd_u"], 0.05);
 }
 
 #[test]
@@ -466,8 +517,17 @@ fn validate_clinical_mode_reports_the_windkessel_multipliers() {
             assert!(a["loa_high"].as_f64().unwrap() >= a["loa_low"].as_f64().unwrap());
         }
     }
+    // Every answer carries its 90% intervals; their coverage of the truth is reported.
+    for method in ["pinn", "classical"] {
+        for q in ["co_coverage_90", "csbp_coverage_90", "lambda_rt_coverage_90"] {
+            let c = v[method]["coverage"][q].as_f64().unwrap();
+            assert!((0.0..=1.0).contains(&c), "{method} {q} {c}");
+        }
+    }
+    assert!(v["pinn_minus_classical"]["co"]["mae"].as_f64().unwrap() >= 0.0);
     let md = std::fs::read_to_string(out.join("VALIDATION.md")).unwrap();
     assert!(md.contains("| pinn | lambda_rt (-) |") && md.contains("| classical lambda_RT |"));
+    assert!(md.contains("Coverage: the share of subjects") && md.contains("PINN - classical"));
     assert!(md.contains("at most 10 iterations"));
 }
 

@@ -11,8 +11,18 @@ use std::time::{Duration, Instant};
 
 use common::{command, hemopinn, read_json, tmp};
 
-/// A short PINN schedule on the smallest design (8 interior points per vessel).
-const QUICK: [&str; 6] = ["--rprop", "2", "--iters", "4", "--interior-points", "8"];
+/// A short PINN schedule on the smallest design (8 interior points per vessel), in
+/// validation mode (no posterior solves at its end).
+const QUICK: [&str; 8] = [
+    "--mode",
+    "validation",
+    "--rprop",
+    "2",
+    "--iters",
+    "4",
+    "--interior-points",
+    "8",
+];
 
 fn stderr(o: &std::process::Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -48,6 +58,8 @@ fn sigterm_checkpoints_the_run_and_exits_non_zero() {
     let dir = out.to_str().unwrap();
     let mut child = command(&[
         "invert",
+        "--mode",
+        "validation",
         "--rprop",
         "2",
         "--iters",

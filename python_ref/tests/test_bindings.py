@@ -90,7 +90,7 @@ def test_patients_from_dicts_are_validated(tmp_path):
 
 
 def test_invert_from_python_is_deterministic_and_reports_the_fit():
-    runs = [hemopinn.invert(PATIENT, iters=8, rprop=4, seed=5) for _ in range(2)]
+    runs = [hemopinn.invert(PATIENT, mode="validation", iters=8, rprop=4, seed=5) for _ in range(2)]
     times = {k: runs[0][k] for k in ("wall_time_s", "total_wall_time_s")}
     assert runs[0] == {**runs[1], **times}, "the same seed must give the same run"
     s = runs[0]

@@ -190,22 +190,27 @@ impl Monitor for Interruptible {
 /// Runs the inverse PINN of a patient and returns its summary (the same as `summary.json` of
 /// `hemopinn invert`: patient, tree, mode, scaling, clinical outputs, wall time, and under
 /// "pinn" the loss terms, stop reason, iterations, settings and the fit check) as a dict.
+/// Without `mode`: clinical, or validation for a patient whose `known` gives lambda_rt and
+/// lambda_ct (as `hemopinn invert` chooses).
 #[pyfunction]
-#[pyo3(signature = (patient = None, mode = "validation", iters = 4000, rprop = 100, seed = 1, interior_points = 256, precision = "f64"))]
+#[pyo3(signature = (patient = None, mode = None, iters = 4000, rprop = 100, seed = 1, interior_points = 256, precision = "f64"))]
 #[allow(clippy::too_many_arguments)]
 fn invert<'py>(
     py: Python<'py>,
     patient: Option<&Bound<'py, PyAny>>,
-    mode: &str,
+    mode: Option<&str>,
     iters: usize,
     rprop: usize,
     seed: u64,
     interior_points: usize,
     precision: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let patient = patient_from(py, patient)?;
+    // Without a mode: clinical for a real patient, validation when the Windkessels are known.
+    let mode = mode.map_or(Ok(Mode::default_for(&patient)), parse_mode)?;
     let request = Request {
-        patient: patient_from(py, patient)?,
-        mode: parse_mode(mode)?,
+        patient,
+        mode,
         settings: Settings {
             seed,
             interior_points,

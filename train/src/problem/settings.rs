@@ -1,6 +1,7 @@
 //! What a problem learns ([`Mode`]) and how it is built ([`Settings`]: collocation design,
 //! loss weights, seed, precision, backend).
 
+use hemopinn_models::patient::Patient;
 use serde::{Deserialize, Serialize};
 
 use super::terms::Terms;
@@ -27,6 +28,16 @@ impl Mode {
             Self::Forward => "forward",
             Self::Validation => "validation",
             Self::Clinical => "clinical",
+        }
+    }
+
+    /// The inverse mode for `patient` when none is asked for: validation when its file gives
+    /// the Windkessels (`[known]` lambda_rt and lambda_ct, as a cohort's subjects do), else
+    /// clinical (a real patient: resistance and compliance unknown).
+    pub fn default_for(patient: &Patient) -> Self {
+        match patient.known.as_ref() {
+            Some(k) if k.lambda_rt.is_some() && k.lambda_ct.is_some() => Self::Validation,
+            _ => Self::Clinical,
         }
     }
 }

@@ -110,6 +110,21 @@ fn bad_settings_and_modes_are_named() {
 }
 
 #[test]
+fn a_patient_without_known_windkessels_is_inverted_in_clinical_mode() {
+    let mut p = Patient::default_patient();
+    assert_eq!(Mode::default_for(&p), Mode::Clinical);
+    // A known SV or CO alone (a forward run's inflow) does not make the Windkessels known.
+    p.known = Some(hemopinn_models::patient::Known {
+        sv_ml: Some(60.0),
+        lambda_rt: Some(1.1),
+        ..Default::default()
+    });
+    assert_eq!(Mode::default_for(&p), Mode::Clinical);
+    p.known.as_mut().unwrap().lambda_ct = Some(0.9);
+    assert_eq!(Mode::default_for(&p), Mode::Validation);
+}
+
+#[test]
 fn bounded_lambda_round_trips() {
     for b in [LAMBDA_U_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_CT_BOUNDS] {
         for l in [b.0 + 1e-3, 1.0, b.1 - 1e-3] {

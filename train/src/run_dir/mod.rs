@@ -27,7 +27,7 @@ mod waveforms;
 
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint};
 use checkpoint::{Checkpointing, new_run_id};
-pub use summary::{ClassicalRun, LossReport, PinnRun, SUMMARY_VERSION, Summary, TrainingFacts};
+pub use summary::{CLINICAL_MISFIT_SDS, ClassicalRun, LossReport, PinnRun, SUMMARY_VERSION, Summary, TrainingFacts};
 pub use waveforms::{WAVEFORM_SAMPLES, WAVEFORM_SITES, Waveforms};
 
 /// A run folder.

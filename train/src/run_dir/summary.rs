@@ -10,12 +10,17 @@ use crate::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck, PhysicsCheck, cuff_misf
 use crate::classical::Classical;
 use crate::inversion::{Assessment, Method, Request};
 use crate::optim::StopReason;
-use crate::posterior::{Identifiability, Uncertainty};
+use crate::posterior::{Identifiability, Prior, Uncertainty};
 use crate::problem::{Clinical, Mode, Settings, Terms};
 use crate::trainer::Schedule;
 
 /// Version of `summary.json`.
 pub const SUMMARY_VERSION: u32 = 3;
+
+/// In clinical mode an answer whose cuff misfit exceeds this many cuff SDs is flagged: the
+/// posterior mode then sits far in the tail of the cuff's error (two SDs in SBP or DBP alone
+/// has a probability under 5%).
+pub const CLINICAL_MISFIT_SDS: f64 = 2.0;
 
 /// The summary of one inversion.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -61,6 +66,10 @@ pub struct Summary {
     /// What the cuff identifies at the answer; absent in older summaries.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub identifiability: Option<Identifiability>,
+    /// The prior and the cuff's error the answer was estimated under; absent in older
+    /// summaries.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prior: Option<Prior>,
 }
 
 /// Final loss: the unweighted terms by name and the weighted total.
@@ -166,22 +175,48 @@ impl Summary {
             classical: None,
             uncertainty: Some(assessment.uncertainty.clone()),
             identifiability: Some(assessment.identifiability.clone()),
+            prior: Some(request.settings.prior),
         }
     }
 
-    /// The warning for a cuff misfit above [`CUFF_MISFIT_TOLERANCE_MMHG`]: the model at this
-    /// answer does not meet the reading (in validation mode, lambda_u alone often cannot).
+    /// The warning for a cuff misfit the answer should not leave. Validation mode: above
+    /// [`CUFF_MISFIT_TOLERANCE_MMHG`] (lambda_u alone often cannot meet a reading). Clinical
+    /// mode: above [`CLINICAL_MISFIT_SDS`] cuff SDs of the prior, where the reading lies
+    /// outside what the model reaches with plausible multipliers.
     pub fn cuff_misfit_warning(&self) -> Option<String> {
         let m = self.cuff_misfit_mmhg?;
         let c = &self.clinical.cuff;
-        (m > CUFF_MISFIT_TOLERANCE_MMHG).then(|| {
-            format!(
-                "the answer leaves the cuff reading {m:.1} mmHg away (the model's cuff {:.1}/{:.1} against {:.1}/{:.1}; \
-                 limit {CUFF_MISFIT_TOLERANCE_MMHG}): in {:?} mode the model cannot meet this reading, and the \
-                 answer is the physical solution nearest to it",
-                c.sbp_mmhg, c.dbp_mmhg, self.patient.cuff_sbp_mmhg, self.patient.cuff_dbp_mmhg, self.mode
-            )
-        })
+        let (p, mode) = (&self.patient, self.mode);
+        let cuff = format!(
+            "the model's cuff {:.1}/{:.1} against {:.1}/{:.1}",
+            c.sbp_mmhg, c.dbp_mmhg, p.cuff_sbp_mmhg, p.cuff_dbp_mmhg
+        );
+        match (mode, self.prior) {
+            (Mode::Clinical, Some(prior)) => {
+                let limit = CLINICAL_MISFIT_SDS * prior.cuff_sd_mmhg;
+                let l = self.clinical.lambdas;
+                let [su, srt, sct] = prior.log_sds();
+                (m > limit).then(|| {
+                    format!(
+                        "the reading cannot be reached within the prior: the posterior mode leaves the cuff {m:.1} mmHg away ({cuff}; \
+                         {:.1} cuff SDs of {} mmHg, limit {limit:.1} mmHg) with lambda_u, lambda_RT, lambda_CT already \
+                         {:+.1}, {:+.1}, {:+.1} prior SDs from the population's. Check the reading; if the patient is known to \
+                         be atypical, widen the prior (--prior-sd-u, --prior-sd-rt, --prior-sd-ct)",
+                        m / prior.cuff_sd_mmhg,
+                        prior.cuff_sd_mmhg,
+                        l.u.ln() / su,
+                        l.rt.ln() / srt,
+                        l.ct.ln() / sct
+                    )
+                })
+            }
+            _ => (m > CUFF_MISFIT_TOLERANCE_MMHG).then(|| {
+                format!(
+                    "the answer leaves the cuff reading {m:.1} mmHg away ({cuff}; limit {CUFF_MISFIT_TOLERANCE_MMHG}): in \
+                     {mode:?} mode the model cannot meet this reading, and the answer is the physical solution nearest to it"
+                )
+            }),
+        }
     }
 
     /// The summary of a classical inversion of `request` on `tree`.
@@ -206,6 +241,7 @@ impl Summary {
             }),
             uncertainty: c.uncertainty.clone(),
             identifiability: c.identifiability.clone(),
+            prior: Some(request.settings.prior),
         }
     }
 }

@@ -1,5 +1,5 @@
 //! The study's report: agreement of each method with the truth ([`Report`], written as
-//! `validation.json`) and its markdown page (`VALIDATION.md`, [`super::markdown`]).
+//! `validation.json`) and its markdown page (`VALIDATION.md`, written by `markdown.rs`).
 
 use std::path::Path;
 
