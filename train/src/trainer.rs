@@ -359,12 +359,9 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         if projecting && segment_start {
             let l = problem.lambdas(&x);
             let projected = if problem.mode == Mode::Clinical {
-                // After the warm-up alone the network's cuff is not yet a model's: the first
-                // step takes the forward solver's.
-                let first = from == schedule.rprop;
                 sensitivity(&problem.tree, l)
                     .ok()
-                    .and_then(|s| problem.posterior_projection(&x, &s, first))
+                    .and_then(|s| problem.posterior_projection(&x, &s))
             } else {
                 problem.cuff_projection(&x, crate::classical::cuff_sensitivity(&problem.tree, l))
             };

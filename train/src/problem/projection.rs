@@ -63,27 +63,23 @@ impl Problem {
     /// Clinical mode: `x` with (lambda_u, lambda_RT, lambda_CT) moved by one Gauss-Newton step
     /// on the negative log posterior (`docs/posterior.md`: the network's cuff misfit in units
     /// of the cuff's SD and the log-normal prior of the settings), with the forward solver's
-    /// sensitivity `s` at the current multipliers, each kept inside its bounds. The cuff values
-    /// are the network's, or with `solver_values` the forward solver's at the same multipliers
-    /// (`s.values`): the first projection, after the warm-up alone, takes those (measured: the
-    /// network's cuff after 100 Rprop iterations sent lambda_u to 1.387 on the default
-    /// patient, whose mode is 0.892, and the fields trained 1000 iterations at that flow
-    /// before the projections brought it back). None outside clinical mode or if the step is
-    /// not defined.
-    pub fn posterior_projection(&self, x: &[f64], s: &Sensitivity, solver_values: bool) -> Option<Vec<f64>> {
+    /// sensitivity `s` at the current multipliers, each kept inside its bounds. None outside
+    /// clinical mode or if the step is not defined.
+    pub fn posterior_projection(&self, x: &[f64], s: &Sensitivity) -> Option<Vec<f64>> {
         if self.mode != Mode::Clinical {
             return None;
         }
-        let cuff = if solver_values {
-            (s.values[0], s.values[1])
-        } else {
-            let (vessel, xi) = self.cuff_site;
-            let c = PressureSummary::of(&self.pressure_trace(x, vessel, xi, TRACE_SAMPLES));
-            (c.sbp_mmhg, c.dbp_mmhg)
-        };
+        let (vessel, xi) = self.cuff_site;
+        let cuff = PressureSummary::of(&self.pressure_trace(x, vessel, xi, TRACE_SAMPLES));
         let theta = log_multipliers(self.lambdas(x));
         let jac = [s.jacobian[0], s.jacobian[1]];
-        let step = gauss_newton_step(&self.settings.prior, &theta, cuff, jac, self.cuff_mmhg)?;
+        let step = gauss_newton_step(
+            &self.settings.prior,
+            &theta,
+            (cuff.sbp_mmhg, cuff.dbp_mmhg),
+            jac,
+            self.cuff_mmhg,
+        )?;
         let fit = multipliers_at(&(theta + step));
         let mut out = x.to_vec();
         let base = self.shape.parameters();

@@ -280,7 +280,7 @@ fn the_posterior_projection_solves_the_linearised_normal_equations() {
         values: [0.0; 4],
         jacobian,
     };
-    let y = p.posterior_projection(&x, &s, false).unwrap();
+    let y = p.posterior_projection(&x, &s).unwrap();
     let (before, after) = (p.lambdas(&x), p.lambdas(&y));
     let theta0 = [before.u.ln(), before.rt.ln(), before.ct.ln()];
     let theta = [after.u.ln(), after.rt.ln(), after.ct.ln()];
@@ -301,30 +301,5 @@ fn the_posterior_projection_solves_the_linearised_normal_equations() {
     // Only the three multipliers move, and validation mode has no such step.
     let np = p.shape.parameters();
     assert_eq!(x[..np], y[..np]);
-    assert!(small(Mode::Validation).posterior_projection(&x, &s, false).is_none());
-    // With the solver's values the step ignores the network: the same from any weights, and
-    // the Gauss-Newton step from those values.
-    let s = Sensitivity {
-        values: [150.0, 70.0, 0.0, 0.0],
-        ..s
-    };
-    let mut other = x.clone();
-    other[..np].iter_mut().for_each(|w| *w *= 0.5);
-    let (a, b) = (
-        p.posterior_projection(&x, &s, true).unwrap(),
-        p.posterior_projection(&other, &s, true).unwrap(),
-    );
-    assert_eq!(a[np..], b[np..]);
-    let step = crate::posterior::gauss_newton_step(
-        &prior,
-        &nalgebra::Vector3::from(theta0),
-        (150.0, 70.0),
-        [jacobian[0], jacobian[1]],
-        p.cuff_mmhg,
-    )
-    .unwrap();
-    let l = p.lambdas(&a);
-    for (k, v) in [l.u, l.rt, l.ct].iter().enumerate() {
-        assert!((v.ln() - theta0[k] - step[k]).abs() < 1e-9, "multiplier {k}");
-    }
+    assert!(small(Mode::Validation).posterior_projection(&x, &s).is_none());
 }
