@@ -351,10 +351,13 @@ fn a_reading_the_model_cannot_meet_is_a_warning_with_the_misfit() {
         ],
     );
     let out = dir.join("run");
+    // Validation mode: lambda_u alone (the clinical-mode warning is in tests/cli.rs).
     let o = hemopinn(&[
         "invert",
         "--method",
         "classical",
+        "--mode",
+        "validation",
         "--patient",
         patient.to_str().unwrap(),
         "--out",

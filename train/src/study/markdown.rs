@@ -61,21 +61,26 @@ impl Report {
                 );
             }
         }
+        let multipliers = if clinical { " lambda_RT | lambda_CT |" } else { "" };
         let _ = writeln!(
             md,
             "\nCoverage: the share of subjects whose 90% credible interval (Laplace, docs/posterior.md) holds the truth; near a bound: subjects with a multiplier within 5% of its bound.\n\n\
-             | method | CO | cSBP | lambda_RT | lambda_CT | near a bound |\n|---|---|---|---|---|---|"
+             | method | CO | cSBP |{multipliers} near a bound |\n|---|---|---|{}---|",
+            if clinical { "---|---|" } else { "" }
         );
         for (name, m) in &methods {
             let c: &Coverage = &m.coverage;
             let pct = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:.0}%", 100.0 * v));
+            let lambdas = if clinical {
+                format!(" {} | {} |", pct(c.lambda_rt_coverage_90), pct(c.lambda_ct_coverage_90))
+            } else {
+                String::new()
+            };
             let _ = writeln!(
                 md,
-                "| {name} | {} | {} | {} | {} | {} |",
+                "| {name} | {} | {} |{lambdas} {} |",
                 pct(c.co_coverage_90),
                 pct(c.csbp_coverage_90),
-                pct(c.lambda_rt_coverage_90),
-                pct(c.lambda_ct_coverage_90),
                 c.near_bound_subjects
             );
         }
