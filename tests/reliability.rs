@@ -429,7 +429,10 @@ fn assert_no_half_written_file(dir: &Path, finished: bool) {
 
 #[test]
 fn a_run_killed_at_random_points_resumes_to_the_uninterrupted_answer() {
+    // Validation mode, whose resume difference RESUME_CO_TOLERANCE documents.
     let schedule = [
+        "--mode",
+        "validation",
         "--rprop",
         "4",
         "--iters",
