@@ -16,6 +16,7 @@ use hemopinn_train::check::{
 use hemopinn_train::classical::default_max_iters;
 use hemopinn_train::inversion::{Method, Request, invert_classical};
 use hemopinn_train::network::{Backend, Precision};
+use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::{Mode, Settings, Terms, Weights};
 use hemopinn_train::run_dir::{Checkpoint, Finished, RunDir, RunEnd, Summary, prepare};
 use hemopinn_train::trainer::{Record, Schedule};
@@ -59,6 +60,15 @@ pub struct Args {
     /// plain Latin hypercube.
     #[arg(long)]
     adaptive_collocation: bool,
+    /// How the network starts: `pretrained` (the network shipped in
+    /// train/pretrained/reymond8.json, made by `hemopinn pretrain`) or `xavier` (a random
+    /// draw from --seed).
+    #[arg(long, default_value = "xavier")]
+    init: Init,
+    /// Stop at a redraw once CO, central SBP and the multipliers have settled (moved less
+    /// than 0.2%, 0.2 mmHg, 0.2% since the last redraw) instead of running every iteration.
+    #[arg(long)]
+    stop_settled: bool,
     #[command(flatten)]
     prior: PriorArgs,
     /// Weight of the cuff misfit against the equations' residuals (each of weight 1).
@@ -91,7 +101,7 @@ pub struct Args {
     #[arg(long)]
     force: bool,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct"])]
+    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "init", "stop_settled", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct"])]
     resume: Option<PathBuf>,
 }
 
@@ -128,7 +138,7 @@ pub fn run(args: &Args) -> Result<()> {
             } else {
                 "its own schedule"
             };
-            if c.iteration >= s.total() {
+            if c.training_done() {
                 println!(
                     "resuming {}: training is complete ({} of {} iterations) but the run was stopped before its summary was written; finishing it",
                     dir.display(),
@@ -167,6 +177,7 @@ pub fn run(args: &Args) -> Result<()> {
                         ..Settings::default().weights
                     },
                     prior: args.prior.prior()?,
+                    init: args.init,
                     ..Settings::default()
                 },
                 schedule: Schedule {
@@ -176,6 +187,7 @@ pub fn run(args: &Args) -> Result<()> {
                     cuff_decades: args.cuff_decades,
                     cuff_projection: !args.no_cuff_projection,
                     adaptive: args.adaptive_collocation,
+                    stop_settled: args.stop_settled,
                 },
             };
             let dir = RunDir::new(args.out.clone().expect("clap requires --out without --resume"));

@@ -11,6 +11,7 @@ mod invert;
 mod output;
 mod parity_cmd;
 mod plot;
+mod pretrain_cmd;
 mod prior_args;
 mod simulate;
 mod truncate_cmd;
@@ -49,6 +50,8 @@ enum Command {
     /// Write a parity case (problem, parameters and this implementation's loss, terms,
     /// gradient) for the PyTorch reference.
     ParityCase(parity_cmd::Args),
+    /// Write the warm start's pre-trained network from a finished `invert` run.
+    Pretrain(pretrain_cmd::Args),
     /// Virtual cohorts.
     #[command(subcommand)]
     Cohort(cohort_cmd::Command),
@@ -74,6 +77,7 @@ fn main() {
         Command::Truncate(args) => truncate_cmd::run(&args),
         Command::Impedance(args) => impedance::run(&args),
         Command::ParityCase(args) => parity_cmd::run(&args),
+        Command::Pretrain(args) => pretrain_cmd::run(&args),
         Command::Cohort(cmd) => cohort_cmd::run(&cmd),
         Command::Trees => {
             for id in hemopinn_models::tree::builtin::builtin_ids() {

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Result, bail};
 use hemopinn_train::classical::default_max_iters;
+use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::{Mode, Settings};
 use hemopinn_train::study::report::Report;
 use hemopinn_train::study::{Agreement, Estimate, Methods, StudyConfig, SubjectResult, load_cohort};
@@ -47,6 +48,12 @@ pub struct Args {
     /// a time) [default: 60 in validation mode, 20 in clinical mode].
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
     classical_iters: Option<u64>,
+    /// How each PINN starts: `pretrained` (train/pretrained/reymond8.json) or `xavier`.
+    #[arg(long, default_value = "xavier")]
+    init: Init,
+    /// Stop each PINN at a redraw once its answer has settled (see `invert --stop-settled`).
+    #[arg(long)]
+    stop_settled: bool,
     #[command(flatten)]
     prior: PriorArgs,
     /// Interior collocation points per vessel of the PINN.
@@ -72,6 +79,7 @@ pub fn run(args: &Args) -> Result<()> {
         schedule: Schedule {
             rprop: args.rprop as usize,
             ssbroyden: args.iters as usize,
+            stop_settled: args.stop_settled,
             ..Schedule::default()
         },
         interior_points: args.interior_points as usize,
@@ -80,6 +88,7 @@ pub fn run(args: &Args) -> Result<()> {
             .classical_iters
             .map_or(default_max_iters(args.mode), |n| n as usize),
         prior: args.prior.prior()?,
+        init: args.init,
     };
     let start = Instant::now();
     let bar = ProgressBar::new(patients.len() as u64);

@@ -16,6 +16,7 @@ use crate::TrainError;
 use crate::check::{FitCheck, PhysicsCheck, ResolveTraces, trusted};
 use crate::classical::{Classical, classical_inverse};
 use crate::posterior::{Identifiability, Uncertainty, sensitivity, uncertainty};
+use crate::pretrained::initial_point;
 use crate::problem::{Clinical, Mode, Problem, Settings, Terms};
 use crate::trainer::{Monitor, Schedule, Trained, train};
 
@@ -174,7 +175,7 @@ pub struct PinnFit {
 pub fn train_pinn(request: &Request, monitor: &mut dyn Monitor) -> Result<PinnFit, TrainError> {
     let (problem, scaling) = request.problem()?;
     let start = Instant::now();
-    let trained = train(&problem, problem.initial(), 0, &request.schedule, monitor);
+    let trained = train(&problem, initial_point(&problem)?, 0, &request.schedule, monitor);
     Ok(PinnFit {
         problem,
         scaling,

@@ -26,6 +26,7 @@ pub mod network;
 pub mod optim;
 pub mod physics;
 pub mod posterior;
+pub mod pretrained;
 pub mod problem;
 pub mod run_dir;
 pub mod study;

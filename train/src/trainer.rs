@@ -73,6 +73,62 @@ pub struct Schedule {
     /// predate it (false).
     #[serde(default)]
     pub adaptive: bool,
+    /// Stop at a segment end once the answer has settled ([`Settle`]) instead of running the
+    /// whole budget. Records without it predate it (false).
+    #[serde(default)]
+    pub stop_settled: bool,
+}
+
+/// When an answer has settled: between two consecutive segment ends (the segment-best
+/// iterates, each segment after a projection of the multipliers), CO changed by less than
+/// `co_relative`, central SBP by less than `csbp_mmhg` and each multiplier by less than
+/// `lambda_relative`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settle {
+    /// Largest relative change of CO.
+    pub co_relative: f64,
+    /// Largest change of central SBP, mmHg.
+    pub csbp_mmhg: f64,
+    /// Largest relative change of each multiplier.
+    pub lambda_relative: f64,
+}
+
+/// The tolerances of [`Schedule::stop_settled`]: a fifth of the agreement the answer is held
+/// to against the classical inverse (1%, 1 mmHg; issue 17), so that stopping costs little of it.
+pub const SETTLE: Settle = Settle {
+    co_relative: 0.002,
+    csbp_mmhg: 0.2,
+    lambda_relative: 0.002,
+};
+
+/// The answer at one segment end.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SegmentEnd {
+    /// Iteration at the end of the segment.
+    pub iteration: usize,
+    /// Wall time since the start of this run, s.
+    pub wall_s: f64,
+    /// The segment-best iterate's loss on the selection design.
+    pub selection_loss: f64,
+    /// Its multipliers.
+    pub lambdas: Lambdas,
+    /// Its cardiac output, L/min.
+    pub co_l_min: f64,
+    /// Its central (aortic root) SBP, mmHg.
+    pub csbp_mmhg: f64,
+}
+
+impl SegmentEnd {
+    /// Whether the answer moved less than `settle` from `earlier`.
+    pub fn settled_since(&self, earlier: &Self, settle: &Settle) -> bool {
+        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
+        let (l, e) = (self.lambdas, earlier.lambdas);
+        rel(self.co_l_min, earlier.co_l_min) < settle.co_relative
+            && (self.csbp_mmhg - earlier.csbp_mmhg).abs() < settle.csbp_mmhg
+            && [(l.u, e.u), (l.rt, e.rt), (l.ct, e.ct)]
+                .into_iter()
+                .all(|(a, b)| rel(a, b) < settle.lambda_relative)
+    }
 }
 
 impl Default for Schedule {
@@ -84,6 +140,7 @@ impl Default for Schedule {
             cuff_decades: DEFAULT_CUFF_DECADES,
             cuff_projection: true,
             adaptive: DEFAULT_ADAPTIVE,
+            stop_settled: false,
         }
     }
 }
@@ -103,6 +160,13 @@ impl Schedule {
                 "cuff decades",
                 self.cuff_decades,
                 "needs collocation redraws (the continuation steps at each redraw): set redraw_every too",
+            ));
+        }
+        if self.stop_settled && self.redraw_every == 0 {
+            return Err(crate::TrainError::setting(
+                "stop when settled",
+                self.stop_settled,
+                "compares the answers at segment ends: set redraw_every too",
             ));
         }
         if self.adaptive && self.redraw_every == 0 {
@@ -214,6 +278,8 @@ pub struct Trained {
     pub evaluations: usize,
     /// Wall time of this run, s.
     pub wall_s: f64,
+    /// The answer at each segment end of this run (none without redraws).
+    pub segments: Vec<SegmentEnd>,
 }
 
 /// The problem as an optimiser objective, recording every accepted iterate.
@@ -349,6 +415,7 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
             .expect("a problem's own settings build again")
     });
     let mut chosen: Option<(f64, Vec<f64>)> = None;
+    let mut segments: Vec<SegmentEnd> = Vec::new();
     let mut h = None;
     for end in ends {
         let from = obj.iteration.max(schedule.rprop);
@@ -384,8 +451,26 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         if let Some(sel) = &selector {
             let candidate = obj.best.1.clone();
             let f = sel.evaluate(&candidate).loss;
+            let clinical = problem.clinical(&candidate);
+            let answer = SegmentEnd {
+                iteration: obj.iteration,
+                wall_s: obj.start.elapsed().as_secs_f64(),
+                selection_loss: f,
+                lambdas: clinical.lambdas,
+                co_l_min: clinical.co_l_min,
+                csbp_mmhg: clinical.central.sbp_mmhg,
+            };
             if chosen.as_ref().is_none_or(|(best, _)| f < *best || best.is_nan()) {
                 chosen = Some((f, candidate));
+            }
+            let settled = schedule.stop_settled
+                && end < schedule.total()
+                && matches!(reason, StopReason::MaxIterations | StopReason::Converged)
+                && segments.last().is_some_and(|e| answer.settled_since(e, &SETTLE));
+            segments.push(answer);
+            if settled {
+                reason = StopReason::Settled;
+                continue;
             }
         }
         if end < schedule.total() && matches!(reason, StopReason::MaxIterations | StopReason::Converged) {
@@ -406,6 +491,7 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         records: obj.records,
         evaluations: obj.evaluations,
         wall_s: obj.start.elapsed().as_secs_f64(),
+        segments,
     }
 }
 
@@ -447,6 +533,7 @@ mod tests {
         cuff_decades: 0,
         cuff_projection: false,
         adaptive: false,
+        stop_settled: false,
     };
 
     /// Two SSBroyden2 segments of 4 iterations after 4 Rprop, lambda_u by projection.
@@ -457,6 +544,7 @@ mod tests {
         cuff_decades: 0,
         cuff_projection: true,
         adaptive: false,
+        stop_settled: false,
     };
 
     struct StopAfter(usize);
@@ -547,6 +635,61 @@ mod tests {
     }
 
     #[test]
+    fn a_settling_run_stops_at_the_first_segment_end_that_agrees_with_the_last() {
+        let p = small(Weights::splat(1.0));
+        let schedule = Schedule {
+            ssbroyden: 16,
+            stop_settled: true,
+            ..SEGMENTED
+        };
+        let t = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
+        let ends = &t.segments;
+        assert!(!ends.is_empty() && ends.len() <= 4, "{ends:?}");
+        // Each end is at a redraw (or the budget's end), and the run stopped at the first pair
+        // that agrees, or at the budget with no pair agreeing.
+        for (k, e) in ends.iter().enumerate() {
+            assert_eq!(e.iteration, 4 + 4 * (k + 1), "{ends:?}");
+            assert!(e.co_l_min > 0.0 && e.csbp_mmhg.is_finite() && e.selection_loss.is_finite());
+        }
+        let agree: Vec<bool> = ends.windows(2).map(|w| w[1].settled_since(&w[0], &SETTLE)).collect();
+        match t.reason {
+            StopReason::Settled => {
+                assert_eq!(agree.iter().position(|&a| a), Some(agree.len() - 1), "{agree:?}");
+                assert_eq!(t.records.last().unwrap().iteration, ends.last().unwrap().iteration);
+            }
+            _ => {
+                assert_eq!(t.records.len(), 20);
+                // The budget's last end is not a stop point.
+                assert!(agree[..agree.len() - 1].iter().all(|&a| !a), "{agree:?}");
+            }
+        }
+        let again = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
+        assert_eq!(again.x, t.x, "deterministic");
+        assert_eq!(again.segments, t.segments);
+    }
+
+    #[test]
+    fn settling_compares_co_central_sbp_and_every_multiplier() {
+        let end = |co: f64, csbp: f64, rt: f64| SegmentEnd {
+            iteration: 0,
+            wall_s: 0.0,
+            selection_loss: 1.0,
+            lambdas: Lambdas {
+                u: co / 4.0,
+                rt,
+                ct: 1.0,
+            },
+            co_l_min: co,
+            csbp_mmhg: csbp,
+        };
+        let a = end(4.0, 120.0, 1.0);
+        assert!(end(4.004, 120.1, 1.001).settled_since(&a, &SETTLE));
+        assert!(!end(4.02, 120.0, 1.0).settled_since(&a, &SETTLE), "CO 0.5%");
+        assert!(!end(4.0, 120.3, 1.0).settled_since(&a, &SETTLE), "cSBP 0.3 mmHg");
+        assert!(!end(4.0, 120.0, 1.01).settled_since(&a, &SETTLE), "lambda_RT 1%");
+    }
+
+    #[test]
     fn options_that_need_redraws_are_refused_by_name_without_them() {
         let s = Schedule {
             redraw_every: 0,
@@ -562,6 +705,13 @@ mod tests {
         };
         let e = a.validate().unwrap_err().to_string();
         assert!(e.contains("adaptive collocation") && e.contains("redraw_every"), "{e}");
+        let settling = Schedule {
+            redraw_every: 0,
+            stop_settled: true,
+            ..Schedule::default()
+        };
+        let e = settling.validate().unwrap_err().to_string();
+        assert!(e.contains("stop when settled") && e.contains("redraw_every"), "{e}");
         assert!(Schedule::default().validate().is_ok());
     }
 

@@ -248,6 +248,7 @@ fn invert<'py>(
         total_wall_s: trained.wall_s,
         run_id: None,
         parameters: fit.problem.parameters(),
+        segments: trained.segments.clone(),
     };
     let summary = Summary::of_pinn(&request, &fit.problem.tree.id, &fit.scaling, &assessment, facts);
     to_python(py, &serde_json::to_value(&summary).map_err(value_error)?)

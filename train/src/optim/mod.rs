@@ -45,6 +45,9 @@ pub enum StopReason {
     LineSearchFailed,
     /// The objective asked to stop (e.g. Ctrl-C).
     Interrupted,
+    /// The answer settled: CO, central SBP and the multipliers moved less than their
+    /// tolerances between two segment ends ([`crate::trainer::Settle`]).
+    Settled,
 }
 
 /// The outcome of a run.

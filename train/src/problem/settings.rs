@@ -8,6 +8,7 @@ use super::terms::Terms;
 use crate::TrainError;
 use crate::network::{Backend, Precision};
 use crate::posterior::Prior;
+use crate::pretrained::Init;
 
 /// What is learned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -106,6 +107,9 @@ pub struct Settings {
     /// the default in records that predate it).
     #[serde(default)]
     pub prior: Prior,
+    /// How a fresh run's parameters start (records that predate it started from Xavier).
+    #[serde(default)]
+    pub init: Init,
 }
 
 impl Default for Settings {
@@ -124,6 +128,7 @@ impl Default for Settings {
             backend: Backend::Flex,
             formulation: FORMULATION,
             prior: Prior::default(),
+            init: Init::Xavier,
         }
     }
 }

@@ -41,6 +41,10 @@ pub struct Checkpoint {
     pub x: Vec<f64>,
     /// Every iteration's record so far.
     pub records: Vec<Record>,
+    /// Training stopped because the answer settled ([`Schedule::stop_settled`]) before the
+    /// schedule's budget was spent (false in checkpoints that predate it).
+    #[serde(default)]
+    pub settled: bool,
 }
 
 impl Checkpoint {
@@ -56,6 +60,24 @@ impl Checkpoint {
             iteration: 0,
             x: vec![],
             records: vec![],
+            settled: false,
+        }
+    }
+
+    /// Whether training is over: the schedule spent, or the answer settled.
+    pub fn training_done(&self) -> bool {
+        self.settled || self.iteration >= self.schedule.total()
+    }
+
+    /// The schedule still to run: none once training is over.
+    pub fn remaining_schedule(&self) -> Schedule {
+        if self.settled {
+            Schedule {
+                ssbroyden: self.iteration.saturating_sub(self.schedule.rprop).max(1),
+                ..self.schedule
+            }
+        } else {
+            self.schedule
         }
     }
 

@@ -110,7 +110,7 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), TrainError
 pub fn prepare(checkpoint: Checkpoint) -> Result<Prepared, TrainError> {
     let (problem, scaling) = checkpoint.request().problem()?;
     let x0 = if checkpoint.x.is_empty() {
-        problem.initial()
+        crate::pretrained::initial_point(&problem)?
     } else if checkpoint.x.len() == problem.parameters() {
         checkpoint.x.clone()
     } else {
@@ -172,10 +172,12 @@ impl RunDir {
                 ));
             }
             c.schedule.ssbroyden = s;
+            // More iterations asked for: training goes on from the settled answer.
+            c.settled = false;
         }
         let summary = self.file("summary.json");
         if summary.exists() {
-            if c.iteration >= c.schedule.total() {
+            if c.training_done() {
                 return Err(TrainError::setting(
                     "--resume: iterations",
                     format!("{} of {} done", c.iteration, c.schedule.total()),
@@ -238,7 +240,8 @@ impl RunDir {
         self.create()?;
         self.remove_temporaries()?;
         let done = checkpoint.iteration;
-        let schedule = checkpoint.schedule;
+        let schedule = checkpoint.remaining_schedule();
+        let was_settled = checkpoint.settled;
         checkpoint.x = x0.clone();
         // Wall time of the invocations before this one (the records' times run on from it).
         let earlier_wall_s = checkpoint.records.last().map_or(0.0, |r| r.wall_s);
@@ -254,11 +257,19 @@ impl RunDir {
         let trained = train(&problem, x0, done, &schedule, &mut monitor);
         // The final checkpoint holds the best iterate.
         monitor.checkpoint.x = trained.x.clone();
+        if trained.reason == StopReason::Settled {
+            monitor.checkpoint.settled = true;
+        }
         monitor.save();
         if let Some(e) = monitor.error.take() {
             return Err(e);
         }
         let checkpoint = monitor.checkpoint;
+        let stop_reason = if was_settled {
+            StopReason::Settled
+        } else {
+            trained.reason
+        };
         match trained.reason {
             StopReason::Interrupted => {
                 return Ok(RunEnd::Interrupted {
@@ -279,13 +290,14 @@ impl RunDir {
         }
         let assessment = assess(&problem, &trained.x)?;
         let facts = TrainingFacts {
-            stop_reason: trained.reason,
+            stop_reason,
             iterations: checkpoint.records.len(),
             evaluations: trained.evaluations,
             wall_s: trained.wall_s,
             total_wall_s: earlier_wall_s + trained.wall_s,
             run_id: Some(checkpoint.run_id.clone()),
             parameters: problem.parameters(),
+            segments: trained.segments.clone(),
         };
         let summary = Summary::of_pinn(&checkpoint.request(), &problem.tree.id, &scaling, &assessment, facts);
         self.save_summary(&summary)?;

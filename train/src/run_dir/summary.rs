@@ -12,7 +12,7 @@ use crate::inversion::{Assessment, Method, Request};
 use crate::optim::StopReason;
 use crate::posterior::{Identifiability, Prior, Uncertainty};
 use crate::problem::{Clinical, Mode, Settings, Terms};
-use crate::trainer::Schedule;
+use crate::trainer::{Schedule, SegmentEnd};
 
 /// Version of `summary.json`.
 pub const SUMMARY_VERSION: u32 = 3;
@@ -106,6 +106,10 @@ pub struct PinnRun {
     pub physics_check: PhysicsCheck,
     /// Whether both checks passed: only a trusted answer should be used.
     pub trusted: bool,
+    /// The answer at each segment end of the last invocation (time to accuracy; none in
+    /// summaries that predate it).
+    #[serde(default)]
+    pub segments: Vec<SegmentEnd>,
 }
 
 /// What a classical run did.
@@ -134,6 +138,8 @@ pub struct TrainingFacts {
     pub run_id: Option<String>,
     /// Length of the parameter vector.
     pub parameters: usize,
+    /// The answer at each segment end of this invocation.
+    pub segments: Vec<SegmentEnd>,
 }
 
 impl Summary {
@@ -171,6 +177,7 @@ impl Summary {
                 fit_check: assessment.fit_check,
                 physics_check: assessment.physics_check.clone(),
                 trusted: assessment.trusted(),
+                segments: facts.segments,
             }),
             classical: None,
             uncertainty: Some(assessment.uncertainty.clone()),

@@ -157,6 +157,7 @@ mod tests {
             refine_points: 0,
             classical_iters: 20,
             prior: Default::default(),
+            init: Default::default(),
         };
         let report = Report::new(results, &config, 1, 3.0);
         assert!(report.pinn.is_none() && report.pinn_minus_classical.is_none());

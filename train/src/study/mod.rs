@@ -16,6 +16,7 @@ use crate::check::{FitCheck, PhysicsCheck};
 use crate::classical::Classical;
 use crate::inversion::{Refined, Rejected, Request, invert_classical, invert_refined};
 use crate::posterior::{Prior, Uncertainty};
+use crate::pretrained::Init;
 use crate::problem::{Clinical, Mode, Settings};
 use crate::run_dir::write_json;
 use crate::trainer::Schedule;
@@ -73,6 +74,9 @@ pub struct StudyConfig {
     /// Clinical mode's prior and the cuff's error (the default in records that predate it).
     #[serde(default)]
     pub prior: Prior,
+    /// How each PINN starts (Xavier in records that predate the choice).
+    #[serde(default)]
+    pub init: Init,
 }
 
 /// One method's estimate for a subject.
@@ -294,6 +298,7 @@ fn settings_of(config: &StudyConfig) -> Settings {
     Settings {
         interior_points: config.interior_points,
         prior: config.prior,
+        init: config.init,
         ..Settings::default()
     }
 }
