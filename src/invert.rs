@@ -41,7 +41,7 @@ pub struct Args {
     /// run's own schedule, or this many in all].
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     iters: Option<u64>,
-    /// Rprop warm-up iterations [default: 100].
+    /// Rprop warm-up iterations [default: 0 with --init pretrained, 100 with xavier].
     #[arg(long, value_parser = clap::value_parser!(u64).range(0..=1_000_000))]
     rprop: Option<u64>,
     /// A fresh collocation design every this many SSBroyden2 iterations (0: one design).
@@ -63,12 +63,13 @@ pub struct Args {
     /// How the network starts: `pretrained` (the network shipped in
     /// train/pretrained/reymond8.json, made by `hemopinn pretrain`) or `xavier` (a random
     /// draw from --seed).
-    #[arg(long, default_value = "xavier")]
+    #[arg(long, default_value = "pretrained")]
     init: Init,
-    /// Stop at a redraw once CO, central SBP and the multipliers have settled (moved less
-    /// than 0.2%, 0.2 mmHg, 0.2% since the last redraw) instead of running every iteration.
+    /// Run every iteration of the schedule instead of stopping at the redraw where CO, central
+    /// SBP and the multipliers have settled (moved less than 0.2%, 0.2 mmHg and 0.2% over the
+    /// last 500 iterations).
     #[arg(long)]
-    stop_settled: bool,
+    all_iters: bool,
     #[command(flatten)]
     prior: PriorArgs,
     /// Weight of the cuff misfit against the equations' residuals (each of weight 1).
@@ -101,7 +102,7 @@ pub struct Args {
     #[arg(long)]
     force: bool,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "init", "stop_settled", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct"])]
+    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "init", "all_iters", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct"])]
     resume: Option<PathBuf>,
 }
 
@@ -181,13 +182,15 @@ pub fn run(args: &Args) -> Result<()> {
                     ..Settings::default()
                 },
                 schedule: Schedule {
-                    rprop: args.rprop.map_or(Schedule::default().rprop, |n| n as usize),
+                    rprop: args
+                        .rprop
+                        .map_or(Schedule::default_for(args.init).rprop, |n| n as usize),
                     ssbroyden: args.iters.map_or(Schedule::default().ssbroyden, |n| n as usize),
                     redraw_every: args.redraw_every,
                     cuff_decades: args.cuff_decades,
                     cuff_projection: !args.no_cuff_projection,
                     adaptive: args.adaptive_collocation,
-                    stop_settled: args.stop_settled,
+                    stop_settled: !args.all_iters,
                 },
             };
             let dir = RunDir::new(args.out.clone().expect("clap requires --out without --resume"));

@@ -33,9 +33,10 @@ pub struct Args {
     /// SSBroyden2 iterations per subject.
     #[arg(long, default_value_t = 4000, value_parser = clap::value_parser!(u64).range(1..=1_000_000))]
     iters: u64,
-    /// Rprop warm-up iterations per subject.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(0..=1_000_000))]
-    rprop: u64,
+    /// Rprop warm-up iterations per subject [default: 0 with --init pretrained, 100 with
+    /// xavier].
+    #[arg(long, value_parser = clap::value_parser!(u64).range(0..=1_000_000))]
+    rprop: Option<u64>,
     /// `both` (the PINN and the classical baseline) or `classical` (the baseline alone: forward
     /// solves, minutes for a cohort).
     #[arg(long, default_value = "both")]
@@ -49,11 +50,12 @@ pub struct Args {
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=100_000))]
     classical_iters: Option<u64>,
     /// How each PINN starts: `pretrained` (train/pretrained/reymond8.json) or `xavier`.
-    #[arg(long, default_value = "xavier")]
+    #[arg(long, default_value = "pretrained")]
     init: Init,
-    /// Stop each PINN at a redraw once its answer has settled (see `invert --stop-settled`).
+    /// Run every PINN's every iteration (no stop when its answer has settled; see `invert
+    /// --all-iters`).
     #[arg(long)]
-    stop_settled: bool,
+    all_iters: bool,
     #[command(flatten)]
     prior: PriorArgs,
     /// Interior collocation points per vessel of the PINN.
@@ -77,9 +79,11 @@ pub fn run(args: &Args) -> Result<()> {
         mode: args.mode,
         methods: args.methods,
         schedule: Schedule {
-            rprop: args.rprop as usize,
+            rprop: args
+                .rprop
+                .map_or(Schedule::default_for(args.init).rprop, |n| n as usize),
             ssbroyden: args.iters as usize,
-            stop_settled: args.stop_settled,
+            stop_settled: !args.all_iters,
             ..Schedule::default()
         },
         interior_points: args.interior_points as usize,

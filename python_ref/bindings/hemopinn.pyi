@@ -56,16 +56,21 @@ class Model:
 
 def invert(
     patient: PatientLike = None,
-    mode: str = "validation",
+    mode: str | None = None,
     iters: int = 4000,
-    rprop: int = 100,
+    rprop: int | None = None,
     seed: int = 1,
     interior_points: int = 256,
     precision: str = "f64",
+    init: str = "pretrained",
+    all_iters: bool = False,
 ) -> dict[str, Any]:
-    """Inverse PINN of a patient on the patient-scaled reymond8 tree (Rprop warm-up, then
-    SSBroyden2). ``mode``: "validation" (Windkessels fixed, CO learned), "clinical" (CO,
-    lambda_RT, lambda_CT learned) or "forward". Returns the summary, as in ``summary.json`` of ``hemopinn invert``:
+    """Inverse PINN of a patient on the patient-scaled reymond8 tree (from the shipped
+    pre-trained network, ``init="pretrained"``, or a Xavier draw, ``init="xavier"``, with an
+    Rprop warm-up of ``rprop`` iterations: 0 and 100 by default; then SSBroyden2 until the
+    answer settles, or all ``iters`` with ``all_iters=True``). ``mode``: "validation"
+    (Windkessels fixed, CO learned), "clinical" (CO, lambda_RT, lambda_CT learned; the default
+    unless the patient's ``known`` gives lambda_rt and lambda_ct) or "forward". Returns the summary, as in ``summary.json`` of ``hemopinn invert``:
     patient, tree, mode, method, scaling, clinical (co_l_min, sv_ml, central and cuff pressures,
     lambdas, totals), wall_time_s, and pinn (loss: the seven terms by name and the total,
     stop_reason, iterations, evaluations, settings, schedule, parameters, fit_check, physics_check (mass conservation, forward re-solve), trusted). Ctrl-C

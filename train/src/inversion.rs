@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use crate::TrainError;
 use crate::check::{FitCheck, PhysicsCheck, ResolveTraces, trusted};
 use crate::classical::{Classical, classical_inverse};
-use crate::posterior::{Identifiability, Uncertainty, sensitivity, uncertainty};
+use crate::posterior::{Identifiability, Uncertainty, uncertainty};
 use crate::pretrained::initial_point;
 use crate::problem::{Clinical, Mode, Problem, Settings, Terms};
 use crate::trainer::{Monitor, Schedule, Trained, train};
@@ -75,7 +75,7 @@ impl Request {
             patient,
             mode,
             settings: Settings::default(),
-            schedule: Schedule::default(),
+            schedule: Schedule::default_for(Settings::default().init),
         }
     }
 
@@ -142,8 +142,7 @@ pub fn assess(problem: &Problem, x: &[f64]) -> Result<Assessment, TrainError> {
     let clinical = problem.clinical(x);
     let e = problem.evaluate(x);
     let fit_check = FitCheck::of(problem, x, &clinical, &e.terms)?;
-    let (physics_check, resolve_traces) = PhysicsCheck::of(problem, x)?;
-    let s = sensitivity(&problem.tree, clinical.lambdas)?;
+    let (physics_check, resolve_traces, s) = PhysicsCheck::of(problem, x)?;
     let uncertainty = uncertainty(&s, &problem.settings.prior, problem.mode == Mode::Clinical)?
         .with_central_sbp(clinical.central.sbp_mmhg);
     Ok(Assessment {

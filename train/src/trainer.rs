@@ -26,11 +26,18 @@ use serde::{Deserialize, Serialize};
 use crate::optim::rprop::Rprop;
 use crate::optim::ssbroyden::SsBroyden;
 use crate::optim::{Objective, StopReason};
-use crate::posterior::sensitivity;
+use crate::posterior::{LOG_STEP, Sensitivity, sensitivity};
+use crate::pretrained::Init;
 use crate::problem::{Lambdas, Mode, Problem, Terms};
 
-/// Default SSBroyden2 iterations between collocation redraws.
-pub const DEFAULT_REDRAW_EVERY: usize = 500;
+/// Default SSBroyden2 iterations between collocation redraws (measured on the default patient
+/// in clinical mode from the pre-trained network: 250 settled after 750 iterations, 500 after
+/// 1500, with the same answer; BENCHMARKS.md "A patient in under a minute").
+pub const DEFAULT_REDRAW_EVERY: usize = 250;
+
+/// Default Rprop warm-up iterations of a run from a Xavier draw (a run from the pre-trained
+/// network needs none: its fields are already near a solution).
+pub const XAVIER_RPROP: usize = 100;
 
 /// Default decades of the cuff-weight continuation: none. With lambda_u by projection the
 /// continuation only delays it (its early large cuff weight bends the field to meet the reading
@@ -79,10 +86,12 @@ pub struct Schedule {
     pub stop_settled: bool,
 }
 
-/// When an answer has settled: between two consecutive segment ends (the segment-best
-/// iterates, each segment after a projection of the multipliers), CO changed by less than
-/// `co_relative`, central SBP by less than `csbp_mmhg` and each multiplier by less than
-/// `lambda_relative`.
+/// When an answer has settled: between a segment end (the segment-best iterate, each segment
+/// after a projection of the multipliers) and the latest one at least `window` iterations
+/// earlier, CO changed by less than `co_relative`, central SBP by less than `csbp_mmhg` and
+/// each multiplier by less than `lambda_relative`. The window in iterations (not in segments)
+/// keeps the rule the same for any redraw interval: a drift of the answer is judged over the
+/// same stretch of training.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settle {
     /// Largest relative change of CO.
@@ -91,6 +100,8 @@ pub struct Settle {
     pub csbp_mmhg: f64,
     /// Largest relative change of each multiplier.
     pub lambda_relative: f64,
+    /// Iterations over which the changes are taken.
+    pub window: usize,
 }
 
 /// The tolerances of [`Schedule::stop_settled`]: a fifth of the agreement the answer is held
@@ -99,7 +110,23 @@ pub const SETTLE: Settle = Settle {
     co_relative: 0.002,
     csbp_mmhg: 0.2,
     lambda_relative: 0.002,
+    window: 500,
 };
+
+impl Settle {
+    /// Whether the last of `ends` has settled against the latest end at least
+    /// [`Settle::window`] iterations before it.
+    pub fn settled(&self, ends: &[SegmentEnd]) -> bool {
+        let Some((last, earlier)) = ends.split_last() else {
+            return false;
+        };
+        earlier
+            .iter()
+            .rev()
+            .find(|e| e.iteration + self.window <= last.iteration)
+            .is_some_and(|e| last.settled_since(e, self))
+    }
+}
 
 /// The answer at one segment end.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -134,18 +161,30 @@ impl SegmentEnd {
 impl Default for Schedule {
     fn default() -> Self {
         Self {
-            rprop: 100,
+            rprop: 0,
             ssbroyden: 4000,
             redraw_every: DEFAULT_REDRAW_EVERY,
             cuff_decades: DEFAULT_CUFF_DECADES,
             cuff_projection: true,
             adaptive: DEFAULT_ADAPTIVE,
-            stop_settled: false,
+            stop_settled: true,
         }
     }
 }
 
 impl Schedule {
+    /// The default schedule for a run that starts as `init` says: [`XAVIER_RPROP`] Rprop
+    /// iterations from a Xavier draw, none from the pre-trained network.
+    pub fn default_for(init: Init) -> Self {
+        Self {
+            rprop: match init {
+                Init::Xavier => XAVIER_RPROP,
+                Init::Pretrained => 0,
+            },
+            ..Self::default()
+        }
+    }
+
     /// Checks that there is at least one SSBroyden2 iteration.
     pub fn validate(&self) -> Result<(), crate::TrainError> {
         if self.ssbroyden == 0 {
@@ -359,6 +398,18 @@ impl Objective for Tracked<'_> {
 /// answer is the segment-best iterate with the lowest loss on an independent dense design
 /// (the training losses of different designs are not comparable).
 pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, monitor: &mut dyn Monitor) -> Trained {
+    train_with(problem, x0, done, schedule, &SETTLE, monitor)
+}
+
+/// [`train`] with the settling rule `settle` (for [`Schedule::stop_settled`]).
+fn train_with(
+    problem: &Problem,
+    x0: Vec<f64>,
+    done: usize,
+    schedule: &Schedule,
+    settle: &Settle,
+    monitor: &mut dyn Monitor,
+) -> Trained {
     let redraws = schedule.redraw_points();
     let final_weight = problem.settings.weights.cuff;
     // Segment k trains on draw k (draw 0 is the problem's own design) with the continuation's
@@ -416,6 +467,7 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
     });
     let mut chosen: Option<(f64, Vec<f64>)> = None;
     let mut segments: Vec<SegmentEnd> = Vec::new();
+    let mut linearised: Option<(Lambdas, Linear)> = None;
     let mut h = None;
     for end in ends {
         let from = obj.iteration.max(schedule.rprop);
@@ -425,12 +477,22 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         let segment_start = from == schedule.rprop || redraws.contains(&from);
         if projecting && segment_start {
             let l = problem.lambdas(&x);
-            let projected = if problem.mode == Mode::Clinical {
-                sensitivity(&problem.tree, l)
-                    .ok()
-                    .and_then(|s| problem.posterior_projection(&x, &s))
-            } else {
-                problem.cuff_projection(&x, crate::classical::cuff_sensitivity(&problem.tree, l))
+            // The forward solver's sensitivity is solved again only when the multipliers have
+            // moved more than its own step since it was solved.
+            if linearised.as_ref().is_none_or(|(at, _)| !near(*at, l)) {
+                let s = match problem.mode {
+                    Mode::Clinical => sensitivity(&problem.tree, l)
+                        .ok()
+                        .map(|s| Linear::Posterior(Box::new(s))),
+                    _ => crate::classical::cuff_sensitivity(&problem.tree, l).map(Linear::Cuff),
+                };
+                linearised = s.map(|s| (l, s));
+            }
+            let projected = match linearised.as_ref().map(|(_, s)| s) {
+                Some(Linear::Posterior(s)) => problem.posterior_projection(&x, s),
+                Some(Linear::Cuff(j)) => problem.cuff_projection(&x, Some(*j)),
+                None if problem.mode == Mode::Clinical => None,
+                None => problem.cuff_projection(&x, None),
             };
             if let Some(projected) = projected {
                 x = projected;
@@ -463,11 +525,11 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
             if chosen.as_ref().is_none_or(|(best, _)| f < *best || best.is_nan()) {
                 chosen = Some((f, candidate));
             }
+            segments.push(answer);
             let settled = schedule.stop_settled
                 && end < schedule.total()
                 && matches!(reason, StopReason::MaxIterations | StopReason::Converged)
-                && segments.last().is_some_and(|e| answer.settled_since(e, &SETTLE));
-            segments.push(answer);
+                && settle.settled(&segments);
             if settled {
                 reason = StopReason::Settled;
                 continue;
@@ -493,6 +555,22 @@ pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, 
         wall_s: obj.start.elapsed().as_secs_f64(),
         segments,
     }
+}
+
+/// The forward solver's linearisation a projection steps with.
+enum Linear {
+    /// Clinical mode: the sensitivity of the cuff (and more) to the three log multipliers.
+    Posterior(Box<Sensitivity>),
+    /// Validation mode: (dSBP, dDBP) per unit lambda_u, mmHg.
+    Cuff((f64, f64)),
+}
+
+/// Whether every multiplier of `l` lies within the sensitivity's own step ([`LOG_STEP`], in
+/// its log) of `at`: the linearisation there serves at `l` too.
+fn near(at: Lambdas, l: Lambdas) -> bool {
+    [(at.u, l.u), (at.rt, l.rt), (at.ct, l.ct)]
+        .into_iter()
+        .all(|(a, b)| (b / a).ln().abs() <= LOG_STEP)
 }
 
 /// Zeroes row and column `i` of the inverse Hessian but its diagonal: with the gradient's
@@ -635,23 +713,35 @@ mod tests {
     }
 
     #[test]
-    fn a_settling_run_stops_at_the_first_segment_end_that_agrees_with_the_last() {
+    fn a_settling_run_stops_at_the_first_segment_end_that_agrees_with_one_a_window_before() {
         let p = small(Weights::splat(1.0));
         let schedule = Schedule {
             ssbroyden: 16,
             stop_settled: true,
             ..SEGMENTED
         };
-        let t = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
+        // The default window (500 iterations) is longer than this whole run: no stop.
+        let t = train_with(&p, p.initial(), 0, &schedule, &SETTLE, &mut Unmonitored);
         let ends = &t.segments;
-        assert!(!ends.is_empty() && ends.len() <= 4, "{ends:?}");
-        // Each end is at a redraw (or the budget's end), and the run stopped at the first pair
-        // that agrees, or at the budget with no pair agreeing.
+        assert_eq!((ends.len(), t.records.len()), (4, 20), "{ends:?}");
+        assert_eq!(t.reason, StopReason::MaxIterations);
+        // Each end is at a redraw or the budget's end.
         for (k, e) in ends.iter().enumerate() {
             assert_eq!(e.iteration, 4 + 4 * (k + 1), "{ends:?}");
             assert!(e.co_l_min > 0.0 && e.csbp_mmhg.is_finite() && e.selection_loss.is_finite());
         }
-        let agree: Vec<bool> = ends.windows(2).map(|w| w[1].settled_since(&w[0], &SETTLE)).collect();
+        // A window of two segments: each end is compared with the one two before it.
+        let settle = Settle { window: 8, ..SETTLE };
+        let t = train_with(&p, p.initial(), 0, &schedule, &settle, &mut Unmonitored);
+        let ends = &t.segments;
+        let agree: Vec<bool> = (1..=ends.len()).map(|n| settle.settled(&ends[..n])).collect();
+        assert!(
+            !agree[0] && !agree[1],
+            "no end has one 8 iterations before it: {agree:?}"
+        );
+        for k in 2..ends.len() {
+            assert_eq!(agree[k], ends[k].settled_since(&ends[k - 2], &settle));
+        }
         match t.reason {
             StopReason::Settled => {
                 assert_eq!(agree.iter().position(|&a| a), Some(agree.len() - 1), "{agree:?}");
@@ -663,7 +753,7 @@ mod tests {
                 assert!(agree[..agree.len() - 1].iter().all(|&a| !a), "{agree:?}");
             }
         }
-        let again = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
+        let again = train_with(&p, p.initial(), 0, &schedule, &settle, &mut Unmonitored);
         assert_eq!(again.x, t.x, "deterministic");
         assert_eq!(again.segments, t.segments);
     }
@@ -671,7 +761,7 @@ mod tests {
     #[test]
     fn settling_compares_co_central_sbp_and_every_multiplier() {
         let end = |co: f64, csbp: f64, rt: f64| SegmentEnd {
-            iteration: 0,
+            iteration: 500,
             wall_s: 0.0,
             selection_loss: 1.0,
             lambdas: Lambdas {
@@ -687,6 +777,18 @@ mod tests {
         assert!(!end(4.02, 120.0, 1.0).settled_since(&a, &SETTLE), "CO 0.5%");
         assert!(!end(4.0, 120.3, 1.0).settled_since(&a, &SETTLE), "cSBP 0.3 mmHg");
         assert!(!end(4.0, 120.0, 1.01).settled_since(&a, &SETTLE), "lambda_RT 1%");
+        // The window: an end 250 iterations after `a` is not compared with it.
+        let b = SegmentEnd {
+            iteration: 750,
+            ..end(4.0, 120.0, 1.0)
+        };
+        let c = SegmentEnd {
+            iteration: 1000,
+            ..end(4.0, 120.0, 1.0)
+        };
+        assert!(!SETTLE.settled(&[a, b]));
+        assert!(SETTLE.settled(&[a, b, c]));
+        assert!(!SETTLE.settled(&[]) && !SETTLE.settled(&[a]));
     }
 
     #[test]

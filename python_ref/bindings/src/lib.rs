@@ -15,6 +15,7 @@ use hemopinn_models::patient::Patient;
 use hemopinn_runtime::model::{Model as RuntimeModel, Precision as RuntimePrecision};
 use hemopinn_train::inversion::{Request, assess, train_pinn};
 use hemopinn_train::network::Precision;
+use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::{Mode, Settings};
 use hemopinn_train::run_dir::{Summary, TrainingFacts};
 use hemopinn_train::trainer::{Monitor, Record, Schedule};
@@ -193,18 +194,21 @@ impl Monitor for Interruptible {
 /// Without `mode`: clinical, or validation for a patient whose `known` gives lambda_rt and
 /// lambda_ct (as `hemopinn invert` chooses).
 #[pyfunction]
-#[pyo3(signature = (patient = None, mode = None, iters = 4000, rprop = 100, seed = 1, interior_points = 256, precision = "f64"))]
+#[pyo3(signature = (patient = None, mode = None, iters = 4000, rprop = None, seed = 1, interior_points = 256, precision = "f64", init = "pretrained", all_iters = false))]
 #[allow(clippy::too_many_arguments)]
 fn invert<'py>(
     py: Python<'py>,
     patient: Option<&Bound<'py, PyAny>>,
     mode: Option<&str>,
     iters: usize,
-    rprop: usize,
+    rprop: Option<usize>,
     seed: u64,
     interior_points: usize,
     precision: &str,
+    init: &str,
+    all_iters: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let init: Init = init.parse().map_err(value_error)?;
     let patient = patient_from(py, patient)?;
     // Without a mode: clinical for a real patient, validation when the Windkessels are known.
     let mode = mode.map_or(Ok(Mode::default_for(&patient)), parse_mode)?;
@@ -215,11 +219,13 @@ fn invert<'py>(
             seed,
             interior_points,
             precision: parse_precision(precision)?,
+            init,
             ..Settings::default()
         },
         schedule: Schedule {
-            rprop,
+            rprop: rprop.unwrap_or(Schedule::default_for(init).rprop),
             ssbroyden: iters,
+            stop_settled: !all_iters,
             ..Schedule::default()
         },
     };

@@ -18,12 +18,13 @@ pub use fit::{
     CUFF_MISFIT_TOLERANCE_MMHG, CUFF_SAMPLING_TOLERANCE_MMHG, FitCheck, PDE_RATIO_TOLERANCE, cuff_misfit_mmhg,
 };
 pub use mass::{Balance, MASS_POSITIONS, MASS_TIMES, MASS_TOLERANCE, MassCheck, VesselFlow};
-pub use optimality::{OPTIMALITY_STEP, OPTIMALITY_TOLERANCE_MMHG, OptimalityCheck};
+pub use optimality::{OPTIMALITY_TOLERANCE_MMHG, OptimalityCheck};
 pub use resolve::{RESOLVE_SITES, RESOLVE_TOLERANCE_MMHG, ResolveCheck, ResolveTraces, SiteAgreement, resolve};
 
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
+use crate::posterior::{Sensitivity, sensitivity_around};
 use crate::problem::Problem;
 
 /// Is a trained network a solution of its own equations?
@@ -40,8 +41,10 @@ pub struct PhysicsCheck {
 }
 
 impl PhysicsCheck {
-    /// Checks the network of `problem` at `x`; also returns the re-solve's traces.
-    pub fn of(problem: &Problem, x: &[f64]) -> Result<(Self, ResolveTraces), TrainError> {
+    /// Checks the network of `problem` at `x`; also returns the re-solve's traces and the
+    /// forward solver's sensitivity at the inferred multipliers (the re-solve is its centre,
+    /// its moved points the optimality check's neighbours: seven solves in all).
+    pub fn of(problem: &Problem, x: &[f64]) -> Result<(Self, ResolveTraces, Sensitivity), TrainError> {
         let mass = MassCheck::of(problem, x);
         let (resolve, traces) = resolve(problem, x)?;
         let cuff_at = resolve
@@ -50,8 +53,10 @@ impl PhysicsCheck {
             .find(|s| s.site == "cuff")
             .map(|s| s.forward)
             .expect("the re-solve compares the cuff site");
-        // The re-solve at the answer is the optimality check's centre: not solved again.
-        let optimality = OptimalityCheck::of(problem, problem.lambdas(x), &cuff_at)?;
+        let l = problem.lambdas(x);
+        let centre = [cuff_at.sbp_mmhg, cuff_at.dbp_mmhg, resolve.csbp_mmhg, resolve.co_l_min];
+        let s = sensitivity_around(&problem.tree, l, Some(centre))?;
+        let optimality = OptimalityCheck::of(problem, l, &cuff_at, &s);
         let passed = mass.passed && resolve.passed && optimality.passed;
         Ok((
             Self {
@@ -61,6 +66,7 @@ impl PhysicsCheck {
                 passed,
             },
             traces,
+            s,
         ))
     }
 

@@ -2,22 +2,19 @@
 //! its equations (mass conserved, forward re-solve within 1 mmHg) at an inflow multiplier the
 //! cuff has not finished steering: the equations alone do not fix lambda_u, and a small cuff
 //! weight pulls it slowly. The forward solver decides: the cuff misfit of the re-solve at the
-//! inferred multipliers against re-solves with each learned multiplier moved by
-//! +-[`OPTIMALITY_STEP`]. If a neighbour fits the reading clearly better, the answer is not the
-//! nearest physical solution. In clinical mode the answer is the posterior's mode
-//! (`docs/posterior.md`), which leaves some misfit on purpose, so the neighbours are compared
-//! by the posterior in the same units: sqrt(RMS^2 + (sd_cuff^2 / 2) sum (ln lambda_k / sd_k)^2).
+//! inferred multipliers against re-solves with each learned multiplier moved by a factor
+//! e^-+[`LOG_STEP`] (~0.99 and ~1.01): the sensitivity's own moved points
+//! ([`Sensitivity::moved`]), so the check solves nothing of its own. If a neighbour fits the
+//! reading clearly better, the answer is not the nearest physical solution. In clinical mode the
+//! answer is the posterior's mode (`docs/posterior.md`), which leaves some misfit on purpose, so
+//! the neighbours are compared by the posterior in the same units:
+//! sqrt(RMS^2 + (sd_cuff^2 / 2) sum (ln lambda_k / sd_k)^2).
 
-use hemopinn_models::metrics::{ClinicalMetrics, PressureSummary};
-use hemopinn_models::solver::{Solver, SolverConfig};
+use hemopinn_models::metrics::PressureSummary;
 use serde::{Deserialize, Serialize};
 
-use crate::TrainError;
-use crate::classical::scaled_tree;
+use crate::posterior::{LOG_STEP, Sensitivity, moved};
 use crate::problem::{Lambdas, Mode, Problem};
-
-/// Relative step of each learned multiplier.
-pub const OPTIMALITY_STEP: f64 = 0.01;
 
 /// Largest accepted improvement of the re-solve's RMS cuff misfit by a neighbour, mmHg.
 pub const OPTIMALITY_TOLERANCE_MMHG: f64 = 0.25;
@@ -36,11 +33,11 @@ pub struct OptimalityCheck {
     pub passed: bool,
 }
 
-/// RMS of the SBP and DBP errors of a cuff summary at multipliers `l` against `problem`'s
-/// reading, mmHg; in clinical mode with the prior's term (module docs).
-fn rms(problem: &Problem, l: Lambdas, cuff: &PressureSummary) -> f64 {
+/// RMS of the SBP and DBP errors of cuff pressures (SBP, DBP) at multipliers `l` against
+/// `problem`'s reading, mmHg; in clinical mode with the prior's term (module docs).
+fn rms(problem: &Problem, l: Lambdas, (cuff_sbp, cuff_dbp): (f64, f64)) -> f64 {
     let (sbp, dbp) = problem.cuff_mmhg;
-    let data = 0.5 * ((cuff.sbp_mmhg - sbp).powi(2) + (cuff.dbp_mmhg - dbp).powi(2));
+    let data = 0.5 * ((cuff_sbp - sbp).powi(2) + (cuff_dbp - dbp).powi(2));
     let prior = match problem.mode {
         Mode::Clinical => {
             let p = problem.settings.prior;
@@ -51,47 +48,33 @@ fn rms(problem: &Problem, l: Lambdas, cuff: &PressureSummary) -> f64 {
     (data + prior).sqrt()
 }
 
-/// RMS cuff misfit of a forward solve of `problem`'s tree at `l`, mmHg (infinite if the solve
-/// fails: no better neighbour).
-fn misfit(problem: &Problem, l: Lambdas) -> Result<f64, TrainError> {
-    let tree = scaled_tree(&problem.tree, l);
-    let sol = Solver::new(&tree, &SolverConfig::default())?.run_periodic(&mut |_| true);
-    let Ok(sol) = sol else { return Ok(f64::INFINITY) };
-    Ok(ClinicalMetrics::of(&tree, &sol)
-        .cuff
-        .map_or(f64::INFINITY, |c| rms(problem, l, &c)))
-}
-
 impl OptimalityCheck {
     /// Checks the multipliers `l` of `problem`, whose re-solve gave the cuff pressures
-    /// `cuff_at` (forward mode learns none: passed).
-    pub fn of(problem: &Problem, l: Lambdas, cuff_at: &PressureSummary) -> Result<Self, TrainError> {
-        let at = rms(problem, l, cuff_at);
-        let mut neighbours: Vec<(String, Lambdas)> = vec![];
-        for factor in [1.0 - OPTIMALITY_STEP, 1.0 + OPTIMALITY_STEP] {
-            let mut add = |name: &str, m: Lambdas| neighbours.push((format!("{name} x {factor}"), m));
-            match problem.mode {
-                Mode::Forward => {}
-                Mode::Validation => add("lambda_u", Lambdas { u: l.u * factor, ..l }),
-                Mode::Clinical => {
-                    add("lambda_u", Lambdas { u: l.u * factor, ..l });
-                    add("lambda_rt", Lambdas { rt: l.rt * factor, ..l });
-                    add("lambda_ct", Lambdas { ct: l.ct * factor, ..l });
+    /// `cuff_at`, against the neighbours in `s` (the sensitivity at `l`; forward mode learns
+    /// none: passed).
+    pub fn of(problem: &Problem, l: Lambdas, cuff_at: &PressureSummary, s: &Sensitivity) -> Self {
+        let at = rms(problem, l, (cuff_at.sbp_mmhg, cuff_at.dbp_mmhg));
+        let learned: &[(usize, &str)] = match problem.mode {
+            Mode::Forward => &[],
+            Mode::Validation => &[(0, "lambda_u")],
+            Mode::Clinical => &[(0, "lambda_u"), (1, "lambda_rt"), (2, "lambda_ct")],
+        };
+        let mut best = (at, "none".to_string());
+        for (j, sign) in [-1.0, 1.0].into_iter().enumerate() {
+            for &(k, name) in learned {
+                let out = s.moved[k][j];
+                let f = rms(problem, moved(l, k, sign), (out[0], out[1]));
+                // A failed or missing solve is no better neighbour.
+                if f.is_finite() && f < best.0 {
+                    best = (f, format!("{name} x {:.2}", (sign * LOG_STEP).exp()));
                 }
             }
         }
-        let mut best = (at, "none".to_string());
-        for (name, m) in neighbours {
-            let f = misfit(problem, m)?;
-            if f < best.0 {
-                best = (f, name);
-            }
-        }
-        Ok(Self {
+        Self {
             misfit_rms_mmhg: at,
             best_neighbour_rms_mmhg: best.0,
             best_neighbour: best.1,
             passed: at - best.0 <= OPTIMALITY_TOLERANCE_MMHG,
-        })
+        }
     }
 }

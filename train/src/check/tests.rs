@@ -97,7 +97,7 @@ fn a_short_run_is_not_trusted() {
         ..Schedule::default()
     };
     let t = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
-    let (physics, _) = PhysicsCheck::of(&p, &t.x).unwrap();
+    let (physics, _, _) = PhysicsCheck::of(&p, &t.x).unwrap();
     assert!(!physics.passed, "{physics:?}");
     assert!(!physics.failures().is_empty());
 }
@@ -113,7 +113,8 @@ fn optimality_finds_the_better_neighbour_of_a_multiplier_off_the_optimum() {
         ct: 1.0,
     };
     let cuff = crate::classical::solve(&p.tree, l).unwrap().cuff.unwrap();
-    let o = OptimalityCheck::of(&p, l, &cuff).unwrap();
+    let s = crate::posterior::sensitivity(&p.tree, l).unwrap();
+    let o = OptimalityCheck::of(&p, l, &cuff, &s);
     assert!(!o.passed && o.best_neighbour == "lambda_u x 0.99", "{o:?}");
     assert!(o.misfit_rms_mmhg - o.best_neighbour_rms_mmhg > OPTIMALITY_TOLERANCE_MMHG);
 }
@@ -139,6 +140,41 @@ fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
         ct: 1.1006,
     };
     let cuff = crate::classical::solve(&p.tree, l).unwrap().cuff.unwrap();
-    let o = OptimalityCheck::of(&p, l, &cuff).unwrap();
+    let s = crate::posterior::sensitivity(&p.tree, l).unwrap();
+    let o = OptimalityCheck::of(&p, l, &cuff, &s);
     assert!(o.passed && o.best_neighbour == "none", "{o:?}");
+}
+
+#[test]
+fn the_physics_check_shares_its_re_solve_with_the_sensitivity_and_its_neighbours() {
+    // The sensitivity that the check returns (its centre the re-solve, six more solves) is the
+    // one solved from scratch, and the optimality check's neighbours are its moved points.
+    let p = small();
+    let x = p.initial();
+    let l = p.lambdas(&x);
+    let (physics, _, shared) = PhysicsCheck::of(&p, &x).unwrap();
+    let fresh = crate::posterior::sensitivity(&p.tree, l).unwrap();
+    for (a, b) in shared.values.iter().zip(&fresh.values) {
+        assert!(
+            (a - b).abs() <= 1e-9 * b.abs(),
+            "{:?} vs {:?}",
+            shared.values,
+            fresh.values
+        );
+    }
+    assert_eq!(shared.jacobian, fresh.jacobian);
+    assert_eq!(shared.moved, fresh.moved);
+    let cuff = crate::classical::solve(
+        &p.tree,
+        crate::problem::Lambdas {
+            u: l.u * (-0.01f64).exp(),
+            ..l
+        },
+    )
+    .unwrap()
+    .cuff
+    .unwrap();
+    assert_eq!([cuff.sbp_mmhg, cuff.dbp_mmhg], fresh.moved[0][0][..2]);
+    let o = &physics.optimality;
+    assert!(o.misfit_rms_mmhg.is_finite() && o.best_neighbour_rms_mmhg <= o.misfit_rms_mmhg);
 }

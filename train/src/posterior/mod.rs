@@ -14,7 +14,7 @@ mod sensitivity;
 pub use laplace::{Identifiability, Interval, Uncertainty, Z90, uncertainty};
 pub use mode::{PosteriorMode, STEP_TOLERANCE, gauss_newton_step, log_multipliers, multipliers_at, posterior_mode};
 pub use prior::{DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, Prior};
-pub use sensitivity::{LOG_STEP, OUTPUTS, SOLVES, Sensitivity, sensitivity};
+pub use sensitivity::{LOG_STEP, OUTPUTS, SOLVES, Sensitivity, moved, sensitivity, sensitivity_around};
 
 #[cfg(test)]
 mod tests;

@@ -1,7 +1,9 @@
 //! How the forward solver's answer changes with the log multipliers: central differences of
 //! the cuff SBP and DBP, the central SBP and the CO in theta = (ln lambda_u, ln lambda_RT,
 //! ln lambda_CT), six periodic forward solves of the problem's tree (run two at a time with
-//! rayon) and one at the point itself.
+//! rayon) and one at the point itself, unless the caller has solved it already
+//! ([`sensitivity_around`]: the physics check's re-solve). The six moved points' outputs are
+//! kept: the optimality check compares the answer with them without solving again.
 
 use hemopinn_models::Tree;
 use rayon::prelude::*;
@@ -30,6 +32,20 @@ pub struct Sensitivity {
     /// d output / d ln lambda: row per output ([`OUTPUTS`]), column per multiplier (u, RT,
     /// CT).
     pub jacobian: [[f64; 3]; 4],
+    /// The outputs at the moved points: per multiplier (u, RT, CT), at lambda x e^-step and x
+    /// e^+step ([`LOG_STEP`]; zeros in records that predate it).
+    #[serde(default)]
+    pub moved: [[[f64; 4]; 2]; 3],
+}
+
+/// The multipliers `l` with multiplier `k` (u, RT, CT) moved by `sign` [`LOG_STEP`] in its log.
+pub fn moved(l: Lambdas, k: usize, sign: f64) -> Lambdas {
+    let f = (sign * LOG_STEP).exp();
+    match k {
+        0 => Lambdas { u: l.u * f, ..l },
+        1 => Lambdas { rt: l.rt * f, ..l },
+        _ => Lambdas { ct: l.ct * f, ..l },
+    }
 }
 
 fn outputs(tree: &Tree, l: Lambdas) -> Option<[f64; 4]> {
@@ -40,18 +56,23 @@ fn outputs(tree: &Tree, l: Lambdas) -> Option<[f64; 4]> {
 
 /// The sensitivity of the forward solver on `tree` at `l` (seven solves).
 pub fn sensitivity(tree: &Tree, l: Lambdas) -> Result<Sensitivity, TrainError> {
-    let moved = |k: usize, sign: f64| {
-        let f = (sign * LOG_STEP).exp();
-        match k {
-            0 => Lambdas { u: l.u * f, ..l },
-            1 => Lambdas { rt: l.rt * f, ..l },
-            _ => Lambdas { ct: l.ct * f, ..l },
-        }
-    };
+    sensitivity_around(tree, l, None)
+}
+
+/// [`sensitivity()`] with the outputs at `l` itself given when the caller has solved there
+/// ([`OUTPUTS`]; six solves then).
+pub fn sensitivity_around(tree: &Tree, l: Lambdas, centre: Option<[f64; 4]>) -> Result<Sensitivity, TrainError> {
     let points: Vec<Lambdas> = std::iter::once(l)
-        .chain((0..3).flat_map(|k| [moved(k, -1.0), moved(k, 1.0)]))
+        .chain((0..3).flat_map(|k| [moved(l, k, -1.0), moved(l, k, 1.0)]))
         .collect();
-    let solved: Vec<Option<[f64; 4]>> = points.par_iter().map(|&p| outputs(tree, p)).collect();
+    let solved: Vec<Option<[f64; 4]>> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, &p)| match (i, centre) {
+            (0, Some(c)) => Some(c),
+            _ => outputs(tree, p),
+        })
+        .collect();
     let failed = |p: &Lambdas| TrainError::Optimiser {
         optimiser: "sensitivity",
         message: format!(
@@ -64,14 +85,17 @@ pub fn sensitivity(tree: &Tree, l: Lambdas) -> Result<Sensitivity, TrainError> {
         at.push(s.ok_or_else(|| failed(p))?);
     }
     let mut jacobian = [[0.0; 3]; 4];
+    let mut moved_out = [[[0.0; 4]; 2]; 3];
     for (k, pair) in at[1..].chunks(2).enumerate() {
         for (i, row) in jacobian.iter_mut().enumerate() {
             row[k] = (pair[1][i] - pair[0][i]) / (2.0 * LOG_STEP);
         }
+        moved_out[k] = [pair[0], pair[1]];
     }
     Ok(Sensitivity {
         lambdas: l,
         values: at[0],
         jacobian,
+        moved: moved_out,
     })
 }

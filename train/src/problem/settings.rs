@@ -128,7 +128,7 @@ impl Default for Settings {
             backend: Backend::Flex,
             formulation: FORMULATION,
             prior: Prior::default(),
-            init: Init::Xavier,
+            init: Init::Pretrained,
         }
     }
 }
