@@ -44,7 +44,8 @@ pub struct Args {
     /// Rprop warm-up iterations [default: 0 with --init pretrained, 100 with xavier].
     #[arg(long, value_parser = clap::value_parser!(u64).range(0..=1_000_000))]
     rprop: Option<u64>,
-    /// A fresh collocation design every this many SSBroyden2 iterations (0: one design).
+    /// A fresh collocation design every this many SSBroyden2 iterations (0: one design, and
+    /// every iteration runs).
     #[arg(long, default_value_t = Schedule::default().redraw_every)]
     redraw_every: usize,
     /// Penalty continuation: the cuff weight starts this many decades higher and falls a decade
@@ -190,7 +191,8 @@ pub fn run(args: &Args) -> Result<()> {
                     cuff_decades: args.cuff_decades,
                     cuff_projection: !args.no_cuff_projection,
                     adaptive: args.adaptive_collocation,
-                    stop_settled: !args.all_iters,
+                    // One design has no segment ends to compare: it runs every iteration.
+                    stop_settled: !args.all_iters && args.redraw_every > 0,
                 },
             };
             let dir = RunDir::new(args.out.clone().expect("clap requires --out without --resume"));

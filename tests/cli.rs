@@ -99,8 +99,11 @@ fn cohort_generate_writes_patients_table_and_plot() {
 fn invert_writes_outputs_checkpoints_and_resumes() {
     let out = tmp("invert");
     let dir = out.to_str().unwrap();
+    // From a Xavier draw: six iterations from it are no solution of the equations.
     let o = hemopinn(&[
         "invert",
+        "--init",
+        "xavier",
         "--rprop",
         "3",
         "--iters",
@@ -216,6 +219,12 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("the model's sites are"));
     let o = hemopinn(&["eval", "--model", m, "--vessel", "99", "--grid"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("no vessel '99'"));
+    // An untrusted run is no network to start others from; nothing is written.
+    let pre = out.join("pretrained.json");
+    let o = hemopinn(&["pretrain", "--from-run", dir, "--out", pre.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("--from-run") && err.contains("not trusted"), "{err}");
+    assert!(!pre.exists());
     // Resume with a larger budget: continues at iteration 7.
     let o = hemopinn(&["invert", "--resume", dir, "--iters", "5"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));

@@ -90,7 +90,7 @@ def test_patients_from_dicts_are_validated(tmp_path):
 
 
 def test_invert_from_python_is_deterministic_and_reports_the_fit():
-    runs = [hemopinn.invert(PATIENT, mode="validation", iters=8, rprop=4, seed=5) for _ in range(2)]
+    runs = [hemopinn.invert(PATIENT, mode="validation", iters=8, rprop=4, seed=5, init="xavier") for _ in range(2)]
     times = {k: runs[0][k] for k in ("wall_time_s", "total_wall_time_s")}
     assert runs[0] == {**runs[1], **times}, "the same seed must give the same run"
     s = runs[0]
@@ -100,7 +100,8 @@ def test_invert_from_python_is_deterministic_and_reports_the_fit():
     loss = s["pinn"]["loss"]
     assert np.isfinite(loss["total"]) and len(loss) == 7 + 1
     assert c["lambdas"]["rt"] == 1.0 and c["lambdas"]["ct"] == 1.0
-    # Twelve iterations give no solution of the equations: the physics check says so.
+    # Twelve iterations from a Xavier draw give no solution of the equations: the physics
+    # check says so.
     physics = s["pinn"]["physics_check"]
     assert not physics["passed"] and not s["pinn"]["trusted"]
     assert physics["mass"]["worst"] > 0.005 and len(physics["resolve"]["sites"]) == 3

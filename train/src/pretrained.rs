@@ -261,7 +261,7 @@ pub fn initial_point(problem: &Problem) -> Result<Vec<f64>, TrainError> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::problem::{Lambdas, Settings};
+    use crate::problem::Settings;
     use hemopinn_models::patient::Patient;
 
     fn problem(patient: &Patient, mode: Mode, settings: Settings) -> Problem {
@@ -302,14 +302,7 @@ mod tests {
         assert_eq!(y.len(), clinical.parameters());
         assert_eq!(y[..rc.start], x[..rv.start]);
         assert_eq!(y[rc.end..], x[rv.end..]);
-        assert_eq!(
-            clinical.lambdas(&y),
-            Lambdas {
-                u: 1.0,
-                rt: 1.0,
-                ct: 1.0
-            }
-        );
+        assert_eq!(clinical.lambdas(&y), clinical.lambdas(&clinical.initial()));
         // Another layout is refused by name, with the fix.
         let other = problem(
             &patient,

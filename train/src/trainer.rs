@@ -755,7 +755,14 @@ mod tests {
         }
         let again = train_with(&p, p.initial(), 0, &schedule, &settle, &mut Unmonitored);
         assert_eq!(again.x, t.x, "deterministic");
-        assert_eq!(again.segments, t.segments);
+        // The same answers at the same ends (their wall times aside).
+        let answers = |t: &Trained| -> Vec<(usize, f64, f64, f64)> {
+            t.segments
+                .iter()
+                .map(|e| (e.iteration, e.selection_loss, e.co_l_min, e.csbp_mmhg))
+                .collect()
+        };
+        assert_eq!(answers(&again), answers(&t));
     }
 
     #[test]
@@ -796,6 +803,7 @@ mod tests {
         let s = Schedule {
             redraw_every: 0,
             cuff_decades: 3,
+            stop_settled: false,
             ..Schedule::default()
         };
         let e = s.validate().unwrap_err().to_string();
@@ -803,6 +811,7 @@ mod tests {
         let a = Schedule {
             redraw_every: 0,
             adaptive: true,
+            stop_settled: false,
             ..Schedule::default()
         };
         let e = a.validate().unwrap_err().to_string();

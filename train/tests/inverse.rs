@@ -1,5 +1,5 @@
-//! Complete default inverse solves (the full default schedule) against the forward 1-D solver
-//! on the same patient-scaled `reymond8` tree:
+//! Complete default inverse solves against the forward 1-D solver on the same patient-scaled
+//! `reymond8` tree:
 //! - the README's main job, the embedded default patient's own reading (128/80 mmHg, which the
 //!   model with fixed Windkessels cannot meet exactly): the answer must be a solution of its
 //!   equations (the physics check) and agree with the classical inverse of the same tree;
@@ -16,6 +16,7 @@ use hemopinn_train::classical::{DEFAULT_MAX_ITERS, default_max_iters};
 use hemopinn_train::compare::{field_errors, forward_truth};
 use hemopinn_train::inversion::{Request, invert_classical, invert_refined};
 use hemopinn_train::problem::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Mode, Problem, Settings};
+use hemopinn_train::pretrained::{Init, initial_point};
 use hemopinn_train::trainer::{Schedule, Unmonitored, train};
 
 /// Largest accepted relative CO difference from the classical inverse of the same tree.
@@ -27,7 +28,11 @@ const CSBP_AGREEMENT_MMHG: f64 = 1.0;
 
 #[test]
 fn default_patient_answer_obeys_its_equations_and_agrees_with_the_classical_inverse() {
-    let request = Request::new(Patient::default_patient(), Mode::Validation);
+    // From a Xavier draw (the shipped network was trained on this patient's reading: starting
+    // from it would start at the answer's fields), as the pre-trained network itself is made.
+    let mut request = Request::new(Patient::default_patient(), Mode::Validation);
+    request.settings.init = Init::Xavier;
+    request.schedule = Schedule::default_for(Init::Xavier);
     let pinn = invert_refined(&request, 0).unwrap();
     let classical = invert_classical(&request, DEFAULT_MAX_ITERS).unwrap().result;
     let a = &pinn.assessment;
@@ -91,7 +96,10 @@ fn default_patient_inverse_recovers_co_and_csbp() {
         1.0,
     )
     .unwrap();
-    let trained = train(&problem, problem.initial(), 0, &Schedule::default(), &mut Unmonitored);
+    // From the shipped network (trained on the default reading, not this one) with the default
+    // schedule, as `invert` runs.
+    let x0 = initial_point(&problem).unwrap();
+    let trained = train(&problem, x0, 0, &Schedule::default(), &mut Unmonitored);
     let c = problem.clinical(&trained.x);
     let e = field_errors(&problem, &trained.x, &truth);
     let m = &truth.metrics;
