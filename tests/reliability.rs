@@ -429,14 +429,17 @@ fn assert_no_half_written_file(dir: &Path, finished: bool) {
 
 #[test]
 fn a_run_killed_at_random_points_resumes_to_the_uninterrupted_answer() {
-    // Validation mode, whose resume difference RESUME_CO_TOLERANCE documents.
+    // Validation mode, whose resume difference RESUME_CO_TOLERANCE documents; from the
+    // pre-trained network (no Rprop) with a redraw, and so a projection of lambda_u, every 10
+    // iterations, so that the kills fall inside segments whose fields the next projection reads.
     let schedule = [
         "--mode",
         "validation",
-        "--rprop",
-        "4",
         "--iters",
         "40",
+        "--redraw-every",
+        "10",
+        "--all-iters",
         "--interior-points",
         "8",
         "--checkpoint-every",
@@ -506,6 +509,7 @@ fn a_run_killed_at_random_points_resumes_to_the_uninterrupted_answer() {
 }
 
 /// Largest accepted relative CO difference between a run killed and resumed three times and
-/// the same run uninterrupted, on the 44-iteration schedule above (docs/optimisers.md;
-/// measured: 0.027%).
+/// the same run uninterrupted, on the 40-iteration schedule above (docs/optimisers.md;
+/// measured: 0.18%; 0.027% on session 13's 44-iteration schedule from a Xavier draw, whose one
+/// projection came before the first kill).
 const RESUME_CO_TOLERANCE: f64 = 0.02;
