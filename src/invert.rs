@@ -141,11 +141,14 @@ pub fn run(args: &Args) -> Result<()> {
                 "its own schedule"
             };
             if c.training_done() {
+                let done = if c.settled {
+                    format!("the answer settled after {} iterations", c.iteration)
+                } else {
+                    format!("{} of {} iterations", c.iteration, s.total())
+                };
                 println!(
-                    "resuming {}: training is complete ({} of {} iterations) but the run was stopped before its summary was written; finishing it",
+                    "resuming {}: training is complete ({done}) but the run was stopped before its summary was written; finishing it",
                     dir.display(),
-                    c.iteration,
-                    s.total()
                 );
             } else {
                 println!(

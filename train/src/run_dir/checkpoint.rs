@@ -145,3 +145,47 @@ impl Monitor for Checkpointing<'_> {
         !stop && self.error.is_none()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_settled_checkpoint_is_done_and_trains_no_further_unless_asked() {
+        let mut c = Checkpoint::new(Request::new(Patient::default_patient(), Mode::Clinical));
+        c.iteration = 750;
+        assert!(!c.training_done(), "750 of {} iterations", c.schedule.total());
+        assert_eq!(c.remaining_schedule(), c.schedule);
+        c.settled = true;
+        assert!(c.training_done());
+        // The schedule still to run ends where the run settled: the trainer trains no more.
+        let r = c.remaining_schedule();
+        assert_eq!(r.total(), 750);
+        assert_eq!((r.rprop, r.redraw_every), (c.schedule.rprop, c.schedule.redraw_every));
+        // A checkpoint from before the flag was kept reads as not settled.
+        let mut json = serde_json::to_value(&c).unwrap();
+        json.as_object_mut().unwrap().remove("settled");
+        let old: Checkpoint = serde_json::from_value(json).unwrap();
+        assert!(!old.settled && !old.training_done());
+    }
+
+    #[test]
+    fn resuming_a_settled_run_with_its_summary_is_refused_unless_more_iterations_are_asked_for() {
+        let path = std::env::temp_dir().join(format!("hemopinn-settled-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&path);
+        std::fs::create_dir_all(&path).unwrap();
+        let dir = RunDir::new(&path);
+        let mut c = Checkpoint::new(Request::new(Patient::default_patient(), Mode::Clinical));
+        c.iteration = 750;
+        c.settled = true;
+        dir.save_checkpoint(&c).unwrap();
+        std::fs::write(path.join("summary.json"), "{}").unwrap();
+        let e = dir.resume(None).unwrap_err().to_string();
+        assert!(e.contains("has finished") && e.contains("--iters"), "{e}");
+        // More iterations: training goes on from the settled answer, the old summary removed.
+        let again = dir.resume(Some(1000)).unwrap();
+        assert!(!again.settled && !again.training_done());
+        assert!(!path.join("summary.json").exists());
+        std::fs::remove_dir_all(&path).unwrap();
+    }
+}
