@@ -223,7 +223,10 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     let pre = out.join("pretrained.json");
     let o = hemopinn(&["pretrain", "--from-run", dir, "--out", pre.to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("--from-run") && err.contains("not trusted"), "{err}");
+    assert!(
+        !o.status.success() && err.contains("--from-run") && err.contains("not trusted"),
+        "{err}"
+    );
     assert!(!pre.exists());
     // Resume with a larger budget: continues at iteration 7.
     let o = hemopinn(&["invert", "--resume", dir, "--iters", "5"]);

@@ -15,8 +15,8 @@ use hemopinn_train::check::{MASS_TOLERANCE, RESOLVE_TOLERANCE_MMHG};
 use hemopinn_train::classical::{DEFAULT_MAX_ITERS, default_max_iters};
 use hemopinn_train::compare::{field_errors, forward_truth};
 use hemopinn_train::inversion::{Request, invert_classical, invert_refined};
-use hemopinn_train::problem::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Mode, Problem, Settings};
 use hemopinn_train::pretrained::{Init, initial_point};
+use hemopinn_train::problem::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Mode, Problem, Settings};
 use hemopinn_train::trainer::{Schedule, Unmonitored, train};
 
 /// Largest accepted relative CO difference from the classical inverse of the same tree.
