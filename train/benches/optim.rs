@@ -11,7 +11,7 @@ fn main() {
         let mut h = DMatrix::<f64>::identity(n, n);
         let mut times = Vec::new();
         let mut hg = DVector::from_fn(n, |i, _| -(i as f64 * 0.11).cos());
-        for trial in 0..15 {
+        for trial in 0..61 {
             let s = DVector::from_fn(n, |i, _| ((i + trial) as f64 * 0.37).sin());
             let y = DVector::from_fn(n, |i, _| (2.0 + (i % 7) as f64) * ((i + trial) as f64 * 0.37).sin());
             let g_old = DVector::from_fn(n, |i, _| -((i * (trial + 1)) as f64 * 0.11).cos());
@@ -24,9 +24,12 @@ fn main() {
             }
         }
         times.sort_by(f64::total_cmp);
-        // Step 5 (every 500 iterations): mirror the triangle and try a Cholesky factorisation.
+        // Step 5 (every 500 iterations): mirror the triangle and try a Cholesky factorisation,
+        // on a positive-definite H (one that is not fails early and costs little).
+        let b = DMatrix::<f64>::from_fn(n, n, |i, j| (((i * 31 + j * 17) % 101) as f64 / 101.0 - 0.5) / (n as f64).sqrt());
+        let spd = &b * b.transpose() + DMatrix::<f64>::identity(n, n);
         let t0 = std::time::Instant::now();
-        let full = h.upper_triangle() + h.upper_triangle().transpose() - DMatrix::from_diagonal(&h.diagonal());
+        let full = spd.upper_triangle() + spd.upper_triangle().transpose() - DMatrix::from_diagonal(&spd.diagonal());
         let ok = full.cholesky().is_some();
         let chol = t0.elapsed().as_secs_f64();
         println!(

@@ -237,6 +237,18 @@ impl Inputs {
         }
     }
 
+    /// The inputs at points `start..start + len` only.
+    pub fn rows(&self, start: usize, len: usize) -> Self {
+        let cut = |t: &Tensor<2>| t.clone().narrow(0, start, len);
+        Self {
+            features: cut(&self.features),
+            d_dx: cut(&self.d_dx),
+            d_dt: cut(&self.d_dt),
+            onehot: cut(&self.onehot),
+            precision: self.precision,
+        }
+    }
+
     /// Number of points.
     pub fn len(&self) -> usize {
         self.features.dims()[0]

@@ -468,7 +468,7 @@ fn train_with(
     let mut chosen: Option<(f64, Vec<f64>)> = None;
     let mut segments: Vec<SegmentEnd> = Vec::new();
     let mut linearised: Option<(Lambdas, Linear)> = None;
-    let mut h = None;
+    let mut h: Option<crate::optim::ssbroyden::Carried> = None;
     for end in ends {
         let from = obj.iteration.max(schedule.rprop);
         if reason != StopReason::MaxIterations || from >= end {
@@ -501,7 +501,7 @@ fn train_with(
         }
         if let Some(h) = h.as_mut() {
             for i in obj.held.clone() {
-                decouple(h, i);
+                decouple(&mut h.h, i);
             }
         }
         let k = redraws.iter().filter(|&&r| r <= from).count();

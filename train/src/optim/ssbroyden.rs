@@ -63,17 +63,41 @@ pub fn iteration_work(
     update_fused(h, s, y, &hy, alpha, g_old, Some((g_new, &mut next))).then_some(next)
 }
 
+/// Independent partial sums of a dot product: the reduction's add chain would otherwise be
+/// serial (floating-point addition is not reassociated by the compiler), which caps a pass
+/// over H at one add per add-latency instead of a few per cycle.
+const LANES: usize = 8;
+
+/// `out += a * c` and the dot product `a . v`, in one pass over the column `a` (the three
+/// slices of equal length), with [`LANES`] partial sums.
+fn axpy_dot(a: &[f64], c: f64, v: &[f64], out: &mut [f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let split = a.len() - a.len() % LANES;
+    for ((a, v), o) in a[..split]
+        .chunks_exact(LANES)
+        .zip(v[..split].chunks_exact(LANES))
+        .zip(out[..split].chunks_exact_mut(LANES))
+    {
+        for k in 0..LANES {
+            o[k] += a[k] * c;
+            acc[k] += a[k] * v[k];
+        }
+    }
+    let mut tail = 0.0;
+    for i in split..a.len() {
+        out[i] += a[i] * c;
+        tail += a[i] * v[i];
+    }
+    acc.iter().sum::<f64>() + tail
+}
+
 /// One column block of the symmetric product: columns `first..first + cols.len() / n` of the
 /// upper triangle, accumulated into `out` (length n).
 fn product_block(cols: &[f64], n: usize, first: usize, v: &[f64], out: &mut [f64]) {
     for (k, col) in cols.chunks_exact(n).enumerate() {
         let j = first + k;
         let vj = v[j];
-        let mut acc = 0.0;
-        for i in 0..j {
-            out[i] += col[i] * vj;
-            acc += col[i] * v[i];
-        }
+        let acc = axpy_dot(&col[..j], vj, &v[..j], &mut out[..j]);
         out[j] += acc + col[j] * vj;
     }
 }
@@ -201,17 +225,58 @@ fn update_block(
             }
             Some(g) => {
                 let gj = g[j];
-                let mut acc = 0.0;
-                for i in 0..j {
+                let mut acc = [0.0; LANES];
+                let split = j - j % LANES;
+                for (((col, g), o), ((u0, u1), u2)) in col[..split]
+                    .chunks_exact_mut(LANES)
+                    .zip(g[..split].chunks_exact(LANES))
+                    .zip(out[..split].chunks_exact_mut(LANES))
+                    .zip(
+                        u0[..split]
+                            .chunks_exact(LANES)
+                            .zip(u1[..split].chunks_exact(LANES))
+                            .zip(u2[..split].chunks_exact(LANES)),
+                    )
+                {
+                    for k in 0..LANES {
+                        let v = beta * col[k] + a0 * u0[k] + a1 * u1[k] + a2 * u2[k];
+                        col[k] = v;
+                        o[k] += v * gj;
+                        acc[k] += v * g[k];
+                    }
+                }
+                let mut tail = 0.0;
+                for i in split..j {
                     let v = beta * col[i] + a0 * u0[i] + a1 * u1[i] + a2 * u2[i];
                     col[i] = v;
                     out[i] += v * gj;
-                    acc += v * g[i];
+                    tail += v * g[i];
                 }
                 let d = beta * col[j] + a0 * u0[j] + a1 * u1[j] + a2 * u2[j];
                 col[j] = d;
-                out[j] += acc + d * gj;
+                out[j] += acc.iter().sum::<f64>() + tail + d * gj;
             }
+        }
+    }
+}
+
+/// An inverse Hessian carried from one run to the next (full, symmetric), with the number of
+/// iterations since it last passed step 5's positive-definiteness check: the next run checks
+/// it when that reaches [`SsBroyden::check_every`], not on arrival (a Cholesky factorisation
+/// of the PINN's H takes ~1.5 s, as long as ~50 iterations).
+#[derive(Debug, Clone)]
+pub struct Carried {
+    /// The matrix.
+    pub h: DMatrix<f64>,
+    since_check: usize,
+}
+
+impl Carried {
+    /// A matrix from elsewhere: checked before its first use.
+    pub fn unchecked(h: DMatrix<f64>) -> Self {
+        Self {
+            h,
+            since_check: usize::MAX,
         }
     }
 }
@@ -224,31 +289,25 @@ impl SsBroyden {
 
     /// Runs up to `iterations` iterations from `x`, starting from the inverse Hessian `h0`
     /// (of an earlier run on a nearby objective, e.g. before a multiplier update) when it is
-    /// given, symmetric and positive definite (Cholesky), else from I; the line search starts
-    /// afresh. Returns the outcome and the final inverse Hessian (full, symmetric).
+    /// given and of the right size, else from I; the line search starts afresh. A carried H
+    /// that fails the positive-definiteness check when it is due is replaced by I. Returns the
+    /// outcome and the final inverse Hessian.
     pub fn run_from<O: Objective>(
         &self,
         obj: &mut O,
         x0: &[f64],
         iterations: usize,
-        h0: Option<DMatrix<f64>>,
-    ) -> (Outcome, DMatrix<f64>) {
+        h0: Option<Carried>,
+    ) -> (Outcome, Carried) {
         let n = x0.len();
         let mut x = x0.to_vec();
         let mut g = vec![0.0; n];
         let mut f = obj.value_and_gradient(&x, &mut g);
         let mut evaluations = 1;
         let mut history = Vec::new();
-        let mut h = match h0 {
-            Some(mut h) if h.shape() == (n, n) => {
-                mirror_upper(&mut h);
-                if h.clone().cholesky().is_some() {
-                    h
-                } else {
-                    DMatrix::identity(n, n)
-                }
-            }
-            _ => DMatrix::identity(n, n),
+        let (mut h, mut since_check) = match h0 {
+            Some(c) if c.h.shape() == (n, n) => (c.h, c.since_check),
+            _ => (DMatrix::identity(n, n), 0),
         };
         if !f.is_finite() {
             let outcome = Outcome {
@@ -259,7 +318,7 @@ impl SsBroyden {
                 reason: StopReason::NonFinite,
                 history,
             };
-            return (outcome, h);
+            return (outcome, Carried { h, since_check });
         }
         let norm = |g: &[f64]| dot(g, g).sqrt();
         // f_{k-1} at a (re)start: f_0 + ||g_0|| / 2, so that alpha0 = min(1, 1.01 / ||g_0||).
@@ -270,6 +329,18 @@ impl SsBroyden {
         // H g for the current point: carried over from the fused update pass when possible.
         let mut hg = symmetric_product(&h, &DVector::from_column_slice(&g));
         while k < iterations {
+            // Step 5: H is symmetric by construction (one triangle); check positive
+            // definiteness every `check_every` iterations (nalgebra's Cholesky reads the lower
+            // triangle: mirror first).
+            if since_check >= self.check_every {
+                since_check = 0;
+                mirror_upper(&mut h);
+                if h.clone().cholesky().is_none() {
+                    h.fill_with_identity();
+                    f_prev = f + 0.5 * norm(&g);
+                    hg = DVector::from_column_slice(&g);
+                }
+            }
             if g.iter().all(|v| *v == 0.0) {
                 reason = StopReason::ZeroGradient;
                 break;
@@ -280,6 +351,7 @@ impl SsBroyden {
             let mut gp = dot(&g, &p);
             if gp.is_nan() || gp >= 0.0 {
                 h.fill_with_identity();
+                since_check = 0;
                 hg.copy_from(&gv);
                 p = g.iter().map(|v| -v).collect();
                 gp = dot(&g, &p);
@@ -298,6 +370,7 @@ impl SsBroyden {
                 // Reset H = I and retry once from the same point.
                 failed_once = true;
                 h.fill_with_identity();
+                since_check = 0;
                 hg.copy_from(&gv);
                 f_prev = f + 0.5 * norm(&g);
                 continue;
@@ -328,16 +401,7 @@ impl SsBroyden {
                 break;
             }
             k += 1;
-            // Step 5: H is symmetric by construction (one triangle); check positive
-            // definiteness (nalgebra's Cholesky reads the lower triangle: mirror first).
-            if k % self.check_every == 0 {
-                mirror_upper(&mut h);
-                if h.clone().cholesky().is_none() {
-                    h.fill_with_identity();
-                    f_prev = f + 0.5 * norm(&g);
-                    hg = symmetric_product(&h, &DVector::from_column_slice(&g));
-                }
-            }
+            since_check += 1;
             // Step 6: stopping.
             if stalled(&history, 50, self.tolerance) {
                 reason = StopReason::Converged;
@@ -353,7 +417,7 @@ impl SsBroyden {
             reason,
             history,
         };
-        (outcome, h)
+        (outcome, Carried { h, since_check })
     }
 }
 
@@ -379,18 +443,32 @@ mod tests {
         // Two halves with the inverse Hessian carried reach the minimum as one run does.
         let s = SsBroyden::default();
         let (a, h) = s.run_from(&mut quadratic, &[0.0; 50], 20, None);
-        assert!((&h - h.transpose()).norm() < 1e-12 * h.norm());
+        assert!((&h.h - h.h.transpose()).norm() < 1e-12 * h.h.norm());
         let (b, _) = s.run_from(&mut quadratic, &a.x, 480, Some(h));
         assert!((b.f - quadratic_min(50)).abs() < 1e-12, "{}", b.f);
-        // An indefinite or mis-sized H is reset to I: the first step is then steepest descent,
-        // the same as a fresh run's.
+        // An indefinite or mis-sized H from elsewhere is reset to I: the first step is then
+        // steepest descent, the same as a fresh run's.
         let fresh = s.run(&mut quadratic, &[0.0; 50], 1);
         let mut bad = DMatrix::identity(50, 50);
         bad[(3, 3)] = -1.0;
-        for h0 in [bad, DMatrix::identity(7, 7)] {
-            let (c, _) = s.run_from(&mut quadratic, &[0.0; 50], 1, Some(h0));
+        for h0 in [bad.clone(), DMatrix::identity(7, 7)] {
+            let (c, _) = s.run_from(&mut quadratic, &[0.0; 50], 1, Some(Carried::unchecked(h0)));
             assert_eq!(c.x, fresh.x);
         }
+        // A carried one is checked when its check falls due, not on arrival: the indefinite
+        // H is used for the iterations left before then and replaced after.
+        let early = SsBroyden {
+            check_every: 2,
+            ..s
+        };
+        let carried = |since_check| Carried {
+            h: bad.clone(),
+            since_check,
+        };
+        let (kept, _) = early.run_from(&mut quadratic, &[0.0; 50], 1, Some(carried(0)));
+        assert_ne!(kept.x, fresh.x);
+        let (due, _) = early.run_from(&mut quadratic, &[0.0; 50], 1, Some(carried(2)));
+        assert_eq!(due.x, fresh.x);
     }
 
     #[test]

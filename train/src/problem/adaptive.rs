@@ -37,7 +37,7 @@ impl Problem {
         let net = Net::new(&self.shape, &x[..np], &self.device, prec);
         let extra = (self.extra_len > 0).then(|| tensor(x[np..].to_vec(), [self.extra_len, 1], &self.device, prec));
         let out = net.forward(&self.batch.inputs);
-        let r = self.residuals(&out, extra.as_ref());
+        let r = self.residuals(&self.batch, &out, extra.as_ref());
         let column = |t: Option<burn::tensor::Tensor<2>>| values(t.expect("the PDE residuals are always present"));
         let (momentum, continuity) = (column(r.momentum), column(r.continuity));
         momentum.iter().zip(&continuity).map(|(m, c)| m.hypot(*c)).collect()

@@ -34,6 +34,67 @@ pub(super) struct Batch {
     pub(super) fourier: [Tensor<2>; 2],
 }
 
+impl Batch {
+    /// The batch as two parts that together hold each row once: the first `h` interior
+    /// points (their PDE residuals only), and the rest of the interior with every boundary,
+    /// station and cuff row. A loss term is a sum over rows, so the two parts' sums add up to
+    /// the whole batch's, and they can be evaluated on two threads. `h` is at most the number
+    /// of interior points.
+    pub(super) fn halves(&self, h: usize) -> [Batch; 2] {
+        debug_assert!(h <= self.n_interior);
+        let n = self.points.t.len();
+        let first = Batch {
+            n_interior: h,
+            n_boundary: 0,
+            stations: vec![],
+            cuff_start: h,
+            n_cuff: 0,
+            ..self.rows(0, h)
+        };
+        let rest = Batch {
+            n_interior: self.n_interior - h,
+            n_boundary: self.n_boundary,
+            stations: self.stations.iter().map(|&(v, row)| (v, row - h)).collect(),
+            cuff_start: self.cuff_start - h,
+            n_cuff: self.n_cuff,
+            ..self.rows(h, n - h)
+        };
+        [first, rest]
+    }
+
+    /// Rows `start..start + len` of every per-point tensor (the counts and row indices are
+    /// the caller's to set).
+    fn rows(&self, start: usize, len: usize) -> Batch {
+        let cut = |t: &Tensor<2>| t.clone().narrow(0, start, len);
+        let range = start..start + len;
+        let points = Points {
+            vessel: self.points.vessel[range.clone()].to_vec(),
+            xi: self.points.xi[range.clone()].to_vec(),
+            t: self.points.t[range].to_vec(),
+            ..self.points.clone()
+        };
+        Batch {
+            inputs: self.inputs.rows(start, len),
+            points,
+            n_interior: 0,
+            n_boundary: 0,
+            stations: vec![],
+            cuff_start: 0,
+            n_cuff: 0,
+            wall: Wall {
+                a_ref: cut(&self.wall.a_ref),
+                a_ref_x: cut(&self.wall.a_ref_x),
+                inv_k: cut(&self.wall.inv_k),
+                ..self.wall.clone()
+            },
+            u_offset: cut(&self.u_offset),
+            u_scale: cut(&self.u_scale),
+            template: self.template.clone(),
+            fourier: self.fourier.clone(),
+        }
+    }
+}
+
 /// Interior stations of a vessel of length `length_m`: positions k / (n + 1), k = 1..n, with
 /// n = ceil(L / L0) - 1, so that no stretch between two positions at which the cycle-mean flow
 /// is balanced (the ends and these) is longer than L0 = 0.1 m. Only the arm vessels of

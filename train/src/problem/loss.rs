@@ -7,16 +7,18 @@ use hemopinn_models::units::mmhg_to_pa;
 
 use super::multipliers::Physical;
 use super::terms::Terms;
+use super::design::Batch;
 use super::{Mode, Problem, R1_CAP_FRACTION};
 use crate::boundary::{self, Rcr};
 use crate::network::{Outputs, tensor};
 use crate::physics::{self, State, Wall};
 
 impl Problem {
-    /// The residuals of the loss terms as columns (N_k x 1, None where absent); each term is
-    /// the mean of its squares (the cuff's two residuals are SBP's and DBP's).
-    pub(super) fn residuals(&self, out: &Outputs, extra: Option<&Tensor<2>>) -> Terms<Option<Tensor<2>>> {
-        let b = &self.batch;
+    /// The residuals of the loss terms on batch `b` (the problem's own or one of its
+    /// halves, whose network outputs `out` are) as columns (N_k x 1, None where absent); each
+    /// term is the mean of its squares (the cuff's two residuals are SBP's and DBP's). A batch
+    /// without interior points has no PDE rows; one without boundary rows has only those.
+    pub(super) fn residuals(&self, b: &Batch, out: &Outputs, extra: Option<&Tensor<2>>) -> Terms<Option<Tensor<2>>> {
         let n = b.inputs.len();
         let s = &self.scales;
         let col = |t: &Tensor<2>, k: usize| t.clone().narrow(1, k, 1);
@@ -49,22 +51,38 @@ impl Problem {
         // Interior residuals.
         let ni = b.n_interior;
         let head = |t: &Tensor<2>| t.clone().narrow(0, 0, ni);
-        let wall_i = Wall {
-            a_ref: head(&b.wall.a_ref),
-            a_ref_x: head(&b.wall.a_ref_x),
-            inv_k: head(&b.wall.inv_k),
-            ..b.wall.clone()
+        let (momentum, continuity) = if ni > 0 {
+            let wall_i = Wall {
+                a_ref: head(&b.wall.a_ref),
+                a_ref_x: head(&b.wall.a_ref_x),
+                inv_k: head(&b.wall.inv_k),
+                ..b.wall.clone()
+            };
+            let state = State {
+                u: u.clone().map(|t| head(&t)),
+                p: p.clone().map(|t| head(&t)),
+            };
+            let (mom, cont) = physics::residuals(&wall_i, &state, &area.clone().map(|t| head(&t)));
+            // Continuity in units of each vessel's prior velocity scale (mean + pulsatile
+            // amplitude) instead of U0: a mean-flow defect in a small, slow vessel costs what
+            // it costs in the aorta.
+            let continuity = cont.mul((head(&b.u_offset).abs() + head(&b.u_scale).abs()).recip());
+            (Some(mom), Some(continuity))
+        } else {
+            (None, None)
         };
-        let state = State {
-            u: u.clone().map(|t| head(&t)),
-            p: p.clone().map(|t| head(&t)),
-        };
-        let (mom, cont) = physics::residuals(&wall_i, &state, &area.clone().map(|t| head(&t)));
-        // Continuity in units of each vessel's prior velocity scale (mean + pulsatile amplitude)
-        // instead of U0: a mean-flow defect in a small, slow vessel costs what it costs in the
-        // aorta.
-        let continuity = cont.mul((head(&b.u_offset).abs() + head(&b.u_scale).abs()).recip());
-        let momentum = mom;
+        // Every residual of the equations in units of the flow level lambda_u: they scale with
+        // it, and unscaled they would make a lower flow cheaper to fit (the low-flow basin).
+        let inv = lambdas.u.clone().recip();
+        let in_flow_units = |r: Option<Tensor<2>>| r.map(|r| r.mul(inv.clone()));
+        if b.n_boundary == 0 {
+            debug_assert_eq!(n, ni);
+            return Terms {
+                momentum: in_flow_units(momentum),
+                continuity: in_flow_units(continuity),
+                ..Terms::splat(None)
+            };
+        }
         // Boundary blocks: (Q, Q_t, P, P_t) at a vessel end.
         let nb = self.settings.boundary_times;
         let end_start = |v: usize, distal: bool| ni + (2 * v + usize::from(distal)) * nb;
@@ -179,18 +197,15 @@ impl Problem {
         debug_assert_eq!(n, b.cuff_start + b.n_cuff);
         debug_assert_eq!(b.cuff_start, ni + b.n_boundary + b.stations.len() * nb);
         let t = Terms {
-            momentum: Some(momentum),
-            continuity: Some(continuity),
+            momentum,
+            continuity,
             mass,
             pressure,
             windkessel,
             inlet: Some(inlet),
             cuff: None,
         };
-        // Every residual of the equations in units of the flow level lambda_u: they scale with
-        // it, and unscaled they would make a lower flow cheaper to fit (the low-flow basin).
-        let inv = lambdas.u.clone().recip();
-        let mut t = t.map(|r| r.map(|r| r.mul(inv.clone())));
+        let mut t = t.map(in_flow_units);
         t.cuff = cuff;
         t
     }

@@ -118,6 +118,9 @@ pub struct Problem {
     inlet_vessel: usize,
     extra_len: usize,
     batch: Batch,
+    /// The batch in two parts of about equal rows ([`Batch::halves`]), for the loss on two
+    /// threads.
+    halves: [Batch; 2],
     device: Device,
 }
 
@@ -195,6 +198,7 @@ impl Problem {
         let batch = build_batch(
             &tree, &shape, &settings, &interior, &scales, cuff_site, law, period, &device,
         );
+        let halves = batch.halves(batch.n_interior.min(batch.inputs.len() / 2));
         Ok(Self {
             inlet_vessel: tree.inlet_vessel,
             tree,
@@ -212,6 +216,7 @@ impl Problem {
             nodes,
             extra_len,
             batch,
+            halves,
             device,
         })
     }

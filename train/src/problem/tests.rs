@@ -47,6 +47,38 @@ fn gradient_matches_central_differences_in_every_mode() {
 }
 
 #[test]
+fn the_two_halves_add_up_to_the_one_pass_loss_and_gradient() {
+    for (mode, interior) in [(Mode::Clinical, 12), (Mode::Validation, 200)] {
+        let settings = Settings {
+            interior_points: interior,
+            ..small(mode).settings
+        };
+        let p = Problem::for_patient(&Patient::default_patient(), mode, settings).unwrap().0;
+        let [first, rest] = &p.halves;
+        // Every row once; the first half holds interior rows only, about half the batch
+        // (all the interior when it is less than half).
+        assert_eq!(first.inputs.len() + rest.inputs.len(), p.points());
+        assert_eq!(first.n_interior + rest.n_interior, p.batch.n_interior);
+        assert_eq!(first.inputs.len(), p.batch.n_interior.min(p.points() / 2));
+        let mut x = p.initial();
+        for (i, v) in x.iter_mut().enumerate() {
+            *v += 0.05 * ((i as f64) * 0.37).cos();
+        }
+        let split = p.evaluate(&x);
+        let whole = p.evaluate_rows(&p.batch, &x);
+        assert!((split.loss - whole.loss).abs() <= 1e-12 * whole.loss, "{mode:?}: loss");
+        for ((name, a), b) in split.terms.named().zip(whole.terms.into_array()) {
+            assert!((a - b).abs() <= 1e-12 * b.abs(), "{mode:?}: {name} {a:e} against {b:e}");
+        }
+        let norm = whole.gradient.iter().map(|g| g * g).sum::<f64>().sqrt();
+        let diff = split.gradient.iter().zip(&whole.gradient).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
+        assert!(diff <= 1e-12 * norm, "{mode:?}: gradient differs by {diff:e} (norm {norm:e})");
+        // The same point gives the same bits again.
+        assert_eq!(p.evaluate(&x).gradient, split.gradient);
+    }
+}
+
+#[test]
 fn terms_are_order_one_at_initialisation_and_present_per_mode() {
     let p = Problem::for_patient(&Patient::default_patient(), Mode::Validation, Settings::default())
         .unwrap()
@@ -192,7 +224,7 @@ fn vessel_balance_rows_are_the_mean_flow_changes_between_stations() {
     let np = p.shape.parameters();
     let net = Net::new(&p.shape, &x[..np], &p.device, p.settings.precision);
     let extra = tensor(x[np..].to_vec(), [p.extra_len, 1], &p.device, p.settings.precision);
-    let rows = values(p.residuals(&net.forward(&b.inputs), Some(&extra)).mass.unwrap());
+    let rows = values(p.residuals(b, &net.forward(&b.inputs), Some(&extra)).mass.unwrap());
     // Expected, independently: the cycle mean of Q (512 times) at each vessel's ends and
     // stations, from the evaluated fields.
     let period = p.tree.inflow.period_s();
