@@ -24,7 +24,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use crate::optim::rprop::Rprop;
-use crate::optim::ssbroyden::SsBroyden;
+use crate::optim::ssbroyden::{Carried, SsBroyden};
 use crate::optim::{Objective, StopReason};
 use crate::posterior::{LOG_STEP, Sensitivity, sensitivity};
 use crate::pretrained::Init;
@@ -468,7 +468,7 @@ fn train_with(
     let mut chosen: Option<(f64, Vec<f64>)> = None;
     let mut segments: Vec<SegmentEnd> = Vec::new();
     let mut linearised: Option<(Lambdas, Linear)> = None;
-    let mut h: Option<crate::optim::ssbroyden::Carried> = None;
+    let mut h: Option<Carried> = None;
     for end in ends {
         let from = obj.iteration.max(schedule.rprop);
         if reason != StopReason::MaxIterations || from >= end {
@@ -499,9 +499,13 @@ fn train_with(
                 obj.best = (f64::INFINITY, x.clone());
             }
         }
+        // Row and column i of H zeroed but the diagonal: with the gradient's entry i masked,
+        // the steps -H g then never move the held parameter i, and SSBroyden2's rank-two
+        // updates (built from H y and s, both zero in entry i) keep them zero. Block-diagonal
+        // with positive blocks, H stays positive definite.
         if let Some(h) = h.as_mut() {
             for i in obj.held.clone() {
-                decouple(&mut h.h, i);
+                h.h.decouple(i);
             }
         }
         let k = redraws.iter().filter(|&&r| r <= from).count();
@@ -571,17 +575,6 @@ fn near(at: Lambdas, l: Lambdas) -> bool {
     [(at.u, l.u), (at.rt, l.rt), (at.ct, l.ct)]
         .into_iter()
         .all(|(a, b)| (b / a).ln().abs() <= LOG_STEP)
-}
-
-/// Zeroes row and column `i` of the inverse Hessian but its diagonal: with the gradient's
-/// entry `i` masked, the steps -H g then never move parameter `i`, and SSBroyden2's rank-two
-/// updates (built from H y and s, both zero in entry `i`) keep the row and column zero.
-/// Block-diagonal with positive blocks, it stays positive definite.
-fn decouple(h: &mut nalgebra::DMatrix<f64>, i: usize) {
-    let d = h[(i, i)];
-    h.row_mut(i).fill(0.0);
-    h.column_mut(i).fill(0.0);
-    h[(i, i)] = d;
 }
 
 #[cfg(test)]

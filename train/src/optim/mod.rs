@@ -1,9 +1,11 @@
 //! Optimisers over one flat parameter vector (`docs/optimisers.md`).
 //!
-//! One file each: [`rprop`], [`adam`], [`lbfgs`], [`ssbroyden`]; the strong-Wolfe line search
+//! One file each: [`rprop`], [`adam`], [`lbfgs`], [`ssbroyden`] (its inverse Hessian in
+//! [`inverse_hessian`]); the strong-Wolfe line search
 //! they share is [`line_search`] (argmin's Moré-Thuente).
 
 pub mod adam;
+pub mod inverse_hessian;
 pub mod lbfgs;
 pub mod line_search;
 pub mod rprop;

@@ -3,15 +3,15 @@
 //! approximation H and the strong-Wolfe line search — exactly the algorithm of
 //! `docs/optimisers.md` (step numbers refer to it).
 //!
-//! H is an `n x n` nalgebra matrix of which only the upper triangle (column j, rows 0..=j) is
-//! kept up to date: H is symmetric by construction, so every product and update touches half
-//! the matrix. Per iteration the triangle is read once (H g_{k+1}, from which
+//! H is an [`InverseHessian`]: the packed upper triangle, f32 entries by default
+//! ([`Storage`]). Per iteration it is read once (H g_{k+1}, from which
 //! H y = H g_{k+1} - H g_k) and read and written once (the rank-3 update, which also yields the
 //! next H g). (Splitting the passes over both cores was measured slower in a real solve: the
-//! threads contend with burn's and the memory bus is shared.) The lower
-//! triangle is filled from the upper one only for the periodic positive-definiteness check.
+//! threads contend with burn's and the memory bus is shared.)
 
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
+
+use super::inverse_hessian::{InverseHessian, Storage};
 
 use super::line_search::strong_wolfe;
 use super::{Objective, Outcome, StopReason, dot, stalled};
@@ -23,6 +23,8 @@ pub struct SsBroyden {
     pub tolerance: f64,
     /// Symmetrise and test H for positive definiteness every this many iterations.
     pub check_every: usize,
+    /// The precision of H's entries (for a run that starts without a carried H).
+    pub storage: Storage,
 }
 
 impl Default for SsBroyden {
@@ -30,6 +32,7 @@ impl Default for SsBroyden {
         Self {
             tolerance: 1e-15,
             check_every: 500,
+            storage: Storage::default(),
         }
     }
 }
@@ -37,19 +40,16 @@ impl Default for SsBroyden {
 /// Step 4: the self-scaled Broyden update of H with s = x_{k+1} - x_k, y = g_{k+1} - g_k,
 /// step length `alpha` and old gradient `g_old`. Returns false (H untouched) when y.s <= eps
 /// or a scalar is not finite.
-/// `h` is read and returned as a full symmetric matrix.
-pub fn update(h: &mut DMatrix<f64>, s: &DVector<f64>, y: &DVector<f64>, alpha: f64, g_old: &DVector<f64>) -> bool {
-    let hy = symmetric_product(h, y);
-    let ok = update_fused(h, s, y, &hy, alpha, g_old, None);
-    mirror_upper(h);
-    ok
+pub fn update(h: &mut InverseHessian, s: &DVector<f64>, y: &DVector<f64>, alpha: f64, g_old: &DVector<f64>) -> bool {
+    let hy = DVector::from_vec(h.product(y.as_slice()));
+    update_fused(h, s, y, &hy, alpha, g_old, None)
 }
 
-/// The iteration's matrix work as [`SsBroyden::run`] does it, on the upper triangle only:
-/// H y from `hg_old` = H g_old and one product H g_new, then the update, returning H_new g_new
-/// (None when the update was skipped). For the benchmark.
+/// The iteration's matrix work as [`SsBroyden::run`] does it: H y from `hg_old` = H g_old and
+/// one product H g_new, then the update, returning H_new g_new (None when the update was
+/// skipped). For the benchmark.
 pub fn iteration_work(
-    h: &mut DMatrix<f64>,
+    h: &mut InverseHessian,
     s: &DVector<f64>,
     y: &DVector<f64>,
     alpha: f64,
@@ -57,74 +57,17 @@ pub fn iteration_work(
     hg_old: &DVector<f64>,
     g_new: &DVector<f64>,
 ) -> Option<DVector<f64>> {
-    let hg_new = symmetric_product(h, g_new);
+    let hg_new = DVector::from_vec(h.product(g_new.as_slice()));
     let hy = &hg_new - hg_old;
     let mut next = DVector::zeros(s.len());
     update_fused(h, s, y, &hy, alpha, g_old, Some((g_new, &mut next))).then_some(next)
-}
-
-/// Independent partial sums of a dot product: the reduction's add chain would otherwise be
-/// serial (floating-point addition is not reassociated by the compiler), which caps a pass
-/// over H at one add per add-latency instead of a few per cycle.
-const LANES: usize = 8;
-
-/// `out += a * c` and the dot product `a . v`, in one pass over the column `a` (the three
-/// slices of equal length), with [`LANES`] partial sums.
-fn axpy_dot(a: &[f64], c: f64, v: &[f64], out: &mut [f64]) -> f64 {
-    let mut acc = [0.0; LANES];
-    let split = a.len() - a.len() % LANES;
-    for ((a, v), o) in a[..split]
-        .chunks_exact(LANES)
-        .zip(v[..split].chunks_exact(LANES))
-        .zip(out[..split].chunks_exact_mut(LANES))
-    {
-        for k in 0..LANES {
-            o[k] += a[k] * c;
-            acc[k] += a[k] * v[k];
-        }
-    }
-    let mut tail = 0.0;
-    for i in split..a.len() {
-        out[i] += a[i] * c;
-        tail += a[i] * v[i];
-    }
-    acc.iter().sum::<f64>() + tail
-}
-
-/// One column block of the symmetric product: columns `first..first + cols.len() / n` of the
-/// upper triangle, accumulated into `out` (length n).
-fn product_block(cols: &[f64], n: usize, first: usize, v: &[f64], out: &mut [f64]) {
-    for (k, col) in cols.chunks_exact(n).enumerate() {
-        let j = first + k;
-        let vj = v[j];
-        let acc = axpy_dot(&col[..j], vj, &v[..j], &mut out[..j]);
-        out[j] += acc + col[j] * vj;
-    }
-}
-
-/// H v from the upper triangle.
-fn symmetric_product(h: &DMatrix<f64>, v: &DVector<f64>) -> DVector<f64> {
-    let n = h.nrows();
-    let mut out = DVector::zeros(n);
-    product_block(h.as_slice(), n, 0, v.as_slice(), out.as_mut_slice());
-    out
-}
-
-/// Copies the upper triangle into the lower one.
-fn mirror_upper(h: &mut DMatrix<f64>) {
-    let n = h.nrows();
-    for j in 0..n {
-        for i in 0..j {
-            h[(j, i)] = h[(i, j)];
-        }
-    }
 }
 
 /// The update with H y given, and optionally `(g, out)`: the product H_new g accumulated into
 /// `out` during the same pass over H (the next iteration's search direction needs it), so an
 /// iteration reads H once for H g_{k+1} and reads and writes it once here.
 fn update_fused(
-    h: &mut DMatrix<f64>,
+    h: &mut InverseHessian,
     s: &DVector<f64>,
     y: &DVector<f64>,
     hy: &DVector<f64>,
@@ -161,103 +104,17 @@ fn update_fused(
     }
     let v = s * rho - hy / yhy;
     // H <- (1/tau) [H - Hy Hy^T / yHy + phi yHy v v^T] + rho s s^T, in one fused pass over H
-    // (three separate rank-1 updates would read and write the 63 MB matrix three times).
-    rank3_update(
-        h,
+    // (three separate rank-1 updates would read and write the matrix three times).
+    h.rank3_update(
         1.0 / tau,
-        [(-1.0 / (tau * yhy), hy), (phi * yhy / tau, &v), (rho, s)],
-        next,
+        [
+            (-1.0 / (tau * yhy), hy.as_slice()),
+            (phi * yhy / tau, v.as_slice()),
+            (rho, s.as_slice()),
+        ],
+        next.map(|(g, out)| (g.as_slice(), out.as_mut_slice())),
     );
     true
-}
-
-/// H <- beta H + sum_k c_k u_k u_k^T on the upper triangle in a single pass,
-/// optionally accumulating H_new g into `out`. Hand-written because nalgebra offers rank-1
-/// updates (`ger`, `syger`) only, one pass each.
-fn rank3_update(
-    h: &mut DMatrix<f64>,
-    beta: f64,
-    terms: [(f64, &DVector<f64>); 3],
-    next: Option<(&DVector<f64>, &mut DVector<f64>)>,
-) {
-    let n = h.nrows();
-    let [(c0, u0), (c1, u1), (c2, u2)] = terms;
-    let u = [u0.as_slice(), u1.as_slice(), u2.as_slice()];
-    match next {
-        Some((g, out)) => {
-            out.fill(0.0);
-            update_block(
-                h.as_mut_slice(),
-                n,
-                0,
-                beta,
-                [c0, c1, c2],
-                u,
-                Some(g.as_slice()),
-                out.as_mut_slice(),
-            );
-        }
-        None => update_block(h.as_mut_slice(), n, 0, beta, [c0, c1, c2], u, None, &mut []),
-    }
-}
-
-/// One column block of [`rank3_update`].
-#[allow(clippy::too_many_arguments)]
-fn update_block(
-    cols: &mut [f64],
-    n: usize,
-    first: usize,
-    beta: f64,
-    c: [f64; 3],
-    u: [&[f64]; 3],
-    g: Option<&[f64]>,
-    out: &mut [f64],
-) {
-    let [u0, u1, u2] = u;
-    for (k, col) in cols.chunks_exact_mut(n).enumerate() {
-        let j = first + k;
-        let (a0, a1, a2) = (c[0] * u0[j], c[1] * u1[j], c[2] * u2[j]);
-        match g {
-            None => {
-                for i in 0..=j {
-                    col[i] = beta * col[i] + a0 * u0[i] + a1 * u1[i] + a2 * u2[i];
-                }
-            }
-            Some(g) => {
-                let gj = g[j];
-                let mut acc = [0.0; LANES];
-                let split = j - j % LANES;
-                for (((col, g), o), ((u0, u1), u2)) in col[..split]
-                    .chunks_exact_mut(LANES)
-                    .zip(g[..split].chunks_exact(LANES))
-                    .zip(out[..split].chunks_exact_mut(LANES))
-                    .zip(
-                        u0[..split]
-                            .chunks_exact(LANES)
-                            .zip(u1[..split].chunks_exact(LANES))
-                            .zip(u2[..split].chunks_exact(LANES)),
-                    )
-                {
-                    for k in 0..LANES {
-                        let v = beta * col[k] + a0 * u0[k] + a1 * u1[k] + a2 * u2[k];
-                        col[k] = v;
-                        o[k] += v * gj;
-                        acc[k] += v * g[k];
-                    }
-                }
-                let mut tail = 0.0;
-                for i in split..j {
-                    let v = beta * col[i] + a0 * u0[i] + a1 * u1[i] + a2 * u2[i];
-                    col[i] = v;
-                    out[i] += v * gj;
-                    tail += v * g[i];
-                }
-                let d = beta * col[j] + a0 * u0[j] + a1 * u1[j] + a2 * u2[j];
-                col[j] = d;
-                out[j] += acc.iter().sum::<f64>() + tail + d * gj;
-            }
-        }
-    }
 }
 
 /// An inverse Hessian carried from one run to the next (full, symmetric), with the number of
@@ -267,13 +124,13 @@ fn update_block(
 #[derive(Debug, Clone)]
 pub struct Carried {
     /// The matrix.
-    pub h: DMatrix<f64>,
+    pub h: InverseHessian,
     since_check: usize,
 }
 
 impl Carried {
     /// A matrix from elsewhere: checked before its first use.
-    pub fn unchecked(h: DMatrix<f64>) -> Self {
+    pub fn unchecked(h: InverseHessian) -> Self {
         Self {
             h,
             since_check: usize::MAX,
@@ -306,8 +163,8 @@ impl SsBroyden {
         let mut evaluations = 1;
         let mut history = Vec::new();
         let (mut h, mut since_check) = match h0 {
-            Some(c) if c.h.shape() == (n, n) => (c.h, c.since_check),
-            _ => (DMatrix::identity(n, n), 0),
+            Some(c) if c.h.n() == n => (c.h, c.since_check),
+            _ => (InverseHessian::identity(n, self.storage), 0),
         };
         if !f.is_finite() {
             let outcome = Outcome {
@@ -327,16 +184,15 @@ impl SsBroyden {
         let mut failed_once = false;
         let mut k = 0;
         // H g for the current point: carried over from the fused update pass when possible.
-        let mut hg = symmetric_product(&h, &DVector::from_column_slice(&g));
+        let mut hg = DVector::from_vec(h.product(&g));
         while k < iterations {
             // Step 5: H is symmetric by construction (one triangle); check positive
             // definiteness every `check_every` iterations (nalgebra's Cholesky reads the lower
             // triangle: mirror first).
             if since_check >= self.check_every {
                 since_check = 0;
-                mirror_upper(&mut h);
-                if h.clone().cholesky().is_none() {
-                    h.fill_with_identity();
+                if !h.is_positive_definite() {
+                    h.set_identity();
                     f_prev = f + 0.5 * norm(&g);
                     hg = DVector::from_column_slice(&g);
                 }
@@ -350,7 +206,7 @@ impl SsBroyden {
             let mut p: Vec<f64> = hg.iter().map(|v| -v).collect();
             let mut gp = dot(&g, &p);
             if gp.is_nan() || gp >= 0.0 {
-                h.fill_with_identity();
+                h.set_identity();
                 since_check = 0;
                 hg.copy_from(&gv);
                 p = g.iter().map(|v| -v).collect();
@@ -369,7 +225,7 @@ impl SsBroyden {
                 }
                 // Reset H = I and retry once from the same point.
                 failed_once = true;
-                h.fill_with_identity();
+                h.set_identity();
                 since_check = 0;
                 hg.copy_from(&gv);
                 f_prev = f + 0.5 * norm(&g);
@@ -385,7 +241,7 @@ impl SsBroyden {
             let y = DVector::from_iterator(n, acc.g.iter().zip(&g).map(|(a, b)| a - b));
             let g_new = DVector::from_column_slice(&acc.g);
             // H y = H g_{k+1} - H g_k, one read of H; the update pass then yields H_new g_{k+1}.
-            let hg_new = symmetric_product(&h, &g_new);
+            let hg_new = DVector::from_vec(h.product(&acc.g));
             let hy = &hg_new - &hg;
             let mut next = DVector::zeros(n);
             hg = if update_fused(&mut h, &s, &y, &hy, acc.alpha, &gv, Some((&g_new, &mut next))) {
@@ -408,7 +264,6 @@ impl SsBroyden {
                 break;
             }
         }
-        mirror_upper(&mut h);
         let outcome = Outcome {
             x,
             f,
@@ -425,6 +280,7 @@ impl SsBroyden {
 mod tests {
     use super::*;
     use crate::optim::test_functions::{quadratic, quadratic_min, rosenbrock};
+    use nalgebra::DMatrix;
 
     #[test]
     fn ssbroyden_solves_rosenbrock_to_1e10() {
@@ -443,7 +299,6 @@ mod tests {
         // Two halves with the inverse Hessian carried reach the minimum as one run does.
         let s = SsBroyden::default();
         let (a, h) = s.run_from(&mut quadratic, &[0.0; 50], 20, None);
-        assert!((&h.h - h.h.transpose()).norm() < 1e-12 * h.h.norm());
         let (b, _) = s.run_from(&mut quadratic, &a.x, 480, Some(h));
         assert!((b.f - quadratic_min(50)).abs() < 1e-12, "{}", b.f);
         // An indefinite or mis-sized H from elsewhere is reset to I: the first step is then
@@ -452,17 +307,15 @@ mod tests {
         let mut bad = DMatrix::identity(50, 50);
         bad[(3, 3)] = -1.0;
         for h0 in [bad.clone(), DMatrix::identity(7, 7)] {
+            let h0 = InverseHessian::from_upper(&h0, Storage::F64);
             let (c, _) = s.run_from(&mut quadratic, &[0.0; 50], 1, Some(Carried::unchecked(h0)));
             assert_eq!(c.x, fresh.x);
         }
         // A carried one is checked when its check falls due, not on arrival: the indefinite
         // H is used for the iterations left before then and replaced after.
-        let early = SsBroyden {
-            check_every: 2,
-            ..s
-        };
+        let early = SsBroyden { check_every: 2, ..s };
         let carried = |since_check| Carried {
-            h: bad.clone(),
+            h: InverseHessian::from_upper(&bad, Storage::F64),
             since_check,
         };
         let (kept, _) = early.run_from(&mut quadratic, &[0.0; 50], 1, Some(carried(0)));
@@ -482,7 +335,7 @@ mod tests {
         let n = 12;
         // A deterministic SPD H and a pair with y.s > 0 from a quadratic with SPD Hessian.
         let a = DMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 11) as f64 / 11.0 - 0.5);
-        let mut h = &a * a.transpose() + DMatrix::identity(n, n);
+        let start = &a * a.transpose() + DMatrix::identity(n, n);
         let hess = DMatrix::from_fn(n, n, |i, j| {
             if i == j {
                 2.0 + i as f64
@@ -490,46 +343,22 @@ mod tests {
                 0.1 / (1.0 + (i + j) as f64)
             }
         });
-        for trial in 0..20 {
-            let s = DVector::from_fn(n, |i, _| ((i + trial) as f64 * 0.37).sin());
-            let y = &hess * &s;
-            let g_old = DVector::from_fn(n, |i, _| -((i * trial) as f64 * 0.11).cos()) - &y * 0.3;
-            let alpha = 0.7;
-            assert!(update(&mut h, &s, &y, alpha, &g_old));
-            let secant = (&h * &y - &s).norm() / s.norm();
-            assert!(secant < 1e-10, "trial {trial}: |Hy - s| / |s| = {secant:e}");
-            let sym = (&h - h.transpose()).norm() / h.norm();
-            assert!(sym < 1e-12, "symmetric: {sym:e}");
-            assert!(
-                h.clone().cholesky().is_some(),
-                "trial {trial}: H lost positive definiteness"
-            );
+        // f32 entries round each update to ~6e-8 relative.
+        for (storage, tol) in [(Storage::F64, 1e-10), (Storage::F32, 1e-5)] {
+            let mut h = InverseHessian::from_upper(&start, storage);
+            for trial in 0..20 {
+                let s = DVector::from_fn(n, |i, _| ((i + trial) as f64 * 0.37).sin());
+                let y = &hess * &s;
+                let g_old = DVector::from_fn(n, |i, _| -((i * trial) as f64 * 0.11).cos()) - &y * 0.3;
+                assert!(update(&mut h, &s, &y, 0.7, &g_old));
+                let hy = DVector::from_vec(h.product(y.as_slice()));
+                let secant = (hy - &s).norm() / s.norm();
+                assert!(secant < tol, "{storage:?} trial {trial}: |Hy - s| / |s| = {secant:e}");
+                assert!(
+                    h.is_positive_definite(),
+                    "{storage:?} trial {trial}: H lost positive definiteness"
+                );
+            }
         }
-    }
-
-    #[test]
-    fn triangle_product_equals_the_full_product() {
-        for n in [1, 2, 7, 100] {
-            let a = DMatrix::from_fn(n, n, |i, j| ((i * 13 + j * 7) % 17) as f64 / 17.0 - 0.5);
-            let h = &a + a.transpose();
-            let v = DVector::from_fn(n, |i, _| (i as f64 * 0.9).cos());
-            assert!((symmetric_product(&h, &v) - &h * &v).norm() < 1e-12 * (1.0 + v.norm()));
-        }
-    }
-
-    #[test]
-    fn fused_pass_returns_the_updated_product() {
-        let n = 9;
-        let mut h = DMatrix::from_fn(n, n, |i, j| if i == j { 1.5 } else { 0.05 / (1.0 + (i + j) as f64) });
-        let s = DVector::from_fn(n, |i, _| (i as f64 * 0.7).sin());
-        let y = DVector::from_fn(n, |i, _| (3.0 + i as f64) * (i as f64 * 0.7).sin());
-        let g_old = DVector::from_fn(n, |i, _| -(i as f64 * 0.3).cos());
-        let g_new = DVector::from_fn(n, |i, _| (i as f64 * 0.2).cos() * 0.1);
-        let hy = &h * &y;
-        let mut out = DVector::zeros(n);
-        assert!(update_fused(&mut h, &s, &y, &hy, 0.8, &g_old, Some((&g_new, &mut out))));
-        mirror_upper(&mut h);
-        let direct = &h * &g_new;
-        assert!((out - direct).norm() < 1e-14);
     }
 }

@@ -60,7 +60,12 @@ impl Problem {
         let weights = self.settings.weights.into_array();
         let mut total: Option<Tensor<1>> = None;
         let mut values_out = [0.0; 7];
-        for (i, (r, rows)) in residuals.into_array().into_iter().zip(pde_rows.into_array()).enumerate() {
+        for (i, (r, rows)) in residuals
+            .into_array()
+            .into_iter()
+            .zip(pde_rows.into_array())
+            .enumerate()
+        {
             let Some(r) = r else { continue };
             let [own_rows, cols] = r.dims();
             let count = rows.unwrap_or(own_rows) * cols;

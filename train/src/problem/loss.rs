@@ -5,9 +5,9 @@
 use burn::tensor::Tensor;
 use hemopinn_models::units::mmhg_to_pa;
 
+use super::design::Batch;
 use super::multipliers::Physical;
 use super::terms::Terms;
-use super::design::Batch;
 use super::{Mode, Problem, R1_CAP_FRACTION};
 use crate::boundary::{self, Rcr};
 use crate::network::{Outputs, tensor};

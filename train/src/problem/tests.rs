@@ -53,7 +53,9 @@ fn the_two_halves_add_up_to_the_one_pass_loss_and_gradient() {
             interior_points: interior,
             ..small(mode).settings
         };
-        let p = Problem::for_patient(&Patient::default_patient(), mode, settings).unwrap().0;
+        let p = Problem::for_patient(&Patient::default_patient(), mode, settings)
+            .unwrap()
+            .0;
         let [first, rest] = &p.halves;
         // Every row once; the first half holds interior rows only, about half the batch
         // (all the interior when it is less than half).
@@ -71,8 +73,17 @@ fn the_two_halves_add_up_to_the_one_pass_loss_and_gradient() {
             assert!((a - b).abs() <= 1e-12 * b.abs(), "{mode:?}: {name} {a:e} against {b:e}");
         }
         let norm = whole.gradient.iter().map(|g| g * g).sum::<f64>().sqrt();
-        let diff = split.gradient.iter().zip(&whole.gradient).map(|(a, b)| (a - b).powi(2)).sum::<f64>().sqrt();
-        assert!(diff <= 1e-12 * norm, "{mode:?}: gradient differs by {diff:e} (norm {norm:e})");
+        let diff = split
+            .gradient
+            .iter()
+            .zip(&whole.gradient)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(
+            diff <= 1e-12 * norm,
+            "{mode:?}: gradient differs by {diff:e} (norm {norm:e})"
+        );
         // The same point gives the same bits again.
         assert_eq!(p.evaluate(&x).gradient, split.gradient);
     }

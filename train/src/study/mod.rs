@@ -8,7 +8,6 @@
 use std::path::{Path, PathBuf};
 
 use hemopinn_models::patient::Patient;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
@@ -303,7 +302,7 @@ fn settings_of(config: &StudyConfig) -> Settings {
     }
 }
 
-/// Runs the study of `patients` on `jobs` threads, reading finished subjects from and writing
+/// Runs the study of `patients`, `jobs` subjects at a time, reading finished subjects from and writing
 /// new ones to `subjects_dir/ID.json`; `on_subject` sees each subject as it finishes (a
 /// progress bar). Results are in the patients' order.
 pub fn run(
@@ -313,44 +312,60 @@ pub fn run(
     subjects_dir: &Path,
     on_subject: &(dyn Fn(&SubjectResult) + Sync),
 ) -> Result<Vec<SubjectResult>, TrainError> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| TrainError::setting("jobs", jobs, e.to_string()))?;
-    let results: Vec<Result<SubjectResult, TrainError>> = pool.install(|| {
-        patients
-            .par_iter()
-            .map(|p| {
-                let path = subjects_dir.join(format!("{}.json", p.id));
-                if let Ok(text) = std::fs::read_to_string(&path)
-                    && let Ok(mut done) = serde_json::from_str::<SubjectResult>(&text)
-                {
-                    // A record is reused only when it was made with this study's settings.
-                    let other_version = done.version.as_deref().is_some_and(|v| v != VERSION);
-                    if done.config.as_ref() != Some(config) || done.settings != Some(settings_of(config)) || other_version {
-                        return Err(TrainError::Run {
+    // Subjects run on `jobs` threads of their own; the work inside a subject (the loss halves,
+    // the inverse-Hessian passes, the forward solves) goes to rayon's pool and so to whichever
+    // cores the subjects leave free.
+    let one = |p: &Patient| -> Result<SubjectResult, TrainError> {
+        let path = subjects_dir.join(format!("{}.json", p.id));
+        if let Ok(text) = std::fs::read_to_string(&path)
+            && let Ok(mut done) = serde_json::from_str::<SubjectResult>(&text)
+        {
+            // A record is reused only when it was made with this study's settings.
+            let other_version = done.version.as_deref().is_some_and(|v| v != VERSION);
+            if done.config.as_ref() != Some(config) || done.settings != Some(settings_of(config)) || other_version {
+                return Err(TrainError::Run {
                             path,
                             reason: "this subject's record was made with other study settings or another hemopinn version \
                                      (or by an older version that did not record them); results of different settings are not mixed: \
                                      write the study to another --out folder, or remove the old records"
                                 .into(),
                         });
-                    }
-                    // Records from before the true multipliers were kept take them from the cohort.
-                    let known = p.known.as_ref();
-                    done.true_lambda_rt = done.true_lambda_rt.or(known.and_then(|k| k.lambda_rt));
-                    done.true_lambda_ct = done.true_lambda_ct.or(known.and_then(|k| k.lambda_ct));
-                    done.reused = true;
-                    on_subject(&done);
-                    return Ok(done);
+            }
+            // Records from before the true multipliers were kept take them from the cohort.
+            let known = p.known.as_ref();
+            done.true_lambda_rt = done.true_lambda_rt.or(known.and_then(|k| k.lambda_rt));
+            done.true_lambda_ct = done.true_lambda_ct.or(known.and_then(|k| k.lambda_ct));
+            done.reused = true;
+            on_subject(&done);
+            return Ok(done);
+        }
+        let r = subject(p, config)?;
+        std::fs::create_dir_all(subjects_dir).map_err(|e| TrainError::io(subjects_dir, e))?;
+        write_json(&path, &r)?;
+        on_subject(&r);
+        Ok(r)
+    };
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<Result<SubjectResult, TrainError>>>> =
+        patients.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.clamp(1, patients.len().max(1)) {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(p) = patients.get(i) else { break };
+                    let r = one(p);
+                    *slots[i].lock().expect("a subject thread does not panic") = Some(r);
                 }
-                let r = subject(p, config)?;
-                std::fs::create_dir_all(subjects_dir).map_err(|e| TrainError::io(subjects_dir, e))?;
-                write_json(&path, &r)?;
-                on_subject(&r);
-                Ok(r)
-            })
-            .collect()
+            });
+        }
     });
-    results.into_iter().collect()
+    slots
+        .into_iter()
+        .map(|s| {
+            s.into_inner()
+                .expect("a subject thread does not panic")
+                .expect("every subject ran")
+        })
+        .collect()
 }
