@@ -1,11 +1,12 @@
 //! SSBroyden2's dense inverse-Hessian approximation H, kept as its packed upper triangle
 //! (column j holds rows 0..=j) in f64 or f32 ([`Storage`]). H is symmetric by construction,
 //! so every product and update touches the triangle only; per iteration it is read once
-//! (H g) and read and written once (the rank-3 update, which also yields the next H g). At the
-//! PINN's size (n ~ 2.8k) the triangle is 32 MB in f64 and 16 MB in f32, and both passes are
-//! memory-bound: f32 entries halve their bytes. The arithmetic is f64 throughout (each entry
-//! is widened on read and rounded once on write), so f32 storage rounds H to ~6e-8 relative
-//! per update and nothing else.
+//! (H g) and read and written once (the rank-3 update, which also yields the next H g), each
+//! pass in two column blocks of about equal entries on two threads. At the PINN's size
+//! (n ~ 2.8k) the triangle is 32 MB in f64 and 16 MB in f32; f32 entries halve the bytes (and
+//! the bench time, but not the time inside a training run: BENCHMARKS.md). The arithmetic is
+//! f64 throughout (each entry is widened on read and rounded once on write), so f32 storage
+//! rounds H to ~6e-8 relative per update and nothing else.
 //!
 //! Hand-written rather than nalgebra: nalgebra has no packed symmetric storage and offers
 //! rank-1 updates (`ger`, `syger`) only, one pass over the matrix each.

@@ -6,8 +6,7 @@
 //! H is an [`InverseHessian`]: the packed upper triangle, f32 entries by default
 //! ([`Storage`]). Per iteration it is read once (H g_{k+1}, from which
 //! H y = H g_{k+1} - H g_k) and read and written once (the rank-3 update, which also yields the
-//! next H g). (Splitting the passes over both cores was measured slower in a real solve: the
-//! threads contend with burn's and the memory bus is shared.)
+//! next H g); each pass runs in two column blocks on two threads.
 
 use nalgebra::DVector;
 
