@@ -41,7 +41,8 @@ pub struct Args {
     /// solves, minutes for a cohort).
     #[arg(long, default_value = "both")]
     methods: Methods,
-    /// Subjects solved at once (the PINN uses one core each).
+    /// Subjects solved at once (a PINN uses two cores when they are free: `--jobs 1` on a
+    /// 2-core machine).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=256))]
     jobs: u64,
     /// Most optimiser iterations of the classical baseline per subject (Brent in validation
