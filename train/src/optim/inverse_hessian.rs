@@ -12,11 +12,9 @@
 //! rank-1 updates (`ger`, `syger`) only, one pass over the matrix each.
 
 use nalgebra::DMatrix;
-use serde::{Deserialize, Serialize};
 
 /// The precision H's entries are stored in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase")]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Storage {
     /// 64-bit entries (the reference).
     #[default]

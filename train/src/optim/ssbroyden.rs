@@ -116,7 +116,7 @@ fn update_fused(
     true
 }
 
-/// An inverse Hessian carried from one run to the next (full, symmetric), with the number of
+/// An inverse Hessian carried from one run to the next, with the number of
 /// iterations since it last passed step 5's positive-definiteness check: the next run checks
 /// it when that reaches [`SsBroyden::check_every`], not on arrival (a Cholesky factorisation
 /// of the PINN's H takes ~1.5 s, as long as ~50 iterations).
@@ -186,8 +186,7 @@ impl SsBroyden {
         let mut hg = DVector::from_vec(h.product(&g));
         while k < iterations {
             // Step 5: H is symmetric by construction (one triangle); check positive
-            // definiteness every `check_every` iterations (nalgebra's Cholesky reads the lower
-            // triangle: mirror first).
+            // definiteness every `check_every` iterations.
             if since_check >= self.check_every {
                 since_check = 0;
                 if !h.is_positive_definite() {

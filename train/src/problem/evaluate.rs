@@ -29,9 +29,8 @@ impl Problem {
     pub fn evaluate(&self, x: &[f64]) -> Evaluation {
         let [first, rest] = &self.halves;
         let (a, b) = rayon::join(|| self.evaluate_rows(first, x), || self.evaluate_rows(rest, x));
-        let terms = Terms::from_array(std::array::from_fn(|i| {
-            a.terms.into_array()[i] + b.terms.into_array()[i]
-        }));
+        let (ta, tb) = (a.terms.into_array(), b.terms.into_array());
+        let terms = Terms::from_array(std::array::from_fn(|i| ta[i] + tb[i]));
         let gradient = a.gradient.iter().zip(&b.gradient).map(|(p, q)| p + q).collect();
         Evaluation {
             loss: a.loss + b.loss,
@@ -77,13 +76,7 @@ impl Problem {
                 None => weighted,
             });
         }
-        let Some(total) = total else {
-            return Evaluation {
-                loss: 0.0,
-                terms: Terms::splat(0.0),
-                gradient: vec![0.0; x.len()],
-            };
-        };
+        let total = total.expect("each half holds the rows of some term");
         let loss = values(total.clone())[0];
         let grads = total.backward();
         let mut gradient = net.gradient(&grads);

@@ -302,9 +302,9 @@ fn settings_of(config: &StudyConfig) -> Settings {
     }
 }
 
-/// Runs the study of `patients`, `jobs` subjects at a time, reading finished subjects from and writing
-/// new ones to `subjects_dir/ID.json`; `on_subject` sees each subject as it finishes (a
-/// progress bar). Results are in the patients' order.
+/// Runs the study of `patients`, `jobs` subjects at a time, reading finished subjects from
+/// and writing new ones to `subjects_dir/ID.json`; `on_subject` sees each subject as it
+/// finishes (a progress bar). Results are in the patients' order.
 pub fn run(
     patients: &[Patient],
     config: &StudyConfig,
@@ -324,12 +324,12 @@ pub fn run(
             let other_version = done.version.as_deref().is_some_and(|v| v != VERSION);
             if done.config.as_ref() != Some(config) || done.settings != Some(settings_of(config)) || other_version {
                 return Err(TrainError::Run {
-                            path,
-                            reason: "this subject's record was made with other study settings or another hemopinn version \
-                                     (or by an older version that did not record them); results of different settings are not mixed: \
-                                     write the study to another --out folder, or remove the old records"
-                                .into(),
-                        });
+                    path,
+                    reason: "this subject's record was made with other study settings or another hemopinn version \
+                             (or by an older version that did not record them); results of different settings are not mixed: \
+                             write the study to another --out folder, or remove the old records"
+                        .into(),
+                });
             }
             // Records from before the true multipliers were kept take them from the cohort.
             let known = p.known.as_ref();
