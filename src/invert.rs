@@ -68,7 +68,7 @@ pub struct Args {
     init: Init,
     /// Run every iteration of the schedule instead of stopping at the redraw where CO, central
     /// SBP and the multipliers have settled (moved less than 0.2%, 0.2 mmHg and 0.2% over the
-    /// last 500 iterations).
+    /// last 500 iterations) and the field passes its fit, mass and re-solve checks.
     #[arg(long)]
     all_iters: bool,
     #[command(flatten)]

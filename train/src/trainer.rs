@@ -23,6 +23,7 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use crate::check::field_passes;
 use crate::optim::rprop::Rprop;
 use crate::optim::ssbroyden::{Carried, SsBroyden};
 use crate::optim::{Objective, StopReason};
@@ -80,8 +81,9 @@ pub struct Schedule {
     /// predate it (false).
     #[serde(default)]
     pub adaptive: bool,
-    /// Stop at a segment end once the answer has settled ([`Settle`]) instead of running the
-    /// whole budget. Records without it predate it (false).
+    /// Stop at a segment end once the answer has settled ([`Settle`]) and its field passes
+    /// the fit, mass and re-solve checks ([`field_passes`]) instead of running the whole
+    /// budget. Records without it predate it (false).
     #[serde(default)]
     pub stop_settled: bool,
 }
@@ -530,10 +532,14 @@ fn train_with(
                 chosen = Some((f, candidate));
             }
             segments.push(answer);
+            // A settled answer ends the run only when its field passes the checks it will be
+            // judged by (fit, mass, re-solve); one that settled on a field still off its own
+            // equations trains on: CO and cSBP settle before a steep wave front is resolved.
             let settled = schedule.stop_settled
                 && end < schedule.total()
                 && matches!(reason, StopReason::MaxIterations | StopReason::Converged)
-                && settle.settled(&segments);
+                && settle.settled(&segments)
+                && chosen.as_ref().is_some_and(|(_, x)| field_passes(problem, x));
             if settled {
                 reason = StopReason::Settled;
                 continue;
@@ -741,9 +747,9 @@ mod tests {
                 assert_eq!(t.records.last().unwrap().iteration, ends.last().unwrap().iteration);
             }
             _ => {
+                // An end that agreed but whose field failed its checks is no stop point, nor
+                // is the budget's last end.
                 assert_eq!(t.records.len(), 20);
-                // The budget's last end is not a stop point.
-                assert!(agree[..agree.len() - 1].iter().all(|&a| !a), "{agree:?}");
             }
         }
         let again = train_with(&p, p.initial(), 0, &schedule, &settle, &mut Unmonitored);
@@ -756,6 +762,28 @@ mod tests {
                 .collect()
         };
         assert_eq!(answers(&again), answers(&t));
+    }
+
+    #[test]
+    fn a_settled_answer_whose_field_fails_its_checks_trains_on() {
+        let p = small(Weights::splat(1.0));
+        let schedule = Schedule {
+            ssbroyden: 16,
+            stop_settled: true,
+            ..SEGMENTED
+        };
+        // Every end agrees with the one a segment before it: only the field check can keep the
+        // run going, and 20 iterations of a 16-point network solve no equations.
+        let settle = Settle {
+            co_relative: f64::INFINITY,
+            csbp_mmhg: f64::INFINITY,
+            lambda_relative: f64::INFINITY,
+            window: 4,
+        };
+        let t = train_with(&p, p.initial(), 0, &schedule, &settle, &mut Unmonitored);
+        assert!(settle.settled(&t.segments[..2]), "{:?}", t.segments);
+        assert!(!field_passes(&p, &t.x));
+        assert_eq!((t.reason, t.records.len()), (StopReason::MaxIterations, 20));
     }
 
     #[test]

@@ -98,6 +98,19 @@ impl PhysicsCheck {
     }
 }
 
+/// Whether the field of `problem` at `x` passes the checks of the field itself: the fit
+/// check, mass conservation and the forward re-solve (all of [`trusted`] but the optimality
+/// check, whose neighbour solves judge the multipliers rather than the field). The settled
+/// stop asks it before it ends a run; an error of any check counts as a failure.
+pub fn field_passes(problem: &Problem, x: &[f64]) -> bool {
+    if !MassCheck::of(problem, x).passed || !resolve(problem, x).is_ok_and(|(r, _)| r.passed) {
+        return false;
+    }
+    let clinical = problem.clinical(x);
+    let terms = problem.evaluate(x).terms;
+    FitCheck::of(problem, x, &clinical, &terms).is_ok_and(|f| f.passed)
+}
+
 /// Whether a network with these checks is trusted: it satisfies the equations between its
 /// points and is a solution of them.
 pub fn trusted(fit: &FitCheck, physics: &PhysicsCheck) -> bool {
