@@ -7,7 +7,7 @@ use std::sync::Mutex;
 
 use anyhow::{Context, Result};
 use hemopinn_models::Tree;
-use hemopinn_models::cohort::{CSV_HEADER, Subject, draw, simulate, solver_config};
+use hemopinn_models::cohort::{CSV_HEADER, Subject, cuff_errors, draw, simulate, solver_config};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
@@ -36,6 +36,11 @@ pub struct Args {
     /// Output folder.
     #[arg(long)]
     out: PathBuf,
+    /// SD of a seeded cuff device error added to each simulated SBP and DBP, mmHg (independent
+    /// normal errors, from the seed's own stream: the same subjects and truth as without;
+    /// `cohort.csv` lists each error). 0: the reading is the simulated cuff site's.
+    #[arg(long, default_value_t = 0.0)]
+    cuff_error_sd: f64,
     /// Replace the cohort already in --out (its patient files, table and plot are removed
     /// first, so that no subject of the old cohort is left among the new).
     #[arg(long)]
@@ -77,6 +82,7 @@ pub fn run(cmd: &Command) -> Result<()> {
         "--n {} is more than {MAX_SUBJECTS} subjects; split the cohort over seeds",
         args.n
     );
+    let errors = cuff_errors(args.n, args.seed, args.cuff_error_sd).context("--cuff-error-sd")?;
     clear_old_cohort(&args.out, args.force)?;
     let full = Tree::named_or_file(hemopinn_models::tree::builtin::REFERENCE_FULL)?;
     let draws = draw(args.n, args.seed);
@@ -89,9 +95,10 @@ pub fn run(cmd: &Command) -> Result<()> {
     let start = std::time::Instant::now();
     let results: Vec<Option<(Subject, f64)>> = draws
         .par_iter()
-        .map(|d| {
+        .zip(errors.par_iter())
+        .map(|(d, &error)| {
             let t0 = std::time::Instant::now();
-            let r = simulate(&full, d, &cfg);
+            let r = simulate(&full, d, &cfg, error);
             bar.inc(1);
             match r {
                 Ok(s) => Some((s, t0.elapsed().as_secs_f64())),
@@ -128,7 +135,12 @@ pub fn run(cmd: &Command) -> Result<()> {
     if !age.is_empty() {
         scatter_matrix_png(
             &args.out.join("pairplot.png"),
-            &format!("virtual cohort (n = {}, seed {})", age.len(), args.seed),
+            &format!(
+                "virtual cohort (n = {}, seed {}, cuff error SD {} mmHg)",
+                age.len(),
+                args.seed,
+                args.cuff_error_sd
+            ),
             &[
                 ("age [y]", &age),
                 ("cfPWV [m/s]", &pwv),

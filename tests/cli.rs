@@ -73,17 +73,22 @@ fn bad_patient_file_is_a_clear_error() {
 
 #[test]
 fn cohort_generate_writes_patients_table_and_plot() {
+    let generate = |cuff_error_sd: &'static str, out: &std::path::Path| {
+        hemopinn(&[
+            "cohort",
+            "generate",
+            "--n",
+            "2",
+            "--seed",
+            "5",
+            "--cuff-error-sd",
+            cuff_error_sd,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
     let out = tmp("cohort");
-    let o = hemopinn(&[
-        "cohort",
-        "generate",
-        "--n",
-        "2",
-        "--seed",
-        "5",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = generate("0", &out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("cohort.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
@@ -93,6 +98,43 @@ fn cohort_generate_writes_patients_table_and_plot() {
         assert!(p.known.unwrap().co_l_min.is_some());
     }
     assert!(out.join("pairplot.png").exists());
+    // The same cohort with a seeded device error: the same subjects and truth, each reading
+    // moved by the error cohort.csv lists.
+    let noisy = tmp("cohort-noisy");
+    let o = generate("5", &noisy);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows = std::fs::read_to_string(noisy.join("cohort.csv")).unwrap();
+    let header: Vec<&str> = rows.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    for (row, id) in rows.lines().skip(1).zip(["subject_001", "subject_002"]) {
+        let f: Vec<&str> = row.split(',').collect();
+        let error = |name: &str| f[col(name)].parse::<f64>().unwrap();
+        let load = |dir: &std::path::Path| {
+            hemopinn_models::patient::Patient::load(&dir.join(format!("patients/{id}.toml"))).unwrap()
+        };
+        let (clean, moved) = (load(&out), load(&noisy));
+        // The truth but lambda_RT, which is relative to the prior the reading implies.
+        let (c, m) = (clean.known.as_ref().unwrap(), moved.known.as_ref().unwrap());
+        assert_eq!(
+            (c.co_l_min, c.csbp_mmhg, c.lambda_ct),
+            (m.co_l_min, m.csbp_mmhg, m.lambda_ct)
+        );
+        let map = |p: &hemopinn_models::patient::Patient| p.cuff_map_mmhg();
+        let rt = m.lambda_rt.unwrap() / c.lambda_rt.unwrap();
+        assert!((rt - map(&clean) / map(&moved)).abs() < 1e-9, "{rt}");
+        let (es, ed) = (error("cuff_error_sbp_mmhg"), error("cuff_error_dbp_mmhg"));
+        assert!(es != 0.0 && ed != 0.0 && es.abs() < 25.0 && ed.abs() < 25.0, "{row}");
+        assert!((moved.cuff_sbp_mmhg - clean.cuff_sbp_mmhg - es).abs() < 0.006, "{row}");
+        assert!((moved.cuff_dbp_mmhg - clean.cuff_dbp_mmhg - ed).abs() < 0.006, "{row}");
+    }
+    let bad = tmp("cohort-bad-sd");
+    let o = generate("20", &bad);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("--cuff-error-sd") && err.contains("between 0"),
+        "{err}"
+    );
+    assert!(!bad.join("cohort.csv").exists(), "no output on error");
 }
 
 #[test]

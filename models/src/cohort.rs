@@ -22,7 +22,15 @@
 //!   resistance would spread MAP over 50-160 mmHg);
 //! - lambda_CT: log-uniform 0.7-1.4 (inside the PINN's arctan bounds [0.4, 2.265]).
 //!
-//! The same seed gives the same cohort (ChaCha8 generator).
+//! The cuff reading is the simulated cuff site's SBP and DBP, plus, when asked for
+//! ([`cuff_errors`]), a seeded device error: independent normal errors of SBP and DBP with a
+//! stated SD (validated devices: mean error <= 5 mmHg, SD <= 8 mmHg; the inverse's posterior
+//! assumes SD 5 mmHg), so that the credible intervals' coverage can be checked against
+//! readings that carry the error they assume.
+//!
+//! The same seed gives the same cohort (ChaCha8 generator; the device errors come from their
+//! own stream of the same seed, so a cohort with errors has the same subjects and truth as
+//! the one without).
 
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -109,6 +117,41 @@ pub fn draw(n: usize, seed: u64) -> Vec<Draw> {
         .collect()
 }
 
+/// Largest accepted SD of the seeded cuff device error, mmHg (twice the validation
+/// protocols' SD limit of 8 mmHg).
+pub const MAX_CUFF_ERROR_SD_MMHG: f64 = 16.0;
+
+/// Seeded device errors (SBP, DBP) of `n` cuff readings, mmHg: independent N(0, `sd_mmhg`^2)
+/// draws from stream 1 of `seed`'s ChaCha8 generator (the draws of [`draw`] use stream 0).
+/// Zero errors for an SD of zero.
+pub fn cuff_errors(n: usize, seed: u64, sd_mmhg: f64) -> Result<Vec<(f64, f64)>, CohortError> {
+    if !(0.0..=MAX_CUFF_ERROR_SD_MMHG).contains(&sd_mmhg) {
+        return Err(CohortError::CuffErrorSd { value: sd_mmhg });
+    }
+    if sd_mmhg == 0.0 {
+        return Ok(vec![(0.0, 0.0); n]);
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(1);
+    let normal = Normal::new(0.0, sd_mmhg).expect("a positive finite SD");
+    let mut e = || normal.inverse_cdf(rng.random::<f64>().clamp(1e-12, 1.0 - 1e-12));
+    Ok((0..n).map(|_| (e(), e())).collect())
+}
+
+/// A bad cohort setting.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum CohortError {
+    /// The device error's SD is outside [0, MAX_CUFF_ERROR_SD_MMHG].
+    #[error(
+        "cuff error SD {value} mmHg: must be between 0 (no device error) and {MAX_CUFF_ERROR_SD_MMHG} mmHg \
+         (validated devices: SD <= 8 mmHg)"
+    )]
+    CuffErrorSd {
+        /// The value given.
+        value: f64,
+    },
+}
+
 /// A simulated subject: its patient file (cuff values from the simulation, truth in `known`).
 #[derive(Debug, Clone)]
 pub struct Subject {
@@ -122,11 +165,14 @@ pub struct Subject {
     pub metrics: ClinicalMetrics,
     /// Forward solution.
     pub solution: Solution,
+    /// The device error added to the simulated cuff SBP and DBP, mmHg (0, 0 without one).
+    pub cuff_error_mmhg: (f64, f64),
 }
 
 /// Header of `cohort.csv`, the columns of [`Subject::csv_row`] and [`Draw::failed_csv_row`].
 pub const CSV_HEADER: &str = "id,status,age_years,sex,height_m,heart_rate_bpm,cfpwv_m_s,sv_ml,co_l_min,lambda_rt,lambda_ct,\
-                              cuff_sbp_mmhg,cuff_dbp_mmhg,csbp_mmhg,cdbp_mmhg,cycles,solve_s";
+                              cuff_sbp_mmhg,cuff_dbp_mmhg,csbp_mmhg,cdbp_mmhg,cycles,solve_s,\
+                              cuff_error_sbp_mmhg,cuff_error_dbp_mmhg";
 
 impl Subject {
     /// The subject's row of `cohort.csv`, solved in `solve_s` seconds.
@@ -136,7 +182,7 @@ impl Subject {
         let truth = |f: fn(&Known) -> Option<f64>| k.and_then(f).map_or(String::new(), |v| format!("{v:.4}"));
         let m = &self.metrics;
         format!(
-            "{},ok,{:.2},{:?},{:.4},{:.2},{:.3},{:.2},{:.4},{},{},{:.2},{:.2},{:.2},{:.2},{},{:.2}",
+            "{},ok,{:.2},{:?},{:.4},{:.2},{:.3},{:.2},{:.4},{},{},{:.2},{:.2},{:.2},{:.2},{},{:.2},{:.2},{:.2}",
             p.id,
             p.age_years,
             p.sex,
@@ -152,7 +198,9 @@ impl Subject {
             m.central.sbp_mmhg,
             m.central.dbp_mmhg,
             self.solution.cycles,
-            solve_s
+            solve_s,
+            self.cuff_error_mmhg.0,
+            self.cuff_error_mmhg.1
         )
     }
 }
@@ -160,7 +208,7 @@ impl Subject {
 impl Draw {
     /// The row of `cohort.csv` of a draw whose forward solve failed.
     pub fn failed_csv_row(&self) -> String {
-        format!("{},failed,{:.2},{:?},,,,,,,,,,,,,", self.id, self.age_years, self.sex)
+        format!("{},failed,{:.2},{:?},,,,,,,,,,,,,,,", self.id, self.age_years, self.sex)
     }
 }
 
@@ -173,11 +221,21 @@ pub enum SubjectError {
     /// The forward solve failed.
     #[error(transparent)]
     Solver(#[from] crate::SolverError),
+    /// The simulated reading (device error included) is not a valid patient file, e.g. a
+    /// cuff SBP above the accepted range; the subject is left out rather than clipped.
+    #[error("the simulated reading is not a valid patient: {0}")]
+    Patient(#[from] crate::patient::PatientError),
 }
 
-/// Scales `reference_full` for the draw, forward-solves it, and records the cuff pressures
-/// and the truth.
-pub fn simulate(reference_full: &Tree, d: &Draw, cfg: &SolverConfig) -> Result<Subject, SubjectError> {
+/// Scales `reference_full` for the draw, forward-solves it, and records the cuff reading (the
+/// simulated cuff pressures plus the device error `cuff_error_mmhg`, SBP and DBP) and the
+/// truth.
+pub fn simulate(
+    reference_full: &Tree,
+    d: &Draw,
+    cfg: &SolverConfig,
+    cuff_error_mmhg: (f64, f64),
+) -> Result<Subject, SubjectError> {
     // The network is built for the drawn MAP and CO: a provisional cuff reading with that MAP
     // (pulse pressure 40 mmHg; only the MAP enters the scaling) and the drawn SV as the prior.
     let mut patient = Patient {
@@ -200,9 +258,12 @@ pub fn simulate(reference_full: &Tree, d: &Draw, cfg: &SolverConfig) -> Result<S
     let solution = Solver::new(&tree, cfg)?.run_periodic(&mut |_| true)?;
     let metrics = ClinicalMetrics::of(&tree, &solution);
     let cuff = metrics.cuff.expect("reymond96 has a cuff site");
-    patient.cuff_sbp_mmhg = cuff.sbp_mmhg;
-    patient.cuff_dbp_mmhg = cuff.dbp_mmhg;
-    // lambda_RT relative to the prior that the patient's own cuff MAP implies.
+    patient.cuff_sbp_mmhg = cuff.sbp_mmhg + cuff_error_mmhg.0;
+    patient.cuff_dbp_mmhg = cuff.dbp_mmhg + cuff_error_mmhg.1;
+    patient.validate()?;
+    // lambda_RT relative to the prior that the patient's own cuff MAP implies: the reading's,
+    // device error included, as the inverse methods compute it (the prior C depends on age
+    // only, so lambda_CT needs no such care).
     let prior = Scaling::for_patient(reference_full, &patient, 1.0, 1.0)?;
     patient.known = Some(Known {
         co_l_min: Some(metrics.co_l_min),
@@ -218,6 +279,7 @@ pub fn simulate(reference_full: &Tree, d: &Draw, cfg: &SolverConfig) -> Result<S
         scaling,
         metrics,
         solution,
+        cuff_error_mmhg,
     })
 }
 
@@ -256,6 +318,30 @@ mod tests {
             assert!((1.4..=2.0).contains(&d.height_m) && (50.0..=90.0).contains(&d.heart_rate_bpm));
             assert!((4.0..=20.0).contains(&d.cfpwv_m_s) && (0.7..=1.4).contains(&d.lambda_ct));
             assert!((70.0..=115.0).contains(&d.map_mmhg));
+        }
+    }
+
+    #[test]
+    fn cuff_errors_are_seeded_normal_draws_of_the_stated_sd() {
+        let a = cuff_errors(4000, 7, 5.0).unwrap();
+        assert_eq!(a, cuff_errors(4000, 7, 5.0).unwrap());
+        assert_ne!(a, cuff_errors(4000, 8, 5.0).unwrap());
+        let all: Vec<f64> = a.iter().flat_map(|&(s, d)| [s, d]).collect();
+        let mean = all.iter().sum::<f64>() / all.len() as f64;
+        let sd = (all.iter().map(|e| (e - mean).powi(2)).sum::<f64>() / (all.len() - 1) as f64).sqrt();
+        // Standard errors over 8000 draws: 0.056 mmHg for the mean, 0.8% for the SD.
+        assert!(
+            mean.abs() < 0.2 && (sd / 5.0 - 1.0).abs() < 0.03,
+            "mean {mean}, sd {sd}"
+        );
+        let corr = a.iter().map(|&(s, d)| s * d).sum::<f64>() / a.len() as f64 / (sd * sd);
+        assert!(corr.abs() < 0.05, "SBP and DBP errors are independent: {corr}");
+        assert_eq!(cuff_errors(3, 7, 0.0).unwrap(), vec![(0.0, 0.0); 3]);
+        for bad in [-1.0, f64::NAN, 20.0] {
+            assert!(
+                matches!(cuff_errors(3, 7, bad), Err(CohortError::CuffErrorSd { .. })),
+                "{bad}"
+            );
         }
     }
 }

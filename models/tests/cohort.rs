@@ -19,7 +19,7 @@ fn subjects_are_physiological_and_record_truth() {
     let full = Tree::named_or_file("reymond96").unwrap();
     let cfg = solver_config(&full);
     for d in draw(4, 11) {
-        let s = simulate(&full, &d, &cfg).unwrap();
+        let s = simulate(&full, &d, &cfg, (0.0, 0.0)).unwrap();
         let p = &s.patient;
         let k = p.known.as_ref().unwrap();
         println!(
