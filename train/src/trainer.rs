@@ -468,6 +468,9 @@ fn train_with(
             .expect("a problem's own settings build again")
     });
     let mut chosen: Option<(f64, Vec<f64>)> = None;
+    // Whether the chosen iterate's field was checked and failed: it is not checked again (a
+    // forward solve) until another iterate is chosen.
+    let mut chosen_failed = false;
     let mut segments: Vec<SegmentEnd> = Vec::new();
     let mut linearised: Option<(Lambdas, Linear)> = None;
     let mut h: Option<Carried> = None;
@@ -530,16 +533,21 @@ fn train_with(
             };
             if chosen.as_ref().is_none_or(|(best, _)| f < *best || best.is_nan()) {
                 chosen = Some((f, candidate));
+                chosen_failed = false;
             }
             segments.push(answer);
             // A settled answer ends the run only when its field passes the checks it will be
             // judged by (fit, mass, re-solve); one that settled on a field still off its own
             // equations trains on: CO and cSBP settle before a steep wave front is resolved.
-            let settled = schedule.stop_settled
+            let mut settled = schedule.stop_settled
                 && end < schedule.total()
                 && matches!(reason, StopReason::MaxIterations | StopReason::Converged)
                 && settle.settled(&segments)
-                && chosen.as_ref().is_some_and(|(_, x)| field_passes(problem, x));
+                && !chosen_failed;
+            if settled {
+                settled = chosen.as_ref().is_some_and(|(_, x)| field_passes(problem, x));
+                chosen_failed = !settled;
+            }
             if settled {
                 reason = StopReason::Settled;
                 continue;
