@@ -38,6 +38,16 @@ pub enum TrainError {
         /// Why not, and the fix.
         reason: &'static str,
     },
+    /// The wgpu backend found no GPU adapter it can run on.
+    #[error(
+        "backend wgpu: no usable GPU adapter ({detail}); install a Vulkan driver (the GPU's own, or \
+         Mesa's software device: `apt-get install mesa-vulkan-drivers libvulkan1`) or use \
+         `--backend flex`"
+    )]
+    NoAdapter {
+        /// What the runtime reported.
+        detail: String,
+    },
     /// The tree cannot be used by the PINN.
     #[error("tree '{tree}': {reason}")]
     UnsupportedTree {

@@ -110,15 +110,18 @@ pub fn device_for(backend: Backend) -> Result<Device, crate::TrainError> {
         Backend::Flex => Ok(device()),
         #[cfg(feature = "wgpu")]
         Backend::Wgpu => {
-            static DEVICE: std::sync::OnceLock<Device> = std::sync::OnceLock::new();
-            Ok(DEVICE
+            // Acquired once: burn's lazy `Device::wgpu` would panic inside cubecl on the first
+            // tensor when the machine has no adapter; `init` returns that as an error instead.
+            static DEVICE: std::sync::OnceLock<Result<Device, String>> = std::sync::OnceLock::new();
+            DEVICE
                 .get_or_init(|| {
-                    let mut d = Device::wgpu(burn::tensor::DeviceKind::DefaultDevice).autodiff();
+                    let mut d = Device::wgpu_options().init().map_err(|e| e.to_string())?.autodiff();
                     // Only fails if already configured, which this OnceLock rules out.
                     let _ = d.configure(FloatDType::F32);
-                    d
+                    Ok(d)
                 })
-                .clone())
+                .clone()
+                .map_err(|detail| crate::TrainError::NoAdapter { detail })
         }
         #[cfg(not(feature = "wgpu"))]
         Backend::Wgpu => Err(crate::TrainError::Backend {
