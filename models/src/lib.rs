@@ -22,6 +22,7 @@ pub mod solver;
 pub mod steady;
 pub mod tree;
 pub mod truncate;
+pub mod truncation_check;
 pub mod tube_law;
 pub mod units;
 

@@ -99,3 +99,47 @@ fn lumped_outlets_preserve_mean_flow() {
     }
     assert_eq!(checked, 7);
 }
+
+/// A young, the default and a stiff patient (issue 20's cases): each patient's `reymond8`
+/// against its `reymond96`, both scaled to the patient. The lumped outlets' R_T follows the
+/// removed subtree's DC input resistance in the scaled full tree, so MAP stays close to the
+/// full tree's (measured, BENCHMARKS.md "Truncation that follows the patient": within 0.9
+/// mmHg; 2.6-4.1 mmHg when R_T followed the terminal multiplier alone). SBP is not asserted:
+/// the stiff patient's is 12 mmHg low, the WK3 outlets' dynamic shortfall (issue 20 item 2).
+#[test]
+fn patient_truncations_keep_the_full_tree_mean_and_diastolic_pressure() {
+    use hemopinn_models::cohort::solver_config;
+    use hemopinn_models::patient::Patient;
+    use hemopinn_models::truncation_check::{QUANTITIES, truncation_difference};
+    let patients = [
+        Patient::default_patient(),
+        Patient::from_toml(
+            "young",
+            "schema_version = 1\nid = \"young_29m\"\nage_years = 29.0\nsex = \"male\"\nheight_m = 1.83\n\
+             heart_rate_bpm = 52.0\ncfpwv_m_s = 6.1\ncuff_sbp_mmhg = 122.0\ncuff_dbp_mmhg = 72.0\n",
+        )
+        .unwrap(),
+        Patient::from_toml(
+            "stiff",
+            "schema_version = 1\nid = \"ish_67f\"\nage_years = 67.0\nsex = \"female\"\nheight_m = 1.62\n\
+             heart_rate_bpm = 72.0\ncfpwv_m_s = 11.8\ncuff_sbp_mmhg = 168.0\ncuff_dbp_mmhg = 78.0\n",
+        )
+        .unwrap(),
+    ];
+    let full = Tree::named_or_file("reymond96").unwrap();
+    let cut = Tree::named_or_file("reymond8").unwrap();
+    let cfg = solver_config(&full);
+    for p in &patients {
+        let d = truncation_difference(&full, &cut, p, &cfg).unwrap();
+        let shown: Vec<String> = QUANTITIES
+            .iter()
+            .zip(d.all())
+            .map(|(q, v)| format!("{q} {v:+.2}"))
+            .collect();
+        println!("{}: reymond8 - reymond96, mmHg: {}", p.id, shown.join(", "));
+        for (site, [_, dbp, map]) in [("central", d.central), ("cuff", d.cuff)] {
+            assert!(map.abs() <= 1.0, "{}: {site} MAP {map:+.2} mmHg", p.id);
+            assert!(dbp.abs() <= 3.5, "{}: {site} DBP {dbp:+.2} mmHg", p.id);
+        }
+    }
+}

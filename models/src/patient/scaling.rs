@@ -14,8 +14,8 @@
 //!   ([`super::population::poppe_sv_ml`]); the reference is the network with its own inflow (CO
 //!   6.2 L/min) and its simulated cuff pressures. R1 follows the terminal vessel's
 //!   characteristic impedance rho c / A; terminal compliances x McVeigh's age factor;
-//!   the lumped outlets of a truncated tree follow their removed subtrees
-//!   ([`Scaling::apply_truncated`]);
+//!   the lumped outlets of a truncated tree follow their removed subtrees in the scaled full
+//!   tree ([`Scaling::apply_truncated`]);
 //! - the period from HR (the inflow template, [`super::template`]).
 //!
 //! Optional cohort multipliers lambda_RT, lambda_CT act on top of the prior.
@@ -43,6 +43,13 @@ pub const REFERENCE_SV_ML: f64 = 103.28895;
 pub const REFERENCE_CUFF_MMHG: (f64, f64) = (157.61, 67.85);
 
 pub use crate::tree::R1_CAP_FRACTION;
+
+/// Revision of how a patient's tree is built from the reference trees. Results carry it (the
+/// trainer's settings); one made by another revision is neither resumed nor mixed with this
+/// one's. 0: before it was kept, a lumped outlet's R_T x the terminal resistance multiplier;
+/// 1: R_T x the ratio of the removed subtree's DC input resistance in the scaled and the
+/// unscaled full tree ([`Scaling::apply_truncated`], issue 20).
+pub const SCALING_REVISION: u32 = 1;
 
 /// What the scaling did, for reports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -214,7 +221,13 @@ impl Scaling {
     /// so it follows that subtree as the multipliers change it in `full`: C x the ratio of the
     /// subtree's total compliance (vessels' volume compliance plus terminal C) in the scaled
     /// and the unscaled full network, R1 x the ratio of the removed root's characteristic
-    /// impedance rho c / A, R_T x the resistance multiplier. [`Scaling::apply`] alone would
+    /// impedance rho c / A, R_T x the ratio of the subtree's in-situ DC input resistance (mean
+    /// pressure at the cut over mean flow into the removed root, from the linear network at
+    /// zero frequency) in the scaled and the unscaled full network. The removed vessels' own
+    /// resistance scales with length / diameter^4, not with the terminal multiplier, so R_T x
+    /// the resistance multiplier alone put the patient's MAP 2-5 mmHg off the full tree's
+    /// (issue 20); the ratio keeps the unscaled truncation's DC exactness and leaves < 0.9
+    /// mmHg on the cohort (`docs/validation/truncation_patients/`). [`Scaling::apply`] alone would
     /// scale the removed vessels' compliance as terminal compliance, so a stiffer patient's
     /// truncated network would keep the compliance of young removed arteries (measured: the
     /// CO error of the classical inverse on reymond8 then correlated with cfPWV at r = 0.53).
@@ -224,6 +237,7 @@ impl Scaling {
             return Ok(out);
         }
         let scaled = self.apply(full)?;
+        let (dc_scaled, dc_full) = (Steady::of(&scaled), Steady::of(full));
         for (w, w0) in out.windkessels.iter_mut().zip(&tree.windkessels) {
             let Some(root) = w0.removed_root else { continue };
             let i = full.vessel_index(root).ok_or_else(|| TreeError::UnknownVessel {
@@ -233,11 +247,38 @@ impl Scaling {
             let c_ratio = subtree_compliance(&scaled, i) / subtree_compliance(full, i);
             let z = |t: &Tree| t.section(i, 0.0).characteristic_impedance(t.reference_pressure());
             let z_ratio = z(&scaled) / z(full);
-            let rt = w0.total_resistance() * self.resistance;
+            let r_ratio = dc_scaled.input_resistance(&scaled, i) / dc_full.input_resistance(full, i);
+            let rt = w0.total_resistance() * r_ratio;
             (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(w0.r1_pa_s_m3 * z_ratio, rt);
             w.c_m3_pa = w0.c_m3_pa * c_ratio;
         }
         Ok(out)
+    }
+}
+
+/// The mean (DC) state of a network: the linear network's zero-frequency solution at its
+/// inflow's mean flow, each vessel's Poiseuille resistance at its area under the steady mean
+/// pressure ([`crate::linear::LinearNetwork`]; a fixed point of areas and pressures changes
+/// the cuff MAP by < 0.01 mmHg, measured on three patients).
+struct Steady {
+    p: Vec<f64>,
+    q: Vec<f64>,
+}
+
+impl Steady {
+    fn of(tree: &Tree) -> Self {
+        let h = crate::linear::LinearNetwork::new(tree, None)
+            .harmonic(0.0, crate::linear::C64::new(tree.inflow.mean_m3_s(), 0.0));
+        Self {
+            p: h.node_p.iter().map(|p| p.re).collect(),
+            q: h.vessel_q.iter().map(|q| q.re).collect(),
+        }
+    }
+
+    /// In-situ DC input resistance of the subtree from vessel index `root` of `tree`: the mean
+    /// pressure above venous at its proximal node over the mean flow into it, Pa s/m^3.
+    fn input_resistance(&self, tree: &Tree, root: usize) -> f64 {
+        (self.p[tree.proximal_node(root)] - tree.venous_pressure_pa) / self.q[root]
     }
 }
 

@@ -2,6 +2,7 @@
 //! loss weights, seed, precision, backend).
 
 use hemopinn_models::patient::Patient;
+use hemopinn_models::patient::scaling::SCALING_REVISION;
 use serde::{Deserialize, Serialize};
 
 use super::terms::Terms;
@@ -103,6 +104,9 @@ pub struct Settings {
     /// The loss formulation's revision ([`FORMULATION`]; 0 in records that predate it).
     #[serde(default)]
     pub formulation: u32,
+    /// How the patient's tree was built ([`SCALING_REVISION`]; 0 in records that predate it).
+    #[serde(default)]
+    pub scaling: u32,
     /// Clinical mode's prior and the cuff's measurement error (unused in the other modes;
     /// the default in records that predate it).
     #[serde(default)]
@@ -127,6 +131,7 @@ impl Default for Settings {
             precision: Precision::F64,
             backend: Backend::Flex,
             formulation: FORMULATION,
+            scaling: SCALING_REVISION,
             prior: Prior::default(),
             init: Init::Pretrained,
         }
@@ -154,6 +159,16 @@ impl Settings {
                 format!(
                     "was made by another loss formulation than this version's ({FORMULATION}); \
                      start a fresh run (results of different formulations are not mixed)"
+                ),
+            ));
+        }
+        if self.scaling != SCALING_REVISION {
+            return Err(TrainError::setting(
+                "scaling",
+                self.scaling,
+                format!(
+                    "was made with another construction of the patient's tree than this version's \
+                     ({SCALING_REVISION}); start a fresh run (results of different trees are not mixed)"
                 ),
             ));
         }

@@ -141,6 +141,17 @@ fn bad_settings_and_modes_are_named() {
     let old: Settings = serde_json::from_value(old).unwrap();
     assert_eq!(old.formulation, 0);
     assert!(old.validate().unwrap_err().to_string().contains("formulation"));
+    // So is one made before the patient's tree construction was kept (issue 20's R_T).
+    let mut old = serde_json::to_value(Settings::default()).unwrap();
+    old.as_object_mut().unwrap().remove("scaling");
+    let old: Settings = serde_json::from_value(old).unwrap();
+    assert_eq!(old.scaling, 0);
+    assert!(
+        old.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("construction of the patient's tree")
+    );
     assert!(Settings::default().validate().is_ok());
     assert!(
         "sideways"

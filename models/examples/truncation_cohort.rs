@@ -1,0 +1,47 @@
+//! The truncation's error over a cohort (issue 20): every patient file in `DIR/patients`
+//! (`hemopinn cohort generate`), `reymond8` against `reymond96`, both scaled to the patient
+//! with its known multipliers and stroke volume and solved with the cohort's solver settings.
+//! Prints one row per patient, then the mean, mean absolute and worst difference of each
+//! quantity.
+//!
+//!     cargo run --release -p hemopinn-models --example truncation_cohort -- DIR
+
+use hemopinn_models::Tree;
+use hemopinn_models::cohort::solver_config;
+use hemopinn_models::patient::Patient;
+use hemopinn_models::truncation_check::{QUANTITIES, truncation_difference};
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let dir = std::env::args()
+        .nth(1)
+        .ok_or("usage: truncation_cohort DIR (a cohort folder with patients/*.toml)")?;
+    let mut files: Vec<_> = std::fs::read_dir(std::path::Path::new(&dir).join("patients"))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    let full = Tree::named_or_file("reymond96")?;
+    let cut = Tree::named_or_file("reymond8")?;
+    let cfg = solver_config(&full);
+    println!("patient,age,cfpwv,{}", QUANTITIES.join(","));
+    let mut rows = Vec::new();
+    for f in &files {
+        let p = Patient::load(f)?;
+        let d = truncation_difference(&full, &cut, &p, &cfg)?.all();
+        let cells: Vec<String> = d.iter().map(|v| format!("{v:+.2}")).collect();
+        println!("{},{:.0},{:.1},{}", p.id, p.age_years, p.cfpwv_m_s, cells.join(","));
+        rows.push(d);
+    }
+    let n = rows.len() as f64;
+    println!("\nquantity,mean,mean |d|,worst");
+    for (k, name) in QUANTITIES.iter().enumerate() {
+        let col = rows.iter().map(|r| r[k]);
+        let worst = col.clone().fold(0.0_f64, |w, v| if v.abs() > w.abs() { v } else { w });
+        println!(
+            "{name},{:+.2},{:.2},{worst:+.2}",
+            col.clone().sum::<f64>() / n,
+            col.map(f64::abs).sum::<f64>() / n
+        );
+    }
+    Ok(())
+}
