@@ -1,5 +1,5 @@
 //! How far a patient's truncated tree is from the same patient's full tree: both scaled to the
-//! patient ([`crate::patient::patient_tree`], known multipliers and stroke volume where the
+//! patient ([`crate::patient::scaling::patient_tree`], known multipliers and stroke volume where the
 //! patient file has them, as the cohort's truth was made), both forward-solved at the same
 //! inflow, their SBP, DBP and MAP compared at the aortic root and at the cuff (issue 20).
 //!

@@ -9,11 +9,11 @@
 #![cfg(feature = "wgpu")]
 
 use hemopinn_models::patient::Patient;
+use hemopinn_train::TrainError;
 use hemopinn_train::compare::forward_truth;
 use hemopinn_train::network::{Backend, Precision};
 use hemopinn_train::pretrained::initial_point;
 use hemopinn_train::problem::{Mode, Problem, Settings};
-use hemopinn_train::TrainError;
 use hemopinn_train::trainer::{Schedule, Unmonitored, train};
 
 /// Largest accepted relative difference of a loss term between the backends: f32 sums over
@@ -143,7 +143,11 @@ fn without_an_adapter_the_wgpu_backend_is_a_clear_error() {
         return;
     }
     let out = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "without_an_adapter_the_wgpu_backend_is_a_clear_error", "--nocapture"])
+        .args([
+            "--exact",
+            "without_an_adapter_the_wgpu_backend_is_a_clear_error",
+            "--nocapture",
+        ])
         .env(CHILD, "1")
         .env("VK_ICD_FILENAMES", "/nonexistent/vulkan_icd.json")
         .env("VK_DRIVER_FILES", "/nonexistent/vulkan_icd.json")
@@ -153,6 +157,10 @@ fn without_an_adapter_the_wgpu_backend_is_a_clear_error() {
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
     println!("{text}");
-    assert!(out.status.success(), "child failed:\n{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "child failed:\n{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(text.contains("error: backend wgpu: no usable GPU adapter"), "{text}");
 }
