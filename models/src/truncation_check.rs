@@ -8,7 +8,7 @@
 
 use crate::metrics::{ClinicalMetrics, PressureSummary};
 use crate::patient::Patient;
-use crate::patient::scaling::patient_tree;
+use crate::patient::scaling::patient_tree_known;
 use crate::solver::{Solver, SolverConfig};
 use crate::tree::Tree;
 use crate::{SolverError, TreeError};
@@ -65,13 +65,8 @@ pub fn truncation_difference(
     patient: &Patient,
     cfg: &SolverConfig,
 ) -> Result<TruncationDifference, TruncationCheckError> {
-    let known = patient.known.clone().unwrap_or_default();
-    let sv = known
-        .sv_ml
-        .or(known.co_l_min.map(|co| co * 1e3 / patient.heart_rate_bpm));
-    let (lrt, lct) = (known.lambda_rt.unwrap_or(1.0), known.lambda_ct.unwrap_or(1.0));
     let pressures = |reference: &Tree| -> Result<(PressureSummary, PressureSummary), TruncationCheckError> {
-        let (tree, _) = patient_tree(full, reference, patient, lrt, lct, sv)?;
+        let (tree, _) = patient_tree_known(full, reference, patient)?;
         let solution = Solver::new(&tree, cfg)?.run_periodic(&mut |_| true)?;
         let m = ClinicalMetrics::of(&tree, &solution);
         let cuff = m

@@ -64,6 +64,7 @@ def invert(
     precision: str = "f64",
     init: str = "pretrained",
     all_iters: bool = False,
+    method: str = "pinn",
 ) -> dict[str, Any]:
     """Inverse PINN of a patient on the patient-scaled reymond8 tree (from the shipped
     pre-trained network, ``init="pretrained"``, or a Xavier draw, ``init="xavier"``, with an
@@ -74,7 +75,25 @@ def invert(
     patient, tree, mode, method, scaling, clinical (co_l_min, sv_ml, central and cuff pressures,
     lambdas, totals), wall_time_s, and pinn (loss: the seven terms by name and the total,
     stop_reason, iterations, evaluations, settings, schedule, parameters, fit_check, physics_check (mass conservation, forward re-solve), trusted). Ctrl-C
-    stops the run and raises KeyboardInterrupt."""
+    stops the run and raises KeyboardInterrupt. ``method="classical"``: the classical baseline
+    instead (the same estimate by repeated forward solves of the same tree; the summary's
+    "classical" holds its solves and convergence, the PINN's settings are unused)."""
+
+def simulate(patient: PatientLike = None, tree: str = "reymond8") -> dict[str, Any]:
+    """Forward 1-D solve of the patient's tree over its periodic cycle: ``tree`` "reymond8"
+    (the PINN's domain) or "reymond96" (the full tree), scaled to the patient with the
+    multipliers and stroke volume its ``known`` gives (the population prior otherwise).
+    Returns "tree", "t" (s, the last cycle's sample times), "probes" (a list of dicts: vessel,
+    label ("inlet", "mid", "outlet" or a site name), xi, P_mmhg, Q_ml_s, A_m2 as arrays over
+    "t") and "metrics" (co_l_min, sv_ml, hr_bpm, central and cuff pressures,
+    pp_amplification)."""
+
+def cohort(n: int, seed: int = 1, cuff_error_sd: float = 0.0) -> list[dict[str, Any]]:
+    """The virtual cohort of ``hemopinn cohort generate --n N --seed S``: each subject drawn,
+    forward-solved on its patient-scaled reymond96 (a few seconds each), its cuff reading with
+    an optional seeded N(0, sd^2) device error (mmHg, at most 16). Returns patient dicts (the
+    truth under "known") that ``invert`` takes; subjects whose reading is not a valid patient
+    are left out, as the CLI leaves them out."""
 
 def parity_case(
     path: str | PathLike[str],

@@ -122,3 +122,38 @@ def test_torch_training_reference_runs_and_lowers_the_loss(hemopinn, tmp_path):
     initial = float(case_io.load(path)["rust.loss"])
     assert r["loss"] < 0.1 * initial, (r["loss"], initial)
     assert r["evaluations"] >= 25 and torch.isfinite(torch.tensor(r["co_l_min"]))
+
+
+def test_cohort_and_simulate_match_the_cli(hemopinn, tmp_path):
+    """The bindings' cohort is `hemopinn cohort generate` (same draws, readings and truth), and
+    `simulate` on a subject's full tree reproduces its recorded cuff reading and CO."""
+    import tomllib
+
+    out = tmp_path / "cohort"
+    hemopinn("cohort", "generate", "--n", "2", "--seed", "4", "--cuff-error-sd", "3", "--out", str(out))
+    ours = hemopinn_module().cohort(2, seed=4, cuff_error_sd=3.0)
+    assert [p["id"] for p in ours] == ["subject_001", "subject_002"]
+    for p in ours:
+        cli = tomllib.loads((out / "patients" / f"{p['id']}.toml").read_text())
+        for key in ("age_years", "cfpwv_m_s", "cuff_sbp_mmhg", "cuff_dbp_mmhg"):
+            assert p[key] == pytest.approx(cli[key], rel=1e-12), key
+        assert p["known"] == pytest.approx(cli["known"], rel=1e-12)
+    # The truth's central SBP carries no device error; `simulate` uses the default grid, the
+    # cohort the wave-speed grid scaled to the patient: they agree within 0.5 mmHg (and the
+    # sampled mean flows to 1e-4).
+    first = ours[0]
+    solved = hemopinn_module().simulate(first, tree="reymond96")
+    csbp, truth = solved["metrics"]["central"]["sbp_mmhg"], first["known"]["csbp_mmhg"]
+    assert solved["metrics"]["co_l_min"] == pytest.approx(first["known"]["co_l_min"], rel=1e-4)
+    assert abs(csbp - truth) <= 0.5, (csbp, truth)
+    record(
+        f"bindings cohort = CLI cohort (2 subjects, seed 4, device SD 3); simulate reymond96 cSBP "
+        f"{csbp:.2f} vs truth {truth:.2f} mmHg"
+    )
+
+
+def hemopinn_module():
+    """The extension module (the name ``hemopinn`` is taken by the CLI fixture in this file)."""
+    import importlib
+
+    return importlib.import_module("hemopinn")

@@ -333,6 +333,22 @@ pub fn patient_tree(
     Ok((tree, s))
 }
 
+/// [`patient_tree`] with the multipliers and stroke volume the patient file knows (its
+/// `known` lambda_RT, lambda_CT and SV, or CO / HR; the prior where it has none): the tree
+/// a cohort subject's truth was made on, or the forward model of a patient.
+pub fn patient_tree_known(
+    reference_full: &Tree,
+    reference: &Tree,
+    patient: &Patient,
+) -> Result<(Tree, Scaling), TreeError> {
+    let known = patient.known.clone().unwrap_or_default();
+    let sv = known
+        .sv_ml
+        .or(known.co_l_min.map(|co| co * 1e3 / patient.heart_rate_bpm));
+    let (lrt, lct) = (known.lambda_rt.unwrap_or(1.0), known.lambda_ct.unwrap_or(1.0));
+    patient_tree(reference_full, reference, patient, lrt, lct, sv)
+}
+
 /// A patient with the reference network's own characteristics (for tests): scaling it
 /// reproduces the reference tree.
 pub fn reference_patient(reference_full: &Tree) -> Patient {

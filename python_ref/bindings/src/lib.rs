@@ -2,18 +2,24 @@
 //!
 //! - `Model`: an exported `model.safetensors` evaluated by the candle runtime, fields as
 //!   numpy arrays, waveforms at named sites and the clinical summary;
-//! - `invert`: the Rust inverse PINN (Rprop + SSBroyden2) of a patient given as a dict or a
-//!   TOML file, returning the run summary as a dict;
+//! - `invert`: the Rust inverse of a patient given as a dict or a TOML file, by the PINN
+//!   (Rprop + SSBroyden2) or the classical baseline (repeated forward solves), returning the
+//!   run summary as a dict;
+//! - `simulate`: the forward 1-D solver on a patient's tree, waveforms as numpy arrays;
+//! - `cohort`: the virtual cohort's subjects as patient dicts (truth under "known");
 //! - `parity_case`: the problem of a patient at its initial (or a perturbed) point with the
 //!   Rust loss, terms and gradient, for the PyTorch reference (`hemopinn_ref`).
 //!
 //! Type hints and docstrings for Python are in `hemopinn.pyi` next to this crate.
 
+mod forward;
+
 use std::path::PathBuf;
 
 use hemopinn_models::patient::Patient;
 use hemopinn_runtime::model::{Model as RuntimeModel, Precision as RuntimePrecision};
-use hemopinn_train::inversion::{Request, assess, train_pinn};
+use hemopinn_train::classical::default_max_iters;
+use hemopinn_train::inversion::{Request, assess, invert_classical, train_pinn};
 use hemopinn_train::network::Precision;
 use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::{Mode, Settings};
@@ -188,13 +194,14 @@ impl Monitor for Interruptible {
     }
 }
 
-/// Runs the inverse PINN of a patient and returns its summary (the same as `summary.json` of
+/// Runs the inverse of a patient and returns its summary (the same as `summary.json` of
 /// `hemopinn invert`: patient, tree, mode, scaling, clinical outputs, wall time, and under
 /// "pinn" the loss terms, stop reason, iterations, settings and the fit check) as a dict.
 /// Without `mode`: clinical, or validation for a patient whose `known` gives lambda_rt and
-/// lambda_ct (as `hemopinn invert` chooses).
+/// lambda_ct (as `hemopinn invert` chooses). `method` "pinn" (default) or "classical" (the
+/// baseline by repeated forward solves of the same tree; the PINN's settings are then unused).
 #[pyfunction]
-#[pyo3(signature = (patient = None, mode = None, iters = 4000, rprop = None, seed = 1, interior_points = 256, precision = "f64", init = "pretrained", all_iters = false))]
+#[pyo3(signature = (patient = None, mode = None, iters = 4000, rprop = None, seed = 1, interior_points = 256, precision = "f64", init = "pretrained", all_iters = false, method = "pinn"))]
 #[allow(clippy::too_many_arguments)]
 fn invert<'py>(
     py: Python<'py>,
@@ -207,6 +214,7 @@ fn invert<'py>(
     precision: &str,
     init: &str,
     all_iters: bool,
+    method: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let init: Init = init.parse().map_err(value_error)?;
     let patient = patient_from(py, patient)?;
@@ -229,6 +237,17 @@ fn invert<'py>(
             ..Schedule::default()
         },
     };
+    match method {
+        "pinn" => {}
+        "classical" => {
+            let fit = py
+                .detach(|| invert_classical(&request, default_max_iters(request.mode)))
+                .map_err(value_error)?;
+            let summary = Summary::of_classical(&request, &fit.tree, &fit.scaling, &fit.result);
+            return to_python(py, &serde_json::to_value(&summary).map_err(value_error)?);
+        }
+        other => return Err(value_error(format!("method '{other}': expected 'pinn' or 'classical'"))),
+    }
     let mut monitor = Interruptible { interrupted: None };
     let fit = train_pinn(&request, &mut monitor).map_err(value_error)?;
     if let Some(e) = monitor.interrupted {
@@ -290,6 +309,8 @@ fn hemopinn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(invert, m)?)?;
     m.add_function(wrap_pyfunction!(parity_case, m)?)?;
+    m.add_function(wrap_pyfunction!(forward::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(forward::cohort, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
