@@ -44,7 +44,7 @@ def main(repo: pathlib.Path) -> None:
     print(f"reference model: {len(m64.vessel_names)} vessels, f32 agrees with f64 to 1e-5")
 
     sim = hemopinn.simulate()
-    root = next(p for p in sim["probes"] if p["label"] == "inlet" and p["vessel"] == hemopinn_root(sim))
+    root = next(p for p in sim["probes"] if p["label"] == "aortic_root")
     co = root["Q_ml_s"].mean() * 60.0 / 1000.0
     assert abs(co - sim["metrics"]["co_l_min"]) <= 1e-9 * co, (co, sim["metrics"]["co_l_min"])
     print(f"simulate: {sim['tree']}, {len(sim['probes'])} probes, CO {co:.3f} L/min, cuff {sim['metrics']['cuff']['sbp_mmhg']:.1f}/{sim['metrics']['cuff']['dbp_mmhg']:.1f} mmHg")
@@ -69,11 +69,6 @@ def main(repo: pathlib.Path) -> None:
         else:
             raise AssertionError(f"no error for bad {word}")
     print("installed package: all checks passed")
-
-
-def hemopinn_root(sim: dict) -> str:
-    """The inlet vessel's name: the first probe's vessel (the solver lists the inlet first)."""
-    return sim["probes"][0]["vessel"]
 
 
 if __name__ == "__main__":
