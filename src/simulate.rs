@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
-use hemopinn_models::patient::scaling::{Scaling, patient_tree};
+use hemopinn_models::patient::scaling::{Scaling, patient_tree, patient_tree_known};
 use hemopinn_models::patient::{Known, Patient};
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
@@ -136,17 +136,13 @@ pub fn run(args: &Args) -> Result<()> {
             (None, None) => Patient::default_patient(),
         };
         let full = Tree::named_or_file(REFERENCE_FULL)?;
-        let known = patient.known.clone().unwrap_or_default();
-        let sv = known
-            .sv_ml
-            .or(known.co_l_min.map(|co| co * 1e3 / patient.heart_rate_bpm));
-        let (lrt, lct) = (known.lambda_rt.unwrap_or(1.0), known.lambda_ct.unwrap_or(1.0));
+        let (sv, (lrt, lct)) = (patient.known_sv_ml(), patient.known_lambdas());
         let (tree, scaling) = match lumped {
             Some(l) => {
                 let (prior, scaling) = patient_tree(&full, &base, &patient, 1.0, 1.0, None)?;
                 (scaled_tree(&prior, l), scaling)
             }
-            None => patient_tree(&full, &base, &patient, lrt, lct, sv)?,
+            None => patient_tree_known(&full, &base, &patient)?,
         };
         println!(
             "patient {}: {:.1} y, HR {:.1} bpm, cfPWV {:.2} m/s -> stiffness x{:.3}, resistance x{:.3}, SV {:.1} ml, lambda_RT {lrt:.4}, lambda_CT {lct:.4}",

@@ -232,6 +232,22 @@ impl Patient {
         60.0 / self.heart_rate_bpm
     }
 
+    /// The stroke volume the patient file knows, ml: `known.sv_ml`, else `known.co_l_min` / HR.
+    pub fn known_sv_ml(&self) -> Option<f64> {
+        let k = self.known.as_ref()?;
+        k.sv_ml.or(k.co_l_min.map(|co| co * 1e3 / self.heart_rate_bpm))
+    }
+
+    /// The Windkessel multipliers (lambda_RT, lambda_CT) the patient file knows, 1 (the prior)
+    /// for each it does not.
+    pub fn known_lambdas(&self) -> (f64, f64) {
+        let k = self.known.as_ref();
+        (
+            k.and_then(|k| k.lambda_rt).unwrap_or(1.0),
+            k.and_then(|k| k.lambda_ct).unwrap_or(1.0),
+        )
+    }
+
     /// Mean arterial pressure from the cuff, one-third rule: DBP + (SBP - DBP) / 3, mmHg.
     pub fn cuff_map_mmhg(&self) -> f64 {
         self.cuff_dbp_mmhg + (self.cuff_sbp_mmhg - self.cuff_dbp_mmhg) / 3.0

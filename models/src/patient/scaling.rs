@@ -341,12 +341,8 @@ pub fn patient_tree_known(
     reference: &Tree,
     patient: &Patient,
 ) -> Result<(Tree, Scaling), TreeError> {
-    let known = patient.known.clone().unwrap_or_default();
-    let sv = known
-        .sv_ml
-        .or(known.co_l_min.map(|co| co * 1e3 / patient.heart_rate_bpm));
-    let (lrt, lct) = (known.lambda_rt.unwrap_or(1.0), known.lambda_ct.unwrap_or(1.0));
-    patient_tree(reference_full, reference, patient, lrt, lct, sv)
+    let (lrt, lct) = patient.known_lambdas();
+    patient_tree(reference_full, reference, patient, lrt, lct, patient.known_sv_ml())
 }
 
 /// A patient with the reference network's own characteristics (for tests): scaling it

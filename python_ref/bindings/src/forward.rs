@@ -3,10 +3,11 @@
 use hemopinn_models::Tree;
 use hemopinn_models::cohort::{cuff_errors, draw, simulate as simulate_subject, solver_config};
 use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::patient_tree_known;
 use hemopinn_models::solver::{Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
-use hemopinn_models::units::{M3_PER_ML, PA_PER_MMHG};
+use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -22,16 +23,14 @@ fn probes<'py>(py: Python<'py>, tree: &Tree, sol: &Solution) -> PyResult<(Bound<
         d.set_item("vessel", &tree.vessels[probe.vessel].name)?;
         d.set_item("label", &probe.label)?;
         d.set_item("xi", probe.xi)?;
-        let p: Vec<f64> = trace.p_pa.iter().map(|p| p / PA_PER_MMHG).collect();
-        let q: Vec<f64> = trace.q_m3_s.iter().map(|q| q / M3_PER_ML).collect();
+        let p: Vec<f64> = trace.p_pa.iter().copied().map(pa_to_mmhg).collect();
+        let q: Vec<f64> = trace.q_m3_s.iter().copied().map(m3s_to_mls).collect();
         d.set_item("P_mmhg", PyArray1::from_vec(py, p))?;
         d.set_item("Q_ml_s", PyArray1::from_vec(py, q))?;
         d.set_item("A_m2", PyArray1::from_vec(py, trace.a_m2.clone()))?;
         list.append(d)?;
     }
-    let n = sol.traces.first().map_or(0, |t| t.p_pa.len());
-    let t: Vec<f64> = (0..n).map(|i| i as f64 * sol.period_s / n as f64).collect();
-    Ok((list, PyArray1::from_vec(py, t).into_any()))
+    Ok((list, PyArray1::from_vec(py, sol.time_s.clone()).into_any()))
 }
 
 /// Forward-solves a patient's tree over its periodic cycle: `tree` is "reymond8" (the PINN's
@@ -85,14 +84,14 @@ pub fn cohort<'py>(py: Python<'py>, n: usize, seed: u64, cuff_error_sd: f64) -> 
         return Err(value_error("n = 0: a cohort needs at least one subject"));
     }
     let patients = py
-        .detach(|| -> Result<Vec<String>, String> {
+        .detach(|| -> Result<Vec<Patient>, String> {
             let full = Tree::named_or_file(REFERENCE_FULL).map_err(|e| e.to_string())?;
             let errors = cuff_errors(n, seed, cuff_error_sd).map_err(|e| e.to_string())?;
             let cfg = solver_config(&full);
             let mut out = Vec::new();
             for (d, e) in draw(n, seed).iter().zip(errors) {
                 match simulate_subject(&full, d, &cfg, e) {
-                    Ok(s) => out.push(serde_json::to_string(&s.patient).map_err(|e| e.to_string())?),
+                    Ok(s) => out.push(s.patient),
                     Err(hemopinn_models::cohort::SubjectError::Patient(_)) => {}
                     Err(other) => return Err(format!("{}: {other}", d.id)),
                 }
@@ -100,10 +99,9 @@ pub fn cohort<'py>(py: Python<'py>, n: usize, seed: u64, cuff_error_sd: f64) -> 
             Ok(out)
         })
         .map_err(value_error)?;
-    let json = py.import("json")?;
     let list = PyList::empty(py);
-    for p in patients {
-        list.append(json.call_method1("loads", (p,))?)?;
+    for p in &patients {
+        list.append(to_python(py, &serde_json::to_value(p).map_err(value_error)?)?)?;
     }
     Ok(list)
 }

@@ -229,16 +229,12 @@ impl Problem {
     pub fn for_patient(patient: &Patient, mode: Mode, settings: Settings) -> Result<(Self, Scaling), TrainError> {
         let full = Tree::named_or_file(REFERENCE_FULL)?;
         let base = Tree::named_or_file(REFERENCE_TRUNCATED)?;
-        let known = patient.known.clone().unwrap_or_default();
         let (lrt, lct) = match mode {
             Mode::Clinical => (1.0, 1.0),
-            _ => (known.lambda_rt.unwrap_or(1.0), known.lambda_ct.unwrap_or(1.0)),
+            _ => patient.known_lambdas(),
         };
         let (tree, scaling) = patient_tree(&full, &base, patient, lrt, lct, None)?;
-        let known_sv = known
-            .sv_ml
-            .or(known.co_l_min.map(|co| co * 1e3 / patient.heart_rate_bpm));
-        let forward_lambda_u = known_sv.map_or(1.0, |sv| sv / scaling.sv_prior_ml);
+        let forward_lambda_u = patient.known_sv_ml().map_or(1.0, |sv| sv / scaling.sv_prior_ml);
         Ok((Self::new(tree, patient, mode, settings, forward_lambda_u)?, scaling))
     }
 
