@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::output::write_atomic;
-use crate::plot::scatter_matrix_png;
+use hemopinn_plot::scatter_matrix_png;
 
 /// Largest cohort one command draws (each subject is a full-tree forward solve, ~10 s).
 const MAX_SUBJECTS: usize = 10_000;

@@ -9,7 +9,7 @@ use hemopinn_models::linear::LinearNetwork;
 use hemopinn_models::tree::builtin::REFERENCE_FULL;
 
 use crate::output::write_atomic;
-use crate::plot::{Panel, Series, panels_png};
+use hemopinn_plot::{Panel, Series, panels_png};
 
 /// Arguments of `impedance`.
 #[derive(clap::Args)]

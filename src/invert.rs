@@ -22,8 +22,8 @@ use hemopinn_train::run_dir::{Checkpoint, Finished, RunDir, RunEnd, Summary, pre
 use hemopinn_train::trainer::{Record, Schedule};
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::plot::{Panel, Series, panels_png};
 use crate::prior_args::PriorArgs;
+use hemopinn_plot::{Panel, Series, panels_png};
 
 /// Arguments of `invert`.
 #[derive(clap::Args)]
@@ -409,7 +409,7 @@ fn plot_convergence(records: &[Record], path: &Path) -> Result<()> {
         x: &it,
         y: records.iter().map(|r| r.co_l_min).collect(),
     };
-    panels_png(
+    Ok(panels_png(
         path,
         &[
             Panel {
@@ -425,7 +425,7 @@ fn plot_convergence(records: &[Record], path: &Path) -> Result<()> {
                 series: vec![co],
             },
         ],
-    )
+    )?)
 }
 
 /// Pressure and velocity over one cycle at the sites of `waveforms.csv`, with the forward
@@ -458,7 +458,7 @@ fn plot_waveforms(f: &Finished, path: &Path) -> Result<()> {
             });
         }
     }
-    panels_png(
+    Ok(panels_png(
         path,
         &[
             Panel {
@@ -474,5 +474,5 @@ fn plot_waveforms(f: &Finished, path: &Path) -> Result<()> {
                 series: series(0, |u| u),
             },
         ],
-    )
+    )?)
 }

@@ -10,7 +10,6 @@ mod impedance;
 mod invert;
 mod output;
 mod parity_cmd;
-mod plot;
 mod pretrain_cmd;
 mod prior_args;
 mod simulate;

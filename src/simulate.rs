@@ -18,7 +18,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
 use crate::output::{write_atomic, write_json};
-use crate::plot::{Panel, Series, panels_png};
+use hemopinn_plot::{Panel, Series, panels_png};
 
 /// Arguments of `simulate`.
 #[derive(clap::Args)]
@@ -268,7 +268,7 @@ fn plot_pressures(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Result
         x: &sol.time_s,
         y: root.q_m3_s.iter().map(|&q| m3s_to_mls(q)).collect(),
     }];
-    panels_png(
+    Ok(panels_png(
         path,
         &[
             Panel {
@@ -284,5 +284,5 @@ fn plot_pressures(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Result
                 series: flow,
             },
         ],
-    )
+    )?)
 }

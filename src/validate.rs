@@ -1,21 +1,19 @@
 //! `hemopinn validate`: the in-silico validation study of a cohort (`hemopinn_train::study`):
 //! the PINN and the classical baseline on every subject, resumably, then `VALIDATION.md`,
-//! `validation.json`, `correlation.png` and `bland_altman.png`. This file parses, shows
-//! progress and plots.
+//! `validation.json`, `correlation.png` and `bland_altman.png`. This file parses and shows
+//! progress.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
-use hemopinn_train::classical::default_max_iters;
 use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::{Mode, Settings};
 use hemopinn_train::study::report::Report;
-use hemopinn_train::study::{Agreement, Estimate, Methods, StudyConfig, SubjectResult, load_cohort};
+use hemopinn_train::study::{Methods, StudyConfig, SubjectResult, load_cohort};
 use hemopinn_train::trainer::Schedule;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::plot::{ScatterPanel, scatter_png};
 use crate::prior_args::PriorArgs;
 
 /// Arguments of `validate`.
@@ -76,8 +74,8 @@ pub fn run(args: &Args) -> Result<()> {
         bail!("--mode forward: a validation study inverts; use 'validation' or 'clinical'");
     }
     let patients = load_cohort(&args.cohort)?;
+    let defaults = StudyConfig::default_for(args.mode);
     let config = StudyConfig {
-        mode: args.mode,
         methods: args.methods,
         schedule: Schedule {
             rprop: args
@@ -85,15 +83,14 @@ pub fn run(args: &Args) -> Result<()> {
                 .map_or(Schedule::default_for(args.init).rprop, |n| n as usize),
             ssbroyden: args.iters as usize,
             stop_settled: !args.all_iters,
-            ..Schedule::default()
+            ..defaults.schedule
         },
         interior_points: args.interior_points as usize,
         refine_points: args.refine_points as usize,
-        classical_iters: args
-            .classical_iters
-            .map_or(default_max_iters(args.mode), |n| n as usize),
+        classical_iters: args.classical_iters.map_or(defaults.classical_iters, |n| n as usize),
         prior: args.prior.prior()?,
         init: args.init,
+        ..defaults
     };
     let start = Instant::now();
     let bar = ProgressBar::new(patients.len() as u64);
@@ -113,7 +110,6 @@ pub fn run(args: &Args) -> Result<()> {
     bar.finish_and_clear();
     let report = Report::new(results?, &config, jobs, start.elapsed().as_secs_f64());
     report.write(&args.out)?;
-    plots(&report.per_subject, &args.out)?;
     let pinn = report.pinn.as_ref().map_or(String::new(), |p| {
         format!("PINN r(CO) {:.4}, r(cSBP) {:.4}; ", p.co.pearson_r, p.csbp.pearson_r)
     });
@@ -126,54 +122,4 @@ pub fn run(args: &Args) -> Result<()> {
         args.out.display()
     );
     Ok(())
-}
-
-/// The correlation and Bland-Altman plots; the Bland-Altman panel shows the PINN, or the
-/// classical baseline in a classical-only study.
-fn plots(results: &[SubjectResult], out: &Path) -> Result<()> {
-    type Get = fn(&Estimate) -> f64;
-    type Truth = fn(&SubjectResult) -> f64;
-    let quantities: [(&str, Get, Truth); 2] = [
-        ("CO, L/min", |e| e.co_l_min, |r| r.true_co_l_min),
-        ("cSBP, mmHg", |e| e.csbp_mmhg, |r| r.true_csbp_mmhg),
-    ];
-    let with_pinn = results.iter().all(|r| r.pinn.is_some());
-    type Of = fn(&SubjectResult) -> &Estimate;
-    let mut methods: Vec<(&str, Of)> = vec![];
-    if with_pinn {
-        methods.push(("PINN", |r| r.pinn.as_ref().expect("checked: every subject has one")));
-    }
-    methods.push(("classical", |r| &r.classical));
-    let (main, main_of) = methods[0];
-    let mut corr = vec![];
-    let mut ba = vec![];
-    for (name, get, truth) in quantities {
-        corr.push(ScatterPanel {
-            title: format!("{name}: estimate against truth"),
-            x_label: format!("true {name}"),
-            y_label: format!("estimated {name}"),
-            series: methods
-                .iter()
-                .map(|&(m, of)| (m.into(), results.iter().map(|r| (truth(r), get(of(r)))).collect()))
-                .collect(),
-            identity: true,
-            hlines: vec![],
-        });
-        let est: Vec<f64> = results.iter().map(|r| get(main_of(r))).collect();
-        let tru: Vec<f64> = results.iter().map(truth).collect();
-        let a = Agreement::of(&est, &tru);
-        ba.push(ScatterPanel {
-            title: format!("{name}: Bland-Altman ({main}; bias and 1.96 SD limits)"),
-            x_label: format!("mean of {main} and truth, {name}"),
-            y_label: format!("{main} - truth, {name}"),
-            series: vec![(
-                main.into(),
-                est.iter().zip(&tru).map(|(&e, &t)| (0.5 * (t + e), e - t)).collect(),
-            )],
-            identity: false,
-            hlines: vec![a.bias, a.loa_low, a.loa_high],
-        });
-    }
-    scatter_png(&out.join("correlation.png"), &corr)?;
-    scatter_png(&out.join("bland_altman.png"), &ba)
 }

@@ -153,6 +153,9 @@ pub enum TrainError {
     /// Writing the frozen model failed.
     #[error(transparent)]
     Export(#[from] ExportError),
+    /// A study's plot could not be drawn or written.
+    #[error(transparent)]
+    Plot(#[from] hemopinn_plot::PlotError),
 }
 
 impl TrainError {

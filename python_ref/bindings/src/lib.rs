@@ -10,9 +10,14 @@
 //! - `parity_case`: the problem of a patient at its initial (or a perturbed) point with the
 //!   Rust loss, terms and gradient, for the PyTorch reference (`hemopinn_ref`).
 //!
-//! Type hints and docstrings for Python are in `hemopinn.pyi` next to this crate.
+//! - `study_*`: a validation study one subject at a time, for the cluster driver
+//!   `hemopinn.study` (Ray).
+//!
+//! The package around it (`python/hemopinn/`) re-exports this module; type hints and
+//! docstrings for Python are in `python/hemopinn/_native.pyi`.
 
 mod forward;
+mod study;
 
 use std::path::PathBuf;
 
@@ -37,6 +42,13 @@ fn value_error(e: impl std::fmt::Display) -> PyErr {
 /// A JSON value as the equivalent Python object (via the json module).
 fn to_python<'py>(py: Python<'py>, v: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
     py.import("json")?.call_method1("loads", (v.to_string(),))
+}
+
+/// A Python object (a dict of a JSON file's fields) as `T`, via the json module; `what` names
+/// it in the error.
+fn from_python<T: serde::de::DeserializeOwned>(py: Python<'_>, obj: &Bound<'_, PyAny>, what: &str) -> PyResult<T> {
+    let text: String = py.import("json")?.call_method1("dumps", (obj,))?.extract()?;
+    serde_json::from_str(&text).map_err(|e| value_error(format!("{what}: {e}")))
 }
 
 /// A patient from None (the default patient), a path to a TOML file or a dict of its fields
@@ -303,14 +315,21 @@ fn parity_case(
     hemopinn_export::write_atomic(&path, &bytes).map_err(value_error)
 }
 
-/// The hemopinn extension module.
+/// The native module of the `hemopinn` package (`hemopinn._native`; the package re-exports
+/// it).
 #[pymodule]
-fn hemopinn(m: &Bound<'_, PyModule>) -> PyResult<()> {
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Model>()?;
     m.add_function(wrap_pyfunction!(invert, m)?)?;
     m.add_function(wrap_pyfunction!(parity_case, m)?)?;
     m.add_function(wrap_pyfunction!(forward::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(forward::cohort, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_config, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_patients, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_finished, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_subject, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_write_record, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_report, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

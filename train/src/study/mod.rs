@@ -23,6 +23,7 @@ use crate::trainer::Schedule;
 mod agreement;
 pub mod coverage;
 mod markdown;
+mod plots;
 pub mod report;
 
 pub use agreement::Agreement;
@@ -76,6 +77,31 @@ pub struct StudyConfig {
     /// How each PINN starts (Xavier in records that predate the choice).
     #[serde(default)]
     pub init: Init,
+}
+
+impl StudyConfig {
+    /// The study of `hemopinn validate` in `mode` with its defaults: both methods, the
+    /// pre-trained start, 4000 SSBroyden2 iterations with the settled stop, the default
+    /// interior points, refinement at 1024 points per vessel, the mode's classical budget and
+    /// the default prior.
+    pub fn default_for(mode: Mode) -> Self {
+        let init = Init::Pretrained;
+        Self {
+            mode,
+            methods: Methods::Both,
+            schedule: Schedule {
+                rprop: Schedule::default_for(init).rprop,
+                ssbroyden: 4000,
+                stop_settled: true,
+                ..Schedule::default()
+            },
+            interior_points: Settings::default().interior_points,
+            refine_points: 1024,
+            classical_iters: crate::classical::default_max_iters(mode),
+            prior: Prior::default(),
+            init,
+        }
+    }
 }
 
 /// One method's estimate for a subject.
@@ -302,6 +328,52 @@ fn settings_of(config: &StudyConfig) -> Settings {
     }
 }
 
+/// The record path of a subject in `subjects_dir`.
+fn record_path(subjects_dir: &Path, id: &str) -> PathBuf {
+    subjects_dir.join(format!("{id}.json"))
+}
+
+/// The finished record of `patient` in `subjects_dir` (`ID.json`, marked reused), or none when
+/// it has none (or an unreadable one, which is then redone). A record made with other settings
+/// or another hemopinn version is an error: results of different settings are not mixed.
+pub fn finished(
+    patient: &Patient,
+    config: &StudyConfig,
+    subjects_dir: &Path,
+) -> Result<Option<SubjectResult>, TrainError> {
+    let path = record_path(subjects_dir, &patient.id);
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(None);
+    };
+    let Ok(mut done) = serde_json::from_str::<SubjectResult>(&text) else {
+        return Ok(None);
+    };
+    let other_version = done.version.as_deref().is_some_and(|v| v != VERSION);
+    if done.config.as_ref() != Some(config) || done.settings != Some(settings_of(config)) || other_version {
+        return Err(TrainError::Run {
+            path,
+            reason: "this subject's record was made with other study settings or another hemopinn version \
+                     (or by an older version that did not record them); results of different settings are not mixed: \
+                     write the study to another --out folder, or remove the old records"
+                .into(),
+        });
+    }
+    // Records from before the true multipliers were kept take them from the cohort.
+    let known = patient.known.as_ref();
+    done.true_lambda_rt = done.true_lambda_rt.or(known.and_then(|k| k.lambda_rt));
+    done.true_lambda_ct = done.true_lambda_ct.or(known.and_then(|k| k.lambda_ct));
+    done.reused = true;
+    Ok(Some(done))
+}
+
+/// Writes a finished subject's record to `subjects_dir/ID.json` (atomically).
+pub fn write_record(subjects_dir: &Path, record: &SubjectResult) -> Result<PathBuf, TrainError> {
+    std::fs::create_dir_all(subjects_dir).map_err(|e| TrainError::io(subjects_dir, e))?;
+    let path = record_path(subjects_dir, &record.id);
+    write_json(&path, record)?;
+    Ok(path)
+}
+
 /// Runs the study of `patients`, `jobs` subjects at a time, reading finished subjects from
 /// and writing new ones to `subjects_dir/ID.json`; `on_subject` sees each subject as it
 /// finishes (a progress bar). Results are in the patients' order.
@@ -316,32 +388,14 @@ pub fn run(
     // the inverse-Hessian passes, the forward solves) goes to rayon's pool and so to whichever
     // cores the subjects leave free.
     let one = |p: &Patient| -> Result<SubjectResult, TrainError> {
-        let path = subjects_dir.join(format!("{}.json", p.id));
-        if let Ok(text) = std::fs::read_to_string(&path)
-            && let Ok(mut done) = serde_json::from_str::<SubjectResult>(&text)
-        {
-            // A record is reused only when it was made with this study's settings.
-            let other_version = done.version.as_deref().is_some_and(|v| v != VERSION);
-            if done.config.as_ref() != Some(config) || done.settings != Some(settings_of(config)) || other_version {
-                return Err(TrainError::Run {
-                    path,
-                    reason: "this subject's record was made with other study settings or another hemopinn version \
-                             (or by an older version that did not record them); results of different settings are not mixed: \
-                             write the study to another --out folder, or remove the old records"
-                        .into(),
-                });
+        let r = match finished(p, config, subjects_dir)? {
+            Some(done) => done,
+            None => {
+                let r = subject(p, config)?;
+                write_record(subjects_dir, &r)?;
+                r
             }
-            // Records from before the true multipliers were kept take them from the cohort.
-            let known = p.known.as_ref();
-            done.true_lambda_rt = done.true_lambda_rt.or(known.and_then(|k| k.lambda_rt));
-            done.true_lambda_ct = done.true_lambda_ct.or(known.and_then(|k| k.lambda_ct));
-            done.reused = true;
-            on_subject(&done);
-            return Ok(done);
-        }
-        let r = subject(p, config)?;
-        std::fs::create_dir_all(subjects_dir).map_err(|e| TrainError::io(subjects_dir, e))?;
-        write_json(&path, &r)?;
+        };
         on_subject(&r);
         Ok(r)
     };

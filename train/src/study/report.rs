@@ -151,12 +151,11 @@ impl Report {
         }
     }
 
-    /// Writes `validation.json` and `VALIDATION.md` into `out`.
+    /// Writes `validation.json`, `VALIDATION.md`, `correlation.png` and `bland_altman.png`
+    /// into `out`, each atomically.
     pub fn write(&self, out: &Path) -> Result<(), TrainError> {
         write_json(&out.join("validation.json"), self)?;
-        Ok(hemopinn_export::write_atomic(
-            &out.join("VALIDATION.md"),
-            self.markdown().as_bytes(),
-        )?)
+        hemopinn_export::write_atomic(&out.join("VALIDATION.md"), self.markdown().as_bytes())?;
+        super::plots::write(&self.per_subject, out)
     }
 }

@@ -1,11 +1,28 @@
-//! PNG line plots (plotters, bitmap backend, with an embedded DejaVu Sans font so that no
-//! system font library is needed).
+//! PNG plots of hemopinn (plotters, bitmap backend, with an embedded DejaVu Sans font so that
+//! no system font library is needed): stacked waveform panels, scatter panels and scatter
+//! matrices. Every file is written atomically.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::Result;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
+
+/// A plot that could not be drawn or written.
+#[derive(Debug, thiserror::Error)]
+#[error("plot {path}: {reason}")]
+pub struct PlotError {
+    /// The PNG being written.
+    pub path: PathBuf,
+    /// What failed (drawing, or the file system).
+    pub reason: String,
+}
+
+/// What the drawing closures return: plotters' errors are generic over the backend, so they are
+/// boxed and become a [`PlotError`] naming the file.
+type Drawn = std::result::Result<(), Box<dyn std::error::Error>>;
+
+/// This crate's result.
+pub type Result<T> = std::result::Result<T, PlotError>;
 
 static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
 
@@ -21,25 +38,33 @@ fn register_font() {
 type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
 
 /// Draws a `w x h` PNG into a temporary file beside `path` and renames it into place (atomic).
-fn png_atomic(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&Area) -> Result<()>) -> Result<()> {
+fn png_atomic(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&Area) -> Drawn) -> Result<()> {
     register_font();
+    let failed = |reason: String| PlotError {
+        path: path.into(),
+        reason,
+    };
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
+    std::fs::create_dir_all(dir).map_err(|e| failed(format!("creating {}: {e}", dir.display())))?;
     let tmp = dir.join(format!(
         ".{}.{}.tmp.png",
         path.file_stem().unwrap_or_default().to_string_lossy(),
         std::process::id()
     ));
-    {
+    let drawn = (|| -> Drawn {
         let root = BitMapBackend::new(&tmp, (w, h)).into_drawing_area();
         draw(&root)?;
         root.present()?;
+        Ok(())
+    })();
+    if let Err(e) = drawn {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(failed(e.to_string()));
     }
-    std::fs::rename(&tmp, path)?;
-    Ok(())
+    std::fs::rename(&tmp, path).map_err(|e| failed(format!("renaming {} into place: {e}", tmp.display())))
 }
 
 /// One curve of a panel.

@@ -1,4 +1,4 @@
-"""hemopinn: evaluate exported per-patient hemodynamic models and run the inverse PINN.
+"""hemopinn._native: evaluate exported per-patient hemodynamic models and run the inverse PINN.
 
 Native module built from Rust (pyo3, abi3). Fields are SI: u (m/s), P (Pa), A (m^2),
 Q (m^3/s); clinical figures in mmHg, ml, L/min.
@@ -106,3 +106,49 @@ def parity_case(
     """Writes the patient's problem at its initial point (each parameter moved by ``perturb``
     times a seeded uniform draw in [-1, 1)) with the Rust fields, loss terms, loss and
     gradient, as a safetensors file that ``hemopinn_ref.case.load`` reads."""
+
+def study_config(
+    mode: str = "validation",
+    iters: int = 4000,
+    rprop: int | None = None,
+    methods: str = "both",
+    init: str = "pretrained",
+    all_iters: bool = False,
+    interior_points: int | None = None,
+    refine_points: int = 1024,
+    classical_iters: int | None = None,
+) -> dict[str, Any]:
+    """The settings of a validation study, as ``hemopinn validate`` makes them from the same
+    options (its defaults where an argument is None; the default prior). ``methods`` "both"
+    (PINN and classical) or "classical"; ``refine_points`` 0 never retrains an untrusted
+    PINN. Returned as the dict every record keeps under "config"."""
+
+def study_patients(cohort: str | PathLike[str]) -> list[dict[str, Any]]:
+    """The patients of a cohort folder (``patients/*.toml``, sorted by file name) as patient
+    dicts. ValueError for a missing folder or two files of one id."""
+
+def study_finished(
+    patient: PatientLike, config: dict[str, Any], subjects_dir: str | PathLike[str]
+) -> dict[str, Any] | None:
+    """The finished record ``subjects_dir/ID.json`` of the patient, or None. ValueError when it
+    was made with other settings or another hemopinn version (results are not mixed)."""
+
+def study_subject(patient: PatientLike, config: dict[str, Any], threads: int = 1) -> dict[str, Any]:
+    """Inverts one subject with the study's methods on ``threads`` threads of its own and
+    returns its record (``hemopinn validate``'s ``subjects/ID.json`` for the same settings,
+    wall times aside). Releases the GIL; does not watch for Ctrl-C."""
+
+def study_write_record(subjects_dir: str | PathLike[str], record: dict[str, Any]) -> str:
+    """Writes a record to ``subjects_dir/ID.json`` atomically; returns the path."""
+
+def study_report(
+    records: list[dict[str, Any]],
+    config: dict[str, Any],
+    out: str | PathLike[str],
+    workers: int,
+    wall_s: float,
+    reused: list[str] = ...,
+) -> dict[str, Any]:
+    """Writes validation.json, VALIDATION.md, correlation.png and bland_altman.png into
+    ``out`` from the records (in the cohort's order; ``reused``: ids read from an earlier
+    invocation), as ``hemopinn validate`` does; returns the report."""

@@ -1,0 +1,180 @@
+//! Validation studies from Python, one subject at a time (the pieces of `hemopinn validate`
+//! that a cluster driver such as `hemopinn.study` on Ray needs): the study's settings, the
+//! cohort's patients, a finished record, one subject's inversion, writing a record, and the
+//! report. Records and settings cross as dicts with the fields of the JSON files.
+
+use std::path::PathBuf;
+
+use hemopinn_train::pretrained::Init;
+use hemopinn_train::problem::Mode;
+use hemopinn_train::study::report::Report;
+use hemopinn_train::study::{self, Methods, StudyConfig, SubjectResult};
+use hemopinn_train::trainer::Schedule;
+use pyo3::prelude::*;
+use pyo3::types::PyList;
+
+use crate::{from_python, patient_from, to_python, value_error};
+
+/// A serialisable value as a Python object.
+fn to_py<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    to_python(py, &serde_json::to_value(v).map_err(value_error)?)
+}
+
+/// The settings of a study, as `hemopinn validate` makes them from the same options (its
+/// defaults where an argument is None). Returns the settings as a dict, the form the other
+/// study functions take and every record keeps under "config".
+#[pyfunction]
+#[pyo3(signature = (mode = "validation", iters = 4000, rprop = None, methods = "both", init = "pretrained", all_iters = false, interior_points = None, refine_points = 1024, classical_iters = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn study_config<'py>(
+    py: Python<'py>,
+    mode: &str,
+    iters: usize,
+    rprop: Option<usize>,
+    methods: &str,
+    init: &str,
+    all_iters: bool,
+    interior_points: Option<usize>,
+    refine_points: usize,
+    classical_iters: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let mode: Mode = mode.parse().map_err(value_error)?;
+    if mode == Mode::Forward {
+        return Err(value_error(
+            "mode 'forward': a study inverts; use 'validation' or 'clinical'",
+        ));
+    }
+    let init: Init = init.parse().map_err(value_error)?;
+    let methods: Methods = methods.parse().map_err(value_error)?;
+    let check = |name: &str, v: usize, lo: usize| {
+        if v < lo {
+            Err(value_error(format!("{name} = {v}: must be at least {lo}")))
+        } else {
+            Ok(v)
+        }
+    };
+    let defaults = StudyConfig::default_for(mode);
+    let config = StudyConfig {
+        methods,
+        schedule: Schedule {
+            rprop: rprop.unwrap_or(Schedule::default_for(init).rprop),
+            ssbroyden: check("iters", iters, 1)?,
+            stop_settled: !all_iters,
+            ..defaults.schedule
+        },
+        interior_points: check(
+            "interior_points",
+            interior_points.unwrap_or(defaults.interior_points),
+            8,
+        )?,
+        refine_points,
+        classical_iters: check(
+            "classical_iters",
+            classical_iters.unwrap_or(defaults.classical_iters),
+            1,
+        )?,
+        init,
+        ..defaults
+    };
+    to_py(py, &config)
+}
+
+/// The patients of a cohort folder (`patients/*.toml`, sorted by file name) as patient dicts.
+#[pyfunction]
+pub fn study_patients<'py>(py: Python<'py>, cohort: PathBuf) -> PyResult<Bound<'py, PyList>> {
+    let patients = study::load_cohort(&cohort).map_err(value_error)?;
+    let list = PyList::empty(py);
+    for p in &patients {
+        list.append(to_py(py, p)?)?;
+    }
+    Ok(list)
+}
+
+/// The finished record of `patient` in `subjects_dir` (None when it has none); ValueError when
+/// the record was made with other settings or another hemopinn version.
+#[pyfunction]
+pub fn study_finished<'py>(
+    py: Python<'py>,
+    patient: &Bound<'py, PyAny>,
+    config: &Bound<'py, PyAny>,
+    subjects_dir: PathBuf,
+) -> PyResult<Option<Bound<'py, PyAny>>> {
+    let patient = patient_from(py, Some(patient))?;
+    let config: StudyConfig = from_python(py, config, "study config")?;
+    match study::finished(&patient, &config, &subjects_dir).map_err(value_error)? {
+        Some(r) => Ok(Some(to_py(py, &r)?)),
+        None => Ok(None),
+    }
+}
+
+/// Inverts one subject with the study's methods on `threads` threads of its own (1: the
+/// cluster's one core per task) and returns its record, the same as `hemopinn validate`'s
+/// `subjects/ID.json` for the same settings (wall times aside). Holds no GIL while it runs; it
+/// does not watch for Ctrl-C (a cluster stops a task by ending its worker).
+#[pyfunction]
+#[pyo3(signature = (patient, config, threads = 1))]
+pub fn study_subject<'py>(
+    py: Python<'py>,
+    patient: &Bound<'py, PyAny>,
+    config: &Bound<'py, PyAny>,
+    threads: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    if threads == 0 {
+        return Err(value_error("threads = 0: a subject needs at least one thread"));
+    }
+    let patient = patient_from(py, Some(patient))?;
+    let config: StudyConfig = from_python(py, config, "study config")?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(value_error)?;
+    let record = py
+        .detach(|| pool.install(|| study::subject(&patient, &config)))
+        .map_err(value_error)?;
+    to_py(py, &record)
+}
+
+/// Writes a record (a dict as `study_subject` returns it) to `subjects_dir/ID.json`
+/// atomically and returns the path.
+#[pyfunction]
+pub fn study_write_record(py: Python<'_>, subjects_dir: PathBuf, record: &Bound<'_, PyAny>) -> PyResult<PathBuf> {
+    let record: SubjectResult = from_python(py, record, "study record")?;
+    study::write_record(&subjects_dir, &record).map_err(value_error)
+}
+
+/// Writes the study's report into `out` (`validation.json`, `VALIDATION.md`,
+/// `correlation.png`, `bland_altman.png`, as `hemopinn validate` does) from its records in
+/// the cohort's order; `reused` names the subjects read from an earlier invocation's records,
+/// `workers` the subjects run at once and `wall_s` this invocation's wall time. Returns the
+/// report (validation.json) as a dict.
+#[pyfunction]
+#[pyo3(signature = (records, config, out, workers, wall_s, reused = Vec::new()))]
+pub fn study_report<'py>(
+    py: Python<'py>,
+    records: Vec<Bound<'py, PyAny>>,
+    config: &Bound<'py, PyAny>,
+    out: PathBuf,
+    workers: usize,
+    wall_s: f64,
+    reused: Vec<String>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let config: StudyConfig = from_python(py, config, "study config")?;
+    if records.is_empty() {
+        return Err(value_error("records: a report needs at least one subject"));
+    }
+    let mut results = Vec::with_capacity(records.len());
+    for r in &records {
+        let mut r: SubjectResult = from_python(py, r, "study record")?;
+        if r.config.as_ref() != Some(&config) {
+            return Err(value_error(format!(
+                "record {}: made with other study settings than `config`; results of different settings are not mixed",
+                r.id
+            )));
+        }
+        r.reused = reused.contains(&r.id);
+        results.push(r);
+    }
+    let report = Report::new(results, &config, workers, wall_s);
+    report.write(&out).map_err(value_error)?;
+    to_py(py, &report)
+}
