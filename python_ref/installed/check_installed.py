@@ -8,6 +8,9 @@ venv with nothing else; ``.ci/run`` does that and runs this file with its Python
   (mean flow into the aortic root);
 - a short inverse: the classical baseline and 50 SSBroyden2 iterations of the PINN from the
   shipped pre-trained network, in validation mode, agreeing on CO within 5%;
+- the study pieces of the Ray driver: ``hemopinn.study`` imports without Ray (Ray is an
+  extra: ``pip install './python_ref/bindings[ray]'``) and a study's settings are those of
+  ``hemopinn validate``;
 - bad input is a ValueError naming the item.
 
 Usage: python check_installed.py REPO
@@ -22,6 +25,7 @@ import sys
 import numpy as np
 
 import hemopinn
+import hemopinn.study  # noqa: F401  (the Ray driver imports Ray only when a study runs)
 
 
 def main(repo: pathlib.Path) -> None:
@@ -56,11 +60,19 @@ def main(repo: pathlib.Path) -> None:
     assert abs(p - c) <= 0.05 * c, f"PINN CO {p:.3f} vs classical {c:.3f}"
     print(f"invert: classical CO {c:.3f} L/min, PINN (50 iterations) {p:.3f} ({100 * (p - c) / c:+.2f}%)")
 
+    config = hemopinn.study_config(mode="clinical")
+    assert config["schedule"]["ssbroyden"] == 4000 and config["refine_points"] == 1024, config
+    assert config["init"] == "pretrained" and config["methods"] == "both", config
+    print(f"study: hemopinn.study imports; clinical defaults {config['schedule']['ssbroyden']} iterations, classical budget {config['classical_iters']}")
+
     for call, word in (
         (lambda: hemopinn.invert(method="sideways"), "method"),
         (lambda: hemopinn.simulate(tree="nowhere"), "tree"),
         (lambda: hemopinn.cohort(0), "n = 0"),
         (lambda: hemopinn.simulate({"age_years": 40.0}), "patient"),
+        (lambda: hemopinn.study_config(mode="forward"), "forward"),
+        (lambda: hemopinn.study_config(iters=0), "iters"),
+        (lambda: hemopinn.study_patients("/nonexistent"), "patients/"),
     ):
         try:
             call()
