@@ -1,12 +1,11 @@
-//! The tensor pass of an evaluation chunk: table gathers, Fourier features, the MLP (fast f32
-//! tanh), the output scaling and the Reymond A(P) on tensors, its constants from the model
+//! The tensor pass of an evaluation chunk: table gathers, Fourier features, the MLP (one fused
+//! op, `mlp.rs`), the output scaling and the Reymond A(P) on tensors, its constants from the model
 //! file's `law.reymond` ([`hemopinn_export::model::Law`]).
 
 use candle_core::{DType, Tensor};
 
 use crate::atan::Atan;
 use crate::model::{Fields, Model};
-use crate::tanh::FastTanh;
 
 impl Model {
     /// u, P, A, Q at points already checked by `evaluate`.
@@ -23,19 +22,11 @@ impl Model {
         let kw: Vec<f64> = (1..=self.harmonics).map(|k| k as f64 * w).collect();
         let kw = Tensor::from_vec(kw, (1, self.harmonics), dev)?.to_dtype(dt)?;
         let phase = tt.broadcast_mul(&kw)?;
-        let mut h = Tensor::cat(
+        let h = Tensor::cat(
             &[phase.cos()?, phase.sin()?, xi.reshape((n, 1))?, emb.reshape((n, 1))?],
             1,
         )?;
-        let last = self.layers.len() - 1;
-        for (l, (wm, b)) in self.layers.iter().enumerate() {
-            let z = h.matmul(wm)?.broadcast_add(b)?;
-            h = if l == last {
-                z
-            } else {
-                z.contiguous()?.apply_op1_no_bwd(&FastTanh)?
-            };
-        }
+        let h = h.contiguous()?.apply_op1_no_bwd(&self.mlp)?;
         let uh = h.narrow(1, 0, 1)?.reshape(n)?;
         let ph = h.narrow(1, 1, 1)?.reshape(n)?;
         let u = (u_off + u_scale.mul(&uh)?)?;

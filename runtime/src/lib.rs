@@ -9,6 +9,7 @@ pub mod atan;
 pub mod clinical;
 mod error;
 mod forward;
+mod mlp;
 pub mod model;
 pub mod tanh;
 

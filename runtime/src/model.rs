@@ -11,6 +11,7 @@ use hemopinn_export::model::Law;
 use hemopinn_export::weights::ModelFile;
 
 use crate::RuntimeError;
+use crate::mlp::Mlp;
 
 /// Points per evaluation chunk.
 const CHUNK: usize = 4096;
@@ -61,8 +62,9 @@ pub struct Fields {
 pub struct Model {
     pub(crate) precision: Precision,
     pub(crate) device: Device,
-    /// Layers (W with the first layer's rows ordered [cos k w t..., sin k w t..., xi, e], b).
-    pub(crate) layers: Vec<(Tensor, Tensor)>,
+    /// The dense layers as one fused op (W with the first layer's rows ordered
+    /// [cos k w t..., sin k w t..., xi, e], b).
+    pub(crate) mlp: Mlp,
     /// Per-vessel tables [V]: length, r0, r1 - r0, 1/(rho c^2), u offset, u scale, embedding.
     pub(crate) tables: [Tensor; 7],
     pub(crate) harmonics: usize,
@@ -98,17 +100,13 @@ impl Model {
         let to = |v: Vec<f64>, shape: &[usize]| -> Result<Tensor, RuntimeError> {
             Ok(Tensor::from_vec(v, shape, &device)?.to_dtype(dtype)?)
         };
-        let layers = model
+        let layers: Vec<_> = model
             .layers
             .iter()
             .enumerate()
-            .map(|(l, d)| {
-                Ok((
-                    to(model.grouped_weights(l), &[d.inputs, d.outputs])?,
-                    to(d.bias.clone(), &[1, d.outputs])?,
-                ))
-            })
-            .collect::<Result<Vec<_>, RuntimeError>>()?;
+            .map(|(l, d)| (d.inputs, d.outputs, model.grouped_weights(l), d.bias.clone()))
+            .collect();
+        let mlp = Mlp::new(&layers, precision == Precision::F32);
         let t = model.gather_tables();
         let nv = model.vessels.len();
         let tables = [
@@ -133,7 +131,7 @@ impl Model {
         Ok(Self {
             precision,
             device,
-            layers,
+            mlp,
             tables,
             harmonics: model.harmonics,
             period_s: model.period_s,

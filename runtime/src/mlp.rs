@@ -1,0 +1,310 @@
+//! The network's dense layers as one candle custom op over an evaluation chunk: every layer's
+//! matmul, bias and tanh fused, block by block of points, so that a block's activations stay
+//! in L1 and no intermediate tensor is allocated.
+//!
+//! Written by hand because candle's matmul (the `gemm` crate) is tuned for large matrices: for
+//! 28-wide layers its packing and the separate bias, contiguous and tanh passes (a tensor
+//! each) cost more than the arithmetic (`BENCHMARKS.md`, "Candle runtime"). Layout: a block of
+//! [`LANES`] points is held feature-major (`act[k][p]`), so the inner loops run over the points
+//! and the compiler vectorises them (the f64 tanh too: `tanh.rs`); [`OUTPUTS`] outputs are
+//! accumulated at once, sharing each load of the inputs. With AVX2 and FMA (detected at run
+//! time, no `-C target-cpu` needed) the same code is compiled a second time with fused
+//! multiply-adds.
+
+use candle_core::{CpuStorage, CustomOp1, Layout, Result, Shape};
+
+use crate::tanh::{tanh_f32, tanh_f64};
+
+/// Points per block (one AVX2 register of f32, two of f64).
+const LANES: usize = 256;
+/// Outputs accumulated at once.
+const OUTPUTS: usize = 4;
+
+/// One dense layer `y = x W + b` laid out for the kernel: the outputs padded with zero
+/// columns to a multiple of [`OUTPUTS`] (a padded output is tanh(0) = 0, and the next layer's
+/// rows for it are zero), and W stored group by group, `w[g][k][o]` = W[k][g OUTPUTS + o], so
+/// that the inner loop reads one contiguous run of weights without bounds checks.
+#[derive(Debug, Clone)]
+struct Dense<T> {
+    /// Inputs (the previous layer's padded outputs).
+    inputs: usize,
+    /// Outputs, padded.
+    outputs: usize,
+    w: Vec<T>,
+    b: Vec<T>,
+}
+
+impl<T: Copy + Default> Dense<T> {
+    /// The layer of W (row-major [inputs][outputs]) and b, its inputs padded to `inputs`.
+    fn new(inputs: usize, outputs: usize, w: &[T], b: &[T], padded_inputs: usize) -> Self {
+        let padded = outputs.div_ceil(OUTPUTS) * OUTPUTS;
+        let mut grouped = vec![T::default(); padded_inputs * padded];
+        for g in 0..padded / OUTPUTS {
+            for k in 0..inputs {
+                for o in 0..OUTPUTS {
+                    let j = g * OUTPUTS + o;
+                    if j < outputs {
+                        grouped[(g * padded_inputs + k) * OUTPUTS + o] = w[k * outputs + j];
+                    }
+                }
+            }
+        }
+        let mut bias = b.to_vec();
+        bias.resize(padded, T::default());
+        Self {
+            inputs: padded_inputs,
+            outputs: padded,
+            w: grouped,
+            b: bias,
+        }
+    }
+}
+
+/// The layers in one precision, and the network's true output count.
+#[derive(Debug, Clone)]
+enum Layers {
+    F32(Vec<Dense<f32>>),
+    F64(Vec<Dense<f64>>),
+}
+
+/// The network (tanh after every layer but the last) as a forward-only custom op from the
+/// input features (n x inputs, contiguous) to the outputs (n x outputs).
+#[derive(Debug, Clone)]
+pub struct Mlp {
+    layers: Layers,
+    inputs: usize,
+    outputs: usize,
+}
+
+impl Mlp {
+    /// The network of `layers` (inputs, outputs, W row-major [inputs][outputs], b) in f64, or
+    /// rounded once to f32 when `f32` is set.
+    pub fn new(layers: &[(usize, usize, Vec<f64>, Vec<f64>)], f32: bool) -> Self {
+        fn build<T: Copy + Default>(layers: &[(usize, usize, Vec<T>, Vec<T>)]) -> Vec<Dense<T>> {
+            let mut padded_inputs = layers[0].0;
+            layers
+                .iter()
+                .map(|(i, o, w, b)| {
+                    let d = Dense::new(*i, *o, w, b, padded_inputs);
+                    padded_inputs = d.outputs;
+                    d
+                })
+                .collect()
+        }
+        let (inputs, outputs) = (layers[0].0, layers[layers.len() - 1].1);
+        let layers = if f32 {
+            let rounded: Vec<(usize, usize, Vec<f32>, Vec<f32>)> = layers
+                .iter()
+                .map(|(i, o, w, b)| {
+                    let r = |v: &[f64]| v.iter().map(|&x| x as f32).collect();
+                    (*i, *o, r(w), r(b))
+                })
+                .collect();
+            Layers::F32(build(&rounded))
+        } else {
+            Layers::F64(build(layers))
+        };
+        Self {
+            layers,
+            inputs,
+            outputs,
+        }
+    }
+}
+
+/// The arithmetic the kernel needs of f32 and f64.
+trait Lane: Copy + Default + std::ops::Mul<Output = Self> + std::ops::Add<Output = Self> {
+    fn fused(self, a: Self, b: Self) -> Self;
+    fn activation(self) -> Self;
+}
+
+impl Lane for f32 {
+    #[inline(always)]
+    fn fused(self, a: Self, b: Self) -> Self {
+        self.mul_add(a, b)
+    }
+    #[inline(always)]
+    fn activation(self) -> Self {
+        tanh_f32(self)
+    }
+}
+
+impl Lane for f64 {
+    #[inline(always)]
+    fn fused(self, a: Self, b: Self) -> Self {
+        self.mul_add(a, b)
+    }
+    #[inline(always)]
+    fn activation(self) -> Self {
+        tanh_f64(self)
+    }
+}
+
+/// `w * x + acc`, fused when `FMA` (only where the CPU has it: without the target feature
+/// `mul_add` is a slow library call).
+#[inline(always)]
+fn madd<T: Lane, const FMA: bool>(w: T, x: T, acc: T) -> T {
+    if FMA { w.fused(x, acc) } else { w * x + acc }
+}
+
+/// One layer on a block: `out[j][p] = act(b[j] + sum_k w[k][j] in[k][p])`, tanh unless `last`.
+#[inline(always)]
+fn layer<T: Lane, const FMA: bool>(d: &Dense<T>, input: &[[T; LANES]], out: &mut [[T; LANES]], last: bool) {
+    let input = &input[..d.inputs];
+    for ((wg, bg), og) in
+        d.w.chunks_exact(d.inputs * OUTPUTS)
+            .zip(d.b.chunks_exact(OUTPUTS))
+            .zip(out[..d.outputs].chunks_exact_mut(OUTPUTS))
+    {
+        let mut acc = [[T::default(); LANES]; OUTPUTS];
+        for (a, &b) in acc.iter_mut().zip(bg) {
+            *a = [b; LANES];
+        }
+        for (x, w) in input.iter().zip(wg.chunks_exact(OUTPUTS)) {
+            for (a, &w) in acc.iter_mut().zip(w) {
+                for (a, &x) in a.iter_mut().zip(x) {
+                    *a = madd::<T, FMA>(w, x, *a);
+                }
+            }
+        }
+        for (o, a) in og.iter_mut().zip(&acc) {
+            for (o, &a) in o.iter_mut().zip(a) {
+                *o = if last { a } else { a.activation() };
+            }
+        }
+    }
+}
+
+/// The network on `n` points of `x` (row-major n x `d_in`) into `y` (n x `d_out`).
+#[inline(always)]
+fn network<T: Lane, const FMA: bool>(layers: &[Dense<T>], x: &[T], y: &mut [T], d_in: usize, d_out: usize) {
+    let n = x.len() / d_in;
+    let widest = layers.iter().map(|d| d.inputs.max(d.outputs)).max().unwrap_or(0);
+    let mut a = vec![[T::default(); LANES]; widest];
+    let mut b = vec![[T::default(); LANES]; widest];
+    for start in (0..n).step_by(LANES) {
+        let m = LANES.min(n - start);
+        for (k, row) in a.iter_mut().enumerate().take(d_in) {
+            for (p, v) in row.iter_mut().enumerate() {
+                // The tail block repeats its last point (its results are not copied out).
+                *v = x[(start + p.min(m - 1)) * d_in + k];
+            }
+        }
+        for (l, d) in layers.iter().enumerate() {
+            layer::<T, FMA>(d, &a, &mut b, l + 1 == layers.len());
+            std::mem::swap(&mut a, &mut b);
+        }
+        for p in 0..m {
+            for j in 0..d_out {
+                y[(start + p) * d_out + j] = a[j][p];
+            }
+        }
+    }
+}
+
+/// [`network`] compiled with AVX2 and FMA.
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn network_fma<T: Lane>(layers: &[Dense<T>], x: &[T], y: &mut [T], d_in: usize, d_out: usize) {
+    network::<T, true>(layers, x, y, d_in, d_out)
+}
+
+/// The network with the best kernel this CPU runs.
+fn run<T: Lane>(layers: &[Dense<T>], x: &[T], d_in: usize, d_out: usize) -> Vec<T> {
+    let mut y = vec![T::default(); x.len() / d_in * d_out];
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: both features were detected on this CPU just above.
+        unsafe { network_fma(layers, x, &mut y, d_in, d_out) };
+        return y;
+    }
+    network::<T, false>(layers, x, &mut y, d_in, d_out);
+    y
+}
+
+impl CustomOp1 for Mlp {
+    fn name(&self) -> &'static str {
+        "fused-mlp"
+    }
+
+    fn cpu_fwd(&self, storage: &CpuStorage, layout: &Layout) -> Result<(CpuStorage, Shape)> {
+        let (d_in, d_out) = (self.inputs, self.outputs);
+        let Some((start, end)) = layout.contiguous_offsets() else {
+            candle_core::bail!("fused-mlp: the input must be contiguous");
+        };
+        let dims = layout.shape().dims();
+        if dims.len() != 2 || dims[1] != d_in {
+            candle_core::bail!("fused-mlp: input of shape {dims:?}, the network takes (n, {d_in})");
+        }
+        let out = match (storage, &self.layers) {
+            (CpuStorage::F32(d), Layers::F32(l)) => CpuStorage::F32(run(l, &d[start..end], d_in, d_out)),
+            (CpuStorage::F64(d), Layers::F64(l)) => CpuStorage::F64(run(l, &d[start..end], d_in, d_out)),
+            _ => candle_core::bail!("fused-mlp: the input's dtype is not the network's precision"),
+        };
+        Ok((out, Shape::from((dims[0], d_out))))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fused kernel against a plain per-point evaluation, on a network of odd widths (so
+    /// that partial output groups and a tail block are exercised), with and without FMA.
+    #[test]
+    fn the_fused_network_equals_the_plain_one() {
+        let widths = [5usize, 7, 6, 3];
+        let mut seed = 1u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let layers: Vec<(usize, usize, Vec<f64>, Vec<f64>)> = widths
+            .windows(2)
+            .map(|w| {
+                (
+                    w[0],
+                    w[1],
+                    (0..w[0] * w[1]).map(|_| next()).collect(),
+                    (0..w[1]).map(|_| next()).collect(),
+                )
+            })
+            .collect();
+        let n = 2 * LANES + 3;
+        let x: Vec<f64> = (0..n * widths[0]).map(|_| next()).collect();
+        let mut want = vec![];
+        for p in 0..n {
+            let mut h: Vec<f64> = x[p * widths[0]..(p + 1) * widths[0]].to_vec();
+            for (l, (i, o, w, b)) in layers.iter().enumerate() {
+                let z: Vec<f64> = (0..*o)
+                    .map(|j| b[j] + (0..*i).map(|k| h[k] * w[k * o + j]).sum::<f64>())
+                    .collect();
+                h = if l + 1 == layers.len() {
+                    z
+                } else {
+                    z.iter().map(|v| v.tanh()).collect()
+                };
+            }
+            want.extend(h);
+        }
+        let Layers::F64(l64) = Mlp::new(&layers, false).layers else {
+            unreachable!()
+        };
+        let mut got = vec![0.0; want.len()];
+        network::<f64, false>(&l64, &x, &mut got, 5, 3);
+        let fma = run(&l64, &x, 5, 3);
+        for ((a, b), c) in got.iter().zip(&want).zip(&fma) {
+            assert!((a - b).abs() <= 1e-14 && (c - b).abs() <= 1e-14, "{a} {c} against {b}");
+        }
+        let Layers::F32(l32) = Mlp::new(&layers, true).layers else {
+            unreachable!()
+        };
+        let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+        for (a, b) in run(&l32, &x32, 5, 3).iter().zip(&want) {
+            assert!((*a as f64 - b).abs() <= 1e-5, "{a} against {b}");
+        }
+    }
+}
