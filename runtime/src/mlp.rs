@@ -9,11 +9,15 @@
 //! and the compiler vectorises them (the f64 tanh too: `tanh.rs`); [`OUTPUTS`] outputs are
 //! accumulated at once, sharing each load of the inputs. With AVX2 and FMA (detected at run
 //! time, no `-C target-cpu` needed) the same code is compiled a second time with fused
-//! multiply-adds.
+//! multiply-adds, and f32 layers use the intrinsics kernel of `mlp/avx2.rs`, whose
+//! accumulators stay in registers.
 
 use candle_core::{CpuStorage, CustomOp1, Layout, Result, Shape};
 
 use crate::tanh::{tanh_f32, tanh_f64};
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
 
 /// Points per block (one AVX2 register of f32, two of f64).
 const LANES: usize = 256;
@@ -116,6 +120,11 @@ impl Mlp {
 trait Lane: Copy + Default + std::ops::Mul<Output = Self> + std::ops::Add<Output = Self> {
     fn fused(self, a: Self, b: Self) -> Self;
     fn activation(self) -> Self;
+    /// One layer on a block (the portable kernel unless a type has a faster one).
+    #[inline(always)]
+    fn layer<const FMA: bool>(d: &Dense<Self>, input: &[[Self; LANES]], out: &mut [[Self; LANES]], last: bool) {
+        layer::<Self, FMA>(d, input, out, last)
+    }
 }
 
 impl Lane for f32 {
@@ -126,6 +135,16 @@ impl Lane for f32 {
     #[inline(always)]
     fn activation(self) -> Self {
         tanh_f32(self)
+    }
+    #[inline(always)]
+    fn layer<const FMA: bool>(d: &Dense<Self>, input: &[[Self; LANES]], out: &mut [[Self; LANES]], last: bool) {
+        #[cfg(target_arch = "x86_64")]
+        if FMA {
+            // SAFETY: the FMA kernel runs only inside `network_fma`, which is called only where
+            // AVX2 and FMA were detected.
+            return unsafe { avx2::layer(d, input, out, last) };
+        }
+        layer::<Self, FMA>(d, input, out, last)
     }
 }
 
@@ -191,7 +210,7 @@ fn network<T: Lane, const FMA: bool>(layers: &[Dense<T>], x: &[T], y: &mut [T], 
             }
         }
         for (l, d) in layers.iter().enumerate() {
-            layer::<T, FMA>(d, &a, &mut b, l + 1 == layers.len());
+            T::layer::<FMA>(d, &a, &mut b, l + 1 == layers.len());
             std::mem::swap(&mut a, &mut b);
         }
         for p in 0..m {
@@ -303,8 +322,14 @@ mod tests {
             unreachable!()
         };
         let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
-        for (a, b) in run(&l32, &x32, 5, 3).iter().zip(&want) {
-            assert!((*a as f64 - b).abs() <= 1e-5, "{a} against {b}");
+        let mut plain32 = vec![0.0f32; want.len()];
+        network::<f32, false>(&l32, &x32, &mut plain32, 5, 3);
+        // `run` takes the AVX2 kernel where the CPU has it, the portable one elsewhere.
+        for ((a, p), b) in run(&l32, &x32, 5, 3).iter().zip(&plain32).zip(&want) {
+            assert!(
+                (*a as f64 - b).abs() <= 1e-5 && (*p as f64 - b).abs() <= 1e-5,
+                "{a} {p} against {b}"
+            );
         }
     }
 }

@@ -11,8 +11,8 @@
 //!   2^k from the exponent bits) and the Taylor polynomial of e^r to r^13. Within 1e-15 of
 //!   libm's tanh (measured 6.6e-16, unit test), which keeps the runtime's 1e-12 parity in f64.
 
-const CLAMP: f32 = 7.905_311;
-const ALPHA: [f32; 7] = [
+pub(crate) const CLAMP: f32 = 7.905_311;
+pub(crate) const ALPHA: [f32; 7] = [
     4.893_524_6e-3,
     6.372_619_3e-4,
     1.485_722_4e-5,
@@ -21,7 +21,7 @@ const ALPHA: [f32; 7] = [
     2.000_188e-13,
     -2.760_768_5e-16,
 ];
-const BETA: [f32; 4] = [4.893_525e-3, 2.268_434_6e-3, 1.185_347e-4, 1.198_258_4e-6];
+pub(crate) const BETA: [f32; 4] = [4.893_525e-3, 2.268_434_6e-3, 1.185_347e-4, 1.198_258_4e-6];
 
 /// tanh(x) for one f32, branch-free.
 #[inline(always)]
