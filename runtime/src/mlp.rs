@@ -14,12 +14,15 @@
 
 use candle_core::{CpuStorage, CustomOp1, Layout, Result, Shape};
 
+use crate::model::Precision;
 use crate::tanh::{tanh_f32, tanh_f64};
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 
-/// Points per block (one AVX2 register of f32, two of f64).
+/// Points per block. Measured with the portable kernel (`cargo bench --bench eval`, 206,848
+/// points): 8 points with register-sized accumulators did not vectorise (332 ms in f32); 64
+/// gave 197 ms (f64) and 81 ms (f32); 256 gives 166 and 70 (41 in f32 with `mlp/avx2.rs`).
 const LANES: usize = 256;
 /// Outputs accumulated at once.
 const OUTPUTS: usize = 4;
@@ -39,8 +42,9 @@ struct Dense<T> {
 }
 
 impl<T: Copy + Default> Dense<T> {
-    /// The layer of W (row-major [inputs][outputs]) and b, its inputs padded to `inputs`.
-    fn new(inputs: usize, outputs: usize, w: &[T], b: &[T], padded_inputs: usize) -> Self {
+    /// The layer of W (row-major [inputs][outputs]) and b, each value converted by `cast`, its
+    /// inputs padded to `padded_inputs`.
+    fn new(inputs: usize, outputs: usize, w: &[f64], b: &[f64], padded_inputs: usize, cast: fn(f64) -> T) -> Self {
         let padded = outputs.div_ceil(OUTPUTS) * OUTPUTS;
         let mut grouped = vec![T::default(); padded_inputs * padded];
         for g in 0..padded / OUTPUTS {
@@ -48,12 +52,12 @@ impl<T: Copy + Default> Dense<T> {
                 for o in 0..OUTPUTS {
                     let j = g * OUTPUTS + o;
                     if j < outputs {
-                        grouped[(g * padded_inputs + k) * OUTPUTS + o] = w[k * outputs + j];
+                        grouped[(g * padded_inputs + k) * OUTPUTS + o] = cast(w[k * outputs + j]);
                     }
                 }
             }
         }
-        let mut bias = b.to_vec();
+        let mut bias: Vec<T> = b.iter().map(|&v| cast(v)).collect();
         bias.resize(padded, T::default());
         Self {
             inputs: padded_inputs,
@@ -64,7 +68,7 @@ impl<T: Copy + Default> Dense<T> {
     }
 }
 
-/// The layers in one precision, and the network's true output count.
+/// The layers in one precision.
 #[derive(Debug, Clone)]
 enum Layers {
     F32(Vec<Dense<f32>>),
@@ -81,37 +85,31 @@ pub struct Mlp {
 }
 
 impl Mlp {
-    /// The network of `layers` (inputs, outputs, W row-major [inputs][outputs], b) in f64, or
-    /// rounded once to f32 when `f32` is set.
-    pub fn new(layers: &[(usize, usize, Vec<f64>, Vec<f64>)], f32: bool) -> Self {
-        fn build<T: Copy + Default>(layers: &[(usize, usize, Vec<T>, Vec<T>)]) -> Vec<Dense<T>> {
+    /// The network of `layers` (inputs, outputs, W row-major [inputs][outputs], b), kept in
+    /// f64 or rounded once to f32.
+    pub fn new(layers: &[(usize, usize, Vec<f64>, Vec<f64>)], precision: Precision) -> Self {
+        fn build<T: Copy + Default>(
+            layers: &[(usize, usize, Vec<f64>, Vec<f64>)],
+            cast: fn(f64) -> T,
+        ) -> Vec<Dense<T>> {
             let mut padded_inputs = layers[0].0;
             layers
                 .iter()
                 .map(|(i, o, w, b)| {
-                    let d = Dense::new(*i, *o, w, b, padded_inputs);
+                    let d = Dense::new(*i, *o, w, b, padded_inputs, cast);
                     padded_inputs = d.outputs;
                     d
                 })
                 .collect()
         }
-        let (inputs, outputs) = (layers[0].0, layers[layers.len() - 1].1);
-        let layers = if f32 {
-            let rounded: Vec<(usize, usize, Vec<f32>, Vec<f32>)> = layers
-                .iter()
-                .map(|(i, o, w, b)| {
-                    let r = |v: &[f64]| v.iter().map(|&x| x as f32).collect();
-                    (*i, *o, r(w), r(b))
-                })
-                .collect();
-            Layers::F32(build(&rounded))
-        } else {
-            Layers::F64(build(layers))
+        let layers_of = match precision {
+            Precision::F32 => Layers::F32(build(layers, |v| v as f32)),
+            Precision::F64 => Layers::F64(build(layers, |v| v)),
         };
         Self {
-            layers,
-            inputs,
-            outputs,
+            layers: layers_of,
+            inputs: layers[0].0,
+            outputs: layers[layers.len() - 1].1,
         }
     }
 }
@@ -309,7 +307,7 @@ mod tests {
             }
             want.extend(h);
         }
-        let Layers::F64(l64) = Mlp::new(&layers, false).layers else {
+        let Layers::F64(l64) = Mlp::new(&layers, Precision::F64).layers else {
             unreachable!()
         };
         let mut got = vec![0.0; want.len()];
@@ -318,7 +316,7 @@ mod tests {
         for ((a, b), c) in got.iter().zip(&want).zip(&fma) {
             assert!((a - b).abs() <= 1e-14 && (c - b).abs() <= 1e-14, "{a} {c} against {b}");
         }
-        let Layers::F32(l32) = Mlp::new(&layers, true).layers else {
+        let Layers::F32(l32) = Mlp::new(&layers, Precision::F32).layers else {
             unreachable!()
         };
         let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();

@@ -106,7 +106,7 @@ impl Model {
             .enumerate()
             .map(|(l, d)| (d.inputs, d.outputs, model.grouped_weights(l), d.bias.clone()))
             .collect();
-        let mlp = Mlp::new(&layers, precision == Precision::F32);
+        let mlp = Mlp::new(&layers, precision);
         let t = model.gather_tables();
         let nv = model.vessels.len();
         let tables = [

@@ -98,7 +98,8 @@ def run(
                     try:
                         record = ray.get(ref)
                     except Exception as e:  # a subject's error or a task out of retries
-                        failed[sid] = str(e).strip().splitlines()[-1] if str(e).strip() else repr(e)
+                        text = str(e).strip()
+                        failed[sid] = text.splitlines()[-1] if text else repr(e)
                         say(f"{sid}: FAILED: {failed[sid]}")
                         continue
                     _native.study_write_record(subjects_dir, record)
