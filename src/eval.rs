@@ -44,15 +44,17 @@ pub struct Args {
     grid: bool,
     /// The clinical summary as JSON: central and cuff pressures, and CO and SV as the integral
     /// of the aortic-root flow (`co_root_flow_l_min`, `sv_root_flow_ml`; the run's
-    /// summary.json `co_l_min` is lambda_u x the prior SV instead).
+    /// summary.json `co_l_min` is lambda_u x the prior SV instead), with the model card
+    /// (`card`: the training run's estimates, 90% intervals, cuff fit and checks).
     #[arg(long, conflicts_with_all = ["vessel", "x", "t", "site", "grid"])]
     summary: bool,
     /// Evaluation precision: f64 or f32.
     #[arg(long, default_value = "f64", value_parser = ["f64", "f32"])]
     precision: String,
-    /// Output: csv or json.
-    #[arg(long, default_value = "csv", value_parser = ["csv", "json"])]
-    format: String,
+    /// Output: csv or json; with --summary, json (the default there) or text (the model card
+    /// for people: estimates with their 90% intervals, the cuff fit, every check).
+    #[arg(long, value_parser = ["csv", "json", "text"])]
+    format: Option<String>,
 }
 
 /// The points and fields as CSV or JSON, vessels by their ids.
@@ -73,6 +75,33 @@ fn table(model: &Model, points: &[(usize, f64, f64)], f: &Fields, json: bool) ->
     Ok(s)
 }
 
+/// The summary for people: what this device computes from the frozen network, then the
+/// training run's card.
+fn card_text(model: &Model, summary: &serde_json::Value) -> String {
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    let (c, q) = (&summary["central"], &summary["cuff"]);
+    let mut s = format!(
+        "model              {} (tree {})\n\
+         evaluated here     CO {:.2} L/min (root-flow integral), central {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg, HR {:.0} bpm\n",
+        model.metadata().get("patient_id").map_or("?", String::as_str),
+        model.metadata().get("tree_id").map_or("?", String::as_str),
+        f(&summary["co_root_flow_l_min"]),
+        f(&c["sbp_mmhg"]),
+        f(&c["dbp_mmhg"]),
+        f(&q["sbp_mmhg"]),
+        f(&q["dbp_mmhg"]),
+        f(&summary["hr_bpm"]),
+    );
+    match model.card() {
+        Some(card) => s.push_str(&card.text()),
+        None => s.push_str(
+            "this model carries no card (exported before schema 1.2, or not by a training run): \
+             re-export its run with `hemopinn export --run DIR --out DIR` to see its intervals and checks\n",
+        ),
+    }
+    s
+}
+
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     let precision = if args.precision == "f32" {
@@ -88,14 +117,20 @@ pub fn run(args: &Args) -> Result<()> {
             args.cycle
         );
     }
-    let json = args.format == "json";
+    let format = args.format.as_deref();
     if args.summary {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&clinical::summary(&model, args.samples)?)?
-        );
+        let summary = clinical::summary(&model, args.samples)?;
+        match format {
+            Some("text") => print!("{}", card_text(&model, &summary)),
+            Some("csv") => bail!("--summary is JSON or text: use --format json or --format text"),
+            _ => println!("{}", serde_json::to_string_pretty(&summary)?),
+        }
         return Ok(());
     }
+    if format == Some("text") {
+        bail!("--format text is for --summary; fields are csv or json");
+    }
+    let json = format == Some("json");
     let points: Vec<(usize, f64, f64)> = if let Some(site) = &args.site {
         let &(v, xi) = model.sites().get(site).with_context(|| {
             format!(

@@ -248,6 +248,37 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(e["co_root_flow_l_min"].as_f64().unwrap() > 0.0 && e["cuff"]["sbp_mmhg"].as_f64().unwrap() > 0.0);
+    // The model card travels in the file: the run's estimates next to their 90% intervals and
+    // every check with its figure, as in summary.json and model.json; trusted only if all pass.
+    let card = &e["card"];
+    assert_eq!(read("model.json")["card"], *card);
+    assert_eq!(card["cardiac_output_l_min"]["value"], s["clinical"]["co_l_min"]);
+    assert_eq!(
+        card["cardiac_output_l_min"]["interval_90"][0],
+        s["uncertainty"]["co_l_min"]["low"]
+    );
+    assert_eq!(
+        card["central_sbp_mmhg"]["interval_90"][1],
+        s["uncertainty"]["central_sbp_mmhg"]["high"]
+    );
+    assert_eq!(card["lambda_ct"]["learned"], true);
+    let checks = card["checks"].as_array().unwrap();
+    assert_eq!(checks.len(), 5);
+    let mass = checks.iter().find(|c| c["name"] == "mass conservation").unwrap();
+    assert_eq!(mass["figure"], s["pinn"]["physics_check"]["mass"]["worst"]);
+    assert_eq!(mass["passed"], s["pinn"]["physics_check"]["mass"]["passed"]);
+    let all = checks.iter().all(|c| c["passed"] == true);
+    assert_eq!(card["trusted"], all);
+    assert_eq!(card["trusted"], s["pinn"]["trusted"]);
+    let o = hemopinn(&["eval", "--model", m, "--summary", "--format", "text"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("cardiac output") && text.contains("90% interval") && text.contains("check  forward re-solve"),
+        "{text}"
+    );
+    assert!(text.contains("NOT TRUSTED"), "{text}");
+    let o = hemopinn(&["eval", "--model", m, "--site", "cuff", "--format", "text"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--format text is for --summary"));
     let o = hemopinn(&["eval", "--model", m, "--site", "cuff", "--samples", "8", "--cycle", "2"]);
     assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 17);
     let o = hemopinn(&["eval", "--model", m, "--vessel", "8", "--grid", "--samples", "3"]);

@@ -35,6 +35,7 @@ pub fn write_all(dir: &Path, model: &FrozenModel) -> Result<(), ExportError> {
         "lambdas": model.lambdas,
         "sites": model.sites,
         "vessels": model.vessels.iter().map(|v| serde_json::json!({"id": v.id, "name": v.name, "length_m": v.length_m})).collect::<Vec<_>>(),
+        "card": model.card,
         "training": model.summary,
         "onnx": {"opset": onnx::OPSET, "ir_version": onnx::IR_VERSION},
         "files": {

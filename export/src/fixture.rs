@@ -53,5 +53,6 @@ pub fn reference_model() -> FrozenModel {
         },
         sites: [("cuff".to_string(), (1, 0.8))].into_iter().collect(),
         summary: serde_json::json!({"note": "reference model with seeded random weights"}),
+        card: None,
     }
 }

@@ -8,6 +8,7 @@
 //! (`evaluate`), the reference of every format. Light on purpose: no burn, no candle; without
 //! default features, no protobuf and no models crate (what the edge runtime takes).
 
+pub mod card;
 mod error;
 #[cfg(feature = "evaluate")]
 pub mod evaluate;
@@ -24,6 +25,7 @@ pub mod weights;
 
 use std::path::Path;
 
+pub use card::Card;
 pub use error::ExportError;
 #[cfg(feature = "onnx")]
 pub use files::{FILES, write_all};

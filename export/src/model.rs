@@ -96,6 +96,10 @@ pub struct FrozenModel {
     pub sites: std::collections::BTreeMap<String, (usize, f64)>,
     /// Training summary (free-form JSON, carried into the files' metadata).
     pub summary: serde_json::Value,
+    /// The model card (estimates with intervals, cuff fit, checks); absent in files of
+    /// schema 1.1 and earlier, and for models not made by a training run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub card: Option<crate::Card>,
 }
 
 impl FrozenModel {

@@ -3,6 +3,7 @@ same model's f64 ONNX graph (an independent implementation of SCHEMA.md), and ba
 
 from __future__ import annotations
 
+import re
 import struct
 
 import numpy as np
@@ -57,7 +58,7 @@ def test_sites_and_lambdas_are_read():
 def test_other_formats_are_refused(tmp_path):
     raw = (TINY / "model.safetensors").read_bytes()
     n = struct.unpack("<Q", raw[:8])[0]
-    header = raw[8 : 8 + n].replace(b'"schema_version":"1.1"', b'"schema_version":"2.0"')
+    header = re.sub(rb'"schema_version":"1\.\d"', b'"schema_version":"2.0"', raw[8 : 8 + n])
     assert len(header) == n
     bad = tmp_path / "v2.safetensors"
     bad.write_bytes(raw[:8] + header + raw[8 + n :])

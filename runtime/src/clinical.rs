@@ -53,7 +53,9 @@ pub const MIN_SUMMARY_SAMPLES: usize = 100;
 /// named `co_root_flow_l_min` and `sv_root_flow_ml`: they integrate the network's Q over the
 /// cycle at the aortic root, whereas `summary.json`'s `co_l_min` and `sv_ml` are lambda_u
 /// times the prior SV (the inflow the inlet condition imposes); the two differ by the inlet
-/// residual (0.18% measured on a 600-iteration default run).
+/// residual (0.18% measured on a 600-iteration default run). `card` is the model's card
+/// ([`Model::card`]: the training run's estimates with their 90% intervals, cuff fit and
+/// checks; null in files before schema 1.2).
 pub fn summary(model: &Model, samples: usize) -> Result<serde_json::Value, RuntimeError> {
     if samples < MIN_SUMMARY_SAMPLES {
         return Err(RuntimeError::Samples {
@@ -89,6 +91,7 @@ pub fn summary(model: &Model, samples: usize) -> Result<serde_json::Value, Runti
         "hr_bpm": hr,
         "central": pressures(&root),
         "cuff": pressures(&cuff),
+        "card": model.card(),
     }))
 }
 

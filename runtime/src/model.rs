@@ -75,6 +75,7 @@ pub struct Model {
     vessels: Vec<Vessel>,
     sites: BTreeMap<String, (usize, f64)>,
     lambdas: [f64; 3],
+    card: Option<hemopinn_export::Card>,
     metadata: BTreeMap<String, String>,
 }
 
@@ -141,6 +142,7 @@ impl Model {
             vessels,
             sites: model.sites,
             lambdas: [l.u, l.rt, l.ct],
+            card: model.card,
             metadata,
         })
     }
@@ -171,6 +173,12 @@ impl Model {
     /// Cardiac period, s.
     pub fn period_s(&self) -> f64 {
         self.period_s
+    }
+
+    /// The model card: the estimates with their 90% intervals, the cuff fit and the checks of
+    /// the training run (none in files before schema 1.2).
+    pub fn card(&self) -> Option<&hemopinn_export::Card> {
+        self.card.as_ref()
     }
 
     /// The file's metadata strings.

@@ -59,6 +59,7 @@ fn frozen() -> FrozenModel {
             .into_iter()
             .collect(),
         summary: serde_json::json!({}),
+        card: None,
     }
 }
 

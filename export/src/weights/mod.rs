@@ -10,8 +10,8 @@ pub use read::{ModelFile, from_safetensors};
 pub use write::{canonical_header, to_safetensors};
 
 /// Schema version of the file: `major.minor`. Readers refuse another major version. 1.1 added
-/// the content hash ([`CONTENT_HASH_KEY`]).
-pub const SCHEMA_VERSION: &str = "1.1";
+/// the content hash ([`CONTENT_HASH_KEY`]), 1.2 the optional model card (`card`).
+pub const SCHEMA_VERSION: &str = "1.2";
 
 /// Metadata key of the content hash: the SHA-256 (hex) of every other metadata entry and the
 /// data section ([`content_hash`]), written at export and checked on every load, so that a
@@ -108,6 +108,15 @@ mod tests {
             (file.metadata["format"].as_str(), file.metadata["harmonics"].as_str()),
             (FORMAT, "2")
         );
+        // A card travels in the metadata; one that does not parse is refused by name.
+        let mut m = model();
+        m.card = Some(crate::card::example(true));
+        let bytes = to_safetensors(&m).unwrap();
+        assert_eq!(from_safetensors(&bytes).unwrap(), m);
+        let err = from_safetensors(&with_metadata(&bytes, "card", "{}"))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("metadata 'card'"), "{err}");
     }
 
     #[test]

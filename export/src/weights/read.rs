@@ -220,6 +220,10 @@ impl ModelFile {
             },
             sites: meta.json("sites")?,
             summary: meta.json("summary")?,
+            card: match metadata.contains_key("card") {
+                true => Some(meta.json("card")?),
+                false => None,
+            },
         };
         model.validate()?;
         Ok(Self { model, metadata })

@@ -43,6 +43,9 @@ fn metadata(model: &FrozenModel) -> BTreeMap<String, String> {
         serde_json::to_string(&model.sites).expect("sites serialise"),
     );
     m.insert("summary".into(), model.summary.to_string());
+    if let Some(card) = &model.card {
+        m.insert("card".into(), serde_json::to_string(card).expect("a card serialises"));
+    }
     m
 }
 

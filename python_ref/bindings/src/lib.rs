@@ -142,7 +142,8 @@ impl Model {
         Ok(d)
     }
 
-    /// CO, SV, HR and central / cuff SBP, DBP, MAP, PP from the fields.
+    /// CO, SV, HR and central / cuff SBP, DBP, MAP, PP from the fields, with the model card
+    /// (`card`: the run's estimates, 90% intervals and checks; None before schema 1.2).
     #[pyo3(signature = (samples = 512))]
     fn summary<'py>(&self, py: Python<'py>, samples: usize) -> PyResult<Bound<'py, PyAny>> {
         let s = hemopinn_runtime::clinical::summary(&self.inner, samples).map_err(value_error)?;

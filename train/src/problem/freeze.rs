@@ -73,6 +73,7 @@ impl Problem {
                 .map(|s| (s.name.clone(), (s.vessel, s.xi)))
                 .collect(),
             summary,
+            card: None,
         }
     }
 }

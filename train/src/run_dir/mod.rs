@@ -20,6 +20,7 @@ use crate::optim::StopReason;
 use crate::problem::Problem;
 use crate::trainer::{Record, train};
 
+mod card;
 mod checkpoint;
 mod folder;
 mod summary;
@@ -327,11 +328,14 @@ impl RunDir {
         Ok(hemopinn_export::write_atomic(&self.file("history.csv"), s.as_bytes())?)
     }
 
-    /// Writes the frozen network of `problem` at `x`, with `summary` in its metadata, into
+    /// Writes the frozen network of `problem` at `x`, with `summary` and its card in its
+    /// metadata, into
     /// `out` (`model.safetensors`, `model.onnx`, `model.f64.onnx`, `model.json`).
     pub fn export(&self, problem: &Problem, x: &[f64], summary: &Summary, out: &Path) -> Result<(), TrainError> {
         let meta = serde_json::to_value(summary).expect("a summary serialises to JSON");
-        Ok(hemopinn_export::write_all(out, &problem.freeze(x, meta))?)
+        let mut model = problem.freeze(x, meta);
+        model.card = summary.card();
+        Ok(hemopinn_export::write_all(out, &model)?)
     }
 
     /// Exports this finished run's frozen model into `out` again (the problem rebuilt from the

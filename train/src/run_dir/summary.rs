@@ -192,6 +192,7 @@ impl Summary {
     /// outside what the model reaches with plausible multipliers.
     pub fn cuff_misfit_warning(&self) -> Option<String> {
         let m = self.cuff_misfit_mmhg?;
+        let limit = self.cuff_misfit_limit_mmhg();
         let c = &self.clinical.cuff;
         let (p, mode) = (&self.patient, self.mode);
         let cuff = format!(
@@ -200,7 +201,6 @@ impl Summary {
         );
         match (mode, self.prior) {
             (Mode::Clinical, Some(prior)) => {
-                let limit = CLINICAL_MISFIT_SDS * prior.cuff_sd_mmhg;
                 let l = self.clinical.lambdas;
                 let [su, srt, sct] = prior.log_sds();
                 (m > limit).then(|| {
@@ -217,12 +217,22 @@ impl Summary {
                     )
                 })
             }
-            _ => (m > CUFF_MISFIT_TOLERANCE_MMHG).then(|| {
+            _ => (m > limit).then(|| {
                 format!(
-                    "the answer leaves the cuff reading {m:.1} mmHg away ({cuff}; limit {CUFF_MISFIT_TOLERANCE_MMHG}): in \
+                    "the answer leaves the cuff reading {m:.1} mmHg away ({cuff}; limit {limit}): in \
                      {mode:?} mode the model cannot meet this reading, and the answer is the physical solution nearest to it"
                 )
             }),
+        }
+    }
+
+    /// The cuff misfit above which [`Self::cuff_misfit_warning`] warns, mmHg:
+    /// [`CLINICAL_MISFIT_SDS`] cuff SDs of the prior in clinical mode,
+    /// [`CUFF_MISFIT_TOLERANCE_MMHG`] otherwise.
+    pub fn cuff_misfit_limit_mmhg(&self) -> f64 {
+        match (self.mode, self.prior) {
+            (Mode::Clinical, Some(prior)) => CLINICAL_MISFIT_SDS * prior.cuff_sd_mmhg,
+            _ => CUFF_MISFIT_TOLERANCE_MMHG,
         }
     }
 

@@ -38,7 +38,9 @@ class Model:
     def summary(self, samples: int = 512) -> dict[str, Any]:
         """co_root_flow_l_min, sv_root_flow_ml (the integral of the aortic-root flow; summary.json's
         co_l_min is lambda_u x the prior SV), hr_bpm, and central / cuff {sbp,dbp,map,pp}_mmhg
-        from the fields. At least 100 samples (ValueError otherwise)."""
+        from the fields, and card: the training run's model card (estimates with their 90%
+        intervals, the cuff fit, every check and the verdict; export/SCHEMA.md), None for a model
+        exported before schema 1.2. At least 100 samples (ValueError otherwise)."""
     def vessel_index(self, key: str) -> int:
         """Network index of a vessel given by its name or tree id."""
     @property
