@@ -63,7 +63,8 @@ pub struct Args {
     /// When a trained PINN is not trusted (a failed fit check: its held-out PDE residual is
     /// over 5x the training one, or its dense cuff trace and its cuff times disagree by more
     /// than 2 mmHg; or a failed physics check: mass, forward re-solve, optimality), train it
-    /// again from scratch with this many interior points per vessel; 0: never.
+    /// again with this many interior points per vessel, starting from the first network; 0:
+    /// never.
     #[arg(long, default_value_t = 1024)]
     refine_points: u64,
 }

@@ -172,9 +172,30 @@ pub struct PinnFit {
 /// Trains the PINN of `request` from scratch (no checkpoints; `monitor` sees every
 /// iteration and may stop the run, which then reports [`crate::optim::StopReason::Interrupted`]).
 pub fn train_pinn(request: &Request, monitor: &mut dyn Monitor) -> Result<PinnFit, TrainError> {
+    train_pinn_from(request, None, monitor)
+}
+
+/// Trains the PINN of `request` from `start` (a parameter vector of its problem, e.g. another
+/// design's trained network), or from its initial point when `start` is `None`.
+fn train_pinn_from(
+    request: &Request,
+    start: Option<Vec<f64>>,
+    monitor: &mut dyn Monitor,
+) -> Result<PinnFit, TrainError> {
     let (problem, scaling) = request.problem()?;
+    let x0 = match start {
+        Some(x) if x.len() == problem.parameters() => x,
+        Some(x) => {
+            return Err(TrainError::Parameters {
+                item: "the network a refinement starts from".into(),
+                expected: problem.parameters(),
+                found: x.len(),
+            });
+        }
+        None => initial_point(&problem)?,
+    };
     let start = Instant::now();
-    let trained = train(&problem, initial_point(&problem)?, 0, &request.schedule, monitor);
+    let trained = train(&problem, x0, 0, &request.schedule, monitor);
     Ok(PinnFit {
         problem,
         scaling,
@@ -198,20 +219,21 @@ pub struct Refined {
 }
 
 /// Trains and assesses the PINN of `request`; when it is not trusted (a check failed) and
-/// `refine_points` is not 0, trains it again from scratch with `refine_points` interior
-/// points per vessel (a network that fits its collocation points but not the equations
-/// between them needs a denser design) and answers with the second network, keeping the
-/// first one's checks.
-pub fn invert_refined(request: &Request, refine_points: usize) -> Result<Refined, TrainError> {
-    let once = |request: &Request| -> Result<(PinnFit, Assessment, f64), TrainError> {
-        let mut fit = train_pinn(request, &mut crate::trainer::Unmonitored)?;
+/// `refine_points` is not 0, trains it again with `refine_points` interior points per vessel
+/// (a network that fits its collocation points but not the equations between them needs a
+/// denser design), starting from the first network when `from_first` (its weights and
+/// multipliers do not depend on the design) or from the request's initial point, and answers
+/// with the second network, keeping the first one's checks.
+pub fn invert_refined(request: &Request, refine_points: usize, from_first: bool) -> Result<Refined, TrainError> {
+    let once = |request: &Request, start: Option<Vec<f64>>| -> Result<(PinnFit, Assessment, f64), TrainError> {
+        let mut fit = train_pinn_from(request, start, &mut crate::trainer::Unmonitored)?;
         let start = Instant::now();
         let assessment = assess(&fit.problem, &fit.trained.x)?;
         fit.wall_s += start.elapsed().as_secs_f64();
         let wall_s = fit.wall_s;
         Ok((fit, assessment, wall_s))
     };
-    let (fit, assessment, wall_s) = once(request)?;
+    let (fit, assessment, wall_s) = once(request, None)?;
     if assessment.trusted() || refine_points == 0 {
         return Ok(Refined {
             fit,
@@ -229,7 +251,7 @@ pub fn invert_refined(request: &Request, refine_points: usize) -> Result<Refined
         ..request.clone()
     };
     let first = assessment.rejected();
-    let (fit, assessment, again_s) = once(&denser)?;
+    let (fit, assessment, again_s) = once(&denser, from_first.then_some(fit.trained.x))?;
     Ok(Refined {
         fit,
         assessment,

@@ -33,7 +33,7 @@ fn default_patient_answer_obeys_its_equations_and_agrees_with_the_classical_inve
     let mut request = Request::new(Patient::default_patient(), Mode::Validation);
     request.settings.init = Init::Xavier;
     request.schedule = Schedule::default_for(Init::Xavier);
-    let pinn = invert_refined(&request, 0).unwrap();
+    let pinn = invert_refined(&request, 0, false).unwrap();
     let classical = invert_classical(&request, DEFAULT_MAX_ITERS).unwrap().result;
     let a = &pinn.assessment;
     let (p, c) = (&a.clinical, &classical.clinical);
@@ -166,7 +166,7 @@ fn default_patient_clinical_answer_is_the_classical_posterior_mode() {
     // (docs/posterior.md); measured CO 3.718 / 3.720 L/min, cSBP 120.6 / 120.5 mmHg,
     // multipliers equal to 0.1% (BENCHMARKS.md).
     let request = Request::new(Patient::default_patient(), Mode::Clinical);
-    let pinn = invert_refined(&request, 0).unwrap();
+    let pinn = invert_refined(&request, 0, false).unwrap();
     let classical = invert_classical(&request, default_max_iters(Mode::Clinical))
         .unwrap()
         .result;
@@ -205,4 +205,30 @@ fn default_patient_clinical_answer_is_the_classical_posterior_mode() {
     }
     let u = &a.uncertainty;
     assert!(u.co_l_min.covers(p.co_l_min) && u.central_sbp_mmhg.covers(p.central.sbp_mmhg));
+}
+
+#[test]
+fn a_refinement_starts_from_the_first_network() {
+    // Six iterations from a Xavier draw are no solution: the first fit is refined. Trained
+    // again at 64 points per vessel for the same six iterations, the refinement that starts
+    // from the first network has twelve iterations behind it and the one from scratch six,
+    // on the same design (same seed): the first must fit its equations better (measured: loss
+    // 0.649 against 1.030; the two would be equal if the start were ignored).
+    let mut request = Request::new(Patient::default_patient(), Mode::Validation);
+    request.settings.init = Init::Xavier;
+    request.schedule = Schedule {
+        rprop: 3,
+        ssbroyden: 3,
+        ..Schedule::default_for(Init::Xavier)
+    };
+    let warm = invert_refined(&request, 64, true).unwrap();
+    let cold = invert_refined(&request, 64, false).unwrap();
+    assert!(
+        warm.rejected.is_some() && cold.rejected.is_some(),
+        "both first fits are refined"
+    );
+    assert_eq!((warm.interior_points, cold.interior_points), (64, 64));
+    let (w, c) = (warm.assessment.loss, cold.assessment.loss);
+    println!("refined from the first network: loss {w:.3e}; from scratch: {c:.3e}");
+    assert!(w < 0.8 * c, "warm {w:e} against cold {c:e}");
 }

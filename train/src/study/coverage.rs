@@ -155,6 +155,7 @@ mod tests {
             schedule: Schedule::default(),
             interior_points: 256,
             refine_points: 0,
+            refine_from_first: false,
             classical_iters: 20,
             prior: Default::default(),
             init: Default::default(),

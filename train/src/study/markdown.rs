@@ -125,7 +125,15 @@ impl Report {
             self.schedule.ssbroyden,
             self.interior_points,
             if self.refine_points > 0 {
-                format!("{} points", self.refine_points)
+                format!(
+                    "{} points, {}",
+                    self.refine_points,
+                    if self.refine_from_first {
+                        "starting from the first network"
+                    } else {
+                        "from scratch"
+                    }
+                )
             } else {
                 "nothing (refinement off)".to_string()
             },

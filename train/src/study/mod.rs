@@ -69,6 +69,10 @@ pub struct StudyConfig {
     pub interior_points: usize,
     /// Interior points of the second training of a PINN that fails its fit check; 0: never.
     pub refine_points: usize,
+    /// Whether that second training starts from the first network (false: from the study's
+    /// initial point again, as in records that predate the choice).
+    #[serde(default)]
+    pub refine_from_first: bool,
     /// Most optimiser iterations of the classical baseline.
     pub classical_iters: usize,
     /// Clinical mode's prior and the cuff's error (the default in records that predate it).
@@ -82,7 +86,8 @@ pub struct StudyConfig {
 impl StudyConfig {
     /// The study of `hemopinn validate` in `mode` with its defaults: both methods, the
     /// pre-trained start, 4000 SSBroyden2 iterations with the settled stop, the default
-    /// interior points, refinement at 1024 points per vessel, the mode's classical budget and
+    /// interior points, refinement at 1024 points per vessel from the first network, the
+    /// mode's classical budget and
     /// the default prior.
     pub fn default_for(mode: Mode) -> Self {
         let init = Init::Pretrained;
@@ -97,6 +102,7 @@ impl StudyConfig {
             },
             interior_points: Settings::default().interior_points,
             refine_points: 1024,
+            refine_from_first: true,
             classical_iters: crate::classical::default_max_iters(mode),
             prior: Prior::default(),
             init,
@@ -289,7 +295,11 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
         schedule: config.schedule,
     };
     let pinn = match config.methods {
-        Methods::Both => Some(invert_refined(&request, config.refine_points)?),
+        Methods::Both => Some(invert_refined(
+            &request,
+            config.refine_points,
+            config.refine_from_first,
+        )?),
         Methods::Classical => None,
     };
     let k = invert_classical(&request, config.classical_iters)

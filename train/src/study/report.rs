@@ -58,6 +58,9 @@ pub struct Report {
     pub interior_points: usize,
     /// Interior points of a refined second training (0: off).
     pub refine_points: usize,
+    /// Whether that training started from the first network (false: from scratch).
+    #[serde(default)]
+    pub refine_from_first: bool,
     /// Classical optimiser iteration budget.
     pub classical_iters: usize,
     /// Subjects whose first PINN was not trusted and was trained again.
@@ -127,6 +130,7 @@ impl Report {
             schedule: config.schedule,
             interior_points: config.interior_points,
             refine_points: config.refine_points,
+            refine_from_first: config.refine_from_first,
             classical_iters: config.classical_iters,
             refined_subjects: results
                 .iter()
