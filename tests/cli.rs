@@ -472,6 +472,9 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
     assert_eq!(v["failing_final_check"], failing);
     for s in v["per_subject"].as_array().unwrap() {
         assert_eq!(s["pinn"]["interior_points"], 64);
+        // The record says how the final network's training ran: 5 Rprop + 5 SSBroyden2.
+        assert_eq!(s["pinn"]["iterations"], 10);
+        assert!(s["pinn"]["stop_reason"].is_string(), "{}", s["pinn"]);
         assert_eq!(s["pinn"]["rejected"]["physics_check"]["passed"], false);
         assert!(
             s["pinn"]["rejected"]["physics_check"]["mass"]["worst"]

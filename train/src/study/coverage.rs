@@ -97,6 +97,8 @@ mod tests {
             physics_check: None,
             rejected: None,
             uncertainty: Some(u),
+            iterations: None,
+            stop_reason: None,
         };
         SubjectResult {
             id: format!("s{id}"),

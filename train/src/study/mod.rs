@@ -14,6 +14,7 @@ use crate::TrainError;
 use crate::check::{FitCheck, PhysicsCheck};
 use crate::classical::Classical;
 use crate::inversion::{Refined, Rejected, Request, invert_classical, invert_refined};
+use crate::optim::StopReason;
 use crate::posterior::{Prior, Uncertainty};
 use crate::pretrained::Init;
 use crate::problem::{Clinical, Mode, Settings};
@@ -141,6 +142,13 @@ pub struct Estimate {
     /// predate them.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub uncertainty: Option<Uncertainty>,
+    /// Iterations of the PINN training that gave this estimate (none for the classical
+    /// baseline and in records that predate it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<usize>,
+    /// Why that training stopped (none for the classical baseline and in older records).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_reason: Option<StopReason>,
 }
 
 impl Estimate {
@@ -157,6 +165,8 @@ impl Estimate {
             interior_points: None,
             rejected: None,
             uncertainty: None,
+            iterations: None,
+            stop_reason: None,
         }
     }
 
@@ -168,6 +178,8 @@ impl Estimate {
             interior_points: Some(r.interior_points),
             rejected: r.rejected.clone(),
             uncertainty: Some(r.assessment.uncertainty.clone()),
+            iterations: Some(r.fit.trained.records.len()),
+            stop_reason: Some(r.fit.trained.reason),
             ..Self::of(&r.assessment.clinical, r.wall_s)
         }
     }
