@@ -84,9 +84,19 @@ impl FitCheck {
             pde_ratio,
             cuff_misfit_mmhg,
             cuff_sampling_mmhg,
-            passed: cuff_sampling_mmhg <= CUFF_SAMPLING_TOLERANCE_MMHG && pde_ratio <= PDE_RATIO_TOLERANCE,
+            passed: cuff_sampling_passes(cuff_sampling_mmhg) && pde_ratio_passes(pde_ratio),
         })
     }
+}
+
+/// Whether a held-out over training PDE residual ratio is within [`PDE_RATIO_TOLERANCE`].
+pub fn pde_ratio_passes(ratio: f64) -> bool {
+    ratio <= PDE_RATIO_TOLERANCE
+}
+
+/// Whether a cuff sampling difference is within [`CUFF_SAMPLING_TOLERANCE_MMHG`].
+pub fn cuff_sampling_passes(mmhg: f64) -> bool {
+    mmhg <= CUFF_SAMPLING_TOLERANCE_MMHG
 }
 
 #[cfg(test)]

@@ -16,6 +16,7 @@ mod resolve;
 
 pub use fit::{
     CUFF_MISFIT_TOLERANCE_MMHG, CUFF_SAMPLING_TOLERANCE_MMHG, FitCheck, PDE_RATIO_TOLERANCE, cuff_misfit_mmhg,
+    cuff_sampling_passes, pde_ratio_passes,
 };
 pub use mass::{Balance, MASS_POSITIONS, MASS_TIMES, MASS_TOLERANCE, MassCheck, VesselFlow};
 pub use optimality::{OPTIMALITY_TOLERANCE_MMHG, OptimalityCheck};

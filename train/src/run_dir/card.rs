@@ -6,7 +6,7 @@ use hemopinn_export::card::{Card, Check, CuffFit, Estimate};
 use super::Summary;
 use crate::check::{
     CUFF_SAMPLING_TOLERANCE_MMHG, MASS_TOLERANCE, OPTIMALITY_TOLERANCE_MMHG, PDE_RATIO_TOLERANCE,
-    RESOLVE_TOLERANCE_MMHG, cuff_misfit_mmhg,
+    RESOLVE_TOLERANCE_MMHG, cuff_misfit_mmhg, cuff_sampling_passes, pde_ratio_passes,
 };
 use crate::posterior::Interval;
 use crate::problem::Mode;
@@ -89,7 +89,7 @@ impl Summary {
                 ),
                 check(
                     "held-out PDE residual",
-                    fit.pde_ratio <= PDE_RATIO_TOLERANCE,
+                    pde_ratio_passes(fit.pde_ratio),
                     fit.pde_ratio,
                     PDE_RATIO_TOLERANCE,
                     "ratio",
@@ -97,7 +97,7 @@ impl Summary {
                 ),
                 check(
                     "cuff sampling",
-                    fit.cuff_sampling_mmhg <= CUFF_SAMPLING_TOLERANCE_MMHG,
+                    cuff_sampling_passes(fit.cuff_sampling_mmhg),
                     fit.cuff_sampling_mmhg,
                     CUFF_SAMPLING_TOLERANCE_MMHG,
                     "mmHg",
