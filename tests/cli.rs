@@ -279,6 +279,8 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     assert!(text.contains("NOT TRUSTED"), "{text}");
     let o = hemopinn(&["eval", "--model", m, "--site", "cuff", "--format", "text"]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("--format text is for --summary"));
+    let o = hemopinn(&["eval", "--model", m, "--summary", "--format", "csv"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--summary is JSON or text"));
     let o = hemopinn(&["eval", "--model", m, "--site", "cuff", "--samples", "8", "--cycle", "2"]);
     assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 17);
     let o = hemopinn(&["eval", "--model", m, "--vessel", "8", "--grid", "--samples", "3"]);
