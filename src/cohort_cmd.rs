@@ -7,7 +7,10 @@ use std::sync::Mutex;
 
 use anyhow::{Context, Result};
 use hemopinn_models::Tree;
-use hemopinn_models::cohort::{CSV_HEADER, Subject, cuff_errors, draw, simulate, solver_config};
+use hemopinn_models::cohort::{
+    CSV_HEADER, Recording, Subject, cuff_errors, draw, radial_recording, simulate, solver_config,
+};
+use hemopinn_models::patient::waveform::RadialWaveform;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
@@ -41,6 +44,18 @@ pub struct Args {
     /// `cohort.csv` lists each error). 0: the reading is the simulated cuff site's.
     #[arg(long, default_value_t = 0.0)]
     cuff_error_sd: f64,
+    /// SD of seeded white noise added to each sample of the subjects' radial waveforms, mmHg
+    /// (0: the simulated radial site as it is). Each subject's `patients/<id>_radial.csv` is
+    /// recorded from a random moment of the cycle; clinical studies use it unless told to
+    /// ignore it.
+    #[arg(long, default_value_t = 0.0)]
+    radial_noise_sd: f64,
+    /// Sampling rate of the radial waveforms, Hz.
+    #[arg(long, default_value_t = 128.0)]
+    radial_rate_hz: f64,
+    /// Length of the radial waveforms, s.
+    #[arg(long, default_value_t = 8.0)]
+    radial_seconds: f64,
     /// Replace the cohort already in --out (its patient files, table and plot are removed
     /// first, so that no subject of the old cohort is left among the new).
     #[arg(long)]
@@ -53,7 +68,7 @@ fn clear_old_cohort(out: &Path, force: bool) -> Result<()> {
     let old: Vec<PathBuf> = match std::fs::read_dir(&patients) {
         Ok(entries) => entries
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+            .filter(|p| p.extension().is_some_and(|x| x == "toml" || x == "csv"))
             .collect(),
         Err(_) => vec![],
     };
@@ -83,6 +98,14 @@ pub fn run(cmd: &Command) -> Result<()> {
         args.n
     );
     let errors = cuff_errors(args.n, args.seed, args.cuff_error_sd).context("--cuff-error-sd")?;
+    let recording = Recording {
+        rate_hz: args.radial_rate_hz,
+        seconds: args.radial_seconds,
+        noise_sd_mmhg: args.radial_noise_sd,
+    };
+    recording
+        .validate()
+        .context("--radial-noise-sd, --radial-rate-hz, --radial-seconds")?;
     clear_old_cohort(&args.out, args.force)?;
     let full = Tree::named_or_file(hemopinn_models::tree::builtin::REFERENCE_FULL)?;
     let draws = draw(args.n, args.seed);
@@ -93,21 +116,34 @@ pub fn run(cmd: &Command) -> Result<()> {
     )?);
     let failures = Mutex::new(Vec::new());
     let start = std::time::Instant::now();
-    let results: Vec<Option<(Subject, f64)>> = draws
+    let results: Vec<Option<(Subject, RadialWaveform, f64)>> = draws
         .par_iter()
         .zip(errors.par_iter())
-        .map(|(d, &error)| {
+        .enumerate()
+        .map(|(i, (d, &error))| {
             let t0 = std::time::Instant::now();
-            let r = simulate(&full, d, &cfg, error);
+            let r = simulate(&full, d, &cfg, error)
+                .map_err(|e| e.to_string())
+                .and_then(|s| {
+                    let w = radial_recording(&s.solution, &recording, args.seed, i)
+                        .ok_or_else(|| "the full tree has no radial site".to_string())?;
+                    w.validate(
+                        &s.patient.id,
+                        s.patient.period_s(),
+                        (s.patient.cuff_sbp_mmhg, s.patient.cuff_dbp_mmhg),
+                    )
+                    .map_err(|e| e.to_string())?;
+                    Ok((s, w))
+                });
             bar.inc(1);
             match r {
-                Ok(s) => Some((s, t0.elapsed().as_secs_f64())),
+                Ok((s, w)) => Some((s, w, t0.elapsed().as_secs_f64())),
                 Err(e) => {
                     bar.println(format!("{}: failed, skipped: {e}", d.id));
                     failures
                         .lock()
                         .expect("no panics while holding the lock")
-                        .push((d.id.clone(), e.to_string()));
+                        .push((d.id.clone(), e));
                     None
                 }
             }
@@ -119,12 +155,21 @@ pub fn run(cmd: &Command) -> Result<()> {
     let mut csv = format!("{CSV_HEADER}\n");
     let (mut age, mut pwv, mut co, mut csbp) = (vec![], vec![], vec![], vec![]);
     for (d, r) in draws.iter().zip(&results) {
-        let Some((s, secs)) = r else {
+        let Some((s, w, secs)) = r else {
             writeln!(csv, "{}", d.failed_csv_row())?;
             continue;
         };
         let p = &s.patient;
-        write_atomic(&dir.join(format!("{}.toml", p.id)), p.to_toml().as_bytes())?;
+        let file = format!("{}_radial.csv", p.id);
+        write_atomic(&dir.join(&file), w.to_csv().as_bytes())?;
+        let with_file = hemopinn_models::patient::Patient {
+            radial_waveform: Some(RadialWaveform {
+                file: Some(file),
+                ..Default::default()
+            }),
+            ..p.clone()
+        };
+        write_atomic(&dir.join(format!("{}.toml", p.id)), with_file.to_toml().as_bytes())?;
         writeln!(csv, "{}", s.csv_row(*secs))?;
         age.push(p.age_years);
         pwv.push(p.cfpwv_m_s);
@@ -136,10 +181,11 @@ pub fn run(cmd: &Command) -> Result<()> {
         scatter_matrix_png(
             &args.out.join("pairplot.png"),
             &format!(
-                "virtual cohort (n = {}, seed {}, cuff error SD {} mmHg)",
+                "virtual cohort (n = {}, seed {}, cuff error SD {} mmHg, radial noise SD {} mmHg)",
                 age.len(),
                 args.seed,
-                args.cuff_error_sd
+                args.cuff_error_sd,
+                args.radial_noise_sd
             ),
             &[
                 ("age [y]", &age),

@@ -103,7 +103,7 @@ pub struct Args {
     #[arg(long)]
     force: bool,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "init", "all_iters", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct"])]
+    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "init", "all_iters", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct", "radial_sd", "no_radial"])]
     resume: Option<PathBuf>,
 }
 
@@ -163,7 +163,7 @@ pub fn run(args: &Args) -> Result<()> {
             (c, RunDir::new(args.out.clone().unwrap_or_else(|| dir.clone())))
         }
         None => {
-            let patient = load_patient(args.patient.as_deref())?;
+            let patient = args.prior.data_of(load_patient(args.patient.as_deref())?);
             let mode = args.mode.unwrap_or_else(|| {
                 let mode = Mode::default_for(&patient);
                 println!("{}", default_mode_note(mode));

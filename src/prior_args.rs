@@ -1,7 +1,10 @@
-//! The command-line options of the clinical-mode prior and the cuff's error
-//! (`docs/posterior.md`), shared by `invert` and `validate`.
+//! The command-line options of the clinical-mode prior, the cuff's error and the radial
+//! waveform's (`docs/posterior.md`), shared by `invert` and `validate`.
 
-use hemopinn_train::posterior::{DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, Prior};
+use hemopinn_models::patient::Patient;
+use hemopinn_train::posterior::{
+    DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, DEFAULT_RADIAL_SD_MMHG, Prior,
+};
 
 /// Prior SDs and the cuff's measurement error.
 #[derive(Debug, Clone, clap::Args)]
@@ -19,6 +22,13 @@ pub struct PriorArgs {
     /// Clinical mode: prior SD of ln lambda_CT.
     #[arg(long, default_value_t = DEFAULT_LOG_SD_CT)]
     prior_sd_ct: f64,
+    /// Clinical mode with a radial waveform: SD of each compared value of the calibrated
+    /// radial beat, mmHg (the measurement's and the model's error together).
+    #[arg(long, default_value_t = DEFAULT_RADIAL_SD_MMHG)]
+    radial_sd: f64,
+    /// Clinical mode: leave out the patient files' radial waveforms (cuff only).
+    #[arg(long)]
+    no_radial: bool,
 }
 
 impl PriorArgs {
@@ -29,9 +39,11 @@ impl PriorArgs {
             log_sd_rt: self.prior_sd_rt,
             log_sd_ct: self.prior_sd_ct,
             cuff_sd_mmhg: self.cuff_sd,
+            radial_sd_mmhg: self.radial_sd,
         };
         for (flag, v) in [
             ("--cuff-sd", self.cuff_sd),
+            ("--radial-sd", self.radial_sd),
             ("--prior-sd-u", self.prior_sd_u),
             ("--prior-sd-rt", self.prior_sd_rt),
             ("--prior-sd-ct", self.prior_sd_ct),
@@ -41,5 +53,19 @@ impl PriorArgs {
             }
         }
         Ok(prior)
+    }
+
+    /// Whether the patients' radial waveforms are used (not `--no-radial`).
+    pub fn use_radial(&self) -> bool {
+        !self.no_radial
+    }
+
+    /// `patient` as the inverse methods see it: without its radial waveform under
+    /// `--no-radial`.
+    pub fn data_of(&self, mut patient: Patient) -> Patient {
+        if self.no_radial {
+            patient.radial_waveform = None;
+        }
+        patient
     }
 }

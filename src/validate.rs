@@ -91,6 +91,7 @@ pub fn run(args: &Args) -> Result<()> {
         classical_iters: args.classical_iters.map_or(defaults.classical_iters, |n| n as usize),
         prior: args.prior.prior()?,
         init: args.init,
+        use_radial: args.prior.use_radial(),
         ..defaults
     };
     let start = Instant::now();

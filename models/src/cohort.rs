@@ -28,9 +28,15 @@
 //! assumes SD 5 mmHg), so that the credible intervals' coverage can be checked against
 //! readings that carry the error they assume.
 //!
+//! Each subject also gets a radial pressure waveform ([`radial_recording`], issue 25): the
+//! simulated radial site of the full tree, sampled by a virtual tonometer over several beats
+//! from a random moment in the cycle (the heart's timing is unknown to the inverse methods),
+//! with optional seeded white measurement noise.
+//!
 //! The same seed gives the same cohort (ChaCha8 generator; the device errors come from their
 //! own stream of the same seed, so a cohort with errors has the same subjects and truth as
-//! the one without).
+//! the one without; the recordings' start times and noise from another, so they change
+//! neither).
 
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
@@ -42,6 +48,7 @@ use crate::metrics::ClinicalMetrics;
 use crate::patient::population::{cfpwv_reference, mceniery_map_mmhg, poppe_sv_ml};
 use crate::patient::scaling::Scaling;
 use crate::patient::template;
+use crate::patient::waveform::RadialWaveform;
 use crate::patient::{Known, PATIENT_SCHEMA_VERSION, Patient, Sex};
 use crate::solver::{GridMode, Solution, Solver, SolverConfig};
 use crate::tube_law::TubeLaw;
@@ -138,9 +145,92 @@ pub fn cuff_errors(n: usize, seed: u64, sd_mmhg: f64) -> Result<Vec<(f64, f64)>,
     Ok((0..n).map(|_| (e(), e())).collect())
 }
 
+/// Largest accepted SD of a recording's seeded white noise, mmHg.
+pub const MAX_RADIAL_NOISE_SD_MMHG: f64 = 10.0;
+
+/// How the virtual tonometer records each subject's radial waveform.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Recording {
+    /// Sampling rate, Hz (clinical tonometers: 128-256 Hz).
+    pub rate_hz: f64,
+    /// Length, s (a tonometer's capture: about 10 s).
+    pub seconds: f64,
+    /// SD of independent normal noise added to each sample, mmHg (0: none).
+    pub noise_sd_mmhg: f64,
+}
+
+impl Default for Recording {
+    fn default() -> Self {
+        Self {
+            rate_hz: 128.0,
+            seconds: 8.0,
+            noise_sd_mmhg: 0.0,
+        }
+    }
+}
+
+impl Recording {
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), CohortError> {
+        let bad = |field: &'static str, value: f64, accepted: &'static str| {
+            Err(CohortError::Recording { field, value, accepted })
+        };
+        if !(self.rate_hz.is_finite() && (50.0..=2000.0).contains(&self.rate_hz)) {
+            return bad("radial rate_hz", self.rate_hz, "50-2000 Hz");
+        }
+        if !(self.seconds.is_finite() && (2.0..=60.0).contains(&self.seconds)) {
+            return bad("radial seconds", self.seconds, "2-60 s (at least one beat at 30 bpm)");
+        }
+        if !(0.0..=MAX_RADIAL_NOISE_SD_MMHG).contains(&self.noise_sd_mmhg) {
+            return bad("radial noise_sd_mmhg", self.noise_sd_mmhg, "0-10 mmHg");
+        }
+        Ok(())
+    }
+}
+
+/// Subject `index`'s recording of its simulated radial site (the `radial` trace of
+/// `solution`, uniform over one period): samples at `rec.rate_hz` over `rec.seconds`,
+/// starting at a uniformly random moment of the cycle, each plus N(0, noise SD^2) noise;
+/// times from 0. Seeded by `seed` and `index` (stream 2: the draws and the cuff errors are
+/// untouched).
+pub fn radial_recording(solution: &Solution, rec: &Recording, seed: u64, index: usize) -> Option<RadialWaveform> {
+    let trace = solution.trace_labelled("radial")?;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ (index as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    rng.set_stream(2);
+    let period = solution.period_s;
+    let start = rng.random::<f64>() * period;
+    let normal = (rec.noise_sd_mmhg > 0.0).then(|| Normal::new(0.0, rec.noise_sd_mmhg).expect("a positive finite SD"));
+    let p = &trace.p_pa;
+    let n = p.len();
+    let samples = (rec.seconds * rec.rate_hz).round() as usize;
+    let (mut time_s, mut pressure_mmhg) = (Vec::with_capacity(samples), Vec::with_capacity(samples));
+    for k in 0..samples {
+        let t = k as f64 / rec.rate_hz;
+        // Linear interpolation of the periodic trace at model time start + t.
+        let x = ((start + t) / period).rem_euclid(1.0) * n as f64;
+        let i = (x.floor() as usize).min(n - 1);
+        let w = x - i as f64;
+        let value = crate::units::pa_to_mmhg((1.0 - w) * p[i] + w * p[(i + 1) % n]);
+        let noise = normal.map_or(0.0, |d| d.inverse_cdf(rng.random::<f64>().clamp(1e-12, 1.0 - 1e-12)));
+        time_s.push(t);
+        pressure_mmhg.push(value + noise);
+    }
+    Some(RadialWaveform::from_samples(time_s, pressure_mmhg))
+}
+
 /// A bad cohort setting.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum CohortError {
+    /// A radial recording setting outside its range.
+    #[error("{field} = {value} is outside the accepted range {accepted}")]
+    Recording {
+        /// The setting.
+        field: &'static str,
+        /// The value given.
+        value: f64,
+        /// The accepted range.
+        accepted: &'static str,
+    },
     /// The device error's SD is outside [0, MAX_CUFF_ERROR_SD_MMHG].
     #[error(
         "cuff error SD {value} mmHg: must be between 0 (no device error) and {MAX_CUFF_ERROR_SD_MMHG} mmHg \
@@ -249,6 +339,7 @@ pub fn simulate(
         cfpwv_m_s: d.cfpwv_m_s,
         cuff_sbp_mmhg: d.map_mmhg + 80.0 / 3.0,
         cuff_dbp_mmhg: d.map_mmhg - 40.0 / 3.0,
+        radial_waveform: None,
         known: None,
     };
     let scaling = Scaling::for_patient_with_sv(reference_full, &patient, d.sv_ml, 1.0, d.lambda_ct)?;
@@ -319,6 +410,107 @@ mod tests {
             assert!((4.0..=20.0).contains(&d.cfpwv_m_s) && (0.7..=1.4).contains(&d.lambda_ct));
             assert!((70.0..=115.0).contains(&d.map_mmhg));
         }
+    }
+
+    #[test]
+    fn a_recording_samples_the_radial_trace_from_a_random_start_with_seeded_noise() {
+        use crate::patient::beat::{Beat, Calibration};
+        // A synthetic solution: a smooth radial trace over 0.8 s.
+        let period = 0.8;
+        let p_mmhg = |t: f64| 90.0 + 20.0 * (std::f64::consts::TAU * t / period).sin().max(-0.5);
+        let n = 400;
+        let solution = Solution {
+            period_s: period,
+            cycles: 1,
+            rms_mmhg: 0.0,
+            dt_s: 1e-4,
+            steps_per_cycle: n,
+            total_steps: n,
+            cells: vec![],
+            cell_updates: 0,
+            wall_time_s: 0.0,
+            time_s: (0..n).map(|i| i as f64 * period / n as f64).collect(),
+            probes: vec![crate::solver::Probe {
+                label: "radial".into(),
+                vessel: 0,
+                xi: 0.5,
+            }],
+            traces: vec![crate::solver::Trace {
+                p_pa: (0..n)
+                    .map(|i| crate::units::mmhg_to_pa(p_mmhg(i as f64 * period / n as f64)))
+                    .collect(),
+                ..Default::default()
+            }],
+            budget: Default::default(),
+        };
+        let rec = Recording::default();
+        let a = radial_recording(&solution, &rec, 7, 0).unwrap();
+        assert_eq!(a, radial_recording(&solution, &rec, 7, 0).unwrap());
+        assert_eq!(a.time_s.len(), 1024);
+        assert_ne!(
+            a.pressure_mmhg,
+            radial_recording(&solution, &rec, 7, 1).unwrap().pressure_mmhg
+        );
+        a.validate("s", period, (110.0, 80.0)).unwrap();
+        // The start is where the samples match the trace.
+        let start = (0..800)
+            .map(|k| k as f64 * period / 800.0)
+            .min_by(|x, y| {
+                let e = |s: f64| {
+                    (0..50)
+                        .map(|k| (a.pressure_mmhg[k] - p_mmhg(s + a.time_s[k])).powi(2))
+                        .sum::<f64>()
+                };
+                e(*x).total_cmp(&e(*y))
+            })
+            .unwrap();
+        // The beat aligns the trace with the recording at that start.
+        let cal = Calibration {
+            dbp_mmhg: 80.0,
+            map_mmhg: 93.0,
+        };
+        let beat = Beat::of_recording("s", &a, period, cal).unwrap();
+        let trace: Vec<f64> = solution.traces[0]
+            .p_pa
+            .iter()
+            .map(|&p| crate::units::pa_to_mmhg(p))
+            .collect();
+        let aligned = beat.align(&trace).unwrap();
+        assert!(
+            (aligned.delay_s - start).abs() < 2e-3,
+            "{} against {start}",
+            aligned.delay_s
+        );
+        // Noise of the stated SD, the same recording times.
+        let noisy = radial_recording(
+            &solution,
+            &Recording {
+                noise_sd_mmhg: 2.0,
+                ..rec
+            },
+            7,
+            0,
+        )
+        .unwrap();
+        let d: Vec<f64> = noisy
+            .pressure_mmhg
+            .iter()
+            .zip(&a.pressure_mmhg)
+            .map(|(x, y)| x - y)
+            .collect();
+        let sd = (d.iter().map(|v| v * v).sum::<f64>() / d.len() as f64).sqrt();
+        assert!((sd / 2.0 - 1.0).abs() < 0.1, "{sd}");
+        for bad in [
+            Recording { rate_hz: 10.0, ..rec },
+            Recording { seconds: 0.5, ..rec },
+            Recording {
+                noise_sd_mmhg: f64::NAN,
+                ..rec
+            },
+        ] {
+            assert!(matches!(bad.validate(), Err(CohortError::Recording { .. })), "{bad:?}");
+        }
+        rec.validate().unwrap();
     }
 
     #[test]

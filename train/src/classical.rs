@@ -6,7 +6,8 @@
 //! ([`crate::posterior::posterior_mode`]). Each cost evaluation is one periodic forward solve
 //! (0.4-2 s for reymond8, by patient and machine). The budget is in optimiser iterations: one
 //! forward solve each for Brent, seven (one sensitivity, two solves at a time) for each
-//! Gauss-Newton step.
+//! Gauss-Newton step. With a radial waveform (clinical mode), the posterior has the radial
+//! beat's rows too, from the same solves: the objective the PINN's posterior step uses.
 
 use std::cell::Cell;
 use std::time::Instant;
@@ -21,9 +22,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
 use crate::posterior::{
-    Identifiability, Prior, SOLVES as SENSITIVITY_SOLVES, Uncertainty, posterior_mode, sensitivity, uncertainty,
+    Identifiability, Prior, SOLVES as SENSITIVITY_SOLVES, Uncertainty, posterior_mode, sensitivity, solve_with_radial,
+    uncertainty,
 };
-use crate::problem::{Clinical, LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, outlet_totals};
+use crate::problem::{Clinical, LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, RadialFit, outlet_totals};
 
 /// Default iteration budget of the baseline's optimiser in validation mode: Brent meets its
 /// tolerance in about 9.
@@ -169,12 +171,19 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
             )
         }
         Mode::Clinical => {
-            let mode = posterior_mode(&problem.tree, &prior, problem.cuff_mmhg, max_iters)?;
+            let mode = posterior_mode(
+                &problem.tree,
+                &prior,
+                problem.cuff_mmhg,
+                problem.beat.as_ref(),
+                max_iters,
+            )?;
             solves.set(solves.get() + mode.solves);
             (mode.at.lambdas, mode.converged, Some(mode.at))
         }
     };
-    let m = solve(&problem.tree, lambdas).ok_or_else(|| optimiser("classical", "the final forward solve failed"))?;
+    let (m, radial_trace) = solve_with_radial(&problem.tree, lambdas)
+        .ok_or_else(|| optimiser("classical", "the final forward solve failed"))?;
     solves.set(solves.get() + 1);
     let (rt_total_pa_s_m3, ct_total_m3_pa) = outlet_totals(&problem.tree, lambdas);
     // Clinical mode's iteration ends with the sensitivity at its answer.
@@ -182,7 +191,7 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
         Some(s) => s,
         None => {
             solves.set(solves.get() + SENSITIVITY_SOLVES);
-            sensitivity(&problem.tree, lambdas)?
+            sensitivity(&problem.tree, lambdas, problem.beat.as_ref())?
         }
     };
     let uncertainty = uncertainty(&s, &prior, problem.mode == Mode::Clinical)?;
@@ -199,11 +208,12 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
             lambdas,
             rt_total_pa_s_m3,
             ct_total_m3_pa,
+            radial: problem.beat.as_ref().and_then(|b| RadialFit::of(b, &radial_trace)),
         },
         forward_solves: solves.get(),
         converged,
         uncertainty: Some(uncertainty),
-        identifiability: Some(Identifiability::of(&s)),
+        identifiability: Some(Identifiability::of(&s, &prior)),
         wall_s: start.elapsed().as_secs_f64(),
     })
 }

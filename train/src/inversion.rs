@@ -153,7 +153,7 @@ pub fn assess(problem: &Problem, x: &[f64]) -> Result<Assessment, TrainError> {
         physics_check,
         resolve_traces,
         uncertainty,
-        identifiability: Identifiability::of(&s),
+        identifiability: Identifiability::of(&s, &problem.settings.prior),
     })
 }
 

@@ -486,7 +486,7 @@ fn train_with(
             // moved more than its own step since it was solved.
             if linearised.as_ref().is_none_or(|(at, _)| !near(*at, l)) {
                 let s = match problem.mode {
-                    Mode::Clinical => sensitivity(&problem.tree, l)
+                    Mode::Clinical => sensitivity(&problem.tree, l, problem.beat.as_ref())
                         .ok()
                         .map(|s| Linear::Posterior(Box::new(s))),
                     _ => crate::classical::cuff_sensitivity(&problem.tree, l).map(Linear::Cuff),

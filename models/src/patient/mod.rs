@@ -2,13 +2,18 @@
 //! patient, population relations ([`population`]), patient-specific scaling of the reference
 //! tree ([`scaling`]) and the inflow template ([`template`]).
 
+pub mod beat;
 pub mod population;
 pub mod scaling;
 pub mod template;
+pub mod waveform;
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+
+use beat::{Beat, Calibration};
+use waveform::RadialWaveform;
 
 /// Schema version of patient files.
 pub const PATIENT_SCHEMA_VERSION: u32 = 1;
@@ -73,6 +78,10 @@ pub struct Patient {
     pub cuff_sbp_mmhg: f64,
     /// Brachial cuff diastolic pressure, mmHg.
     pub cuff_dbp_mmhg: f64,
+    /// A recorded radial pressure waveform ([`waveform`]), used by clinical mode's inverse
+    /// methods as data beside the cuff reading.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radial_waveform: Option<RadialWaveform>,
     /// Known values for validation.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub known: Option<Known>,
@@ -149,18 +158,24 @@ impl Patient {
             .expect("the embedded default patient is valid")
     }
 
-    /// Loads and validates a patient file.
+    /// Loads and validates a patient file; a radial waveform `file` is read from the patient
+    /// file's folder (into inline samples).
     pub fn load(path: &Path) -> Result<Self, PatientError> {
         let text = std::fs::read_to_string(path).map_err(|source| PatientError::Io {
             path: path.to_path_buf(),
             source,
         })?;
-        Self::from_toml(&path.display().to_string(), &text)
+        Self::parse(&path.display().to_string(), &text, path.parent())
     }
 
-    /// Parses and validates TOML text.
+    /// Parses and validates TOML text (a radial waveform, if any, given inline).
     pub fn from_toml(origin: &str, text: &str) -> Result<Self, PatientError> {
-        let p: Patient = toml::from_str(text).map_err(|e| PatientError::Parse {
+        Self::parse(origin, text, None)
+    }
+
+    /// Parses TOML text, reads a waveform file from `dir`, and validates.
+    fn parse(origin: &str, text: &str, dir: Option<&Path>) -> Result<Self, PatientError> {
+        let mut p: Patient = toml::from_str(text).map_err(|e| PatientError::Parse {
             origin: origin.into(),
             message: e.to_string(),
         })?;
@@ -170,6 +185,9 @@ impl Patient {
                 found: p.schema_version,
                 supported: PATIENT_SCHEMA_VERSION,
             });
+        }
+        if let Some(w) = &p.radial_waveform {
+            p.radial_waveform = Some(w.resolved(&p.id, dir)?);
         }
         p.validate()?;
         Ok(p)
@@ -224,7 +242,23 @@ impl Patient {
             opt("known.lambda_rt", k.lambda_rt, 0.2, 3.255)?;
             opt("known.lambda_ct", k.lambda_ct, 0.4, 2.265)?;
         }
+        if let Some(w) = &self.radial_waveform {
+            w.validate(&self.id, self.period_s(), (self.cuff_sbp_mmhg, self.cuff_dbp_mmhg))?;
+        }
         Ok(())
+    }
+
+    /// The radial waveform's beat, calibrated to the cuff's mean (one-third rule) and
+    /// diastolic pressure ([`beat`]); None without a waveform.
+    pub fn radial_beat(&self) -> Result<Option<Beat>, PatientError> {
+        let Some(w) = &self.radial_waveform else {
+            return Ok(None);
+        };
+        let cal = Calibration {
+            dbp_mmhg: self.cuff_dbp_mmhg,
+            map_mmhg: self.cuff_map_mmhg(),
+        };
+        Beat::of_recording(&self.id, w, self.period_s(), cal).map(Some)
     }
 
     /// Cardiac period T = 60 / HR, s.

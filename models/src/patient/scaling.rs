@@ -360,6 +360,7 @@ pub fn reference_patient(reference_full: &Tree) -> Patient {
         cfpwv_m_s: 0.0,
         cuff_sbp_mmhg: sbp,
         cuff_dbp_mmhg: dbp,
+        radial_waveform: None,
         known: None,
     };
     p.cfpwv_m_s = cfpwv(reference_full).expect("reference tree has carotid and femoral sites");

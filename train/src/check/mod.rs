@@ -25,8 +25,9 @@ pub use resolve::{RESOLVE_SITES, RESOLVE_TOLERANCE_MMHG, ResolveCheck, ResolveTr
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
-use crate::posterior::{Sensitivity, sensitivity_around};
+use crate::posterior::{Sensitivity, Solved, sensitivity_around};
 use crate::problem::Problem;
+use hemopinn_models::units::pa_to_mmhg;
 
 /// Is a trained network a solution of its own equations?
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -55,8 +56,17 @@ impl PhysicsCheck {
             .map(|s| s.forward)
             .expect("the re-solve compares the cuff site");
         let l = problem.lambdas(x);
-        let centre = [cuff_at.sbp_mmhg, cuff_at.dbp_mmhg, resolve.csbp_mmhg, resolve.co_l_min];
-        let s = sensitivity_around(&problem.tree, l, Some(centre))?;
+        let radial_mmhg = traces
+            .sites
+            .iter()
+            .find(|(name, _, _)| *name == "radial")
+            .map(|(_, forward, _)| forward.iter().map(|&p| pa_to_mmhg(p)).collect())
+            .unwrap_or_default();
+        let centre = Solved {
+            values: [cuff_at.sbp_mmhg, cuff_at.dbp_mmhg, resolve.csbp_mmhg, resolve.co_l_min],
+            radial_mmhg,
+        };
+        let s = sensitivity_around(&problem.tree, l, Some(centre), problem.beat.as_ref())?;
         let optimality = OptimalityCheck::of(problem, l, &cuff_at, &s);
         let passed = mass.passed && resolve.passed && optimality.passed;
         Ok((

@@ -8,7 +8,8 @@
 //! reading clearly better, the answer is not the nearest physical solution. In clinical mode the
 //! answer is the posterior's mode (`docs/posterior.md`), which leaves some misfit on purpose, so
 //! the neighbours are compared by the posterior in the same units:
-//! sqrt(RMS^2 + (sd_cuff^2 / 2) sum (ln lambda_k / sd_k)^2).
+//! sqrt(RMS^2 + (sd_cuff^2 / 2) sum (ln lambda_k / sd_k)^2), with a measured radial beat's
+//! term sd_cuff^2 (N / 2) (RMS_beat / sd_radial)^2 too (N compared phases).
 
 use hemopinn_models::metrics::PressureSummary;
 use serde::{Deserialize, Serialize};
@@ -34,18 +35,21 @@ pub struct OptimalityCheck {
 }
 
 /// RMS of the SBP and DBP errors of cuff pressures (SBP, DBP) at multipliers `l` against
-/// `problem`'s reading, mmHg; in clinical mode with the prior's term (module docs).
-fn rms(problem: &Problem, l: Lambdas, (cuff_sbp, cuff_dbp): (f64, f64)) -> f64 {
+/// `problem`'s reading, mmHg; in clinical mode with the prior's term and, when measured, the
+/// radial beat's (its RMS misfit `radial_rms`; module docs).
+fn rms(problem: &Problem, l: Lambdas, (cuff_sbp, cuff_dbp): (f64, f64), radial_rms: Option<f64>) -> f64 {
     let (sbp, dbp) = problem.cuff_mmhg;
     let data = 0.5 * ((cuff_sbp - sbp).powi(2) + (cuff_dbp - dbp).powi(2));
+    let p = problem.settings.prior;
     let prior = match problem.mode {
-        Mode::Clinical => {
-            let p = problem.settings.prior;
-            p.cuff_sd_mmhg.powi(2) * p.prior_cost([l.u.ln(), l.rt.ln(), l.ct.ln()])
-        }
+        Mode::Clinical => p.cuff_sd_mmhg.powi(2) * p.prior_cost([l.u.ln(), l.rt.ln(), l.ct.ln()]),
         _ => 0.0,
     };
-    (data + prior).sqrt()
+    let radial = match (radial_rms, &problem.beat) {
+        (Some(r), Some(b)) => p.cuff_sd_mmhg.powi(2) * p.radial_cost(r, b.mmhg.len()),
+        _ => 0.0,
+    };
+    (data + prior + radial).sqrt()
 }
 
 impl OptimalityCheck {
@@ -53,7 +57,13 @@ impl OptimalityCheck {
     /// `cuff_at`, against the neighbours in `s` (the sensitivity at `l`; forward mode learns
     /// none: passed).
     pub fn of(problem: &Problem, l: Lambdas, cuff_at: &PressureSummary, s: &Sensitivity) -> Self {
-        let at = rms(problem, l, (cuff_at.sbp_mmhg, cuff_at.dbp_mmhg));
+        let radial = s.radial.as_ref();
+        let at = rms(
+            problem,
+            l,
+            (cuff_at.sbp_mmhg, cuff_at.dbp_mmhg),
+            radial.map(|r| r.rms_mmhg),
+        );
         let learned: &[(usize, &str)] = match problem.mode {
             Mode::Forward => &[],
             Mode::Validation => &[(0, "lambda_u")],
@@ -63,7 +73,12 @@ impl OptimalityCheck {
         for (j, sign) in [-1.0, 1.0].into_iter().enumerate() {
             for &(k, name) in learned {
                 let out = s.moved[k][j];
-                let f = rms(problem, moved(l, k, sign), (out[0], out[1]));
+                let f = rms(
+                    problem,
+                    moved(l, k, sign),
+                    (out[0], out[1]),
+                    radial.map(|r| r.moved_rms_mmhg[k][j]),
+                );
                 // A failed or missing solve is no better neighbour.
                 if f.is_finite() && f < best.0 {
                     best = (f, format!("{name} x {:.2}", (sign * LOG_STEP).exp()));

@@ -113,7 +113,7 @@ fn optimality_finds_the_better_neighbour_of_a_multiplier_off_the_optimum() {
         ct: 1.0,
     };
     let cuff = crate::classical::solve(&p.tree, l).unwrap().cuff.unwrap();
-    let s = crate::posterior::sensitivity(&p.tree, l).unwrap();
+    let s = crate::posterior::sensitivity(&p.tree, l, None).unwrap();
     let o = OptimalityCheck::of(&p, l, &cuff, &s);
     assert!(!o.passed && o.best_neighbour == "lambda_u x 0.99", "{o:?}");
     assert!(o.misfit_rms_mmhg - o.best_neighbour_rms_mmhg > OPTIMALITY_TOLERANCE_MMHG);
@@ -141,7 +141,7 @@ fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
         ct: 1.1050,
     };
     let cuff = crate::classical::solve(&p.tree, l).unwrap().cuff.unwrap();
-    let s = crate::posterior::sensitivity(&p.tree, l).unwrap();
+    let s = crate::posterior::sensitivity(&p.tree, l, None).unwrap();
     let o = OptimalityCheck::of(&p, l, &cuff, &s);
     assert!(o.passed && o.best_neighbour == "none", "{o:?}");
 }
@@ -154,7 +154,7 @@ fn the_physics_check_shares_its_re_solve_with_the_sensitivity_and_its_neighbours
     let x = p.initial();
     let l = p.lambdas(&x);
     let (physics, _, shared) = PhysicsCheck::of(&p, &x).unwrap();
-    let fresh = crate::posterior::sensitivity(&p.tree, l).unwrap();
+    let fresh = crate::posterior::sensitivity(&p.tree, l, None).unwrap();
     for (a, b) in shared.values.iter().zip(&fresh.values) {
         assert!(
             (a - b).abs() <= 1e-9 * b.abs(),

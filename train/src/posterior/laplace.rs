@@ -2,10 +2,11 @@
 //! solver's sensitivity, the 90% credible intervals it gives, and the identifiability of the
 //! multipliers from the two cuff numbers (`docs/posterior.md`).
 //!
-//! With residuals r = ((cuff - reading) / sd_cuff, theta / sd_theta) the Hessian of the
-//! negative log posterior is approximated by J^T J: H = J_c^T J_c / sd_cuff^2 + diag(1 /
-//! sd_theta^2), J_c the 2 x n Jacobian of the cuff SBP and DBP in the learned log multipliers
-//! (n = 3 in clinical mode; n = 1, lambda_u alone with a flat prior, in validation mode).
+//! With residuals r = ((cuff - reading) / sd_cuff, (beat - measured beat) / sd_radial, theta /
+//! sd_theta) the Hessian of the negative log posterior is approximated by J^T J: H = J_c^T J_c
+//! / sd_cuff^2 + J_b^T J_b / sd_radial^2 + diag(1 / sd_theta^2), J_c the 2 x n Jacobian of the
+//! cuff SBP and DBP in the learned log multipliers (n = 3 in clinical mode; n = 1, lambda_u
+//! alone with a flat prior, in validation mode), J_b the radial beat's (when measured).
 //! Covariance H^-1; an output y with gradient g has variance g^T H^-1 g.
 
 use nalgebra::{DMatrix, DVector, Matrix2x3, Vector3};
@@ -13,6 +14,18 @@ use serde::{Deserialize, Serialize};
 
 use super::prior::Prior;
 use super::sensitivity::Sensitivity;
+
+/// The whitened Jacobian rows of the data at `s` (the cuff's two, then the radial beat's if
+/// `s` holds them).
+fn whitened_jacobian(s: &Sensitivity, prior: &Prior) -> Vec<[f64; 3]> {
+    let cuff = [s.jacobian[0], s.jacobian[1]].map(|row| row.map(|v| v / prior.cuff_sd_mmhg));
+    let radial = s
+        .radial
+        .iter()
+        .flat_map(|r| &r.jacobian)
+        .map(|row| row.map(|v| v / prior.radial_sd_mmhg));
+    cuff.into_iter().chain(radial).collect()
+}
 use crate::TrainError;
 
 /// The standard normal quantile of 0.95: a central 90% interval is +-1.645 SD.
@@ -89,11 +102,21 @@ pub struct Identifiability {
     /// The unit direction in (ln lambda_u, ln lambda_RT, ln lambda_CT) that leaves the cuff
     /// SBP and DBP unchanged to first order (sign: + ln lambda_u).
     pub unidentified: [f64; 3],
+    /// Singular values of the whole data's whitened Jacobian (each row over its measurement SD:
+    /// the cuff's two, and a radial beat's when measured), per unit ln lambda, largest first:
+    /// comparable with and without the waveform. Empty in records that predate it.
+    #[serde(default)]
+    pub data_singular_values: Vec<f64>,
 }
 
 impl Identifiability {
-    /// The identifiability at `s` (its cuff rows).
-    pub fn of(s: &Sensitivity) -> Self {
+    /// The identifiability at `s` (its cuff rows; and all its data rows, whitened by `prior`'s
+    /// SDs).
+    pub fn of(s: &Sensitivity, prior: &Prior) -> Self {
+        let rows = whitened_jacobian(s, prior);
+        let j = DMatrix::from_fn(rows.len(), 3, |i, k| rows[i][k]);
+        let mut data_singular_values: Vec<f64> = j.singular_values().iter().copied().collect();
+        data_singular_values.sort_by(|a, b| b.total_cmp(a));
         let jc = Matrix2x3::from_fn(|i, k| s.jacobian[i][k]);
         let svd = jc.svd(false, true);
         let v_t = svd.v_t.expect("requested");
@@ -109,6 +132,7 @@ impl Identifiability {
         Self {
             singular_values_mmhg: order.map(|i| svd.singular_values[i]),
             unidentified: [null[0], null[1], null[2]],
+            data_singular_values,
         }
     }
 }
@@ -117,8 +141,8 @@ impl Identifiability {
 /// the three multipliers under `prior`, otherwise lambda_u alone with a flat prior.
 pub fn uncertainty(s: &Sensitivity, prior: &Prior, clinical: bool) -> Result<Uncertainty, TrainError> {
     let n = if clinical { 3 } else { 1 };
-    let sd = prior.cuff_sd_mmhg;
-    let jc = DMatrix::from_fn(2, n, |i, k| s.jacobian[i][k] / sd);
+    let rows = whitened_jacobian(s, prior);
+    let jc = DMatrix::from_fn(rows.len(), n, |i, k| rows[i][k]);
     let mut h = jc.transpose() * &jc;
     if clinical {
         for (k, lsd) in prior.log_sds().iter().enumerate() {

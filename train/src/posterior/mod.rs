@@ -1,5 +1,5 @@
 //! The estimate as a posterior (`docs/posterior.md`): in clinical mode the cuff reading (with
-//! its measurement error) and a log-normal prior on each multiplier around the patient
+//! its measurement error), a radial beat when one was recorded ([`Rows`]), and a log-normal prior on each multiplier around the patient
 //! scaling's demographic prior ([`Prior`]); the forward solver's sensitivity to the log
 //! multipliers ([`sensitivity()`]); the Laplace approximation's 90% credible intervals
 //! ([`uncertainty`]) and what the cuff can identify ([`Identifiability`]). Both methods
@@ -9,12 +9,19 @@
 mod laplace;
 mod mode;
 mod prior;
+mod rows;
 mod sensitivity;
 
 pub use laplace::{Identifiability, Interval, Uncertainty, Z90, uncertainty};
 pub use mode::{PosteriorMode, STEP_TOLERANCE, gauss_newton_step, log_multipliers, multipliers_at, posterior_mode};
-pub use prior::{DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, Prior};
-pub use sensitivity::{LOG_STEP, OUTPUTS, SOLVES, Sensitivity, moved, sensitivity, sensitivity_around};
+pub use prior::{
+    DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, DEFAULT_RADIAL_SD_MMHG, Prior,
+};
+pub use rows::Rows;
+pub(crate) use sensitivity::solve_with_radial;
+pub use sensitivity::{
+    LOG_STEP, OUTPUTS, RadialSensitivity, SOLVES, Sensitivity, Solved, moved, sensitivity, sensitivity_around,
+};
 
 #[cfg(test)]
 mod tests;

@@ -8,9 +8,11 @@
 //! run in parallel, and the PINN needs the bare step with values that are not the solver's.
 
 use hemopinn_models::Tree;
+use hemopinn_models::patient::beat::Beat;
 use nalgebra::{Matrix3, Vector3};
 
 use super::prior::Prior;
+use super::rows::Rows;
 use super::sensitivity::{Sensitivity, sensitivity};
 use crate::TrainError;
 use crate::problem::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas};
@@ -47,32 +49,26 @@ pub fn multipliers_at(theta: &Vector3<f64>) -> Lambdas {
     }
 }
 
-/// The Gauss-Newton step on the negative log posterior at `theta`, where the model's cuff is
-/// `cuff` = (SBP, DBP) mmHg and its Jacobian in theta is `jacobian` (the cuff rows of a
-/// [`Sensitivity`]), against the reading `reading`: the solution of the normal equations of
-/// the residuals ((cuff - reading) / sd_cuff, theta / sd_theta). None if it is not finite.
-pub fn gauss_newton_step(
-    prior: &Prior,
-    theta: &Vector3<f64>,
-    cuff: (f64, f64),
-    jacobian: [[f64; 3]; 2],
-    reading: (f64, f64),
-) -> Option<Vector3<f64>> {
-    let sd = prior.cuff_sd_mmhg;
-    let r = [(cuff.0 - reading.0) / sd, (cuff.1 - reading.1) / sd];
+/// The Gauss-Newton step on the negative log posterior at `theta` with the whitened data rows
+/// `rows` (the cuff's, and a radial beat's when measured): the solution of the normal
+/// equations of the residuals (rows, theta / sd_theta). None if it is not finite.
+pub fn gauss_newton_step(prior: &Prior, theta: &Vector3<f64>, rows: &Rows) -> Option<Vector3<f64>> {
     let sds = Vector3::from(prior.log_sds());
-    let jc = |i: usize, k: usize| jacobian[i][k] / sd;
-    let h = Matrix3::from_fn(|a, b| jc(0, a) * jc(0, b) + jc(1, a) * jc(1, b))
-        + Matrix3::from_diagonal(&sds.map(|v| v.powi(-2)));
-    let g = Vector3::from_fn(|k, _| jc(0, k) * r[0] + jc(1, k) * r[1] + theta[k] / sds[k].powi(2));
+    let mut h = Matrix3::from_diagonal(&sds.map(|v| v.powi(-2)));
+    let mut g = Vector3::from_fn(|k, _| theta[k] / sds[k].powi(2));
+    for (r, j) in rows.residuals.iter().zip(&rows.jacobian) {
+        let j = Vector3::from(*j);
+        h += j * j.transpose();
+        g += j * *r;
+    }
     let step = -h.lu().solve(&g)?;
     step.iter().all(|v| v.is_finite()).then_some(step)
 }
 
 /// The negative log posterior at a sensitivity's point.
-fn cost(prior: &Prior, s: &Sensitivity, reading: (f64, f64)) -> f64 {
+fn cost(prior: &Prior, s: &Sensitivity, reading: (f64, f64), beat: Option<&Beat>) -> f64 {
     let t = log_multipliers(s.lambdas);
-    prior.data_cost((s.values[0], s.values[1]), reading) + prior.prior_cost([t[0], t[1], t[2]])
+    Rows::at(prior, s, reading, beat).cost() + prior.prior_cost([t[0], t[1], t[2]])
 }
 
 /// Where the iteration ended.
@@ -89,7 +85,8 @@ pub struct PosteriorMode {
     pub converged: bool,
 }
 
-/// The posterior mode of `tree`'s multipliers for the cuff `reading` under `prior`, by damped
+/// The posterior mode of `tree`'s multipliers for the cuff `reading` (and the measured radial
+/// `beat`, when given) under `prior`, by damped
 /// Gauss-Newton from the prior's centre: at each iterate one [`sensitivity()`] (seven forward
 /// solves) gives the cuff and its Jacobian; the iterate is the mode when the step it proposes
 /// is below [`STEP_TOLERANCE`]; a step that raises the cost beyond its noise is halved (up to six times). At
@@ -98,15 +95,15 @@ pub fn posterior_mode(
     tree: &Tree,
     prior: &Prior,
     reading: (f64, f64),
+    beat: Option<&Beat>,
     max_iters: usize,
 ) -> Result<PosteriorMode, TrainError> {
-    let mut at = sensitivity(tree, multipliers_at(&Vector3::zeros()))?;
+    let mut at = sensitivity(tree, multipliers_at(&Vector3::zeros()), beat)?;
     let mut solves = super::SOLVES;
-    let mut here = cost(prior, &at, reading);
+    let mut here = cost(prior, &at, reading, beat);
     for iterations in 1..=max_iters {
         let theta = log_multipliers(at.lambdas);
-        let jac = [at.jacobian[0], at.jacobian[1]];
-        let Some(mut step) = gauss_newton_step(prior, &theta, (at.values[0], at.values[1]), jac, reading) else {
+        let Some(mut step) = gauss_newton_step(prior, &theta, &Rows::at(prior, &at, reading, beat)) else {
             return Ok(PosteriorMode {
                 at,
                 iterations: iterations - 1,
@@ -124,10 +121,10 @@ pub fn posterior_mode(
         }
         let mut accepted = None;
         for _ in 0..=MAX_HALVINGS {
-            let next = sensitivity(tree, multipliers_at(&(theta + step)));
+            let next = sensitivity(tree, multipliers_at(&(theta + step)), beat);
             solves += super::SOLVES;
             if let Ok(next) = next {
-                let c = cost(prior, &next, reading);
+                let c = cost(prior, &next, reading, beat);
                 if c <= here + COST_NOISE {
                     accepted = Some((next, c));
                     break;

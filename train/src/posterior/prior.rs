@@ -24,6 +24,16 @@ pub const DEFAULT_LOG_SD_CT: f64 = 0.2;
 /// device may have (ISO 81060-2: mean error <= 5 mmHg, SD <= 8 mmHg).
 pub const DEFAULT_CUFF_SD_MMHG: f64 = 5.0;
 
+/// Default SD of each compared value of the calibrated radial beat, mmHg: the measurement's
+/// own error (device noise after averaging, calibration) and the model's (the 8-artery tree
+/// against the arteries it stands for) together. Chosen from the cohort study of issue 25
+/// (`docs/posterior.md`, "A radial waveform").
+pub const DEFAULT_RADIAL_SD_MMHG: f64 = 2.0;
+
+fn default_radial_sd() -> f64 {
+    DEFAULT_RADIAL_SD_MMHG
+}
+
 /// The prior of the physics parameters theta = (ln lambda_u, ln lambda_RT, ln lambda_CT),
 /// centred at 0 (the scaling's demographic prior), and the cuff's measurement error.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -36,6 +46,10 @@ pub struct Prior {
     pub log_sd_ct: f64,
     /// SD of the cuff SBP and DBP errors, mmHg.
     pub cuff_sd_mmhg: f64,
+    /// SD of each compared value of the calibrated radial beat, mmHg (used only with a radial
+    /// waveform; records that predate it read the default).
+    #[serde(default = "default_radial_sd")]
+    pub radial_sd_mmhg: f64,
 }
 
 impl Default for Prior {
@@ -45,6 +59,7 @@ impl Default for Prior {
             log_sd_rt: DEFAULT_LOG_SD_RT,
             log_sd_ct: DEFAULT_LOG_SD_CT,
             cuff_sd_mmhg: DEFAULT_CUFF_SD_MMHG,
+            radial_sd_mmhg: DEFAULT_RADIAL_SD_MMHG,
         }
     }
 }
@@ -62,6 +77,7 @@ impl Prior {
             ("prior log_sd_rt", self.log_sd_rt),
             ("prior log_sd_ct", self.log_sd_ct),
             ("prior cuff_sd_mmhg", self.cuff_sd_mmhg),
+            ("prior radial_sd_mmhg", self.radial_sd_mmhg),
         ];
         for (name, v) in named {
             if !(v > 0.0 && v.is_finite()) {
@@ -76,6 +92,12 @@ impl Prior {
     pub fn data_cost(&self, cuff_mmhg: (f64, f64), reading_mmhg: (f64, f64)) -> f64 {
         let s = self.cuff_sd_mmhg;
         0.5 * (((cuff_mmhg.0 - reading_mmhg.0) / s).powi(2) + ((cuff_mmhg.1 - reading_mmhg.1) / s).powi(2))
+    }
+
+    /// The radial beat's part: 1/2 sum ((model - measured) / sd_radial)^2 over the `points`
+    /// compared phases whose RMS misfit is `rms_mmhg`.
+    pub fn radial_cost(&self, rms_mmhg: f64, points: usize) -> f64 {
+        0.5 * points as f64 * (rms_mmhg / self.radial_sd_mmhg).powi(2)
     }
 
     /// The prior part at log multipliers `theta` = (ln lambda_u, ln lambda_RT, ln lambda_CT):

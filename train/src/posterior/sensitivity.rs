@@ -4,13 +4,20 @@
 //! rayon) and one at the point itself, unless the caller has solved it already
 //! ([`sensitivity_around`]: the physics check's re-solve). The six moved points' outputs are
 //! kept: the optimality check compares the answer with them without solving again.
+//!
+//! With a measured radial beat ([`Beat`], issue 25), each solve's radial trace is aligned with
+//! it too, and the aligned model beat gets its own Jacobian rows ([`RadialSensitivity`]).
 
 use hemopinn_models::Tree;
+use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::patient::beat::Beat;
+use hemopinn_models::solver::{Solver, SolverConfig};
+use hemopinn_models::units::pa_to_mmhg;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
-use crate::classical::solve;
+use crate::classical::scaled_tree;
 use crate::problem::Lambdas;
 
 /// Forward solves of one [`sensitivity()`].
@@ -36,6 +43,52 @@ pub struct Sensitivity {
     /// e^+step ([`LOG_STEP`]; zeros in records that predate it).
     #[serde(default)]
     pub moved: [[[f64; 4]; 2]; 3],
+    /// The radial beat's rows, when a measured beat was given (None otherwise, and in records
+    /// that predate it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radial: Option<RadialSensitivity>,
+}
+
+/// How the model's radial beat, aligned with the measured one, changes with the log
+/// multipliers.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RadialSensitivity {
+    /// The model's calibrated, aligned beat at the point, mmHg (one value per compared phase).
+    pub values: Vec<f64>,
+    /// Its delay, s.
+    pub delay_s: f64,
+    /// RMS of model minus measured beat at the point, mmHg.
+    pub rms_mmhg: f64,
+    /// d value / d ln lambda (u, RT, CT), one row per compared phase, mmHg.
+    pub jacobian: Vec<[f64; 3]>,
+    /// RMS misfit at the moved points: per multiplier (u, RT, CT), at x e^-step and x e^+step,
+    /// mmHg.
+    pub moved_rms_mmhg: [[f64; 2]; 3],
+}
+
+/// One forward solve's outputs: [`OUTPUTS`] and the radial trace (mmHg, uniform over the
+/// period from t = 0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Solved {
+    /// Cuff SBP, cuff DBP, central SBP (mmHg) and CO (L/min).
+    pub values: [f64; 4],
+    /// The radial site's pressure, mmHg (empty if the tree has no radial site).
+    pub radial_mmhg: Vec<f64>,
+}
+
+/// One periodic forward solve of `tree` at `l` and its metrics and radial trace (mmHg); None if
+/// the solve fails.
+pub(crate) fn solve_with_radial(tree: &Tree, l: Lambdas) -> Option<(ClinicalMetrics, Vec<f64>)> {
+    let t = scaled_tree(tree, l);
+    let sol = Solver::new(&t, &SolverConfig::default())
+        .ok()?
+        .run_periodic(&mut |_| true)
+        .ok()?;
+    let radial = sol
+        .trace_labelled("radial")
+        .map(|tr| tr.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect())
+        .unwrap_or_default();
+    Some((ClinicalMetrics::of(&t, &sol), radial))
 }
 
 /// The multipliers `l` with multiplier `k` (u, RT, CT) moved by `sign` [`LOG_STEP`] in its log.
@@ -48,28 +101,37 @@ pub fn moved(l: Lambdas, k: usize, sign: f64) -> Lambdas {
     }
 }
 
-fn outputs(tree: &Tree, l: Lambdas) -> Option<[f64; 4]> {
-    let m = solve(tree, l)?;
+fn outputs(tree: &Tree, l: Lambdas) -> Option<Solved> {
+    let (m, radial_mmhg) = solve_with_radial(tree, l)?;
     let cuff = m.cuff?;
-    Some([cuff.sbp_mmhg, cuff.dbp_mmhg, m.central.sbp_mmhg, m.co_l_min])
+    Some(Solved {
+        values: [cuff.sbp_mmhg, cuff.dbp_mmhg, m.central.sbp_mmhg, m.co_l_min],
+        radial_mmhg,
+    })
 }
 
-/// The sensitivity of the forward solver on `tree` at `l` (seven solves).
-pub fn sensitivity(tree: &Tree, l: Lambdas) -> Result<Sensitivity, TrainError> {
-    sensitivity_around(tree, l, None)
+/// The sensitivity of the forward solver on `tree` at `l` (seven solves), with the radial
+/// rows when a measured `beat` is given.
+pub fn sensitivity(tree: &Tree, l: Lambdas, beat: Option<&Beat>) -> Result<Sensitivity, TrainError> {
+    sensitivity_around(tree, l, None, beat)
 }
 
 /// [`sensitivity()`] with the outputs at `l` itself given when the caller has solved there
-/// ([`OUTPUTS`]; six solves then).
-pub fn sensitivity_around(tree: &Tree, l: Lambdas, centre: Option<[f64; 4]>) -> Result<Sensitivity, TrainError> {
+/// (six solves then).
+pub fn sensitivity_around(
+    tree: &Tree,
+    l: Lambdas,
+    centre: Option<Solved>,
+    beat: Option<&Beat>,
+) -> Result<Sensitivity, TrainError> {
     let points: Vec<Lambdas> = std::iter::once(l)
         .chain((0..3).flat_map(|k| [moved(l, k, -1.0), moved(l, k, 1.0)]))
         .collect();
-    let solved: Vec<Option<[f64; 4]>> = points
+    let solved: Vec<Option<Solved>> = points
         .par_iter()
         .enumerate()
-        .map(|(i, &p)| match (i, centre) {
-            (0, Some(c)) => Some(c),
+        .map(|(i, &p)| match (i, &centre) {
+            (0, Some(c)) => Some(c.clone()),
             _ => outputs(tree, p),
         })
         .collect();
@@ -81,8 +143,20 @@ pub fn sensitivity_around(tree: &Tree, l: Lambdas, centre: Option<[f64; 4]>) -> 
         ),
     };
     let mut at = Vec::with_capacity(7);
+    let mut radial = Vec::with_capacity(7);
     for (p, s) in points.iter().zip(solved) {
-        at.push(s.ok_or_else(|| failed(p))?);
+        let s = s.ok_or_else(|| failed(p))?;
+        if let Some(beat) = beat {
+            radial.push(beat.align(&s.radial_mmhg).ok_or_else(|| TrainError::Optimiser {
+                optimiser: "sensitivity",
+                message: format!(
+                    "the radial trace of the forward solve at lambda_u {:.4}, lambda_RT {:.4}, lambda_CT {:.4} \
+                     cannot be aligned with the measured beat (the tree has no radial site, or its trace is flat)",
+                    p.u, p.rt, p.ct
+                ),
+            })?);
+        }
+        at.push(s.values);
     }
     let mut jacobian = [[0.0; 3]; 4];
     let mut moved_out = [[[0.0; 4]; 2]; 3];
@@ -92,10 +166,28 @@ pub fn sensitivity_around(tree: &Tree, l: Lambdas, centre: Option<[f64; 4]>) -> 
         }
         moved_out[k] = [pair[0], pair[1]];
     }
+    let radial = (!radial.is_empty()).then(|| {
+        let mut jac = vec![[0.0; 3]; radial[0].mmhg.len()];
+        let mut moved_rms_mmhg = [[0.0; 2]; 3];
+        for (k, pair) in radial[1..].chunks(2).enumerate() {
+            for (i, row) in jac.iter_mut().enumerate() {
+                row[k] = (pair[1].mmhg[i] - pair[0].mmhg[i]) / (2.0 * LOG_STEP);
+            }
+            moved_rms_mmhg[k] = [pair[0].rms_mmhg, pair[1].rms_mmhg];
+        }
+        RadialSensitivity {
+            values: radial[0].mmhg.clone(),
+            delay_s: radial[0].delay_s,
+            rms_mmhg: radial[0].rms_mmhg,
+            jacobian: jac,
+            moved_rms_mmhg,
+        }
+    });
     Ok(Sensitivity {
         lambdas: l,
         values: at[0],
         jacobian,
         moved: moved_out,
+        radial,
     })
 }

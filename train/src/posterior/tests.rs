@@ -47,6 +47,7 @@ fn the_cuff_cannot_tell_low_flow_and_high_resistance_from_the_prior() {
             rt: 1.0,
             ct: 1.0,
         },
+        None,
     )
     .unwrap();
     // More flow or more resistance raise every pressure; more compliance lowers the SBP.
@@ -63,7 +64,7 @@ fn the_cuff_cannot_tell_low_flow_and_high_resistance_from_the_prior() {
         "{:?}",
         j[3]
     );
-    let id = Identifiability::of(&s);
+    let id = Identifiability::of(&s, &Prior::default());
     let [big, small] = id.singular_values_mmhg;
     assert!(big > small && small > 1.0, "{big} {small}");
     // The unidentified direction: more flow with less resistance (MAP ~ CO x R) ...
@@ -82,7 +83,7 @@ fn the_classical_clinical_answer_is_the_posterior_mode_with_intervals_around_it(
     let c = classical_inverse(&p, DEFAULT_CLINICAL_MAX_ITERS).unwrap();
     assert!(c.converged, "{} solves", c.forward_solves);
     let l = c.clinical.lambdas;
-    let s = sensitivity(&p.tree, l).unwrap();
+    let s = sensitivity(&p.tree, l, None).unwrap();
     // Gradient of the negative log posterior at the answer, per unit ln lambda (units of
     // squared SDs): J_c^T r / sd^2 + theta / sd_theta^2.
     let prior = p.settings.prior;
@@ -131,7 +132,7 @@ fn validation_mode_intervals_follow_the_cuff_error_alone() {
     let u = c.uncertainty.unwrap();
     assert_eq!((u.lambda_rt.low, u.lambda_rt.high), (1.0, 1.0));
     // Flat prior on lambda_u: SD of ln lambda_u = sd_cuff / |J_u| (J_u the cuff column).
-    let s = sensitivity(&p.tree, c.clinical.lambdas).unwrap();
+    let s = sensitivity(&p.tree, c.clinical.lambdas, None).unwrap();
     let norm = s.jacobian[0][0].hypot(s.jacobian[1][0]);
     let expected = p.settings.prior.cuff_sd_mmhg / norm;
     let half = (u.lambda_u.high / u.lambda_u.low).ln() / (2.0 * Z90);

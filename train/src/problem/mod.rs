@@ -35,6 +35,7 @@
 use burn::tensor::Device;
 use hemopinn_models::Tree;
 use hemopinn_models::patient::Patient;
+use hemopinn_models::patient::beat::Beat;
 use hemopinn_models::patient::scaling::{Scaling, patient_tree};
 use hemopinn_models::tree::LawKind;
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
@@ -63,7 +64,7 @@ use design::{Batch, Interior, build_batch, latin_interior};
 pub use evaluate::Evaluation;
 use multipliers::Physical;
 pub use multipliers::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas, lambda_of, theta_for};
-pub use outputs::{Clinical, outlet_totals};
+pub use outputs::{Clinical, RadialFit, outlet_totals};
 pub use scales::Scales;
 use scales::prior_scales;
 pub use settings::{DEFAULT_CUFF_WEIGHT, FORMULATION, Mode, Settings, Weights};
@@ -108,11 +109,15 @@ pub struct Problem {
     pub cuff_mmhg: (f64, f64),
     /// lambda_u in forward mode (the known inflow over the template).
     pub forward_lambda_u: f64,
+    /// Clinical mode: the patient's radial beat, calibrated to the cuff, when the patient file
+    /// carries a radial waveform (issue 25); None otherwise, and in the other modes.
+    pub beat: Option<Beat>,
     /// The patient's id.
     pub patient_id: String,
     patient: Patient,
     law: ReymondConstants,
     cuff_site: (usize, f64),
+    radial_site: Option<(usize, f64)>,
     physical: Vec<Physical>,
     nodes: Vec<NodePlan>,
     inlet_vessel: usize,
@@ -162,6 +167,17 @@ impl Problem {
         };
         let cuff = tree.site("cuff")?;
         let cuff_site = (cuff.vessel, cuff.xi);
+        let radial_site = tree.site("radial").ok().map(|s| (s.vessel, s.xi));
+        let beat = match mode {
+            Mode::Clinical => patient.radial_beat()?,
+            _ => None,
+        };
+        if beat.is_some() && radial_site.is_none() {
+            return Err(TrainError::UnsupportedTree {
+                tree: tree.id.clone(),
+                reason: "the patient has a radial waveform but the tree has no radial site",
+            });
+        }
         let period = tree.inflow.period_s();
         let (sbp, dbp) = (patient.cuff_sbp_mmhg, patient.cuff_dbp_mmhg);
         let scales = prior_scales(&tree, sbp, dbp);
@@ -208,10 +224,12 @@ impl Problem {
             scales,
             cuff_mmhg: (sbp, dbp),
             forward_lambda_u,
+            beat,
             patient_id: patient.id.clone(),
             patient: patient.clone(),
             law,
             cuff_site,
+            radial_site,
             physical,
             nodes,
             extra_len,

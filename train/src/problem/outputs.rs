@@ -3,7 +3,9 @@
 
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::PressureSummary;
+use hemopinn_models::patient::beat::Beat;
 use hemopinn_models::tube_law::TubeLaw;
+use hemopinn_models::units::pa_to_mmhg;
 use serde::{Deserialize, Serialize};
 
 use super::Problem;
@@ -59,6 +61,14 @@ impl Problem {
             .collect()
     }
 
+    /// The network's radial-site pressure over one cycle (512 uniform times from 0), mmHg;
+    /// empty if the tree has no radial site.
+    pub fn radial_trace_mmhg(&self, x: &[f64]) -> Vec<f64> {
+        self.radial_site.map_or_else(Vec::new, |(v, xi)| {
+            self.pressure_trace(x, v, xi, 512).into_iter().map(pa_to_mmhg).collect()
+        })
+    }
+
     /// The clinical outputs at `x` (`docs/pinn.md`).
     pub fn clinical(&self, x: &[f64]) -> Clinical {
         let l = self.lambdas(x);
@@ -67,6 +77,10 @@ impl Problem {
         let cuff = summary(self.pressure_trace(x, self.cuff_site.0, self.cuff_site.1, 512));
         let sv_ml = l.u * self.tree.inflow.stroke_volume_m3() * 1e6;
         let (rt_total_pa_s_m3, ct_total_m3_pa) = outlet_totals(&self.tree, l);
+        let radial = self
+            .beat
+            .as_ref()
+            .and_then(|b| RadialFit::of(b, &self.radial_trace_mmhg(x)));
         Clinical {
             co_l_min: self.cardiac_output_l_min(l.u),
             sv_ml,
@@ -76,6 +90,7 @@ impl Problem {
             lambdas: l,
             rt_total_pa_s_m3,
             ct_total_m3_pa,
+            radial,
         }
     }
 }
@@ -113,4 +128,28 @@ pub struct Clinical {
     pub rt_total_pa_s_m3: f64,
     /// Total outlet compliance (sum of C_T), m^3/Pa.
     pub ct_total_m3_pa: f64,
+    /// The fit of the measured radial beat, when one was used (None otherwise, and in records
+    /// that predate it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radial: Option<RadialFit>,
+}
+
+/// How an answer's radial trace fits the measured beat (issue 25).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RadialFit {
+    /// RMS of the calibrated model beat minus the measured one over the compared phases, mmHg.
+    pub rms_mmhg: f64,
+    /// The model time of the recording's first sample, s.
+    pub delay_s: f64,
+}
+
+impl RadialFit {
+    /// The fit of a model radial trace (mmHg, uniform over the period from t = 0) to `beat`;
+    /// None if the trace cannot be aligned (flat).
+    pub fn of(beat: &Beat, trace_mmhg: &[f64]) -> Option<Self> {
+        beat.align(trace_mmhg).map(|a| Self {
+            rms_mmhg: a.rms_mmhg,
+            delay_s: a.delay_s,
+        })
+    }
 }

@@ -24,7 +24,7 @@ use hemopinn_models::units::pa_to_mmhg;
 
 use super::multipliers::{Physical, theta_for};
 use super::{Mode, Problem};
-use crate::posterior::{Sensitivity, gauss_newton_step, log_multipliers, multipliers_at};
+use crate::posterior::{Rows, Sensitivity, gauss_newton_step, log_multipliers, multipliers_at};
 
 /// Samples per cycle of the cuff trace the projection fits (as the clinical outputs).
 const TRACE_SAMPLES: usize = 512;
@@ -62,9 +62,15 @@ impl Problem {
 
     /// Clinical mode: `x` with (lambda_u, lambda_RT, lambda_CT) moved by one Gauss-Newton step
     /// on the negative log posterior (`docs/posterior.md`: the network's cuff misfit in units
-    /// of the cuff's SD and the log-normal prior of the settings), with the forward solver's
+    /// of the cuff's SD, its radial beat's misfit in units of the beat's SD when a waveform was
+    /// measured, and the log-normal prior of the settings), with the forward solver's
     /// sensitivity `s` at the current multipliers, each kept inside its bounds. None outside
     /// clinical mode or if the step is not defined.
+    ///
+    /// The multipliers are held while a segment trains the fields, so this step is where the
+    /// data set them: the waveform enters here, with the network's own radial trace aligned
+    /// with the measured beat, as the cuff does with the network's own cuff trace. A waveform
+    /// term in the loss would only pull the field, at held multipliers, away from its equations.
     pub fn posterior_projection(&self, x: &[f64], s: &Sensitivity) -> Option<Vec<f64>> {
         if self.mode != Mode::Clinical {
             return None;
@@ -72,14 +78,18 @@ impl Problem {
         let (vessel, xi) = self.cuff_site;
         let cuff = PressureSummary::of(&self.pressure_trace(x, vessel, xi, TRACE_SAMPLES));
         let theta = log_multipliers(self.lambdas(x));
-        let jac = [s.jacobian[0], s.jacobian[1]];
-        let step = gauss_newton_step(
-            &self.settings.prior,
-            &theta,
+        let prior = &self.settings.prior;
+        let mut rows = Rows::cuff(
+            prior,
             (cuff.sbp_mmhg, cuff.dbp_mmhg),
-            jac,
+            [s.jacobian[0], s.jacobian[1]],
             self.cuff_mmhg,
-        )?;
+        );
+        if let Some(beat) = &self.beat {
+            let aligned = beat.align(&self.radial_trace_mmhg(x))?;
+            rows = rows.with_radial(prior, &aligned.mmhg, &s.radial.as_ref()?.jacobian, beat);
+        }
+        let step = gauss_newton_step(prior, &theta, &rows)?;
         let fit = multipliers_at(&(theta + step));
         let mut out = x.to_vec();
         let base = self.shape.parameters();

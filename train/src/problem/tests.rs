@@ -334,6 +334,7 @@ fn the_posterior_projection_solves_the_linearised_normal_equations() {
         values: [0.0; 4],
         jacobian,
         moved: [[[0.0; 4]; 2]; 3],
+        radial: None,
     };
     let y = p.posterior_projection(&x, &s).unwrap();
     let (before, after) = (p.lambdas(&x), p.lambdas(&y));

@@ -99,6 +99,8 @@ mod tests {
             uncertainty: Some(u),
             iterations: None,
             stop_reason: None,
+            radial: None,
+            identifiability: None,
         };
         SubjectResult {
             id: format!("s{id}"),
@@ -161,6 +163,7 @@ mod tests {
             classical_iters: 20,
             prior: Default::default(),
             init: Default::default(),
+            use_radial: true,
         };
         let report = Report::new(results, &config, 1, 3.0);
         assert!(report.pinn.is_none() && report.pinn_minus_classical.is_none());

@@ -15,9 +15,9 @@ use crate::check::{FitCheck, PhysicsCheck};
 use crate::classical::Classical;
 use crate::inversion::{Refined, Rejected, Request, invert_classical, invert_refined};
 use crate::optim::StopReason;
-use crate::posterior::{Prior, Uncertainty};
+use crate::posterior::{Identifiability, Prior, Uncertainty};
 use crate::pretrained::Init;
-use crate::problem::{Clinical, Mode, Settings};
+use crate::problem::{Clinical, Mode, RadialFit, Settings};
 use crate::run_dir::write_json;
 use crate::trainer::Schedule;
 
@@ -26,6 +26,7 @@ pub mod coverage;
 mod markdown;
 mod plots;
 pub mod report;
+pub mod widths;
 
 pub use agreement::Agreement;
 
@@ -82,6 +83,15 @@ pub struct StudyConfig {
     /// How each PINN starts (Xavier in records that predate the choice).
     #[serde(default)]
     pub init: Init,
+    /// Clinical mode: whether a patient's radial waveform is used when its file has one
+    /// (false: cuff only). Records that predate the choice read true: their patients had no
+    /// waveform, so they were cuff-only either way.
+    #[serde(default = "yes")]
+    pub use_radial: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 impl StudyConfig {
@@ -107,6 +117,7 @@ impl StudyConfig {
             classical_iters: crate::classical::default_max_iters(mode),
             prior: Prior::default(),
             init,
+            use_radial: true,
         }
     }
 }
@@ -149,6 +160,12 @@ pub struct Estimate {
     /// Why that training stopped (none for the classical baseline and in older records).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stop_reason: Option<StopReason>,
+    /// The fit of the measured radial beat (none without a waveform, and in older records).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radial: Option<RadialFit>,
+    /// What the data identify at the estimate (none in older records).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub identifiability: Option<Identifiability>,
 }
 
 impl Estimate {
@@ -167,6 +184,8 @@ impl Estimate {
             uncertainty: None,
             iterations: None,
             stop_reason: None,
+            radial: c.radial,
+            identifiability: None,
         }
     }
 
@@ -180,6 +199,7 @@ impl Estimate {
             uncertainty: Some(r.assessment.uncertainty.clone()),
             iterations: Some(r.fit.trained.records.len()),
             stop_reason: Some(r.fit.trained.reason),
+            identifiability: Some(r.assessment.identifiability.clone()),
             ..Self::of(&r.assessment.clinical, r.wall_s)
         }
     }
@@ -196,6 +216,7 @@ impl Estimate {
     pub fn of_classical(c: &Classical) -> Self {
         Self {
             uncertainty: c.uncertainty.clone(),
+            identifiability: c.identifiability.clone(),
             ..Self::of(&c.clinical, c.wall_s)
         }
     }
@@ -300,6 +321,10 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
     let (Some(true_co_l_min), Some(true_csbp_mmhg)) = (known.co_l_min, known.csbp_mmhg) else {
         return Err(missing("[known] needs co_l_min and csbp_mmhg"));
     };
+    let mut patient = patient.clone();
+    if !config.use_radial {
+        patient.radial_waveform = None;
+    }
     let request = Request {
         patient: patient.clone(),
         mode: config.mode,

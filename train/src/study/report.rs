@@ -6,6 +6,7 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::coverage::Coverage;
+use super::widths::Widths;
 use super::{Agreement, Estimate, Methods, StudyConfig, SubjectResult};
 use crate::TrainError;
 use crate::problem::Mode;
@@ -32,6 +33,8 @@ pub struct MethodReport {
     pub lambda_ct: Option<Agreement>,
     /// How often the 90% credible intervals cover the truth; answers at a bound.
     pub coverage: Coverage,
+    /// How wide the intervals are, what the data identify, the radial beat's fit.
+    pub widths: Widths,
 }
 
 /// The PINN's estimate against the classical baseline's (the same estimate by two solvers).
@@ -54,6 +57,8 @@ pub struct Report {
     pub subjects: usize,
     /// The PINN's schedule.
     pub schedule: Schedule,
+    /// Clinical mode: whether the patients' radial waveforms were used.
+    pub use_radial: bool,
     /// The PINN's interior points per vessel.
     pub interior_points: usize,
     /// Interior points of a refined second training (0: off).
@@ -111,6 +116,7 @@ impl Report {
             lambda_rt: true_rt.as_ref().map(|t| Agreement::of(&pick(&|r| get(r).lambda_rt), t)),
             lambda_ct: true_ct.as_ref().map(|t| Agreement::of(&pick(&|r| get(r).lambda_ct), t)),
             coverage: Coverage::of(&results, get, clinical),
+            widths: Widths::of(&results, get),
         };
         // Every record of a study has a PINN estimate or none (the study's settings are one).
         let with_pinn = !results.is_empty() && results.iter().all(|r| r.pinn.is_some());
@@ -128,6 +134,7 @@ impl Report {
             methods: config.methods,
             subjects: results.len(),
             schedule: config.schedule,
+            use_radial: config.use_radial,
             interior_points: config.interior_points,
             refine_points: config.refine_points,
             refine_from_first: config.refine_from_first,
