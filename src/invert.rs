@@ -361,7 +361,7 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
     }
     let physics = &pinn.physics_check;
     println!(
-        "physics check: mean flow conserved to {:.2}% (worst at {}; limit {:.1}%), forward re-solve at the inferred parameters RMS {} mmHg (limit {RESOLVE_TOLERANCE_MMHG}), cSBP {:+.1} mmHg against it; its cuff misfit RMS {:.2} mmHg, best neighbour {:.2} ({})",
+        "physics check: mean flow conserved to {:.2}% (worst at {}; limit {:.1}%), forward re-solve at the inferred parameters RMS {} mmHg (limit {RESOLVE_TOLERANCE_MMHG}), cSBP {:+.1} mmHg against it; its misfit RMS {:.2} mmHg (in clinical mode the whole posterior in cuff mmHg), best neighbour {:.2} ({})",
         100.0 * physics.mass.worst,
         physics.mass.worst_at,
         100.0 * MASS_TOLERANCE,

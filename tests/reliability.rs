@@ -218,6 +218,62 @@ fn cohort_generate_refuses_a_folder_holding_another_cohort() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stale.exists(), "a subject of the old cohort was left");
     assert!(dir.join("patients/subject_001.toml").exists());
+    // Each subject's radial waveform is written beside it, and its patient file names it.
+    let text = std::fs::read_to_string(dir.join("patients/subject_001.toml")).unwrap();
+    assert!(text.contains("file = \"subject_001_radial.csv\""), "{text}");
+    let csv = std::fs::read_to_string(dir.join("patients/subject_001_radial.csv")).unwrap();
+    assert!(csv.starts_with("time_s,pressure_mmhg\n") && csv.lines().count() == 1 + 1024);
+}
+
+#[test]
+fn a_radial_waveform_that_cannot_be_a_recording_is_refused_naming_the_sample() {
+    let dir = tmp("bad-waveform");
+    let patient = dir.join("p.toml");
+    patient_with(
+        &patient,
+        &[(
+            "cuff_dbp_mmhg = 80.0",
+            "cuff_dbp_mmhg = 80.0\n\n[radial_waveform]\nfile = \"p.csv\"",
+        )],
+    );
+    // 2 s at 100 Hz with samples 50-59 missing.
+    let mut csv = String::from("time_s,pressure_mmhg\n");
+    for k in (0..200).filter(|k| !(50..60).contains(k)) {
+        let t = k as f64 / 100.0;
+        csv.push_str(&format!("{t},{}\n", 100.0 + 20.0 * (6.0 * t).sin()));
+    }
+    std::fs::write(dir.join("p.csv"), csv).unwrap();
+    let out = dir.join("run");
+    let o = hemopinn(&[
+        "invert",
+        "--patient",
+        patient.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert!(
+        !o.status.success() && err.contains("gap") && err.contains("sample 51"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written for a refused patient");
+    // A recording shorter than one beat (HR 68: 0.882 s).
+    let short: String = std::iter::once("time_s,pressure_mmhg\n".to_string())
+        .chain((0..80).map(|k| format!("{},{}\n", k as f64 / 100.0, 100.0 + (k % 7) as f64)))
+        .collect();
+    std::fs::write(dir.join("p.csv"), short).unwrap();
+    let o = hemopinn(&[
+        "invert",
+        "--patient",
+        patient.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = stderr(&o);
+    assert!(
+        !o.status.success() && err.contains("less than one heart period"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -59,6 +59,9 @@ pub const FLAT_MMHG: f64 = 0.5;
 /// Shifts of the coarse delay search over one period.
 pub const SEARCH_SHIFTS: usize = 256;
 
+/// Shifts either side of a given delay that [`Beat::align_near`] searches.
+pub const NEAR_SHIFTS: usize = 8;
+
 /// The cuff values a beat is calibrated to, mmHg.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Calibration {
@@ -92,7 +95,7 @@ impl Harmonics {
             let t = time_s[i] - t0;
             match j {
                 0 => 1.0,
-                j if j % 2 == 1 => (w * ((j + 1) / 2) as f64 * t).cos(),
+                j if j % 2 == 1 => (w * j.div_ceil(2) as f64 * t).cos(),
                 j => (w * (j / 2) as f64 * t).sin(),
             }
         });
@@ -138,26 +141,38 @@ impl Harmonics {
                 .sum::<f64>()
     }
 
-    /// The curve at `points` equally spaced phases from `delay_s`, calibrated (module docs) to
-    /// `cal`; None if it is flat (its mean not above its minimum).
-    fn calibrated(&self, delay_s: f64, points: usize, cal: Calibration) -> Option<Vec<f64>> {
+    /// The affine map (offset, gain) that calibrates this curve (module docs) to `cal`: a
+    /// value P maps to DBP + gain (P - offset). None if the curve is flat.
+    fn calibration_map(&self, cal: Calibration) -> Option<(f64, f64)> {
         let t = self.period_s;
         let curve: Vec<f64> = (0..MIN_POINTS)
             .map(|k| self.at(k as f64 * t / MIN_POINTS as f64))
             .collect();
         let hard = curve.iter().copied().fold(f64::INFINITY, f64::min);
         let mean = self.cos[0];
-        if !(mean - hard > FLAT_MMHG) {
+        // Also refuses a NaN curve.
+        if (mean - hard).partial_cmp(&FLAT_MMHG) != Some(std::cmp::Ordering::Greater) {
             return None;
         }
         let tau = SOFT_MIN_WIDTH * (mean - hard);
         let min = hard - tau * curve.iter().map(|p| (-(p - hard) / tau).exp()).sum::<f64>().ln();
-        let gain = (cal.map_mmhg - cal.dbp_mmhg) / (mean - min);
-        Some(
-            (0..points)
-                .map(|k| cal.dbp_mmhg + gain * (self.at(delay_s + k as f64 * t / points as f64) - min))
-                .collect(),
-        )
+        Some((min, (cal.map_mmhg - cal.dbp_mmhg) / (mean - min)))
+    }
+
+    /// The curve at `points` equally spaced phases from `delay_s`, calibrated by `map`
+    /// ([`Harmonics::calibration_map`]).
+    fn calibrated_with(&self, map: (f64, f64), cal: Calibration, delay_s: f64, points: usize) -> Vec<f64> {
+        let t = self.period_s;
+        (0..points)
+            .map(|k| cal.dbp_mmhg + map.1 * (self.at(delay_s + k as f64 * t / points as f64) - map.0))
+            .collect()
+    }
+
+    /// The curve at `points` equally spaced phases from `delay_s`, calibrated (module docs) to
+    /// `cal`; None if it is flat (its mean not above its minimum).
+    fn calibrated(&self, delay_s: f64, points: usize, cal: Calibration) -> Option<Vec<f64>> {
+        let map = self.calibration_map(cal)?;
+        Some(self.calibrated_with(map, cal, delay_s, points))
     }
 }
 
@@ -217,18 +232,32 @@ impl Beat {
     /// the beat is and shifted by the delay that fits it best (module docs). None if the trace
     /// is flat.
     pub fn align(&self, trace_mmhg: &[f64]) -> Option<Aligned> {
+        self.align_near(trace_mmhg, None)
+    }
+
+    /// [`Beat::align`] with the delay searched only within [`NEAR_SHIFTS`] shifts of `around`
+    /// (s) when given: a neighbouring model (a finite-difference step of its parameters) keeps
+    /// the trough of the alignment cost that its centre chose, so its residuals do not jump to
+    /// another of nearly equal depth.
+    pub fn align_near(&self, trace_mmhg: &[f64], around: Option<f64>) -> Option<Aligned> {
         let t = self.period_s();
+        let cal = self.calibration;
         let model = Harmonics::of_uniform(trace_mmhg, t);
+        let map = model.calibration_map(cal)?;
         let cost = |d: f64| -> f64 {
-            model
-                .calibrated(d, BEAT_POINTS, self.calibration)
-                .map_or(f64::INFINITY, |m| {
-                    m.iter().zip(&self.mmhg).map(|(a, b)| (a - b).powi(2)).sum()
-                })
+            let m = model.calibrated_with(map, cal, d, BEAT_POINTS);
+            m.iter().zip(&self.mmhg).map(|(a, b)| (a - b).powi(2)).sum()
         };
         let step = t / SEARCH_SHIFTS as f64;
-        let best = (0..SEARCH_SHIFTS)
-            .map(|k| (k as f64 * step, cost(k as f64 * step)))
+        let shifts: Vec<f64> = match around {
+            None => (0..SEARCH_SHIFTS).map(|k| k as f64 * step).collect(),
+            Some(d0) => (-(NEAR_SHIFTS as i64)..=NEAR_SHIFTS as i64)
+                .map(|k| d0 + k as f64 * step)
+                .collect(),
+        };
+        let best = shifts
+            .into_iter()
+            .map(|d| (d, cost(d)))
             .min_by(|a, b| a.1.total_cmp(&b.1))?;
         if !best.1.is_finite() {
             return None;
@@ -244,7 +273,7 @@ impl Beat {
         .filter(|d| cost(*d) <= best.1)
         .unwrap_or(best.0);
         let delay_s = refined.rem_euclid(t);
-        let mmhg = model.calibrated(delay_s, BEAT_POINTS, self.calibration)?;
+        let mmhg = model.calibrated_with(map, cal, delay_s, BEAT_POINTS);
         let rms_mmhg =
             (mmhg.iter().zip(&self.mmhg).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / BEAT_POINTS as f64).sqrt();
         Some(Aligned {
@@ -297,7 +326,7 @@ mod tests {
         let mean = beat.mmhg.iter().sum::<f64>() / BEAT_POINTS as f64;
         assert!((mean - CAL.map_mmhg).abs() < 1e-9, "{mean}");
         let min = beat.mmhg.iter().copied().fold(f64::INFINITY, f64::min);
-        assert!(min >= CAL.dbp_mmhg - 1e-9 && min < CAL.dbp_mmhg + 2.0, "{min}");
+        assert!((CAL.dbp_mmhg - 1e-9..CAL.dbp_mmhg + 2.0).contains(&min), "{min}");
         // The model: the same curve at another scale and level, from its own t = 0.
         let trace: Vec<f64> = (0..600)
             .map(|k| 1.3 * pulse(k as f64 * period / 600.0, period) - 20.0)

@@ -374,6 +374,52 @@ mod tests {
     }
 
     #[test]
+    fn a_waveform_file_beside_the_patient_file_is_read_checked_and_calibrated() {
+        let dir = std::env::temp_dir().join(format!("hemopinn_patient_waveform_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = Patient::default_patient();
+        let t = p.period_s();
+        // 1.5 beats at 125 Hz of a pulse between the cuff's DBP and SBP.
+        let time_s: Vec<f64> = (0..(1.5 * t * 125.0) as usize).map(|k| k as f64 / 125.0).collect();
+        let pressure = |t_s: f64| {
+            let s = (std::f64::consts::PI * (t_s / t - 0.1)).sin();
+            80.0 + 45.0 * (-s * s / 0.04).exp()
+        };
+        let w = RadialWaveform::from_samples(time_s.clone(), time_s.iter().map(|&x| pressure(x)).collect());
+        std::fs::write(dir.join("p_radial.csv"), w.to_csv()).unwrap();
+        let text = format!(
+            "{}\n[radial_waveform]\nfile = \"p_radial.csv\"\n",
+            include_str!("../../patients/default.toml")
+        );
+        std::fs::write(dir.join("p.toml"), &text).unwrap();
+        let loaded = Patient::load(&dir.join("p.toml")).unwrap();
+        let read = loaded.radial_waveform.as_ref().unwrap();
+        assert!(read.file.is_none() && read.time_s.len() == time_s.len());
+        // Self-contained once loaded: its TOML round-trips without the file.
+        assert_eq!(Patient::from_toml("again", &loaded.to_toml()).unwrap(), loaded);
+        let beat = loaded.radial_beat().unwrap().unwrap();
+        let mean = beat.mmhg.iter().sum::<f64>() / beat.mmhg.len() as f64;
+        assert!(
+            (mean - p.cuff_map_mmhg()).abs() < 1e-9,
+            "calibrated to the cuff MAP: {mean}"
+        );
+        assert!(Patient::default_patient().radial_beat().unwrap().is_none());
+        // The same file reference in text without a folder, and a recording with a gap.
+        let e = Patient::from_toml("text", &text).unwrap_err().to_string();
+        assert!(e.contains("inline"), "{e}");
+        let mut gap = w.clone();
+        gap.time_s.drain(30..40);
+        gap.pressure_mmhg.drain(30..40);
+        std::fs::write(dir.join("p_radial.csv"), gap.to_csv()).unwrap();
+        let e = Patient::load(&dir.join("p.toml")).unwrap_err().to_string();
+        assert!(
+            e.contains("patient default") && e.contains("gap") && e.contains("sample 31"),
+            "{e}"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
     fn round_trip() {
         let p = Patient::default_patient();
         assert_eq!(Patient::from_toml("rt", &p.to_toml()).unwrap(), p);

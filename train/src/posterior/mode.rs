@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, Vector3};
 
 use super::prior::Prior;
 use super::rows::Rows;
-use super::sensitivity::{Sensitivity, sensitivity};
+use super::sensitivity::{Sensitivity, Solved, sensitivity, sensitivity_around, solve_outputs};
 use crate::TrainError;
 use crate::problem::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas};
 
@@ -65,6 +65,20 @@ pub fn gauss_newton_step(prior: &Prior, theta: &Vector3<f64>, rows: &Rows) -> Op
     step.iter().all(|v| v.is_finite()).then_some(step)
 }
 
+/// The negative log posterior at multipliers `l` whose forward solve gave `centre`; infinite
+/// if its radial trace cannot be aligned with the beat.
+fn trial_cost(prior: &Prior, l: Lambdas, centre: &Solved, reading: (f64, f64), beat: Option<&Beat>) -> f64 {
+    let t = log_multipliers(l);
+    let radial = match beat {
+        Some(b) => match b.align(&centre.radial_mmhg) {
+            Some(a) => prior.radial_cost(a.rms_mmhg, a.mmhg.len()),
+            None => return f64::INFINITY,
+        },
+        None => 0.0,
+    };
+    prior.data_cost((centre.values[0], centre.values[1]), reading) + radial + prior.prior_cost([t[0], t[1], t[2]])
+}
+
 /// The negative log posterior at a sensitivity's point.
 fn cost(prior: &Prior, s: &Sensitivity, reading: (f64, f64), beat: Option<&Beat>) -> f64 {
     let t = log_multipliers(s.lambdas);
@@ -88,9 +102,10 @@ pub struct PosteriorMode {
 /// The posterior mode of `tree`'s multipliers for the cuff `reading` (and the measured radial
 /// `beat`, when given) under `prior`, by damped
 /// Gauss-Newton from the prior's centre: at each iterate one [`sensitivity()`] (seven forward
-/// solves) gives the cuff and its Jacobian; the iterate is the mode when the step it proposes
-/// is below [`STEP_TOLERANCE`]; a step that raises the cost beyond its noise is halved (up to six times). At
-/// most `max_iters` steps.
+/// solves) gives the cuff and its Jacobian; the iterate is the mode when the step it proposes,
+/// or the step accepted after halvings, is below [`STEP_TOLERANCE`]; a step that raises the
+/// cost beyond its noise is halved (up to six times; one solve per trial). At most
+/// `max_iters` steps.
 pub fn posterior_mode(
     tree: &Tree,
     prior: &Prior,
@@ -119,20 +134,21 @@ pub fn posterior_mode(
                 converged: true,
             });
         }
+        // Each trial costs one solve; only the accepted point gets its sensitivity (six more).
         let mut accepted = None;
         for _ in 0..=MAX_HALVINGS {
-            let next = sensitivity(tree, multipliers_at(&(theta + step)), beat);
-            solves += super::SOLVES;
-            if let Ok(next) = next {
-                let c = cost(prior, &next, reading, beat);
+            let l = multipliers_at(&(theta + step));
+            solves += 1;
+            if let Some(centre) = solve_outputs(tree, l) {
+                let c = trial_cost(prior, l, &centre, reading, beat);
                 if c <= here + COST_NOISE {
-                    accepted = Some((next, c));
+                    accepted = Some((l, centre, c));
                     break;
                 }
             }
             step *= 0.5;
         }
-        let Some((next, c)) = accepted else {
+        let Some((l, centre, c)) = accepted else {
             return Ok(PosteriorMode {
                 at,
                 iterations,
@@ -140,7 +156,21 @@ pub fn posterior_mode(
                 converged: false,
             });
         };
-        (at, here) = (next, c);
+        at = sensitivity_around(tree, l, Some(centre), beat)?;
+        solves += super::SOLVES - 1;
+        here = c;
+        // A step halved below the tolerance has located the mode to within it along the
+        // direction the linearisation proposes: near the mode the solves' noise (a periodic
+        // state converged to 0.1 mmHg) biases the finite-difference gradient, and the step it
+        // proposes stays at ~0.1% (measured with a radial beat) without lowering the cost.
+        if step.amax() < STEP_TOLERANCE {
+            return Ok(PosteriorMode {
+                at,
+                iterations,
+                solves,
+                converged: true,
+            });
+        }
     }
     Ok(PosteriorMode {
         at,

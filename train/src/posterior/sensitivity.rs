@@ -101,7 +101,8 @@ pub fn moved(l: Lambdas, k: usize, sign: f64) -> Lambdas {
     }
 }
 
-fn outputs(tree: &Tree, l: Lambdas) -> Option<Solved> {
+/// One forward solve's outputs at `l` (None if the solve fails).
+pub(crate) fn solve_outputs(tree: &Tree, l: Lambdas) -> Option<Solved> {
     let (m, radial_mmhg) = solve_with_radial(tree, l)?;
     let cuff = m.cuff?;
     Some(Solved {
@@ -132,7 +133,7 @@ pub fn sensitivity_around(
         .enumerate()
         .map(|(i, &p)| match (i, &centre) {
             (0, Some(c)) => Some(c.clone()),
-            _ => outputs(tree, p),
+            _ => solve_outputs(tree, p),
         })
         .collect();
     let failed = |p: &Lambdas| TrainError::Optimiser {
@@ -143,18 +144,23 @@ pub fn sensitivity_around(
         ),
     };
     let mut at = Vec::with_capacity(7);
-    let mut radial = Vec::with_capacity(7);
+    let mut radial: Vec<hemopinn_models::patient::beat::Aligned> = Vec::with_capacity(7);
     for (p, s) in points.iter().zip(solved) {
         let s = s.ok_or_else(|| failed(p))?;
         if let Some(beat) = beat {
-            radial.push(beat.align(&s.radial_mmhg).ok_or_else(|| TrainError::Optimiser {
-                optimiser: "sensitivity",
-                message: format!(
-                    "the radial trace of the forward solve at lambda_u {:.4}, lambda_RT {:.4}, lambda_CT {:.4} \
+            // The moved points keep the centre's trough of the alignment cost.
+            let around = radial.first().map(|c| c.delay_s);
+            radial.push(
+                beat.align_near(&s.radial_mmhg, around)
+                    .ok_or_else(|| TrainError::Optimiser {
+                        optimiser: "sensitivity",
+                        message: format!(
+                            "the radial trace of the forward solve at lambda_u {:.4}, lambda_RT {:.4}, lambda_CT {:.4} \
                      cannot be aligned with the measured beat (the tree has no radial site, or its trace is flat)",
-                    p.u, p.rt, p.ct
-                ),
-            })?);
+                            p.u, p.rt, p.ct
+                        ),
+                    })?,
+            );
         }
         at.push(s.values);
     }

@@ -143,3 +143,90 @@ fn validation_mode_intervals_follow_the_cuff_error_alone() {
     let w = uncertainty(&s, &wide, false).unwrap();
     assert!(w.co_l_min.high - w.co_l_min.low > 1.9 * (u.co_l_min.high - u.co_l_min.low));
 }
+
+#[test]
+fn a_radial_beat_identifies_what_the_cuff_leaves_to_the_prior() {
+    use hemopinn_models::patient::waveform::RadialWaveform;
+    // The truth: the default patient's tree at multipliers along the cuff's unidentified
+    // direction (more flow, less resistance, more compliance), solved forward; the reading is
+    // its cuff, the recording its radial site over 3 beats at 128 Hz from 0.3 s into a cycle.
+    let p = problem(Mode::Clinical);
+    let truth = Lambdas {
+        u: 1.08,
+        rt: 0.92,
+        ct: 1.3,
+    };
+    let (m, radial) = crate::posterior::solve_with_radial(&p.tree, truth).unwrap();
+    let cuff = m.cuff.unwrap();
+    let period = 60.0 / m.hr_bpm;
+    let n = radial.len();
+    let at = |t: f64| {
+        let x = (t / period).rem_euclid(1.0) * n as f64;
+        let i = (x.floor() as usize).min(n - 1);
+        let w = x - i as f64;
+        (1.0 - w) * radial[i] + w * radial[(i + 1) % n]
+    };
+    let time_s: Vec<f64> = (0..(3.0 * period * 128.0) as usize).map(|k| k as f64 / 128.0).collect();
+    let pressure_mmhg = time_s.iter().map(|t| at(t + 0.3)).collect();
+    let measured = Patient {
+        cuff_sbp_mmhg: cuff.sbp_mmhg,
+        cuff_dbp_mmhg: cuff.dbp_mmhg,
+        radial_waveform: Some(RadialWaveform::from_samples(time_s, pressure_mmhg)),
+        ..Patient::default_patient()
+    };
+    // The recording is the model's own and noise-free: stated as precise (0.25 mmHg), it
+    // must pull the answer to the truth, against the prior, along the direction the cuff
+    // leaves free.
+    let fit = |patient: &Patient, radial_sd_mmhg: f64| {
+        let settings = Settings {
+            prior: Prior {
+                radial_sd_mmhg,
+                ..Prior::default()
+            },
+            ..Settings::default()
+        };
+        let (q, _) = Problem::for_patient(patient, Mode::Clinical, settings).unwrap();
+        (classical_inverse(&q, DEFAULT_CLINICAL_MAX_ITERS).unwrap(), q)
+    };
+    let (with, q) = fit(&measured, 0.25);
+    let (without, _) = fit(
+        &Patient {
+            radial_waveform: None,
+            ..measured.clone()
+        },
+        0.25,
+    );
+    // Distance from the truth in ln lambda.
+    let miss = |l: Lambdas| {
+        ((l.u / truth.u).ln().powi(2) + (l.rt / truth.rt).ln().powi(2) + (l.ct / truth.ct).ln().powi(2)).sqrt()
+    };
+    let (lw, lc) = (with.clinical.lambdas, without.clinical.lambdas);
+    // Measured: 0.017 with the beat, 0.281 with the cuff alone (CO 0.3% against 9% off).
+    assert!(
+        miss(lw) < 0.15 * miss(lc),
+        "with the beat {lw:?} ({:.3}), cuff only {lc:?} ({:.3}), truth {truth:?}",
+        miss(lw),
+        miss(lc)
+    );
+    // The beat is fitted (the same model made it: only the prior's pull is left).
+    let r = with.clinical.radial.unwrap();
+    assert!(r.rms_mmhg < 0.5, "radial misfit {} mmHg", r.rms_mmhg);
+    assert!(without.clinical.radial.is_none());
+    // A third direction is identified, and every interval narrows.
+    let (iw, ic) = (with.identifiability.unwrap(), without.identifiability.unwrap());
+    assert_eq!((iw.data_singular_values.len(), ic.data_singular_values.len()), (3, 2));
+    assert!(
+        iw.data_singular_values[2] > 1.0 / q.settings.prior.log_sd_ct,
+        "{:?}",
+        iw.data_singular_values
+    );
+    let (uw, uc) = (with.uncertainty.unwrap(), without.uncertainty.unwrap());
+    let ratio = |i: &Interval| i.high / i.low;
+    for (a, b) in [
+        (&uw.co_l_min, &uc.co_l_min),
+        (&uw.lambda_rt, &uc.lambda_rt),
+        (&uw.lambda_ct, &uc.lambda_ct),
+    ] {
+        assert!(ratio(a) < ratio(b), "{a:?} against {b:?}");
+    }
+}

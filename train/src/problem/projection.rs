@@ -68,9 +68,13 @@ impl Problem {
     /// clinical mode or if the step is not defined.
     ///
     /// The multipliers are held while a segment trains the fields, so this step is where the
-    /// data set them: the waveform enters here, with the network's own radial trace aligned
-    /// with the measured beat, as the cuff does with the network's own cuff trace. A waveform
-    /// term in the loss would only pull the field, at held multipliers, away from its equations.
+    /// data set them; a waveform term in the loss would only pull the field, at held
+    /// multipliers, away from its equations. The radial rows take the forward solver's aligned
+    /// beat (the sensitivity's, carried to the current multipliers by its Jacobian) rather
+    /// than the network's: the network's radial shape moves by a few tenths of a mmHg from one
+    /// design to the next, and 32 rows along the direction the cuff leaves free turn that into
+    /// a 1% jitter of lambda_CT between redraws (measured: issue 25's note), so the answer
+    /// never settled. The re-solve check holds the network's radial trace to the solver's.
     pub fn posterior_projection(&self, x: &[f64], s: &Sensitivity) -> Option<Vec<f64>> {
         if self.mode != Mode::Clinical {
             return None;
@@ -86,8 +90,15 @@ impl Problem {
             self.cuff_mmhg,
         );
         if let Some(beat) = &self.beat {
-            let aligned = beat.align(&self.radial_trace_mmhg(x))?;
-            rows = rows.with_radial(prior, &aligned.mmhg, &s.radial.as_ref()?.jacobian, beat);
+            let r = s.radial.as_ref()?;
+            let d = theta - log_multipliers(s.lambdas);
+            let model: Vec<f64> = r
+                .values
+                .iter()
+                .zip(&r.jacobian)
+                .map(|(v, j)| v + j[0] * d[0] + j[1] * d[1] + j[2] * d[2])
+                .collect();
+            rows = rows.with_radial(prior, &model, &r.jacobian, beat);
         }
         let step = gauss_newton_step(prior, &theta, &rows)?;
         let fit = multipliers_at(&(theta + step));

@@ -359,3 +359,93 @@ fn the_posterior_projection_solves_the_linearised_normal_equations() {
     assert_eq!(x[..np], y[..np]);
     assert!(small(Mode::Validation).posterior_projection(&x, &s).is_none());
 }
+
+#[test]
+fn the_posterior_projection_takes_the_radial_rows_of_the_forward_solvers_beat() {
+    use crate::posterior::{RadialSensitivity, Sensitivity};
+    use hemopinn_models::metrics::PressureSummary;
+    use hemopinn_models::patient::beat::BEAT_POINTS;
+    use hemopinn_models::patient::waveform::RadialWaveform;
+    // A recording of a smooth pulse over two beats at 200 Hz.
+    let base = Patient::default_patient();
+    let t_beat = base.period_s();
+    let time_s: Vec<f64> = (0..(2.0 * t_beat * 200.0) as usize).map(|k| k as f64 / 200.0).collect();
+    let pressure_mmhg = time_s
+        .iter()
+        .map(|t| {
+            let s = (std::f64::consts::PI * (t / t_beat - 0.2)).sin();
+            82.0 + 40.0 * (-s * s / 0.03).exp()
+        })
+        .collect();
+    let patient = Patient {
+        radial_waveform: Some(RadialWaveform::from_samples(time_s, pressure_mmhg)),
+        ..base
+    };
+    let settings = Settings {
+        interior_points: 12,
+        boundary_times: 8,
+        cuff_times: 8,
+        outlet_harmonics: 2,
+        ..Settings::default()
+    };
+    let p = Problem::for_patient(&patient, Mode::Clinical, settings).unwrap().0;
+    let beat = p.beat.clone().expect("clinical mode reads the patient's beat");
+    assert!(
+        Problem::for_patient(&patient, Mode::Validation, settings)
+            .unwrap()
+            .0
+            .beat
+            .is_none()
+    );
+    let x = p.initial();
+    let jacobian = [[150.0, 60.0, -30.0], [90.0, 70.0, 20.0], [0.0; 3], [0.0; 3]];
+    // A made-up radial Jacobian that sees the direction the cuff rows leave free.
+    let radial_jacobian: Vec<[f64; 3]> = (0..BEAT_POINTS)
+        .map(|k| {
+            let ph = k as f64 / BEAT_POINTS as f64;
+            [5.0 * ph.sin(), -4.0 * ph.cos(), 8.0 * (3.0 * ph).sin()]
+        })
+        .collect();
+    // The forward solver's aligned beat at the sensitivity's point: the radial residuals' base.
+    let model: Vec<f64> = (0..BEAT_POINTS).map(|k| 90.0 + (k as f64 * 0.7).sin()).collect();
+    let s = Sensitivity {
+        lambdas: p.lambdas(&x),
+        values: [0.0; 4],
+        jacobian,
+        moved: [[[0.0; 4]; 2]; 3],
+        radial: Some(RadialSensitivity {
+            values: model.clone(),
+            delay_s: 0.0,
+            rms_mmhg: 0.0,
+            jacobian: radial_jacobian.clone(),
+            moved_rms_mmhg: [[0.0; 2]; 3],
+        }),
+    };
+    let y = p.posterior_projection(&x, &s).unwrap();
+    let (before, after) = (p.lambdas(&x), p.lambdas(&y));
+    let theta0 = [before.u.ln(), before.rt.ln(), before.ct.ln()];
+    let theta = [after.u.ln(), after.rt.ln(), after.ct.ln()];
+    let d: Vec<f64> = (0..3).map(|k| theta[k] - theta0[k]).collect();
+    let (vessel, xi) = p.cuff_site();
+    let cuff = PressureSummary::of(&p.pressure_trace(&x, vessel, xi, 512));
+    let prior = p.settings.prior;
+    let (sc, sb) = (prior.cuff_sd_mmhg, prior.radial_sd_mmhg);
+    let lin = |j: &[f64; 3]| (0..3).map(|k| j[k] * d[k]).sum::<f64>();
+    let rc = [
+        (cuff.sbp_mmhg + lin(&jacobian[0]) - p.cuff_mmhg.0) / sc,
+        (cuff.dbp_mmhg + lin(&jacobian[1]) - p.cuff_mmhg.1) / sc,
+    ];
+    let rb: Vec<f64> = (0..BEAT_POINTS)
+        .map(|i| (model[i] + lin(&radial_jacobian[i]) - beat.mmhg[i]) / sb)
+        .collect();
+    for k in 0..3 {
+        let g = (jacobian[0][k] * rc[0] + jacobian[1][k] * rc[1]) / sc
+            + (0..BEAT_POINTS).map(|i| radial_jacobian[i][k] * rb[i]).sum::<f64>() / sb
+            + theta[k] / prior.log_sds()[k].powi(2);
+        assert!(g.abs() < 1e-6, "normal equation {k} with the radial rows: {g}");
+    }
+    // Without the radial rows of the sensitivity the step is not defined.
+    let mut bare = s.clone();
+    bare.radial = None;
+    assert!(p.posterior_projection(&x, &bare).is_none());
+}

@@ -83,7 +83,7 @@ impl Summary {
                     OPTIMALITY_TOLERANCE_MMHG,
                     "mmHg",
                     format!(
-                        "how much the best neighbouring multipliers ({}) lower the RMS cuff misfit of {:.2} mmHg",
+                        "how much the best neighbouring multipliers ({}) lower the RMS misfit of {:.2} mmHg (clinical mode: the posterior in cuff mmHg)",
                         optimality.best_neighbour, optimality.misfit_rms_mmhg
                     ),
                 ),
