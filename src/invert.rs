@@ -353,6 +353,12 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
         "cuff misfit {:.1} mmHg (the model's cuff {:.1}/{:.1} against the reading {:.1}/{:.1}: {what})",
         check.cuff_misfit_mmhg, c.cuff.sbp_mmhg, c.cuff.dbp_mmhg, s.patient.cuff_sbp_mmhg, s.patient.cuff_dbp_mmhg
     );
+    if let Some(r) = &c.radial {
+        println!(
+            "radial beat misfit RMS {:.2} mmHg (the network's radial trace, calibrated to the cuff, against the recorded beat; delay {:.3} s)",
+            r.rms_mmhg, r.delay_s
+        );
+    }
     if let Some(u) = &s.uncertainty {
         println!("{}", u.describe());
     }
