@@ -26,8 +26,11 @@ pub const DEFAULT_CUFF_SD_MMHG: f64 = 5.0;
 
 /// Default SD of each compared value of the calibrated radial beat, mmHg: the measurement's
 /// own error (device noise after averaging, calibration) and the model's (the 8-artery tree
-/// against the arteries it stands for) together. Chosen from the cohort study of issue 25
-/// (`docs/posterior.md`, "A radial waveform").
+/// against the arteries it stands for) together. Measured on the 50-subject clinical cohort
+/// (classical baseline, `docs/validation/clinical_radial/`): at the answers the beat's RMS
+/// misfit is ~1 mmHg, almost all of it the model's (device noise of 0.5 and 2 mmHg per sample
+/// give the same answers); 2 mmHg raises r(CO) from 0.865 (cuff alone) to 0.891 and lowers
+/// r(cSBP) from 0.998 to 0.980; 4 mmHg gives 0.861 and 0.996.
 pub const DEFAULT_RADIAL_SD_MMHG: f64 = 2.0;
 
 fn default_radial_sd() -> f64 {
