@@ -84,32 +84,34 @@ impl Report {
                 c.near_bound_subjects
             );
         }
-        let _ = writeln!(
-            md,
-            "\nMedian widths of the 90% intervals (CO and the multipliers: high / low; cSBP: high - low), median singular values of the data's whitened Jacobian (per unit ln lambda; the cuff alone gives two) and the median radial beat misfit ({}):\n\n\
-             | method | CO | cSBP | lambda_RT | lambda_CT | singular values | radial RMS (subjects) |\n|---|---|---|---|---|---|---|",
-            if self.use_radial {
-                "radial waveforms used where the patient has one"
-            } else {
-                "radial waveforms not used"
-            }
-        );
-        for (name, m) in &methods {
-            let w = &m.widths;
-            let f = |v: Option<f64>, d: usize, unit: &str| v.map_or("-".to_string(), |v| format!("{v:.d$}{unit}"));
-            let sv = w
-                .data_singular_values
-                .map_or("-".to_string(), |s| format!("{:.2}, {:.2}, {:.2}", s[0], s[1], s[2]));
+        if clinical {
             let _ = writeln!(
                 md,
-                "| {name} | x{} | {} | x{} | x{} | {sv} | {} ({}) |",
-                f(w.co_ratio_90, 3, ""),
-                f(w.csbp_90_mmhg, 1, " mmHg"),
-                f(w.lambda_rt_ratio_90, 2, ""),
-                f(w.lambda_ct_ratio_90, 2, ""),
-                f(w.radial_rms_mmhg, 2, " mmHg"),
-                w.radial_subjects
+                "\nMedian widths of the 90% intervals (CO and the multipliers: high / low; cSBP: high - low), median singular values of the data's whitened Jacobian (per unit ln lambda; the cuff alone gives two) and the median radial beat misfit ({}):\n\n\
+                 | method | CO | cSBP | lambda_RT | lambda_CT | singular values | radial RMS (subjects) |\n|---|---|---|---|---|---|---|",
+                if self.use_radial {
+                    "radial waveforms used where the patient has one"
+                } else {
+                    "radial waveforms not used"
+                }
             );
+            for (name, m) in &methods {
+                let w = &m.widths;
+                let f = |v: Option<f64>, d: usize, unit: &str| v.map_or("-".to_string(), |v| format!("{v:.d$}{unit}"));
+                let sv = w
+                    .data_singular_values
+                    .map_or("-".to_string(), |s| format!("{:.2}, {:.2}, {:.2}", s[0], s[1], s[2]));
+                let _ = writeln!(
+                    md,
+                    "| {name} | x{} | {} | x{} | x{} | {sv} | {} ({}) |",
+                    f(w.co_ratio_90, 3, ""),
+                    f(w.csbp_90_mmhg, 1, " mmHg"),
+                    f(w.lambda_rt_ratio_90, 2, ""),
+                    f(w.lambda_ct_ratio_90, 2, ""),
+                    f(w.radial_rms_mmhg, 2, " mmHg"),
+                    w.radial_subjects
+                );
+            }
         }
         if let Some(b) = &self.pinn_minus_classical {
             let _ = writeln!(
