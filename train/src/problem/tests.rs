@@ -3,15 +3,19 @@
 
 use super::*;
 
-fn small(mode: Mode) -> Problem {
-    let settings = Settings {
+/// The smallest design the tests train on.
+fn small_settings() -> Settings {
+    Settings {
         interior_points: 12,
         boundary_times: 8,
         cuff_times: 8,
         outlet_harmonics: 2,
         ..Settings::default()
-    };
-    Problem::for_patient(&Patient::default_patient(), mode, settings)
+    }
+}
+
+fn small(mode: Mode) -> Problem {
+    Problem::for_patient(&Patient::default_patient(), mode, small_settings())
         .unwrap()
         .0
 }
@@ -381,13 +385,7 @@ fn the_posterior_projection_takes_the_radial_rows_of_the_forward_solvers_beat() 
         radial_waveform: Some(RadialWaveform::from_samples(time_s, pressure_mmhg)),
         ..base
     };
-    let settings = Settings {
-        interior_points: 12,
-        boundary_times: 8,
-        cuff_times: 8,
-        outlet_harmonics: 2,
-        ..Settings::default()
-    };
+    let settings = small_settings();
     let p = Problem::for_patient(&patient, Mode::Clinical, settings).unwrap().0;
     let beat = p.beat.clone().expect("clinical mode reads the patient's beat");
     assert!(
