@@ -16,7 +16,6 @@ use argmin::core::{CostFunction, Executor, State, TerminationReason};
 use argmin::solver::brent::BrentOpt;
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
-use hemopinn_models::solver::{Solver, SolverConfig};
 use hemopinn_models::tree::capped_resistances;
 use serde::{Deserialize, Serialize};
 
@@ -94,12 +93,7 @@ pub fn cuff_sensitivity(tree: &Tree, l: Lambdas) -> Option<(f64, f64)> {
 /// One periodic forward solve of `tree` at the multipliers `l` and its clinical metrics; None if
 /// the solve fails.
 pub(crate) fn solve(tree: &Tree, l: Lambdas) -> Option<ClinicalMetrics> {
-    let t = scaled_tree(tree, l);
-    let sol = Solver::new(&t, &SolverConfig::default())
-        .ok()?
-        .run_periodic(&mut |_| true)
-        .ok()?;
-    Some(ClinicalMetrics::of(&t, &sol))
+    solve_with_radial(tree, l).map(|(m, _)| m)
 }
 
 /// Validation mode's cost: lambda_u alone, the cuff misfit.
