@@ -8,7 +8,7 @@ use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::patient::scaling::{Scaling, patient_tree, patient_tree_known};
 use hemopinn_models::patient::{Known, Patient};
-use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
+use hemopinn_models::solver::{GridMode, JunctionPressure, Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
 use hemopinn_train::classical::scaled_tree;
@@ -55,6 +55,10 @@ pub struct Args {
     /// uses `--grid uniform`).
     #[arg(long, conflicts_with_all = ["tree", "patient", "unscaled"])]
     from_run: Option<PathBuf>,
+    /// What is continuous where vessels meet: `static` pressure (the model's default, the
+    /// inverse methods' too) or `total` pressure (static + rho u^2 / 2).
+    #[arg(long, value_enum, default_value_t = Junction::Static)]
+    junction_pressure: Junction,
 }
 
 /// Grid choice on the command line.
@@ -64,11 +68,20 @@ enum Grid {
     WaveSpeed,
 }
 
+/// Junction pressure condition on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Junction {
+    Static,
+    Total,
+}
+
 #[derive(Serialize)]
 struct Summary<'a> {
     tree: &'a str,
     patient: Option<&'a Patient>,
     scaling: Option<&'a Scaling>,
+    /// The solver settings that made it.
+    solver: &'a SolverConfig,
     metrics: ClinicalMetrics,
     cycles: usize,
     periodicity_rms_mmhg: f64,
@@ -164,6 +177,10 @@ pub fn run(args: &Args) -> Result<()> {
         dx_max_m: args.dx_max_mm * 1e-3,
         tolerance_mmhg: args.tolerance_mmhg,
         samples_per_cycle: args.samples,
+        junction_pressure: match args.junction_pressure {
+            Junction::Static => JunctionPressure::Static,
+            Junction::Total => JunctionPressure::Total,
+        },
         ..Default::default()
     };
     let mut solver = Solver::new(&tree, &cfg)?;
@@ -185,6 +202,7 @@ pub fn run(args: &Args) -> Result<()> {
         tree: &tree.id,
         patient: patient.as_ref(),
         scaling: scaling.as_ref(),
+        solver: &cfg,
         cycles: sol.cycles,
         periodicity_rms_mmhg: sol.rms_mmhg,
         dt_s: sol.dt_s,

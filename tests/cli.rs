@@ -45,6 +45,31 @@ fn simulate_default_patient_writes_outputs() {
     assert!(std::fs::metadata(out.join("pressure_flow.png")).unwrap().len() > 10_000);
     let csv = std::fs::read_to_string(out.join("waveforms.csv")).unwrap();
     assert!(csv.starts_with("vessel_id,vessel_name,site,xi,t_s,p_mmhg,q_ml_s,u_m_s,a_m2"));
+    assert_eq!(
+        summary["solver"]["junction_pressure"], "static",
+        "the summary carries its settings"
+    );
+    // Total-pressure junctions: the option reaches the solver and moves the cuff reading.
+    let total = tmp("sim_total");
+    let o = hemopinn(&[
+        "simulate",
+        "--tree",
+        "reymond8",
+        "--junction-pressure",
+        "total",
+        "--out",
+        total.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let other: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(total.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(other["solver"]["junction_pressure"], "total");
+    let sbp = |s: &serde_json::Value| s["metrics"]["cuff"]["sbp_mmhg"].as_f64().unwrap();
+    let moved = sbp(&other) - sbp(&summary);
+    assert!(
+        moved.abs() > 0.05 && moved.abs() < 3.0,
+        "cuff SBP moved by {moved} mmHg"
+    );
 }
 
 #[test]

@@ -12,19 +12,26 @@ mod common;
 
 use common::{periodic_at, read_columns, test_data};
 use hemopinn_models::Tree;
-use hemopinn_models::solver::{Solver, SolverConfig};
+use hemopinn_models::solver::{JunctionPressure, Solver, SolverConfig};
 
 struct Errors {
     p_1d: f64,
     q_1d: f64,
     p_3d: f64,
+    /// The site's pressure over the period, Pa.
+    p_pa: Vec<f64>,
 }
 
 fn compare(case: &str, site: &str, fv: &str, b3d: &str) -> Errors {
+    compare_with(case, site, fv, b3d, JunctionPressure::Static)
+}
+
+fn compare_with(case: &str, site: &str, fv: &str, b3d: &str, junction_pressure: JunctionPressure) -> Errors {
     let tree = Tree::named_or_file(&format!("boileau_{case}")).unwrap();
     let cfg = SolverConfig {
         tolerance_mmhg: 0.01,
         samples_per_cycle: 1000,
+        junction_pressure,
         ..Default::default()
     };
     let sol = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
@@ -52,12 +59,17 @@ fn compare(case: &str, site: &str, fv: &str, b3d: &str) -> Errors {
     let (p_1d, q_1d) = errors(&last);
     let (p_3d, _) = errors(&read_columns(&dir.join(b3d)));
     println!(
-        "{case} {site}: E_P(1-D) = {:.3}%, E_Q(1-D) = {:.3}%, E_P(3-D) = {:.3}%",
+        "{case} {site} ({junction_pressure:?} pressure at junctions): E_P(1-D) = {:.3}%, E_Q(1-D) = {:.3}%, E_P(3-D) = {:.3}%",
         p_1d * 100.0,
         q_1d * 100.0,
         p_3d * 100.0
     );
-    Errors { p_1d, q_1d, p_3d }
+    Errors {
+        p_1d,
+        q_1d,
+        p_3d,
+        p_pa: trace.p_pa.clone(),
+    }
 }
 
 fn check(e: Errors) {
@@ -91,4 +103,34 @@ fn aortic_bifurcation() {
     check(compare("ibif", "aorta_mid", "FV_aorta-bif.dat", "B3D_AortaMid.txt"));
     check(compare("ibif", "junction", "FV_aorta_bif-bif.dat", "B3D_Junction.txt"));
     check(compare("ibif", "iliac_mid", "FV_iliac-bif.dat", "B3D_IliacMid.txt"));
+}
+
+/// The same bifurcation with total-pressure continuity at its junction (issue 20 item 4): it
+/// must meet the same tolerances. Boileau's 1-D codes join by static pressure, so its 1-D
+/// reference favours static continuity; the 3-D solution decides which agrees better with the
+/// flow (figures in BENCHMARKS.md, "Junction pressure").
+#[test]
+fn aortic_bifurcation_with_total_pressure_continuity() {
+    for (site, fv, b3d) in [
+        ("aorta_mid", "FV_aorta-bif.dat", "B3D_AortaMid.txt"),
+        ("junction", "FV_aorta_bif-bif.dat", "B3D_Junction.txt"),
+        ("iliac_mid", "FV_iliac-bif.dat", "B3D_IliacMid.txt"),
+    ] {
+        let total = compare_with("ibif", site, fv, b3d, JunctionPressure::Total);
+        let fixed = compare("ibif", site, fv, b3d);
+        // The two continuities differ by rho (u_parent^2 - u_daughter^2) / 2 at the junction:
+        // visible, but small against the pulse pressure at this model's velocities.
+        let most = total
+            .p_pa
+            .iter()
+            .zip(&fixed.p_pa)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        println!("{site}: largest pressure difference, total - static continuity: {most:.3} Pa");
+        assert!(
+            most > 0.1 && most < 200.0,
+            "{site}: total and static continuity differ by {most} Pa"
+        );
+        check(total);
+    }
 }

@@ -3,7 +3,7 @@
 
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
-use hemopinn_models::solver::{Solver, SolverConfig};
+use hemopinn_models::solver::{JunctionPressure, Solver, SolverConfig};
 
 #[test]
 fn reymond96_conserves_mass_and_is_physiological() {
@@ -62,5 +62,47 @@ fn reymond96_conserves_mass_and_is_physiological() {
     assert!(
         (cuff.sbp_mmhg - s).abs() < 0.1 && (cuff.dbp_mmhg - d).abs() < 0.1,
         "update REFERENCE_CUFF_MMHG"
+    );
+}
+
+/// Total-pressure continuity at the junctions (issue 20 item 4): the same conservation, and a
+/// solution within a few mmHg of static continuity's: rho u^2 / 2 is ~7 mmHg at the aortic
+/// root's 1.3 m/s peak, and it is the difference between parent and branch velocities that
+/// moves the branch's static pressure.
+#[test]
+fn reymond96_with_total_pressure_junctions_conserves_mass() {
+    let tree = Tree::named_or_file("reymond96").unwrap();
+    let solve = |junction_pressure| {
+        let cfg = SolverConfig {
+            grid: hemopinn_models::solver::GridMode::WaveSpeed,
+            junction_pressure,
+            ..Default::default()
+        };
+        let sol = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
+        (ClinicalMetrics::of(&tree, &sol), sol)
+    };
+    let (total, sol) = solve(JunctionPressure::Total);
+    let b = &sol.budget;
+    for (k, (vin, vout)) in b.node_in_m3.iter().zip(&b.node_out_m3).enumerate() {
+        let rel = (vin - vout).abs() / vin.abs().max(1e-12);
+        assert!(rel <= 1e-6, "junction {k}: in {vin:e}, out {vout:e} (relative {rel:e})");
+    }
+    let out: f64 = b.windkessel_m3.iter().sum();
+    let stored = b.stored_end_m3 - b.stored_start_m3;
+    assert!((b.inflow_m3 - out - stored).abs() <= 1e-8 * b.inflow_m3);
+    assert!((b.inflow_m3 - out).abs() <= 1e-4 * b.inflow_m3);
+    let (fixed, _) = solve(JunctionPressure::Static);
+    let cuff = |m: &ClinicalMetrics| m.cuff.unwrap();
+    let differences = [
+        total.central.sbp_mmhg - fixed.central.sbp_mmhg,
+        total.central.dbp_mmhg - fixed.central.dbp_mmhg,
+        total.central.map_mmhg - fixed.central.map_mmhg,
+        cuff(&total).sbp_mmhg - cuff(&fixed).sbp_mmhg,
+        cuff(&total).dbp_mmhg - cuff(&fixed).dbp_mmhg,
+    ];
+    println!("reymond96, total - static continuity: central SBP/DBP/MAP, cuff SBP/DBP {differences:.3?} mmHg");
+    assert!(
+        differences.iter().all(|d| d.abs() < 4.0) && differences.iter().any(|d| d.abs() > 0.05),
+        "{differences:?} mmHg"
     );
 }

@@ -49,6 +49,21 @@ pub struct SolverConfig {
     pub initial_state: InitialState,
     /// Accelerate convergence by extrapolating the slowest transient between cycles.
     pub extrapolate: bool,
+    /// What is continuous where two or more vessels meet.
+    pub junction_pressure: JunctionPressure,
+}
+
+/// The pressure condition at a junction of two or more vessels (a node with one vessel end,
+/// the inlet or a terminal Windkessel, always joins by static pressure).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum JunctionPressure {
+    /// Static pressure P is the same in every vessel end (the paper's and most 1-D codes').
+    #[default]
+    Static,
+    /// Total pressure P + rho u^2 / 2 is the same in every vessel end, and Windkessels at the
+    /// junction see it: energy flux is conserved through the junction.
+    Total,
 }
 
 /// The state the first cycle starts from.
@@ -79,6 +94,7 @@ impl Default for SolverConfig {
             warm_start_tolerance_mmhg: 0.2,
             initial_state: InitialState::Linear,
             extrapolate: true,
+            junction_pressure: JunctionPressure::Static,
         }
     }
 }

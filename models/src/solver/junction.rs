@@ -101,7 +101,7 @@ pub(crate) fn solve(
 }
 
 /// Newton's method on a strictly decreasing residual, kept inside the bracket it learns.
-fn newton(residual: impl Fn(f64) -> (f64, f64), guess: f64) -> Option<f64> {
+pub(super) fn newton(residual: impl Fn(f64) -> (f64, f64), guess: f64) -> Option<f64> {
     let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
     let mut p = guess;
     for _ in 0..60 {
@@ -135,7 +135,7 @@ fn newton(residual: impl Fn(f64) -> (f64, f64), guess: f64) -> Option<f64> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use crate::tube_law::{ElasticSection, ReymondConstants, ReymondSection, Section, TubeLaw};
     use crate::units::mmhg_to_pa;
@@ -153,9 +153,9 @@ mod tests {
     }
 
     /// A wall as the junction sees it and as the tube law writes it.
-    type EndWall = (EndLaw, Section);
+    pub(crate) type EndWall = (EndLaw, Section);
 
-    fn elastic(a_ref: f64, youngs_modulus_pa: f64, wall_thickness_m: f64) -> EndWall {
+    pub(crate) fn elastic(a_ref: f64, youngs_modulus_pa: f64, wall_thickness_m: f64) -> EndWall {
         let s = ElasticSection::new(a_ref, youngs_modulus_pa, wall_thickness_m, 0.0, RHO);
         let law = EndLaw::Elastic {
             a_ref,
@@ -165,7 +165,7 @@ mod tests {
         (law, Section::Elastic(s))
     }
 
-    fn reymond(a_ref: f64, pwv_m_s: f64) -> EndWall {
+    pub(crate) fn reymond(a_ref: f64, pwv_m_s: f64) -> EndWall {
         let s = ReymondSection {
             consts: reymond_constants(),
             a_ref_m2: a_ref,
@@ -182,7 +182,7 @@ mod tests {
     /// The vessel end whose outgoing characteristic passes through the state at pressure `p`
     /// and velocity `u` (alpha = 1): Q_b = q0 + m A_b with m = u - c at an incoming (distal)
     /// end and m = u + c at an outgoing (proximal) one.
-    fn end_through(wall: &EndWall, incoming: bool, p: f64, u: f64) -> EndRelation {
+    pub(crate) fn end_through(wall: &EndWall, incoming: bool, p: f64, u: f64) -> EndRelation {
         let s = &wall.1;
         let (a, c) = (s.area(p), s.wave_speed(p));
         let m = if incoming { u - c } else { u + c };
@@ -215,7 +215,7 @@ mod tests {
         0.5 * (lo + hi)
     }
 
-    fn table_for(walls: &[EndWall]) -> Option<ReymondTable> {
+    pub(crate) fn table_for(walls: &[EndWall]) -> Option<ReymondTable> {
         matches!(walls[0].0, EndLaw::Reymond { .. }).then(|| ReymondTable::new(reymond_constants()))
     }
 

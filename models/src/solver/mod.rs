@@ -2,7 +2,7 @@
 //!
 //! Each vessel is discretised by cell-centred finite volumes and advanced with the two-step
 //! Lax-Wendroff scheme (`step.rs`); vessel ends meet at junctions solved by Newton's method on
-//! characteristics + mass + pressure (`junction.rs`); outlets are three-element Windkessels
+//! characteristics + mass + pressure (`junction.rs`, or total pressure: `total_pressure.rs`); outlets are three-element Windkessels
 //! (`windkessel.rs`); the inflow is prescribed. One global time step, limited by the CFL
 //! condition, advances all vessels. Cycles are repeated until the cycle-to-cycle RMS change of
 //! the pressure at every vessel midpoint falls below a tolerance.
@@ -23,10 +23,11 @@ mod solution;
 mod state;
 mod step;
 mod time_step;
+mod total_pressure;
 mod warm_start;
 mod windkessel;
 
-pub use config::{InitialState, SolverConfig};
+pub use config::{InitialState, JunctionPressure, SolverConfig};
 pub use grid::{GridMode, VesselGrid};
 pub use solution::{CycleReport, Probe, Solution, Trace, VolumeBudget};
 

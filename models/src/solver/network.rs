@@ -1,12 +1,13 @@
 //! One time step of the whole network, t^n -> t^{n+1}: the predictor in every vessel, then at
 //! every node the vessel ends' characteristics, the Windkessels and the inflow solved for the
-//! junction pressure, then the corrector; with the scratch space the junction solves reuse.
+//! junction pressure (static or total, [`super::JunctionPressure`]), then the corrector; with the scratch space the junction solves reuse.
 
 use super::discretisation::with_law;
 use super::junction::{self, EndRelation};
 use super::solution::{Trace, VolumeBudget};
 use super::state::sample_probe;
-use super::{Solver, step, windkessel};
+use super::total_pressure::{self, EndFace};
+use super::{JunctionPressure, Solver, step, windkessel};
 use crate::SolverError;
 
 /// Scratch space of the junction solves, refilled at every node.
@@ -15,6 +16,8 @@ pub(super) struct Scratch {
     pub ends: Vec<EndRelation>,
     /// The Windkessels' affine flows (q0, q1) at the node.
     pub wk_affine: Vec<(f64, f64)>,
+    /// Each end's face state from the junction solve.
+    pub faces: Vec<EndFace>,
 }
 
 impl Scratch {
@@ -23,6 +26,7 @@ impl Scratch {
         Self {
             ends: Vec::with_capacity(8),
             wk_affine: Vec::with_capacity(4),
+            faces: Vec::with_capacity(8),
         }
     }
 }
@@ -98,33 +102,53 @@ impl Solver<'_> {
                 ));
             }
             let inflow = if node.inlet { q_in } else { 0.0 };
-            let p = junction::solve(
-                &self.scratch.ends,
-                &self.scratch.wk_affine,
-                inflow,
-                self.disc.table.as_ref(),
-                self.state.node_p[k],
-            )
-            .ok_or(SolverError::Junction {
+            let total = self.cfg.junction_pressure == JunctionPressure::Total && self.scratch.ends.len() >= 2;
+            let table = self.disc.table.as_ref();
+            let solved = if total {
+                total_pressure::solve(
+                    &self.scratch.ends,
+                    &self.scratch.wk_affine,
+                    inflow,
+                    self.disc.rho,
+                    table,
+                    self.state.node_p[k],
+                    &mut self.scratch.faces,
+                )
+            } else {
+                junction::solve(
+                    &self.scratch.ends,
+                    &self.scratch.wk_affine,
+                    inflow,
+                    table,
+                    self.state.node_p[k],
+                )
+                .inspect(|&p| {
+                    let g = table.map_or(0.0, |t| t.constants().g(p));
+                    self.scratch.faces.clear();
+                    self.scratch
+                        .faces
+                        .extend(self.scratch.ends.iter().map(|e| EndFace { a: e.law.area(p, g), p }));
+                })
+            };
+            // The Windkessels' pressure: static, or total under total-pressure continuity.
+            let p = solved.ok_or(SolverError::Junction {
                 vessel: self.tree.vessels[*node.incoming.first().or(node.outgoing.first()).unwrap()].id,
                 time_s: t_half,
             })?;
             self.state.node_p[k] = p;
             let (mut vin, mut vout) = (inflow, 0.0);
-            let g = self.disc.table.as_ref().map_or(0.0, |t| t.constants().g(p));
-            for (e, (&v, distal)) in self.scratch.ends.iter().zip(
+            for ((e, face), (&v, distal)) in self.scratch.ends.iter().zip(&self.scratch.faces).zip(
                 node.incoming
                     .iter()
                     .map(|v| (v, true))
                     .chain(node.outgoing.iter().map(|v| (v, false))),
             ) {
-                let a = e.law.area(p, g);
-                let q = e.q0 + e.m * a;
+                let q = e.q0 + e.m * face.a;
                 let st = &mut self.state.vessels[v];
                 let j = if distal { st.af.len() - 1 } else { 0 };
-                st.af[j] = a;
+                st.af[j] = face.a;
                 st.qf[j] = q;
-                st.p_end[distal as usize] = p;
+                st.p_end[distal as usize] = face.p;
                 if distal {
                     vin += q;
                 } else {
