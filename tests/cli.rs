@@ -287,6 +287,10 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
         s["uncertainty"]["central_sbp_mmhg"]["high"]
     );
     assert_eq!(card["lambda_ct"]["learned"], true);
+    assert!(
+        card.get("radial").is_none(),
+        "the default patient has no radial waveform"
+    );
     let checks = card["checks"].as_array().unwrap();
     assert_eq!(checks.len(), 5);
     let mass = checks.iter().find(|c| c["name"] == "mass conservation").unwrap();

@@ -223,6 +223,25 @@ fn cohort_generate_refuses_a_folder_holding_another_cohort() {
     assert!(text.contains("file = \"subject_001_radial.csv\""), "{text}");
     let csv = std::fs::read_to_string(dir.join("patients/subject_001_radial.csv")).unwrap();
     assert!(csv.starts_with("time_s,pressure_mmhg\n") && csv.lines().count() == 1 + 1024);
+    // A clinical run on it fits the waveform, and the frozen model's card says how well.
+    let run = dir.join("run");
+    let o = hemopinn(&[
+        "invert",
+        "--patient",
+        dir.join("patients/subject_001.toml").to_str().unwrap(),
+        "--mode",
+        "clinical",
+        "--iters",
+        "2",
+        "--out",
+        run.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let model = run.join("model.json");
+    let card: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(model).unwrap()).unwrap();
+    let radial = &card["card"]["radial"];
+    assert_eq!(radial["sd_mmhg"], 2.0, "{radial}");
+    assert!(radial["rms_mmhg"].as_f64().unwrap() > 0.0, "{radial}");
 }
 
 #[test]

@@ -34,6 +34,18 @@ pub struct CuffFit {
     pub limit_mmhg: f64,
 }
 
+/// The answer's radial beat against a recorded radial waveform (clinical mode with one).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RadialFit {
+    /// RMS of the model's calibrated beat minus the recorded one over the compared phases,
+    /// mmHg.
+    pub rms_mmhg: f64,
+    /// The SD each compared phase was weighted by, mmHg (the stated uncertainty).
+    pub sd_mmhg: f64,
+    /// The model time of the recording's first sample (the fitted delay), s.
+    pub delay_s: f64,
+}
+
 /// One check of the answer: a figure against its limit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Check {
@@ -71,6 +83,9 @@ pub struct Card {
     pub lambda_ct: Estimate,
     /// The fit to the cuff.
     pub cuff: CuffFit,
+    /// The fit to the radial waveform; absent when the patient had none (or it was left out).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radial: Option<RadialFit>,
     /// The checks, in the order they are shown.
     pub checks: Vec<Check>,
     /// Warnings a user must read (e.g. a reading the model cannot reach within the prior).
@@ -101,6 +116,13 @@ impl Card {
             "cuff fit           model {:.1}/{:.1} mmHg against the reading {:.1}/{:.1}: misfit {:.2} mmHg (limit {:.1})",
             c.model_mmhg[0], c.model_mmhg[1], c.reading_mmhg[0], c.reading_mmhg[1], c.misfit_mmhg, c.limit_mmhg
         );
+        if let Some(r) = &self.radial {
+            let _ = writeln!(
+                s,
+                "radial fit         calibrated beat RMS misfit {:.2} mmHg (each phase weighted by SD {:.1}), delay {:.3} s",
+                r.rms_mmhg, r.sd_mmhg, r.delay_s
+            );
+        }
         for k in &self.checks {
             let _ = writeln!(
                 s,
@@ -161,6 +183,11 @@ pub(crate) fn example(passed: bool) -> Card {
             misfit_mmhg: 0.5,
             limit_mmhg: 8.0,
         },
+        radial: Some(RadialFit {
+            rms_mmhg: 0.84,
+            sd_mmhg: 2.0,
+            delay_s: 0.315,
+        }),
         checks: vec![Check {
             name: "mass conservation".into(),
             passed,
@@ -184,6 +211,10 @@ mod tests {
         assert!(t.contains("1.100   known, not estimated"), "{t}");
         assert!(t.contains("passed 0.120% (limit 0.500%; worst at vessel 7)"), "{t}");
         assert!(t.contains("misfit 0.50 mmHg (limit 8.0)"), "{t}");
+        assert!(
+            t.contains("beat RMS misfit 0.84 mmHg (each phase weighted by SD 2.0), delay 0.315 s"),
+            "{t}"
+        );
         assert!(t.contains("TRUSTED"), "{t}");
         let t = example(false).text();
         assert!(t.contains("FAILED") && t.contains("NOT TRUSTED"), "{t}");
@@ -194,5 +225,13 @@ mod tests {
         let c = example(true);
         let back: Card = serde_json::from_str(&serde_json::to_string(&c).unwrap()).unwrap();
         assert_eq!(back, c);
+        // A cuff-only card has no radial field, and reads back as such.
+        let cuff_only = Card { radial: None, ..c };
+        let json = serde_json::to_string(&cuff_only).unwrap();
+        assert!(
+            !json.contains("radial") && !cuff_only.text().contains("radial fit"),
+            "{json}"
+        );
+        assert_eq!(serde_json::from_str::<Card>(&json).unwrap(), cuff_only);
     }
 }

@@ -63,6 +63,9 @@ def main(repo: pathlib.Path) -> None:
     config = hemopinn.study_config(mode="clinical")
     assert config["schedule"]["ssbroyden"] == 4000 and config["refine_points"] == 1024, config
     assert config["init"] == "pretrained" and config["methods"] == "both", config
+    assert config["use_radial"] and config["prior"]["radial_sd_mmhg"] == 2.0, config
+    cuff_only = hemopinn.study_config(mode="clinical", radial=False, radial_sd=4.0)
+    assert not cuff_only["use_radial"] and cuff_only["prior"]["radial_sd_mmhg"] == 4.0, cuff_only
     print(f"study: hemopinn.study imports; clinical defaults {config['schedule']['ssbroyden']} iterations, classical budget {config['classical_iters']}")
 
     for call, word in (
@@ -72,6 +75,7 @@ def main(repo: pathlib.Path) -> None:
         (lambda: hemopinn.simulate({"age_years": 40.0}), "patient"),
         (lambda: hemopinn.study_config(mode="forward"), "forward"),
         (lambda: hemopinn.study_config(iters=0), "iters"),
+        (lambda: hemopinn.study_config(radial_sd=-1.0), "radial_sd"),
         (lambda: hemopinn.study_patients("/nonexistent"), "patients/"),
     ):
         try:

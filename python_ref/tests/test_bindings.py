@@ -157,3 +157,18 @@ def hemopinn_module():
     import importlib
 
     return importlib.import_module("hemopinn")
+
+
+def test_study_config_takes_the_radial_options():
+    """``study_config`` makes what ``validate --no-radial --radial-sd`` makes; a bad SD is a
+    ValueError naming the argument."""
+    default = hemopinn.study_config(mode="clinical")
+    assert default["use_radial"] and default["prior"]["radial_sd_mmhg"] == 2.0
+    cuff_only = hemopinn.study_config(mode="clinical", radial=False, radial_sd=4.0)
+    assert not cuff_only["use_radial"] and cuff_only["prior"]["radial_sd_mmhg"] == 4.0
+    assert {k: v for k, v in cuff_only.items() if k not in ("use_radial", "prior")} == {
+        k: v for k, v in default.items() if k not in ("use_radial", "prior")
+    }
+    for bad in (0.0, -1.0, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="radial_sd"):
+            hemopinn.study_config(mode="clinical", radial_sd=bad)

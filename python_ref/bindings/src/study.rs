@@ -5,6 +5,7 @@
 
 use std::path::PathBuf;
 
+use hemopinn_train::posterior::Prior;
 use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::Mode;
 use hemopinn_train::study::report::Report;
@@ -21,10 +22,11 @@ fn to_py<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py,
 }
 
 /// The settings of a study, as `hemopinn validate` makes them from the same options (its
-/// defaults where an argument is None). Returns the settings as a dict, the form the other
+/// defaults where an argument is None; `radial = false` is `--no-radial`, `radial_sd` is
+/// `--radial-sd`). Returns the settings as a dict, the form the other
 /// study functions take and every record keeps under "config".
 #[pyfunction]
-#[pyo3(signature = (mode = "validation", iters = 4000, rprop = None, methods = "both", init = "pretrained", all_iters = false, interior_points = None, refine_points = 1024, classical_iters = None))]
+#[pyo3(signature = (mode = "validation", iters = 4000, rprop = None, methods = "both", init = "pretrained", all_iters = false, interior_points = None, refine_points = 1024, classical_iters = None, radial = true, radial_sd = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn study_config<'py>(
     py: Python<'py>,
@@ -37,6 +39,8 @@ pub fn study_config<'py>(
     interior_points: Option<usize>,
     refine_points: usize,
     classical_iters: Option<usize>,
+    radial: bool,
+    radial_sd: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let mode: Mode = mode.parse().map_err(value_error)?;
     if mode == Mode::Forward {
@@ -54,6 +58,16 @@ pub fn study_config<'py>(
         }
     };
     let defaults = StudyConfig::default_for(mode);
+    let radial_sd_mmhg = radial_sd.unwrap_or(defaults.prior.radial_sd_mmhg);
+    if !(radial_sd_mmhg > 0.0 && radial_sd_mmhg.is_finite()) {
+        return Err(value_error(format!(
+            "radial_sd = {radial_sd_mmhg}: the radial beat's SD in mmHg must be finite and > 0"
+        )));
+    }
+    let prior = Prior {
+        radial_sd_mmhg,
+        ..defaults.prior
+    };
     let config = StudyConfig {
         methods,
         schedule: Schedule {
@@ -74,6 +88,8 @@ pub fn study_config<'py>(
             1,
         )?,
         init,
+        prior,
+        use_radial: radial,
         ..defaults
     };
     to_py(py, &config)

@@ -1,7 +1,7 @@
 //! The model card of a PINN run (`hemopinn_export::Card`), from its typed summary: what the
 //! frozen model carries so that whoever deploys it sees what its answer is worth.
 
-use hemopinn_export::card::{Card, Check, CuffFit, Estimate};
+use hemopinn_export::card::{Card, Check, CuffFit, Estimate, RadialFit};
 
 use super::Summary;
 use crate::check::{
@@ -54,6 +54,11 @@ impl Summary {
                     .unwrap_or_else(|| cuff_misfit_mmhg(&c.cuff, reading)),
                 limit_mmhg: self.cuff_misfit_limit_mmhg(),
             },
+            radial: c.radial.map(|r| RadialFit {
+                rms_mmhg: r.rms_mmhg,
+                sd_mmhg: self.prior.unwrap_or_default().radial_sd_mmhg,
+                delay_s: r.delay_s,
+            }),
             checks: vec![
                 check(
                     "mass conservation",

@@ -119,11 +119,15 @@ def study_config(
     interior_points: int | None = None,
     refine_points: int = 1024,
     classical_iters: int | None = None,
+    radial: bool = True,
+    radial_sd: float | None = None,
 ) -> dict[str, Any]:
     """The settings of a validation study, as ``hemopinn validate`` makes them from the same
     options (its defaults where an argument is None; the default prior). ``methods`` "both"
     (PINN and classical) or "classical"; ``refine_points`` 0 never retrains an untrusted
-    PINN. Returned as the dict every record keeps under "config"."""
+    PINN. In clinical mode the patients' radial waveforms are data unless ``radial`` is False
+    (``--no-radial``); ``radial_sd`` is the beat's SD in mmHg (``--radial-sd``, default 2).
+    Returned as the dict every record keeps under "config"."""
 
 def study_patients(cohort: str | PathLike[str]) -> list[dict[str, Any]]:
     """The patients of a cohort folder (``patients/*.toml``, sorted by file name) as patient

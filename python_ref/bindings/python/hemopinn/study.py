@@ -150,6 +150,8 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--interior-points", type=int, default=None, help="interior collocation points per vessel")
     ap.add_argument("--refine-points", type=int, default=1024, help="points of the retraining of an untrusted PINN; 0: never")
     ap.add_argument("--classical-iters", type=int, default=None, help="classical optimiser budget (default by mode)")
+    ap.add_argument("--radial-sd", type=float, default=None, help="clinical mode: SD of the radial beat's values, mmHg (default 2)")
+    ap.add_argument("--no-radial", action="store_true", help="clinical mode: leave out the patients' radial waveforms")
     return ap
 
 
@@ -167,6 +169,8 @@ def main(argv: list[str] | None = None) -> int:
             interior_points=args.interior_points,
             refine_points=args.refine_points,
             classical_iters=args.classical_iters,
+            radial=not args.no_radial,
+            radial_sd=args.radial_sd,
         )
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
