@@ -3,7 +3,21 @@
 
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
-use hemopinn_models::solver::{JunctionPressure, Solver, SolverConfig};
+use hemopinn_models::solver::{JunctionPressure, Solver, SolverConfig, VolumeBudget};
+
+/// Every junction's volume in equals its volume out over the cycle (Newton tolerance), and the
+/// budget is exact: inflow = outflow + change of the stored volume (round-off). Returns the
+/// terminal outflow and its relative difference from the inflow (periodicity).
+fn assert_conserves(b: &VolumeBudget) -> (f64, f64) {
+    for (k, (vin, vout)) in b.node_in_m3.iter().zip(&b.node_out_m3).enumerate() {
+        let rel = (vin - vout).abs() / vin.abs().max(1e-12);
+        assert!(rel <= 1e-6, "junction {k}: in {vin:e}, out {vout:e} (relative {rel:e})");
+    }
+    let out: f64 = b.windkessel_m3.iter().sum();
+    let stored = b.stored_end_m3 - b.stored_start_m3;
+    assert!((b.inflow_m3 - out - stored).abs() <= 1e-8 * b.inflow_m3);
+    (out, (b.inflow_m3 - out).abs() / b.inflow_m3)
+}
 
 #[test]
 fn reymond96_conserves_mass_and_is_physiological() {
@@ -14,18 +28,7 @@ fn reymond96_conserves_mass_and_is_physiological() {
     };
     let sol = Solver::new(&tree, &cfg).unwrap().run_periodic(&mut |_| true).unwrap();
     let b = &sol.budget;
-
-    // Every junction: volume in = volume out over the cycle (Newton tolerance).
-    for (k, (vin, vout)) in b.node_in_m3.iter().zip(&b.node_out_m3).enumerate() {
-        let rel = (vin - vout).abs() / vin.abs().max(1e-12);
-        assert!(rel <= 1e-6, "junction {k}: in {vin:e}, out {vout:e} (relative {rel:e})");
-    }
-    // Exact budget: inflow = outflow + change of the stored volume (round-off).
-    let out: f64 = b.windkessel_m3.iter().sum();
-    let stored = b.stored_end_m3 - b.stored_start_m3;
-    assert!((b.inflow_m3 - out - stored).abs() <= 1e-8 * b.inflow_m3);
-    // Periodic: total inflow = total terminal outflow.
-    let rel = (b.inflow_m3 - out).abs() / b.inflow_m3;
+    let (out, rel) = assert_conserves(b);
     println!(
         "inflow {:.6} ml, terminal outflow {:.6} ml, relative {rel:.2e}",
         b.inflow_m3 * 1e6,
@@ -82,15 +85,8 @@ fn reymond96_with_total_pressure_junctions_conserves_mass() {
         (ClinicalMetrics::of(&tree, &sol), sol)
     };
     let (total, sol) = solve(JunctionPressure::Total);
-    let b = &sol.budget;
-    for (k, (vin, vout)) in b.node_in_m3.iter().zip(&b.node_out_m3).enumerate() {
-        let rel = (vin - vout).abs() / vin.abs().max(1e-12);
-        assert!(rel <= 1e-6, "junction {k}: in {vin:e}, out {vout:e} (relative {rel:e})");
-    }
-    let out: f64 = b.windkessel_m3.iter().sum();
-    let stored = b.stored_end_m3 - b.stored_start_m3;
-    assert!((b.inflow_m3 - out - stored).abs() <= 1e-8 * b.inflow_m3);
-    assert!((b.inflow_m3 - out).abs() <= 1e-4 * b.inflow_m3);
+    let (_, rel) = assert_conserves(&sol.budget);
+    assert!(rel <= 1e-4, "inflow vs terminal outflow: relative {rel:e}");
     let (fixed, _) = solve(JunctionPressure::Static);
     let cuff = |m: &ClinicalMetrics| m.cuff.unwrap();
     let differences = [
