@@ -91,7 +91,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let (pc, _) = sol.waveform(cuff.vessel, cuff.xi, &times);
                 let mm = |v: &[f64]| {
                     let to = hemopinn_models::units::pa_to_mmhg;
-                    (to(v.iter().copied().fold(f64::MIN, f64::max)), to(v.iter().copied().fold(f64::MAX, f64::min)))
+                    (
+                        to(v.iter().copied().fold(f64::MIN, f64::max)),
+                        to(v.iter().copied().fold(f64::MAX, f64::min)),
+                    )
                 };
                 let ((a, b), (c, d)) = (mm(&pr), mm(&pc));
                 Ok([a, b, c, d])
