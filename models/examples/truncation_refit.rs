@@ -78,6 +78,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (refit, _) = truncate_with(&patient_full, &keep, "reymond8_refit", CutSpectra::Nonlinear(&sol))?;
         let (a, b) = (pressures(&patient_full, &cfg)?, pressures(&refit, &cfg)?);
         let refit_d: Vec<f64> = a.iter().zip(&b).map(|(a, b)| b - a).collect();
+        if std::env::var_os("RT_ONLY").is_some() {
+            // Revision 1's R1 and C with each lumped outlet's R_T taken from the refit: what
+            // the outlets' DC resistance alone buys.
+            let (mut mixed, _) = patient_tree_known(&full, &cut, &p)?;
+            for w in mixed.windkessels.iter_mut().filter(|w| w.removed_root.is_some()) {
+                let r = refit
+                    .windkessels
+                    .iter()
+                    .find(|r| r.removed_root == w.removed_root)
+                    .ok_or(format!("no refit outlet for {}", w.name))?;
+                w.r2_pa_s_m3 = r.total_resistance() - w.r1_pa_s_m3;
+            }
+            let m = pressures(&mixed, &cfg)?;
+            let d: Vec<String> = a.iter().zip(&m).map(|(a, b)| format!("{:+.2}", b - a)).collect();
+            println!("{} R_T from the refit, R1 and C of revision 1: {}", p.id, d.join(","));
+        }
         if std::env::var_os("LINEAR").is_some() {
             // Linear theory on both trees, the cut outlets fitted to linear spectra: what the
             // WK3 misses without the walls' nonlinearity.

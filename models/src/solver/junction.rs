@@ -29,6 +29,23 @@ pub(crate) struct EndRelation {
     pub law: EndLaw,
 }
 
+/// An end's face state from a junction solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct EndFace {
+    /// Area, m^2.
+    pub a: f64,
+    /// Static pressure, Pa.
+    pub p: f64,
+}
+
+/// `faces` refilled with every end's face state at the common static pressure `p` (static
+/// continuity, [`solve`]).
+pub(crate) fn static_faces(ends: &[EndRelation], p: f64, reymond: Option<&ReymondTable>, faces: &mut Vec<EndFace>) {
+    let g = reymond.map_or(0.0, |t| t.constants().g(p));
+    faces.clear();
+    faces.extend(ends.iter().map(|e| EndFace { a: e.law.area(p, g), p }));
+}
+
 impl EndLaw {
     /// Area at pressure `p`; `g` = g(p) for the Reymond law (shared by all ends of a junction).
     #[inline]

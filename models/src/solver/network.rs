@@ -1,12 +1,13 @@
 //! One time step of the whole network, t^n -> t^{n+1}: the predictor in every vessel, then at
 //! every node the vessel ends' characteristics, the Windkessels and the inflow solved for the
-//! junction pressure (static or total, [`super::JunctionPressure`]), then the corrector; with the scratch space the junction solves reuse.
+//! junction pressure (static or total, [`super::JunctionPressure`]), then the corrector; with
+//! the scratch space the junction solves reuse.
 
 use super::discretisation::with_law;
-use super::junction::{self, EndRelation};
+use super::junction::{self, EndFace, EndRelation};
 use super::solution::{Trace, VolumeBudget};
 use super::state::sample_probe;
-use super::total_pressure::{self, EndFace};
+use super::total_pressure;
 use super::{JunctionPressure, Solver, step, windkessel};
 use crate::SolverError;
 
@@ -122,13 +123,7 @@ impl Solver<'_> {
                     table,
                     self.state.node_p[k],
                 )
-                .inspect(|&p| {
-                    let g = table.map_or(0.0, |t| t.constants().g(p));
-                    self.scratch.faces.clear();
-                    self.scratch
-                        .faces
-                        .extend(self.scratch.ends.iter().map(|e| EndFace { a: e.law.area(p, g), p }));
-                })
+                .inspect(|&p| junction::static_faces(&self.scratch.ends, p, table, &mut self.scratch.faces))
             };
             // The Windkessels' pressure: static, or total under total-pressure continuity.
             let p = solved.ok_or(SolverError::Junction {

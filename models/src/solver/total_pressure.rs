@@ -14,17 +14,8 @@
 //! one equation in H, decreasing in H, solved by the same safeguarded Newton method as the
 //! static junction.
 
-use super::junction::{EndLaw, EndRelation, newton};
+use super::junction::{EndFace, EndLaw, EndRelation, newton};
 use crate::tube_law::ReymondTable;
-
-/// An end's face state from the total-pressure solve.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub(crate) struct EndFace {
-    /// Area, m^2.
-    pub a: f64,
-    /// Static pressure, Pa.
-    pub p: f64,
-}
 
 /// The variable an end's Newton solve runs in, with A and P and their slopes.
 #[derive(Clone, Copy)]
@@ -201,8 +192,8 @@ mod tests {
             assert!(energy.abs() <= 1e-9 * scale, "energy flux defect {energy:e} W");
             // Static continuity at the same characteristics loses energy flux at O(rho u^2 Q).
             let p = crate::solver::junction::solve(&ends, &[], 0.0, table.as_ref(), 8_000.0).unwrap();
-            let g = table.as_ref().map_or(0.0, |t| t.constants().g(p));
-            let statics: Vec<EndFace> = ends.iter().map(|e| EndFace { a: e.law.area(p, g), p }).collect();
+            let mut statics = Vec::new();
+            crate::solver::junction::static_faces(&ends, p, table.as_ref(), &mut statics);
             let static_energy = energy_flux(&ends, &statics);
             assert!(
                 static_energy.abs() > 1e3 * energy.abs().max(1e-12 * scale),
