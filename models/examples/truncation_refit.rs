@@ -80,10 +80,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let refit_d: Vec<f64> = a.iter().zip(&b).map(|(a, b)| b - a).collect();
         if std::env::var_os("RT_ONLY").is_some() {
             // Revision 1's R1 and C with each lumped outlet's R_T taken from the refit: what
-            // the outlets' DC resistance alone buys.
+            // the outlets' DC resistance alone buys. RT_DX_MM / RT_TOL_MMHG take that R_T from a
+            // coarser full-tree solve instead (what it would cost per patient).
+            let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>()).transpose();
+            let coarse_cfg = SolverConfig {
+                dx_max_m: env("RT_DX_MM")?.map_or(cfg.dx_max_m, |mm| mm * 1e-3),
+                tolerance_mmhg: env("RT_TOL_MMHG")?.unwrap_or(cfg.tolerance_mmhg),
+                ..cfg.clone()
+            };
+            let clock = std::time::Instant::now();
+            let coarse = Solver::new(&patient_full, &coarse_cfg)?.run_periodic(&mut |_| true)?;
+            let solve_s = clock.elapsed().as_secs_f64();
+            let (source, _) = truncate_with(&patient_full, &keep, "reymond8_rt", CutSpectra::Nonlinear(&coarse))?;
             let (mut mixed, _) = patient_tree_known(&full, &cut, &p)?;
             for w in mixed.windkessels.iter_mut().filter(|w| w.removed_root.is_some()) {
-                let r = refit
+                let r = source
                     .windkessels
                     .iter()
                     .find(|r| r.removed_root == w.removed_root)
@@ -92,7 +103,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             let m = pressures(&mixed, &cfg)?;
             let d: Vec<String> = a.iter().zip(&m).map(|(a, b)| format!("{:+.2}", b - a)).collect();
-            println!("{} R_T from the refit, R1 and C of revision 1: {}", p.id, d.join(","));
+            println!(
+                "{} R_T from the refit, R1 and C of revision 1: {} (full-tree solve {solve_s:.2} s)",
+                p.id,
+                d.join(",")
+            );
         }
         if std::env::var_os("LINEAR").is_some() {
             // Linear theory on both trees, the cut outlets fitted to linear spectra: what the
