@@ -68,6 +68,27 @@ pub struct Points {
     pub period_s: f64,
 }
 
+/// Largest |z| at which [`tanh`] evaluates its formula: tanh(20) = 1 - 8.5e-18 is 1 in f64
+/// and f32, and its slope there, 1.7e-17, is 0 to any sum it enters.
+const TANH_CLAMP: f64 = 20.0;
+
+/// tanh(z) as 1 - 2 / (e^{2z} + 1), z clamped to [`TANH_CLAMP`] so that e^{2z} stays finite in
+/// the forward and the backward pass. Written out because burn's flex backend evaluates
+/// `Tensor::tanh` element by element through libm (35% of the loss threads' time in a
+/// profile) and its exp much faster: the default problem's loss and gradient take 12 ms instead
+/// of 22 (f64), 7 instead of 17 (f32) (`cargo bench -p hemopinn-train --bench network`).
+/// Exact to rounding: against libm's tanh the absolute error is at most 1.5 ulp of 1 (3.3e-16
+/// in f64, 1.8e-7 in f32, over z in [-25, 25]).
+fn tanh(z: Tensor<2>) -> Tensor<2> {
+    z.clamp(-TANH_CLAMP, TANH_CLAMP)
+        .mul_scalar(2.0)
+        .exp()
+        .add_scalar(1.0)
+        .recip()
+        .mul_scalar(-2.0)
+        .add_scalar(1.0)
+}
+
 /// Network outputs at the points: raw outputs (u_hat, p_hat) and their x and t derivatives.
 #[derive(Debug, Clone)]
 pub struct Fields {
@@ -322,7 +343,7 @@ impl Net {
                     d_dt: tt.matmul(w.clone()),
                 };
             }
-            a = z.tanh();
+            a = tanh(z);
             let s = a.clone().mul(a.clone()).neg().add_scalar(1.0);
             tx = tx.matmul(w.clone()).mul(s.clone());
             tt = tt.matmul(w.clone()).mul(s);
