@@ -88,10 +88,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 tolerance_mmhg: env("RT_TOL_MMHG")?.unwrap_or(cfg.tolerance_mmhg),
                 ..cfg.clone()
             };
-            let clock = std::time::Instant::now();
-            let coarse = Solver::new(&patient_full, &coarse_cfg)?.run_periodic(&mut |_| true)?;
-            let solve_s = clock.elapsed().as_secs_f64();
-            let (source, _) = truncate_with(&patient_full, &keep, "reymond8_rt", CutSpectra::Nonlinear(&coarse))?;
+            // Without either setting the R_T is the refit's own, from the solve already made.
+            let coarse = (coarse_cfg != cfg)
+                .then(|| {
+                    let clock = std::time::Instant::now();
+                    let sol = Solver::new(&patient_full, &coarse_cfg)?.run_periodic(&mut |_| true)?;
+                    let solve_s = clock.elapsed().as_secs_f64();
+                    let (tree, _) = truncate_with(&patient_full, &keep, "reymond8_rt", CutSpectra::Nonlinear(&sol))?;
+                    Ok::<_, Box<dyn std::error::Error>>((tree, solve_s))
+                })
+                .transpose()?;
+            let source = coarse.as_ref().map_or(&refit, |(t, _)| t);
             let (mut mixed, _) = patient_tree_known(&full, &cut, &p)?;
             for w in mixed.windkessels.iter_mut().filter(|w| w.removed_root.is_some()) {
                 let r = source
@@ -103,8 +110,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             let m = pressures(&mixed, &cfg)?;
             let d: Vec<String> = a.iter().zip(&m).map(|(a, b)| format!("{:+.2}", b - a)).collect();
+            let timing = coarse.map_or(String::new(), |(_, s)| format!(" (full-tree solve {s:.2} s)"));
             println!(
-                "{} R_T from the refit, R1 and C of revision 1: {} (full-tree solve {solve_s:.2} s)",
+                "{} R_T from the refit, R1 and C of revision 1: {}{timing}",
                 p.id,
                 d.join(",")
             );

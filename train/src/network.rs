@@ -447,6 +447,28 @@ mod tests {
     }
 
     #[test]
+    fn tanh_from_exp_is_libms_to_rounding_and_finite_far_out() {
+        let z: Vec<f64> = (0..=4000)
+            .map(|i| -25.0 + 0.0125 * i as f64)
+            .chain([1e-12, -1e-9, 1e3, -1e300])
+            .collect();
+        let n = z.len();
+        for (precision, eps) in [(Precision::F64, f64::EPSILON), (Precision::F32, f32::EPSILON as f64)] {
+            let got = values(tanh(tensor(z.clone(), [n, 1], &device(), precision)));
+            for (&zi, &g) in z.iter().zip(&got) {
+                let exact = match precision {
+                    Precision::F64 => zi.tanh(),
+                    Precision::F32 => (zi as f32 as f64).tanh(),
+                };
+                assert!(
+                    (g - exact).abs() <= 1.5 * eps,
+                    "{precision:?} tanh({zi}) = {g}, libm {exact}"
+                );
+            }
+        }
+    }
+
+    #[test]
     fn tangents_match_central_differences() {
         let shape = small();
         let theta = xavier(&shape, 3);
