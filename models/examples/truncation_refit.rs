@@ -78,45 +78,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (refit, _) = truncate_with(&patient_full, &keep, "reymond8_refit", CutSpectra::Nonlinear(&sol))?;
         let (a, b) = (pressures(&patient_full, &cfg)?, pressures(&refit, &cfg)?);
         let refit_d: Vec<f64> = a.iter().zip(&b).map(|(a, b)| b - a).collect();
-        if std::env::var_os("RT_ONLY").is_some() {
-            // Revision 1's R1 and C with each lumped outlet's R_T taken from the refit: what
-            // the outlets' DC resistance alone buys. RT_DX_MM / RT_TOL_MMHG take that R_T from a
-            // coarser full-tree solve instead (what it would cost per patient).
-            let env = |k: &str| std::env::var(k).ok().map(|v| v.parse::<f64>()).transpose();
-            let coarse_cfg = SolverConfig {
-                dx_max_m: env("RT_DX_MM")?.map_or(cfg.dx_max_m, |mm| mm * 1e-3),
-                tolerance_mmhg: env("RT_TOL_MMHG")?.unwrap_or(cfg.tolerance_mmhg),
-                ..cfg.clone()
-            };
-            // Without either setting the R_T is the refit's own, from the solve already made.
-            let coarse = (coarse_cfg != cfg)
-                .then(|| {
-                    let clock = std::time::Instant::now();
-                    let sol = Solver::new(&patient_full, &coarse_cfg)?.run_periodic(&mut |_| true)?;
-                    let solve_s = clock.elapsed().as_secs_f64();
-                    let (tree, _) = truncate_with(&patient_full, &keep, "reymond8_rt", CutSpectra::Nonlinear(&sol))?;
-                    Ok::<_, Box<dyn std::error::Error>>((tree, solve_s))
-                })
-                .transpose()?;
-            let source = coarse.as_ref().map_or(&refit, |(t, _)| t);
-            let (mut mixed, _) = patient_tree_known(&full, &cut, &p)?;
-            for w in mixed.windkessels.iter_mut().filter(|w| w.removed_root.is_some()) {
-                let r = source
-                    .windkessels
-                    .iter()
-                    .find(|r| r.removed_root == w.removed_root)
-                    .ok_or(format!("no refit outlet for {}", w.name))?;
-                w.r2_pa_s_m3 = r.total_resistance() - w.r1_pa_s_m3;
-            }
-            let m = pressures(&mixed, &cfg)?;
-            let d: Vec<String> = a.iter().zip(&m).map(|(a, b)| format!("{:+.2}", b - a)).collect();
-            let timing = coarse.map_or(String::new(), |(_, s)| format!(" (full-tree solve {s:.2} s)"));
-            println!(
-                "{} R_T from the refit, R1 and C of revision 1: {}{timing}",
-                p.id,
-                d.join(",")
-            );
-        }
         if std::env::var_os("LINEAR").is_some() {
             // Linear theory on both trees, the cut outlets fitted to linear spectra: what the
             // WK3 misses without the walls' nonlinearity.

@@ -50,8 +50,7 @@ use crate::patient::scaling::Scaling;
 use crate::patient::template;
 use crate::patient::waveform::RadialWaveform;
 use crate::patient::{Known, PATIENT_SCHEMA_VERSION, Patient, Sex};
-use crate::solver::{GridMode, Solution, Solver, SolverConfig};
-use crate::tube_law::TubeLaw;
+use crate::solver::{Solution, Solver, SolverConfig};
 use crate::units::M3_PER_ML;
 
 /// One subject's drawn characteristics.
@@ -375,18 +374,10 @@ pub fn simulate(
 }
 
 /// Solver settings for cohort subjects: the wave-speed grid with the cells per wavelength of
-/// the reference `reymond96` at dx = 1 mm in its slowest vessel, so that a stiffer patient gets
-/// proportionally longer cells (the same resolution of each wave) rather than more of them.
+/// the reference `reymond96` at dx = 1 mm in its slowest vessel
+/// ([`SolverConfig::wave_speed_grid`]).
 pub fn solver_config(reference_full: &Tree) -> SolverConfig {
-    let p_ref = reference_full.reference_pressure();
-    let c_min = (0..reference_full.vessels.len())
-        .map(|i| reference_full.section(i, 0.0).wave_speed(p_ref))
-        .fold(f64::INFINITY, f64::min);
-    SolverConfig {
-        grid: GridMode::WaveSpeed,
-        wave_speed_reference_m_s: Some(c_min),
-        ..Default::default()
-    }
+    SolverConfig::wave_speed_grid(reference_full)
 }
 
 #[cfg(test)]

@@ -135,6 +135,19 @@ pub enum TreeError {
         /// Sites that exist.
         known: String,
     },
+    /// The forward solve of a patient's full tree, which sets the lumped outlets' total
+    /// resistance of its truncation, failed.
+    #[error(
+        "the forward solve of {tree} that sets its truncation's lumped-outlet resistances failed: {source}; \
+         check the patient's heart rate, cfPWV and cuff pressures, or run the full tree itself"
+    )]
+    OutletSolve {
+        /// The scaled full tree's id.
+        tree: String,
+        /// Why the solve failed.
+        #[source]
+        source: Box<SolverError>,
+    },
 }
 
 /// Failures of the forward solver.

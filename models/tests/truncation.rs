@@ -101,11 +101,12 @@ fn lumped_outlets_preserve_mean_flow() {
 }
 
 /// A young, the default and a stiff patient (issue 20's cases): each patient's `reymond8`
-/// against its `reymond96`, both scaled to the patient. The lumped outlets' R_T follows the
-/// removed subtree's DC input resistance in the scaled full tree, so MAP stays close to the
-/// full tree's (measured, BENCHMARKS.md "Truncation that follows the patient": within 0.9
-/// mmHg; 2.6-4.1 mmHg when R_T followed the terminal multiplier alone). SBP is not asserted:
-/// the stiff patient's is 12 mmHg low, the WK3 outlets' dynamic shortfall (issue 20 item 2).
+/// against its `reymond96`, both scaled to the patient. The lumped outlets' R_T is the mean
+/// P / mean Q at each cut of the patient's own full-tree solution (scaling revision 2), so MAP
+/// is the full tree's to the issue's 0.3 mmHg (BENCHMARKS.md "Truncation that follows the
+/// patient": up to 0.9 mmHg off with revision 1's linear DC rule, 2.6-4.1 when R_T followed
+/// the terminal multiplier alone). SBP is not asserted: the stiff patient's is 12 mmHg low,
+/// the WK3 outlets' dynamic shortfall (issue 20 item 2).
 #[test]
 fn patient_truncations_keep_the_full_tree_mean_and_diastolic_pressure() {
     use hemopinn_models::cohort::solver_config;
@@ -138,7 +139,7 @@ fn patient_truncations_keep_the_full_tree_mean_and_diastolic_pressure() {
             .collect();
         println!("{}: reymond8 - reymond96, mmHg: {}", p.id, shown.join(", "));
         for (site, [_, dbp, map]) in [("central", d.central), ("cuff", d.cuff)] {
-            assert!(map.abs() <= 1.0, "{}: {site} MAP {map:+.2} mmHg", p.id);
+            assert!(map.abs() <= 0.3, "{}: {site} MAP {map:+.2} mmHg", p.id);
             assert!(dbp.abs() <= 3.5, "{}: {site} DBP {dbp:+.2} mmHg", p.id);
         }
     }

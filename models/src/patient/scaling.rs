@@ -14,12 +14,13 @@
 //!   ([`super::population::poppe_sv_ml`]); the reference is the network with its own inflow (CO
 //!   6.2 L/min) and its simulated cuff pressures. R1 follows the terminal vessel's
 //!   characteristic impedance rho c / A; terminal compliances x McVeigh's age factor;
-//!   the lumped outlets of a truncated tree follow their removed subtrees in the scaled full
-//!   tree ([`Scaling::apply_truncated`]);
+//!   the lumped outlets of a truncated tree follow their removed subtrees in the patient's full
+//!   tree ([`Scaling::apply_truncated`]; R_T from its forward solution, [`InSituResistance`]);
 //! - the period from HR (the inflow template, [`super::template`]).
 //!
 //! Optional cohort multipliers lambda_RT, lambda_CT act on top of the prior.
 
+use super::outlet_resistance::InSituResistance;
 use super::population::{
     AorticRegion, aortic_stiffening_factor, hansen_carotid_diameter_mm, hickson_aortic_diameter_mm,
     mcveigh_compliance_factor, poppe_sv_ml,
@@ -48,8 +49,10 @@ pub use crate::tree::R1_CAP_FRACTION;
 /// trainer's settings); one made by another revision is neither resumed nor mixed with this
 /// one's. 0: before it was kept, a lumped outlet's R_T x the terminal resistance multiplier;
 /// 1: R_T x the ratio of the removed subtree's DC input resistance in the scaled and the
-/// unscaled full tree ([`Scaling::apply_truncated`], issue 20).
-pub const SCALING_REVISION: u32 = 1;
+/// unscaled full tree (the linear network at zero frequency, issue 20); 2: R_T = mean P / mean
+/// Q at the cut in the nonlinear periodic solution of the patient's full tree
+/// ([`Scaling::apply_truncated`], [`InSituResistance`]).
+pub const SCALING_REVISION: u32 = 2;
 
 /// What the scaling did, for reports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -221,34 +224,40 @@ impl Scaling {
     /// so it follows that subtree as the multipliers change it in `full`: C x the ratio of the
     /// subtree's total compliance (vessels' volume compliance plus terminal C) in the scaled
     /// and the unscaled full network, R1 x the ratio of the removed root's characteristic
-    /// impedance rho c / A, R_T x the ratio of the subtree's in-situ DC input resistance (mean
-    /// pressure at the cut over mean flow into the removed root, from the linear network at
-    /// zero frequency) in the scaled and the unscaled full network. The removed vessels' own
-    /// resistance scales with length / diameter^4, not with the terminal multiplier, so R_T x
-    /// the resistance multiplier alone put the patient's MAP 2-5 mmHg off the full tree's
-    /// (issue 20); the ratio keeps the unscaled truncation's DC exactness and leaves < 0.9
-    /// mmHg on the cohort (`docs/validation/truncation_patients/`). [`Scaling::apply`] alone would
-    /// scale the removed vessels' compliance as terminal compliance, so a stiffer patient's
-    /// truncated network would keep the compliance of young removed arteries (measured: the
-    /// CO error of the classical inverse on reymond8 then correlated with cfPWV at r = 0.53).
-    pub fn apply_truncated(&self, tree: &Tree, full: &Tree) -> Result<Tree, TreeError> {
+    /// impedance rho c / A, and R_T = the removed root's mean input resistance in `in_situ`,
+    /// the periodic solution of the scaled full network at the patient's inflow
+    /// ([`InSituResistance::solve`]), which makes the truncation's MAP the full tree's.
+    /// [`Scaling::apply`] alone would scale the removed vessels' compliance as terminal
+    /// compliance, so a stiffer patient's truncated network would keep the compliance of young
+    /// removed arteries (measured: the CO error of the classical inverse on reymond8 then
+    /// correlated with cfPWV at r = 0.53); and R_T x the terminal multiplier alone put the
+    /// patient's MAP 2-5 mmHg off the full tree's (issue 20), because the removed vessels' own
+    /// resistance scales with length / diameter^4.
+    pub fn apply_truncated(&self, tree: &Tree, full: &Tree, in_situ: &InSituResistance) -> Result<Tree, TreeError> {
         let mut out = self.apply(tree)?;
-        if tree.windkessels.iter().all(|w| w.removed_root.is_none()) {
+        if !has_lumped_outlets(tree) {
             return Ok(out);
         }
         let scaled = self.apply(full)?;
-        let (dc_scaled, dc_full) = (Steady::of(&scaled), Steady::of(full));
         for (w, w0) in out.windkessels.iter_mut().zip(&tree.windkessels) {
             let Some(root) = w0.removed_root else { continue };
+            let item = || format!("lumped outlet '{}' (removed_root {root}) in {}", w0.name, full.id);
             let i = full.vessel_index(root).ok_or_else(|| TreeError::UnknownVessel {
-                item: format!("lumped outlet '{}' (removed_root) in {}", w0.name, full.id),
+                item: item(),
                 vessel: root,
             })?;
             let c_ratio = subtree_compliance(&scaled, i) / subtree_compliance(full, i);
             let z = |t: &Tree| t.section(i, 0.0).characteristic_impedance(t.reference_pressure());
             let z_ratio = z(&scaled) / z(full);
-            let r_ratio = dc_scaled.input_resistance(&scaled, i) / dc_full.input_resistance(full, i);
-            let rt = w0.total_resistance() * r_ratio;
+            let rt = in_situ.at(i);
+            if !(rt.is_finite() && rt > 0.0) {
+                return Err(TreeError::Value {
+                    item: item(),
+                    field: "r_total",
+                    value: rt,
+                    expected: "the patient's full tree must carry a positive mean flow into the removed root",
+                });
+            }
             (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(w0.r1_pa_s_m3 * z_ratio, rt);
             w.c_m3_pa = w0.c_m3_pa * c_ratio;
         }
@@ -256,30 +265,9 @@ impl Scaling {
     }
 }
 
-/// The mean (DC) state of a network: the linear network's zero-frequency solution at its
-/// inflow's mean flow, each vessel's Poiseuille resistance at its area under the steady mean
-/// pressure ([`crate::linear::LinearNetwork`]; a fixed point of areas and pressures changes
-/// the cuff MAP by < 0.01 mmHg, measured on three patients).
-struct Steady {
-    p: Vec<f64>,
-    q: Vec<f64>,
-}
-
-impl Steady {
-    fn of(tree: &Tree) -> Self {
-        let h = crate::linear::LinearNetwork::new(tree, None)
-            .harmonic(0.0, crate::linear::C64::new(tree.inflow.mean_m3_s(), 0.0));
-        Self {
-            p: h.node_p.iter().map(|p| p.re).collect(),
-            q: h.vessel_q.iter().map(|q| q.re).collect(),
-        }
-    }
-
-    /// In-situ DC input resistance of the subtree from vessel index `root` of `tree`: the mean
-    /// pressure above venous at its proximal node over the mean flow into it, Pa s/m^3.
-    fn input_resistance(&self, tree: &Tree, root: usize) -> f64 {
-        (self.p[tree.proximal_node(root)] - tree.venous_pressure_pa) / self.q[root]
-    }
+/// Whether `tree` has a lumped outlet (a Windkessel standing for a removed subtree).
+fn has_lumped_outlets(tree: &Tree) -> bool {
+    tree.windkessels.iter().any(|w| w.removed_root.is_some())
 }
 
 /// Midpoints per vessel of the volume-compliance quadrature in [`subtree_compliance`].
@@ -316,7 +304,8 @@ fn subtree_compliance(tree: &Tree, root: usize) -> f64 {
 /// The patient's tree: `reference` (`reference_full` itself or a truncation of it) scaled
 /// with multipliers computed on `reference_full` ([`Scaling::apply_truncated`]), with the
 /// inflow template for the patient's heart rate and stroke volume `sv_ml` (the known SV if
-/// given, else the prior).
+/// given, else the prior). A truncation's lumped outlets take R_T from the forward solution of
+/// the patient's full tree at that inflow ([`InSituResistance::solve`], cached per process).
 pub fn patient_tree(
     reference_full: &Tree,
     reference: &Tree,
@@ -326,9 +315,18 @@ pub fn patient_tree(
     sv_ml: Option<f64>,
 ) -> Result<(Tree, Scaling), TreeError> {
     let s = Scaling::for_patient(reference_full, patient, lambda_rt, lambda_ct)?;
-    let mut tree = s.apply_truncated(reference, reference_full)?;
     let sv = sv_ml.unwrap_or(s.sv_prior_ml) * M3_PER_ML;
-    tree.inflow = template::inflow_template(&reference_full.inflow, patient.heart_rate_bpm, sv);
+    let inflow = template::inflow_template(&reference_full.inflow, patient.heart_rate_bpm, sv);
+    let mut tree = if has_lumped_outlets(reference) {
+        let mut full = s.apply(reference_full)?;
+        full.inflow = inflow.clone();
+        full.id = format!("{}@{}", reference_full.id, patient.id);
+        let in_situ = InSituResistance::solve(&full, reference_full)?;
+        s.apply_truncated(reference, reference_full, &in_situ)?
+    } else {
+        s.apply(reference)?
+    };
+    tree.inflow = inflow;
     tree.id = format!("{}@{}", reference.id, patient.id);
     Ok((tree, s))
 }
@@ -441,8 +439,9 @@ mod tests {
         let mut spec = t8.to_spec();
         spec.windkessels[0].removed_root = Some(9999);
         let bad = Tree::from_spec(spec, t8.inflow.clone()).unwrap();
-        let s = Scaling::for_patient(&t96, &Patient::default_patient(), 1.0, 1.0).unwrap();
-        let e = s.apply_truncated(&bad, &t96).unwrap_err().to_string();
+        let e = patient_tree(&t96, &bad, &Patient::default_patient(), 1.0, 1.0, None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("removed_root") && e.contains("9999"), "{e}");
     }
 
@@ -465,7 +464,7 @@ mod tests {
             p.cfpwv_m_s = pwv;
             let s = Scaling::for_patient(&t96, &p, 1.0, 1.0).unwrap();
             let scaled96 = s.apply(&t96).unwrap();
-            let tracked = mismatch(&s.apply_truncated(&t8, &t96).unwrap(), &scaled96);
+            let tracked = mismatch(&patient_tree(&t96, &t8, &p, 1.0, 1.0, None).unwrap().0, &scaled96);
             let plain = mismatch(&s.apply(&t8).unwrap(), &scaled96);
             println!(
                 "age {age}, cfPWV {pwv}: compliance mismatch reference {at_reference:+.4}, tracked {tracked:+.4}, as terminals {plain:+.4}"

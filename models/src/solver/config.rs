@@ -5,6 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use super::GridMode;
 use crate::SolverError;
+use crate::tree::Tree;
+use crate::tube_law::TubeLaw;
 
 /// Finest accepted `dx_max_m`, m (0.05 mm; a reymond8 solve at 0.25 mm already takes ~1 min).
 pub const MIN_DX_M: f64 = 5e-5;
@@ -100,6 +102,22 @@ impl Default for SolverConfig {
 }
 
 impl SolverConfig {
+    /// The wave-speed grid with cells `dx_max_m` long where the wave is as slow as in
+    /// `reference`'s slowest vessel (at its reference pressure), other settings default: a
+    /// stiffer patient's tree then gets proportionally longer cells (the same resolution of
+    /// each wave) rather than more of them.
+    pub fn wave_speed_grid(reference: &Tree) -> Self {
+        let p_ref = reference.reference_pressure();
+        let c_min = (0..reference.vessels.len())
+            .map(|i| reference.section(i, 0.0).wave_speed(p_ref))
+            .fold(f64::INFINITY, f64::min);
+        Self {
+            grid: GridMode::WaveSpeed,
+            wave_speed_reference_m_s: Some(c_min),
+            ..Default::default()
+        }
+    }
+
     /// Checks every setting's range.
     pub(super) fn validate(&self) -> Result<(), SolverError> {
         let bad = |field, value, expected| Err(SolverError::Config { field, value, expected });

@@ -1,0 +1,133 @@
+//! The lumped outlets' total resistance from the patient's own full tree (scaling revision 2,
+//! issue 20 item 1).
+//!
+//! A truncated tree's lumped outlet stands for a removed subtree; its R_T must be the mean
+//! pressure at the cut over the mean flow into the removed root *in the patient's full tree*
+//! for the truncated tree's MAP to be the full tree's. Revision 1 scaled the built-in R_T by the
+//! ratio of the subtree's DC input resistance in the scaled and the unscaled full tree, from
+//! the linear network at zero frequency; that left the cohort's MAP 0.46 mmHg off on average
+//! and up to 0.87 (only 15 of 50 subjects within 0.3 mmHg), because the mean flow through
+//! pulsating, pressure-dependent vessels is not the linear network's. Revision 2 solves the
+//! patient's scaled full tree with the nonlinear forward solver and reads each cut's mean P /
+//! mean Q from that solution, which is how the built-in `reymond8` was made from the unscaled
+//! tree (`crate::truncate`). Measured on the 50-subject cohort: every MAP within 0.10 mmHg at
+//! the cohort's grid, and within 0.02 mmHg of that at this module's coarser one
+//! (`docs/validation/truncation_refit/`).
+//!
+//! The solve costs 1.4-4.3 s per patient on two cores at [`OUTLET_SOLVE_DX_M`] and
+//! [`OUTLET_SOLVE_TOLERANCE_MMHG`], so results are kept for the life of the process, keyed
+//! by the scaled full tree and its inflow: a study or a test that builds the same patient's
+//! tree twice solves it once. The solver is deterministic, so the cache never changes an
+//! answer.
+
+use std::collections::HashMap;
+use std::sync::{Arc, LazyLock, Mutex};
+
+use crate::TreeError;
+use crate::solver::{Solution, Solver, SolverConfig};
+use crate::tree::Tree;
+
+/// Largest cell of the outlet solve, m, on the wave-speed grid of the reference tree (the
+/// cohort's truth uses 1 mm). Measured on the first 8 cohort subjects: MAP within 0.02 mmHg of
+/// the 1 mm grid's; 6 mm moved it by up to 0.25 mmHg.
+pub const OUTLET_SOLVE_DX_M: f64 = 3e-3;
+
+/// Periodicity tolerance of the outlet solve, mmHg (the cohort's truth uses 0.1).
+pub const OUTLET_SOLVE_TOLERANCE_MMHG: f64 = 0.5;
+
+/// Entries the process keeps before it starts again (each holds one resistance per vessel and
+/// its key, the scaled tree's text, ~0.1 MB).
+const CACHE_ENTRIES: usize = 64;
+
+/// Mean input resistances of a whole network's periodic solution, indexed like its vessels:
+/// (mean pressure at the vessel's inlet - venous pressure) / mean flow into the vessel,
+/// Pa s/m^3.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InSituResistance(Vec<f64>);
+
+static CACHE: LazyLock<Mutex<HashMap<String, Arc<InSituResistance>>>> = LazyLock::new(|| Mutex::new(HashMap::new()));
+
+impl InSituResistance {
+    /// The resistances of `solution`, a periodic solution of `tree`.
+    pub fn of(tree: &Tree, solution: &Solution) -> Self {
+        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+        Self(
+            (0..tree.vessels.len())
+                .map(|i| {
+                    let tr = solution.trace(i, 0.0).expect("vessel inlets are always recorded");
+                    (mean(&tr.p_pa) - tree.venous_pressure_pa) / mean(&tr.q_m3_s)
+                })
+                .collect(),
+        )
+    }
+
+    /// The resistances of `scaled_full`'s periodic solution (a patient's full tree, with the
+    /// patient's inflow), solved on the wave-speed grid of `reference_full` at
+    /// [`OUTLET_SOLVE_DX_M`] and [`OUTLET_SOLVE_TOLERANCE_MMHG`]; from the process's cache
+    /// when the same tree was solved before.
+    pub fn solve(scaled_full: &Tree, reference_full: &Tree) -> Result<Arc<Self>, TreeError> {
+        let cfg = SolverConfig {
+            dx_max_m: OUTLET_SOLVE_DX_M,
+            tolerance_mmhg: OUTLET_SOLVE_TOLERANCE_MMHG,
+            ..SolverConfig::wave_speed_grid(reference_full)
+        };
+        let key = format!("{:?}|{:?}|{:?}", scaled_full.to_spec(), scaled_full.inflow, cfg);
+        if let Some(hit) = CACHE.lock().expect("cache lock").get(&key) {
+            return Ok(Arc::clone(hit));
+        }
+        let failed = |source| TreeError::OutletSolve {
+            tree: scaled_full.id.clone(),
+            source: Box::new(source),
+        };
+        let solution = Solver::new(scaled_full, &cfg)
+            .map_err(failed)?
+            .run_periodic(&mut |_| true)
+            .map_err(failed)?;
+        let found = Arc::new(Self::of(scaled_full, &solution));
+        let mut cache = CACHE.lock().expect("cache lock");
+        if cache.len() >= CACHE_ENTRIES {
+            cache.clear();
+        }
+        cache.insert(key, Arc::clone(&found));
+        Ok(found)
+    }
+
+    /// The mean input resistance of vessel index `i`, Pa s/m^3.
+    pub fn at(&self, i: usize) -> f64 {
+        self.0[i]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The built-in `reymond8`'s outlets took R_T from the unscaled `reymond96` solved on the
+    /// 1 mm grid to 0.1 mmHg (`hemopinn truncate --spectra nonlinear`); the coarse solve gives
+    /// the same resistances to well under the 0.3 mmHg of MAP they must hold (0.3 / ~90 mmHg
+    /// ~ 0.3%), and a second request is the cached result.
+    #[test]
+    fn coarse_solve_reproduces_the_built_in_truncations_resistances() {
+        let (t96, t8) = (
+            Tree::named_or_file("reymond96").unwrap(),
+            Tree::named_or_file("reymond8").unwrap(),
+        );
+        let in_situ = InSituResistance::solve(&t96, &t96).unwrap();
+        let mut checked = 0;
+        for w in t8.windkessels.iter().filter(|w| w.removed_root.is_some()) {
+            let root = w.removed_root.unwrap();
+            let got = in_situ.at(t96.vessel_index(root).unwrap());
+            let rel = got / w.total_resistance() - 1.0;
+            println!(
+                "{}: R_T {got:.4e} against the built-in {:.4e} ({:+.3}%)",
+                w.name,
+                w.total_resistance(),
+                100.0 * rel
+            );
+            assert!(rel.abs() < 1e-3, "{}: {rel:e}", w.name);
+            checked += 1;
+        }
+        assert_eq!(checked, 7);
+        assert!(Arc::ptr_eq(&in_situ, &InSituResistance::solve(&t96, &t96).unwrap()));
+    }
+}
