@@ -1,12 +1,15 @@
 //! Forward-solver benchmark (issue 2): full periodic solves on one thread, with the cells,
 //! steps, cycles and ns per cell update; plus the accuracy of the wave-speed grid against the
-//! uniform dx <= 1 mm grid on `reymond96`; and the linear network solver.
+//! uniform dx <= 1 mm grid on `reymond96`; the linear network solver; and the cost of a
+//! patient's truncated tree (scaling revision 2: one coarse full-tree solve, then cached).
 //!
 //! `cargo bench -p hemopinn-models --bench forward` (add `-- --quick` to skip the uniform
 //! reymond96 reference solve).
 
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::patient::Patient;
+use hemopinn_models::patient::scaling::patient_tree;
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 
 fn solve(tree: &Tree, grid: GridMode) -> Solution {
@@ -75,6 +78,7 @@ fn main() {
         "linear solver, reymond96, 25 harmonics (+ DC): median {:.2} ms over 5",
         times[2] * 1e3
     );
+    patient_trees();
     if !quick {
         let uni = report("reymond96", GridMode::Uniform, 1);
         for site in ["aortic_root", "cuff", "radial", "carotid", "femoral"] {
@@ -83,5 +87,37 @@ fn main() {
                 max_diff_mmhg(&ws, &uni, site)
             );
         }
+    }
+}
+
+/// A patient's `reymond8` (`patient_tree`): the first build of each patient solves its full
+/// tree for the lumped outlets' R_T, a second build of the same tree is the process's cache.
+fn patient_trees() {
+    let full = Tree::named_or_file("reymond96").unwrap();
+    let cut = Tree::named_or_file("reymond8").unwrap();
+    let toml = |id: &str, age: f64, sex: &str, hr: f64, pwv: f64, sbp: f64, dbp: f64| {
+        let text = format!(
+            "schema_version = 1\nid = \"{id}\"\nage_years = {age}\nsex = \"{sex}\"\nheight_m = 1.70\n\
+             heart_rate_bpm = {hr}\ncfpwv_m_s = {pwv}\ncuff_sbp_mmhg = {sbp}\ncuff_dbp_mmhg = {dbp}\n"
+        );
+        Patient::from_toml(id, &text).unwrap()
+    };
+    let patients = [
+        Patient::default_patient(),
+        toml("young_29m", 29.0, "male", 52.0, 6.1, 122.0, 72.0),
+        toml("stiff_74f", 74.0, "female", 70.0, 15.5, 196.0, 58.0),
+    ];
+    for p in &patients {
+        let time = || {
+            let t0 = std::time::Instant::now();
+            std::hint::black_box(patient_tree(&full, &cut, p, 1.0, 1.0, None).unwrap());
+            t0.elapsed().as_secs_f64()
+        };
+        let (first, again) = (time(), time());
+        println!(
+            "patient tree reymond8@{}: first build {first:.2} s (its full-tree solve), again {:.2} ms (cached)",
+            p.id,
+            again * 1e3
+        );
     }
 }

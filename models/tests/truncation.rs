@@ -105,8 +105,9 @@ fn lumped_outlets_preserve_mean_flow() {
 /// P / mean Q at each cut of the patient's own full-tree solution (scaling revision 2), so MAP
 /// is the full tree's to the issue's 0.3 mmHg (BENCHMARKS.md "Truncation that follows the
 /// patient": up to 0.9 mmHg off with revision 1's linear DC rule, 2.6-4.1 when R_T followed
-/// the terminal multiplier alone). SBP is not asserted: the stiff patient's is 12 mmHg low,
-/// the WK3 outlets' dynamic shortfall (issue 20 item 2).
+/// the terminal multiplier alone), and DBP within 2.5 mmHg (measured: +2.38 at the root of
+/// the stiff patient, under 0.9 for the others). SBP is not asserted: the stiff patient's is
+/// 13-14 mmHg low, the WK3 outlets' dynamic shortfall (issue 20 item 2).
 #[test]
 fn patient_truncations_keep_the_full_tree_mean_and_diastolic_pressure() {
     use hemopinn_models::cohort::solver_config;
@@ -140,7 +141,7 @@ fn patient_truncations_keep_the_full_tree_mean_and_diastolic_pressure() {
         println!("{}: reymond8 - reymond96, mmHg: {}", p.id, shown.join(", "));
         for (site, [_, dbp, map]) in [("central", d.central), ("cuff", d.cuff)] {
             assert!(map.abs() <= 0.3, "{}: {site} MAP {map:+.2} mmHg", p.id);
-            assert!(dbp.abs() <= 3.5, "{}: {site} DBP {dbp:+.2} mmHg", p.id);
+            assert!(dbp.abs() <= 2.5, "{}: {site} DBP {dbp:+.2} mmHg", p.id);
         }
     }
 }
