@@ -130,4 +130,36 @@ mod tests {
         assert_eq!(checked, 7);
         assert!(Arc::ptr_eq(&in_situ, &InSituResistance::solve(&t96, &t96).unwrap()));
     }
+
+    /// A full tree whose solve fails (here a 20-litre stroke volume) is an error naming the
+    /// tree and what to check, not a panic or a tree with garbage outlets.
+    #[test]
+    fn a_failed_outlet_solve_is_a_clear_error() {
+        let mut t96 = Tree::named_or_file("reymond96").unwrap();
+        let reference = t96.clone();
+        t96.inflow = crate::patient::template::inflow_template(&reference.inflow, 60.0, 2e-2);
+        let e = InSituResistance::solve(&t96, &reference).unwrap_err().to_string();
+        assert!(
+            e.contains("reymond96") && e.contains("lumped-outlet resistances") && e.contains("check"),
+            "{e}"
+        );
+    }
+
+    /// A mean flow that does not enter a removed root gives no resistance: an error naming the
+    /// outlet.
+    #[test]
+    fn a_non_positive_outlet_resistance_is_a_clear_error() {
+        let (t96, t8) = (
+            Tree::named_or_file("reymond96").unwrap(),
+            Tree::named_or_file("reymond8").unwrap(),
+        );
+        let p = crate::patient::Patient::default_patient();
+        let s = crate::patient::scaling::Scaling::for_patient(&t96, &p, 1.0, 1.0).unwrap();
+        let bad = InSituResistance(vec![-1.0; t96.vessels.len()]);
+        let e = s.apply_truncated(&t8, &t96, &bad).unwrap_err().to_string();
+        assert!(
+            e.contains("lumped outlet") && e.contains("r_total") && e.contains("positive mean flow"),
+            "{e}"
+        );
+    }
 }
