@@ -177,3 +177,16 @@ fn bad_solver_setting_is_named() {
     let e = Solver::new(&tree, &cfg).err().unwrap().to_string();
     assert!(e.contains("cfl"), "{e}");
 }
+
+#[test]
+fn bad_taper_refinement_is_named() {
+    let tree = load(GOOD).unwrap();
+    for bad in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+        let cfg = SolverConfig {
+            max_taper_per_cell: Some(bad),
+            ..Default::default()
+        };
+        let e = Solver::new(&tree, &cfg).err().unwrap().to_string();
+        assert!(e.contains("max_taper_per_cell") && e.contains("positive"), "{e}");
+    }
+}

@@ -6,19 +6,17 @@
 //!
 //! The linear model includes the mean-flow (convective) terms of the linearised equations
 //! (`models/src/linear/mod.rs`); without them reymond96 differed by 1.3-5% in all 96 vessels.
-//! Measured (BENCHMARKS.md): ibif 0.08%, CCA 0.10%, reymond8 0.19%, reymond96 <= 1% in 94 of 96
-//! vessels; the two ophthalmic arteries differ by 10%, an under-resolution of the nonlinear
-//! solver there (4 cells for a 4:1 area taper; 16 cells bring an isolated copy to 0.06%).
+//! Measured (BENCHMARKS.md): ibif 0.08%, CCA 0.10%, reymond8 0.19%, reymond96 <= 0.66% in all
+//! 96 vessels. The two ophthalmic arteries (a 4:1 area taper in 11 mm) differed by 10% on their
+//! 4 cells of the wave-speed grid; they now get 14 cells in local time steps (the solver's
+//! `max_taper_per_cell`) and differ by 0.65%.
 
 use hemopinn_models::Tree;
 use hemopinn_models::linear::LinearNetwork;
 use hemopinn_models::solver::{GridMode, Solver, SolverConfig};
 
-/// (vessel id, max oscillatory difference / pulse pressure).
-type VesselError = (u32, f64);
-
 /// The difference at every vessel midpoint.
-fn relative_errors(name: &str) -> Vec<VesselError> {
+fn relative_errors(name: &str) -> Vec<f64> {
     let mut tree = Tree::named_or_file(name).unwrap();
     tree.inflow = tree.inflow.with_pulsatility(0.01);
     let cfg = SolverConfig {
@@ -54,13 +52,13 @@ fn relative_errors(name: &str) -> Vec<VesselError> {
                 e * 100.0
             );
         }
-        errors.push((tree.vessels[v].id, e));
+        errors.push(e);
     }
     errors
 }
 
 fn worst_relative_error(name: &str) -> f64 {
-    let worst = relative_errors(name).iter().map(|e| e.1).fold(0.0, f64::max);
+    let worst = relative_errors(name).into_iter().fold(0.0, f64::max);
     println!(
         "{name}: worst oscillatory difference {:.3}% of pulse pressure",
         worst * 100.0
@@ -90,13 +88,6 @@ fn reymond8_linear_limit() {
 
 #[test]
 fn reymond96_linear_limit() {
-    let errors = relative_errors("reymond96");
-    let (ophthalmic, rest): (Vec<VesselError>, Vec<VesselError>) =
-        errors.into_iter().partition(|(id, _)| *id == 80 || *id == 82);
-    let worst_rest = rest.iter().map(|e| e.1).fold(0.0, f64::max);
-    println!("reymond96: worst over the 94 other vessels {:.3}%", worst_rest * 100.0);
-    assert!(worst_rest <= 0.01, "{worst_rest}");
-    // Measured shortfall: the two ophthalmic arteries (11 mm, area tapering 4:1, 4 cells on the
-    // wave-speed grid) are under-resolved by the nonlinear solver; see BENCHMARKS.md.
-    assert!(ophthalmic.iter().all(|e| e.1 <= 0.12), "{ophthalmic:?}");
+    // Every vessel, the ophthalmic arteries included (issue 20 item 3).
+    assert!(worst_relative_error("reymond96") <= 0.01);
 }

@@ -51,8 +51,10 @@ pub use crate::tree::R1_CAP_FRACTION;
 /// 1: R_T x the ratio of the removed subtree's DC input resistance in the scaled and the
 /// unscaled full tree (the linear network at zero frequency, issue 20); 2: R_T = mean P / mean
 /// Q at the cut in the nonlinear periodic solution of the patient's full tree
-/// ([`Scaling::apply_truncated`], [`InSituResistance`]).
-pub const SCALING_REVISION: u32 = 2;
+/// ([`Scaling::apply_truncated`], [`InSituResistance`]); 3: as 2, with the full tree's steeply
+/// tapering vessels (the ophthalmic and basilar arteries) resolved in local time steps
+/// ([`crate::solver::SolverConfig::max_taper_per_cell`]), which moves R_T by up to 0.05%.
+pub const SCALING_REVISION: u32 = 3;
 
 /// What the scaling did, for reports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

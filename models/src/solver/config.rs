@@ -29,6 +29,13 @@ pub struct SolverConfig {
     pub grid: GridMode,
     /// Fewest cells in a vessel.
     pub min_cells: usize,
+    /// Largest change of the reference area across one cell, as |ln(A_distal / A_proximal)|
+    /// over the vessel divided by its cells. A vessel that tapers faster than this on its
+    /// wave-speed or uniform grid gets more cells, and is advanced in local steps so that the
+    /// global time step stays what its original grid allowed (the ophthalmic arteries taper
+    /// 4:1 in 11 mm: 4 cells on the default grid, 14 with 0.1). `None`: no refinement (a
+    /// settings file turns it off with a value above every taper, such as 10).
+    pub max_taper_per_cell: Option<f64>,
     /// For [`GridMode::WaveSpeed`]: the wave speed at which a cell is `dx_max_m` long, m/s.
     /// `None` takes the slowest vessel of the tree (dx_max there). A fixed value keeps the
     /// number of cells per wavelength of a reference network when a patient's arteries are
@@ -87,6 +94,7 @@ impl Default for SolverConfig {
             dx_max_m: 1e-3,
             grid: GridMode::Uniform,
             min_cells: 1,
+            max_taper_per_cell: Some(0.1),
             wave_speed_reference_m_s: None,
             samples_per_cycle: 500,
             tolerance_mmhg: 0.1,
@@ -134,6 +142,15 @@ impl SolverConfig {
                 "dx_max_m",
                 self.dx_max_m,
                 "must lie in [5e-5, 0.05] m (0.05 to 50 mm: finer runs for hours, coarser resolves no wave)",
+            );
+        }
+        if let Some(t) = self.max_taper_per_cell
+            && !(t > 0.0 && t.is_finite())
+        {
+            return bad(
+                "max_taper_per_cell",
+                t,
+                "must be positive (default 0.1; a value above the steepest taper, such as 10, refines nothing)",
             );
         }
         if self.min_cells < 1 {

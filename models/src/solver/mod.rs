@@ -17,6 +17,7 @@ mod discretisation;
 pub mod grid;
 mod junction;
 mod law;
+mod local_steps;
 mod network;
 mod periodic;
 mod solution;
@@ -59,7 +60,7 @@ impl<'t> Solver<'t> {
             state: State::new(tree, &disc.grids),
             disc,
             clock: TimeStep::new(tree.vessels.len()),
-            scratch: Scratch::new(),
+            scratch: Scratch::new(tree.vessels.len()),
         };
         solver.state.initialise(
             tree,

@@ -1,7 +1,8 @@
 //! One time step of the whole network, t^n -> t^{n+1}: the predictor in every vessel, then at
 //! every node the vessel ends' characteristics, the Windkessels and the inflow solved for the
-//! junction pressure (static or total, [`super::JunctionPressure`]), then the corrector; with
-//! the scratch space the junction solves reuse.
+//! junction pressure (static or total, [`super::JunctionPressure`]), then the corrector; the
+//! vessels in local steps and their nodes in between (`local_steps.rs`); with the scratch space
+//! the junction solves reuse.
 
 use super::discretisation::with_law;
 use super::junction::{self, EndFace, EndRelation};
@@ -19,15 +20,19 @@ pub(super) struct Scratch {
     pub wk_affine: Vec<(f64, f64)>,
     /// Each end's face state from the junction solve.
     pub faces: Vec<EndFace>,
+    /// Per vessel and end: the sum of (A, Q, P) over the local steps of a node in local steps
+    /// where this vessel takes one step (its face for that step is their mean).
+    pub summed_faces: Vec<[[f64; 3]; 2]>,
 }
 
 impl Scratch {
-    /// Empty, with room for a typical junction.
-    pub fn new() -> Self {
+    /// Empty, with room for a typical junction and `vessels` vessels' summed faces.
+    pub fn new(vessels: usize) -> Self {
         Self {
             ends: Vec::with_capacity(8),
             wk_affine: Vec::with_capacity(4),
             faces: Vec::with_capacity(8),
+            summed_faces: vec![[[0.0; 3]; 2]; vessels],
         }
     }
 }
@@ -55,131 +60,178 @@ impl Solver<'_> {
     ) -> Result<(), SolverError> {
         let flow = self.disc.flow;
         for v in 0..self.disc.grids.len() {
+            // A vessel in local steps predicts its first local step.
+            let h = dt / self.disc.grids[v].substeps as f64;
             with_law!(self.disc, v, |law| step::predictor(
                 &law,
                 &self.disc.grids[v],
                 &mut self.state.vessels[v],
                 flow,
-                dt
+                h
             ));
         }
         if sample.is_some() {
             self.check_states(t, dt, cycle)?;
         }
-        let t_half = t + 0.5 * dt;
-        let q_in = self.tree.inflow.at(t_half);
-        let p_out = self.tree.venous_pressure_pa;
-        for (k, node) in self.tree.nodes().iter().enumerate() {
-            self.scratch.ends.clear();
-            for (&v, distal) in node
-                .incoming
-                .iter()
-                .map(|v| (v, true))
-                .chain(node.outgoing.iter().map(|v| (v, false)))
-            {
-                let (q0, m) = with_law!(self.disc, v, |law| step::end_characteristic(
+        for k in 0..self.tree.nodes().len() {
+            if self.disc.node_substeps[k] == 1 {
+                self.solve_node(k, t, 0.5 * dt, dt, budget)?;
+            }
+        }
+        for group in 0..self.disc.local_groups.len() {
+            self.local_steps(group, t, dt, sample, traces, budget)?;
+        }
+        if let Some(i) = sample {
+            self.sample(i, traces, 1);
+        }
+        for v in 0..self.disc.grids.len() {
+            if self.disc.grids[v].substeps == 1 {
+                with_law!(self.disc, v, |law| step::corrector(
                     &law,
                     &self.disc.grids[v],
-                    &self.state.vessels[v],
+                    &mut self.state.vessels[v],
                     flow,
-                    dt,
-                    distal
-                ));
-                let law = self.disc.end_laws[v][distal as usize];
-                self.scratch.ends.push(EndRelation {
-                    sign: if distal { 1.0 } else { -1.0 },
-                    q0,
-                    m,
-                    law,
-                });
-            }
-            self.scratch.wk_affine.clear();
-            for &w in &node.windkessels {
-                self.scratch.wk_affine.push(windkessel::affine_flow(
-                    &self.tree.windkessels[w],
-                    &self.state.wk[w],
-                    dt,
-                    p_out,
+                    dt
                 ));
             }
-            let inflow = if node.inlet { q_in } else { 0.0 };
-            let total = self.cfg.junction_pressure == JunctionPressure::Total && self.scratch.ends.len() >= 2;
-            let table = self.disc.table.as_ref();
-            let solved = if total {
-                total_pressure::solve(
-                    &self.scratch.ends,
-                    &self.scratch.wk_affine,
-                    inflow,
-                    self.disc.rho,
-                    table,
-                    self.state.node_p[k],
-                    &mut self.scratch.faces,
-                )
+        }
+        Ok(())
+    }
+
+    /// Solves node `k` for its pressure at t + `since` over a step of `h` (the global step, or
+    /// a local one at a node in local steps), and sets its vessel ends' faces, advances its
+    /// Windkessels and books the volumes. A vessel in local steps traces its characteristic
+    /// over its own step; any other over 2 `since` (its own step at an ordinary node); where the
+    /// other takes one step across several local ones, its faces are summed for their mean.
+    pub(super) fn solve_node(
+        &mut self,
+        k: usize,
+        t: f64,
+        since: f64,
+        h: f64,
+        budget: &mut VolumeBudget,
+    ) -> Result<(), SolverError> {
+        let flow = self.disc.flow;
+        let node = &self.tree.nodes()[k];
+        let t_face = t + since;
+        let local = self.disc.node_substeps[k] > 1;
+        let ends = || {
+            node.incoming
+                .iter()
+                .map(|&v| (v, true))
+                .chain(node.outgoing.iter().map(|&v| (v, false)))
+        };
+        self.scratch.ends.clear();
+        for (v, distal) in ends() {
+            let traced = if self.disc.grids[v].substeps > 1 {
+                h
             } else {
-                junction::solve(
-                    &self.scratch.ends,
-                    &self.scratch.wk_affine,
-                    inflow,
-                    table,
-                    self.state.node_p[k],
-                )
-                .inspect(|&p| junction::static_faces(&self.scratch.ends, p, table, &mut self.scratch.faces))
+                2.0 * since
             };
-            // The Windkessels' pressure: static, or total under total-pressure continuity.
-            let p = solved.ok_or(SolverError::Junction {
-                vessel: self.tree.vessels[*node.incoming.first().or(node.outgoing.first()).unwrap()].id,
-                time_s: t_half,
-            })?;
-            self.state.node_p[k] = p;
-            let (mut vin, mut vout) = (inflow, 0.0);
-            for ((e, face), (&v, distal)) in self.scratch.ends.iter().zip(&self.scratch.faces).zip(
-                node.incoming
-                    .iter()
-                    .map(|v| (v, true))
-                    .chain(node.outgoing.iter().map(|v| (v, false))),
-            ) {
-                let q = e.q0 + e.m * face.a;
+            let (q0, m) = with_law!(self.disc, v, |law| step::end_characteristic(
+                &law,
+                &self.disc.grids[v],
+                &self.state.vessels[v],
+                flow,
+                traced,
+                distal
+            ));
+            let law = self.disc.end_laws[v][distal as usize];
+            self.scratch.ends.push(EndRelation {
+                sign: if distal { 1.0 } else { -1.0 },
+                q0,
+                m,
+                law,
+            });
+        }
+        let p_out = self.tree.venous_pressure_pa;
+        self.scratch.wk_affine.clear();
+        for &w in &node.windkessels {
+            self.scratch.wk_affine.push(windkessel::affine_flow(
+                &self.tree.windkessels[w],
+                &self.state.wk[w],
+                h,
+                p_out,
+            ));
+        }
+        let inflow = if node.inlet { self.tree.inflow.at(t_face) } else { 0.0 };
+        let total = self.cfg.junction_pressure == JunctionPressure::Total && self.scratch.ends.len() >= 2;
+        let table = self.disc.table.as_ref();
+        let solved = if total {
+            total_pressure::solve(
+                &self.scratch.ends,
+                &self.scratch.wk_affine,
+                inflow,
+                self.disc.rho,
+                table,
+                self.state.node_p[k],
+                &mut self.scratch.faces,
+            )
+        } else {
+            junction::solve(
+                &self.scratch.ends,
+                &self.scratch.wk_affine,
+                inflow,
+                table,
+                self.state.node_p[k],
+            )
+            .inspect(|&p| junction::static_faces(&self.scratch.ends, p, table, &mut self.scratch.faces))
+        };
+        // The Windkessels' pressure: static, or total under total-pressure continuity.
+        let p = solved.ok_or(SolverError::Junction {
+            vessel: self.tree.vessels[*node.incoming.first().or(node.outgoing.first()).unwrap()].id,
+            time_s: t_face,
+        })?;
+        self.state.node_p[k] = p;
+        let (mut vin, mut vout) = (inflow, 0.0);
+        for ((e, face), (v, distal)) in self.scratch.ends.iter().zip(&self.scratch.faces).zip(ends()) {
+            let q = e.q0 + e.m * face.a;
+            if local && self.disc.grids[v].substeps == 1 {
+                let sum = &mut self.scratch.summed_faces[v][distal as usize];
+                for (s, x) in sum.iter_mut().zip([face.a, q, face.p]) {
+                    *s += x;
+                }
+            } else {
                 let st = &mut self.state.vessels[v];
                 let j = if distal { st.af.len() - 1 } else { 0 };
                 st.af[j] = face.a;
                 st.qf[j] = q;
                 st.p_end[distal as usize] = face.p;
-                if distal {
-                    vin += q;
-                } else {
-                    vout += q;
-                }
             }
-            for &w in &node.windkessels {
-                let q = windkessel::advance(&self.tree.windkessels[w], &mut self.state.wk[w], dt, p_out, p);
-                budget.windkessel_m3[w] += q * dt;
+            if distal {
+                vin += q;
+            } else {
                 vout += q;
             }
-            budget.node_in_m3[k] += vin * dt;
-            budget.node_out_m3[k] += vout * dt;
         }
-        budget.inflow_m3 += q_in * dt;
-        if let Some(i) = sample {
-            for (probe, trace) in self.disc.probes.iter().zip(traces.iter_mut()) {
-                let [a, q, p] = sample_probe(
-                    &self.disc.grids[probe.vessel],
-                    &self.state.vessels[probe.vessel],
-                    probe.xi,
-                );
-                trace.a_m2[i] = a;
-                trace.q_m3_s[i] = q;
-                trace.p_pa[i] = p;
-            }
+        for &w in &node.windkessels {
+            let q = windkessel::advance(&self.tree.windkessels[w], &mut self.state.wk[w], h, p_out, p);
+            budget.windkessel_m3[w] += q * h;
+            vout += q;
         }
-        for v in 0..self.disc.grids.len() {
-            with_law!(self.disc, v, |law| step::corrector(
-                &law,
-                &self.disc.grids[v],
-                &mut self.state.vessels[v],
-                flow,
-                dt
-            ));
+        budget.node_in_m3[k] += vin * h;
+        budget.node_out_m3[k] += vout * h;
+        if node.inlet {
+            budget.inflow_m3 += inflow * h;
         }
         Ok(())
+    }
+
+    /// Records output sample `i` at the probes of the vessels taking `substeps` local steps
+    /// (each at its t^n: cells before their first corrector, faces either side).
+    pub(super) fn sample(&self, i: usize, traces: &mut [Trace], substeps: usize) {
+        for (probe, trace) in self.disc.probes.iter().zip(traces.iter_mut()) {
+            if self.disc.grids[probe.vessel].substeps != substeps {
+                continue;
+            }
+            let [a, q, p] = sample_probe(
+                &self.disc.grids[probe.vessel],
+                &self.state.vessels[probe.vessel],
+                probe.xi,
+            );
+            trace.a_m2[i] = a;
+            trace.q_m3_s[i] = q;
+            trace.p_pa[i] = p;
+        }
     }
 }

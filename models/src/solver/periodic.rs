@@ -4,9 +4,9 @@
 
 use std::time::Instant;
 
-use super::Solver;
 use super::solution::{CycleReport, Solution, Trace, VolumeBudget};
 use super::state::State;
+use super::{Solver, VesselGrid};
 use crate::SolverError;
 use crate::units::pa_to_mmhg;
 
@@ -35,7 +35,7 @@ impl Solver<'_> {
             cell_updates += updates;
         }
         let cells: Vec<usize> = self.disc.grids.iter().map(|g| g.cells).collect();
-        let total_cells: usize = cells.iter().sum();
+        let updates_per_step: usize = self.disc.grids.iter().map(VesselGrid::updates_per_step).sum();
         let mut cycle = 0;
         let mut starts: Vec<Vec<f64>> = Vec::new();
         loop {
@@ -98,7 +98,7 @@ impl Solver<'_> {
                     .for_each(|(c, b)| *c = c.max(*b));
             }
             total_steps += steps;
-            cell_updates += (steps * total_cells) as u64;
+            cell_updates += (steps * updates_per_step) as u64;
             budget.stored_end_m3 = self.state.stored_volume(&self.disc.grids);
             let mid_now: Vec<Vec<f64>> = mid.iter().map(|&k| traces[k].p_pa.clone()).collect();
             let rms = match &prev_mid {

@@ -82,7 +82,7 @@ pub struct Solution {
     pub total_steps: usize,
     /// Cells per vessel.
     pub cells: Vec<usize>,
-    /// Cell updates over the whole run (sum of cells x steps).
+    /// Cell updates over the whole run (sum of cells x local steps).
     pub cell_updates: u64,
     /// Wall time of the run, s.
     pub wall_time_s: f64,

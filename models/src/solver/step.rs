@@ -141,27 +141,59 @@ pub(crate) fn end_characteristic<L: PointLaw>(
     // Foot of the characteristic: distance d = |lambda| dt/2 from the end, with cell i0's speed.
     let (u0, _, ct0) = speed(st.a[i0], st.q[i0], st.p[i0], g.a_ref_cell[i0]);
     let d = (flow.alpha * u0 + sign * ct0).abs() * 0.5 * dt;
-    // Flow and the area ratio A / A_ref are extrapolated linearly from cells i0 (centre at dx/2
-    // from the end) and i1; the reference area and taper at the foot come from the geometry
-    // (between the end face and cell i0), so tapering is exact even with one cell.
-    let j_end = if distal { n } else { 0 };
-    let w = if i0 == i1 { 0.0 } else { (0.5 * g.dx - d) / g.dx };
     let ratio = |i: usize| st.a[i] * g.inv_a_ref_cell[i];
-    let we = d / (0.5 * g.dx);
-    let aref = g.a_ref_face[j_end] + we * (g.a_ref_cell[i0] - g.a_ref_face[j_end]);
-    let tau = g.tau_face[j_end] + we * (g.tau_cell[i0] - g.tau_face[j_end]);
-    let foot = [
-        (ratio(i0) + w * (ratio(i0) - ratio(i1))) * aref,
-        st.q[i0] + w * (st.q[i0] - st.q[i1]),
-        aref,
-        tau,
-    ];
-    let [af, qf, aref, tau] = foot;
-    let (pf, _) = law.p_and_b(af, aref, 1.0 / aref);
-    let (u, c2, ct) = speed(af, qf, pf, aref);
-    let src = -flow.kr * qf / af + c2 * law.area_slope(af, aref, tau);
+    // (A, Q, A_ref, taper) at distance `d` from the end.
+    let state_at = |d: f64| {
+        if d <= 0.5 * g.dx || i0 == i1 {
+            // Within the end's half cell (every vessel's own step): flow and the area ratio
+            // A / A_ref are extrapolated linearly from cells i0 (centre at dx/2 from the end)
+            // and i1; the reference area and taper come from the geometry (between the end
+            // face and cell i0), so tapering is exact even with one cell.
+            let j_end = if distal { n } else { 0 };
+            let w = if i0 == i1 { 0.0 } else { (0.5 * g.dx - d) / g.dx };
+            let we = d / (0.5 * g.dx);
+            let aref = g.a_ref_face[j_end] + we * (g.a_ref_cell[i0] - g.a_ref_face[j_end]);
+            let tau = g.tau_face[j_end] + we * (g.tau_cell[i0] - g.tau_face[j_end]);
+            [
+                (ratio(i0) + w * (ratio(i0) - ratio(i1))) * aref,
+                st.q[i0] + w * (st.q[i0] - st.q[i1]),
+                aref,
+                tau,
+            ]
+        } else {
+            // Deeper (a vessel meeting one in local steps is traced over up to two of its own
+            // steps, see `local_steps`): interpolated between the cell centres either side.
+            let s = d / g.dx - 0.5;
+            let j = (s.floor() as usize).min(n - 2);
+            let f = s - j as f64;
+            let at = |j: usize| if distal { n - 1 - j } else { j };
+            let (c0, c1) = (at(j), at(j + 1));
+            let lerp = |x: &[f64]| x[c0] + f * (x[c1] - x[c0]);
+            let aref = lerp(&g.a_ref_cell);
+            [
+                (ratio(c0) + f * (ratio(c1) - ratio(c0))) * aref,
+                lerp(&st.q),
+                aref,
+                lerp(&g.tau_cell),
+            ]
+        }
+    };
+    let foot = state_at(d);
+    // The characteristic's direction and source are taken at the foot while it lies within
+    // the end's half cell; when it reaches deeper, at the path's midpoint, which keeps the
+    // relation second order where the state changes across the path.
+    let along = if d > 0.5 * g.dx && i0 != i1 {
+        state_at(0.5 * d)
+    } else {
+        foot
+    };
+    let [am, qm, aref, tau] = along;
+    let (pm, _) = law.p_and_b(am, aref, 1.0 / aref);
+    let (u, c2, ct) = speed(am, qm, pm, aref);
+    let src = -flow.kr * qm / am + c2 * law.area_slope(am, aref, tau);
     // l1 (A_b - A_f) + (Q_b - Q_f) = dt/2 src, l1 = -alpha u + sign c~.
     let l1 = -flow.alpha * u + sign * ct;
+    let [af, qf, _, _] = foot;
     let q0 = qf + 0.5 * dt * src + l1 * af;
     (q0, -l1)
 }

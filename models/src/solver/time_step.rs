@@ -34,7 +34,7 @@ impl TimeStep {
             let courant = grids
                 .iter()
                 .zip(&self.max_speed)
-                .map(|(g, &c)| c * dt / g.dx)
+                .map(|(g, &c)| c * dt / g.dx_step())
                 .fold(0.0, f64::max);
             if courant <= 1.05 * cfg.cfl {
                 return (dt, m);
@@ -51,7 +51,7 @@ impl TimeStep {
         let dt_cfl = grids
             .iter()
             .zip(&self.max_speed)
-            .map(|(g, &c)| g.dx / c)
+            .map(|(g, &c)| g.dx_step() / c)
             .fold(f64::INFINITY, f64::min)
             * cfg.cfl;
         let s = cfg.samples_per_cycle;
@@ -84,7 +84,7 @@ impl Solver<'_> {
                 }
                 speed
             });
-            let courant = speed * dt / g.dx;
+            let courant = speed * dt / g.dx_step();
             if courant > 1.0 {
                 return Err(SolverError::Cfl {
                     vessel: self.tree.vessels[v].id,

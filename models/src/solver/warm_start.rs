@@ -2,7 +2,7 @@
 //! the real grid, then a short burn-in there.
 
 use super::state::sample_probe;
-use super::{GridMode, Solver};
+use super::{GridMode, Solver, VesselGrid};
 use crate::SolverError;
 use crate::tube_law::TubeLaw;
 
@@ -17,6 +17,8 @@ impl Solver<'_> {
         let mut cfg = self.cfg.clone();
         cfg.dx_max_m = (cfg.dx_max_m * self.cfg.warm_start_coarsening as f64).min(super::config::MAX_DX_M);
         cfg.min_cells = 1;
+        // The warm start need not resolve steep tapers (the fine run does).
+        cfg.max_taper_per_cell = None;
         cfg.warm_start_coarsening = 1;
         cfg.tolerance_mmhg = self.cfg.warm_start_tolerance_mmhg;
         cfg.samples_per_cycle = 50;
@@ -75,8 +77,8 @@ impl Solver<'_> {
         let steps = m * self.cfg.samples_per_cycle;
         let burn = steps - ((1.0 - BURN_IN) * steps as f64).round() as usize;
         self.advance((steps - burn) as f64 * dt, dt, burn)?;
-        let total_cells: usize = self.disc.grids.iter().map(|g| g.cells).sum();
-        let coarse_cells: usize = coarse.disc.grids.iter().map(|g| g.cells).sum();
+        let total_cells: usize = self.disc.grids.iter().map(VesselGrid::updates_per_step).sum();
+        let coarse_cells: usize = coarse.disc.grids.iter().map(VesselGrid::updates_per_step).sum();
         Ok((
             sol.total_steps + coarse_burn + burn,
             sol.cell_updates + (coarse_burn * coarse_cells + burn * total_cells) as u64,

@@ -1,0 +1,150 @@
+//! Local time stepping: a vessel with more cells than its wave speed needs (a steep taper,
+//! [`super::SolverConfig::max_taper_per_cell`]) takes [`VesselGrid::substeps`] local steps per
+//! global step, so that its short cells do not cut the global time step.
+//!
+//! At each local step the nodes at its ends are solved again at that step's half time: the
+//! vessel's own characteristic is traced over its local step, a neighbour's (which takes one
+//! global step) from its state at t^n over twice the time to that half time. Pressure is
+//! continuous at every local step, as at any node. A neighbour's face for its one step is the
+//! mean of its local faces: it receives exactly the volume the node sent, so mass is conserved
+//! as everywhere else, and the mean of faces at times symmetric about t^{n+1/2} is its face
+//! there to second order. (Solving the node once per global step and handing the vessel the
+//! node's flow leaves a pressure jump between node and vessel: the relation traced over the
+//! global step does not match the steady state of the vessel's shorter steps, 0.2-0.3 mmHg in
+//! a 5 mm basilar artery, enough to shift 1.5% of the flow through the circle of Willis.)
+
+use super::discretisation::with_law;
+use super::grid::VesselGrid;
+use super::solution::{Trace, VolumeBudget};
+use super::{Solver, step};
+use crate::SolverError;
+use crate::tree::Tree;
+
+/// The vessels that take the same number of local steps, and the nodes they meet.
+#[derive(Debug, Clone)]
+pub(super) struct LocalGroup {
+    /// Local steps per global step.
+    pub substeps: usize,
+    /// The vessels (indices).
+    pub vessels: Vec<usize>,
+    /// The nodes at their ends (indices).
+    pub nodes: Vec<usize>,
+}
+
+/// Each node's local steps per global step (the most of its vessels'), and the groups. Vessels
+/// in local steps that meet at a node take the same number (the largest of theirs), so that a
+/// node is solved at one set of times; `grids`' substeps are raised to match.
+pub(super) fn local_groups(tree: &Tree, grids: &mut [VesselGrid]) -> (Vec<usize>, Vec<LocalGroup>) {
+    let ends = |v: usize| [tree.proximal_node(v), tree.distal_node(v)];
+    let node_substeps = loop {
+        let node_substeps: Vec<usize> = tree
+            .nodes()
+            .iter()
+            .map(|n| {
+                n.incoming
+                    .iter()
+                    .chain(&n.outgoing)
+                    .map(|&v| grids[v].substeps)
+                    .max()
+                    .unwrap_or(1)
+            })
+            .collect();
+        let mut changed = false;
+        for (v, g) in grids.iter_mut().enumerate() {
+            let k = ends(v).map(|n| node_substeps[n]).into_iter().max().unwrap_or(1);
+            if g.substeps > 1 && k > g.substeps {
+                g.substeps = k;
+                changed = true;
+            }
+        }
+        if !changed {
+            break node_substeps;
+        }
+    };
+    let mut counts: Vec<usize> = grids.iter().map(|g| g.substeps).filter(|&k| k > 1).collect();
+    counts.sort_unstable();
+    counts.dedup();
+    let groups = counts
+        .into_iter()
+        .map(|k| LocalGroup {
+            substeps: k,
+            vessels: (0..grids.len()).filter(|&v| grids[v].substeps == k).collect(),
+            nodes: (0..node_substeps.len()).filter(|&n| node_substeps[n] == k).collect(),
+        })
+        .collect();
+    (node_substeps, groups)
+}
+
+impl Solver<'_> {
+    /// Advances group `group`'s vessels from t^n = `t` to t + `dt` in their local steps, solving
+    /// their nodes at every local step, and sets their neighbours' faces at those nodes to the
+    /// mean of the local ones. Records output sample `sample` at the group's probes.
+    pub(super) fn local_steps(
+        &mut self,
+        group: usize,
+        t: f64,
+        dt: f64,
+        sample: Option<usize>,
+        traces: &mut [Trace],
+        budget: &mut VolumeBudget,
+    ) -> Result<(), SolverError> {
+        let flow = self.disc.flow;
+        let (k, vessels, nodes) = {
+            let g = &self.disc.local_groups[group];
+            (g.substeps, g.vessels.clone(), g.nodes.clone())
+        };
+        let h = dt / k as f64;
+        self.scratch.summed_faces.iter_mut().for_each(|s| *s = [[0.0; 3]; 2]);
+        for m in 0..k {
+            if m > 0 {
+                for &v in &vessels {
+                    with_law!(self.disc, v, |law| step::predictor(
+                        &law,
+                        &self.disc.grids[v],
+                        &mut self.state.vessels[v],
+                        flow,
+                        h
+                    ));
+                }
+            }
+            for &node in &nodes {
+                self.solve_node(node, t, (m as f64 + 0.5) * h, h, budget)?;
+            }
+            if m == 0
+                && let Some(i) = sample
+            {
+                self.sample(i, traces, k);
+            }
+            for &v in &vessels {
+                with_law!(self.disc, v, |law| step::corrector(
+                    &law,
+                    &self.disc.grids[v],
+                    &mut self.state.vessels[v],
+                    flow,
+                    h
+                ));
+            }
+        }
+        // The neighbours' faces: the mean over the local steps.
+        for &node in &nodes {
+            let n = &self.tree.nodes()[node];
+            for (v, distal) in n
+                .incoming
+                .iter()
+                .map(|&v| (v, true))
+                .chain(n.outgoing.iter().map(|&v| (v, false)))
+            {
+                if self.disc.grids[v].substeps > 1 {
+                    continue;
+                }
+                let [a, q, p] = self.scratch.summed_faces[v][distal as usize].map(|s| s / k as f64);
+                let st = &mut self.state.vessels[v];
+                let j = if distal { st.af.len() - 1 } else { 0 };
+                st.af[j] = a;
+                st.qf[j] = q;
+                st.p_end[distal as usize] = p;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,108 @@
+//! Local time stepping (issue 20 item 3): a vessel that tapers faster than the solver's
+//! `max_taper_per_cell` gets more cells and takes several local steps per global step. It must
+//! give the answer of the same cells advanced in global steps, conserve mass, and leave the
+//! global time step where the vessel's original cells put it.
+
+use hemopinn_models::Tree;
+use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig, VolumeBudget};
+
+/// Boileau's common carotid feeding a branch 11 mm long whose area tapers 4:1 (radius 2 -> 1
+/// mm, as the ophthalmic arteries taper), which ends in the carotid's Windkessel.
+fn tapered_branch() -> Tree {
+    let cca = Tree::named_or_file("boileau_cca").unwrap();
+    let mut spec = cca.to_spec();
+    let mut branch = spec.vessels[0].clone();
+    branch.id = 2;
+    branch.name = "tapered branch".into();
+    branch.length_m = 0.011;
+    branch.radius_proximal_m = 2e-3;
+    branch.radius_distal_m = 1e-3;
+    spec.vessels[0].daughters = vec![2];
+    spec.vessels.push(branch);
+    spec.windkessels[0].vessel = 2;
+    Tree::from_spec(spec, cca.inflow.clone()).unwrap()
+}
+
+fn config(max_taper_per_cell: Option<f64>, min_cells: usize) -> SolverConfig {
+    SolverConfig {
+        grid: GridMode::Uniform,
+        dx_max_m: 2e-3,
+        min_cells,
+        max_taper_per_cell,
+        tolerance_mmhg: 1e-3,
+        ..Default::default()
+    }
+}
+
+fn solve(tree: &Tree, cfg: &SolverConfig) -> (Vec<(usize, usize)>, Solution) {
+    let mut solver = Solver::new(tree, cfg).unwrap();
+    let grids = solver.grids().iter().map(|g| (g.cells, g.substeps)).collect();
+    (grids, solver.run_periodic(&mut |_| true).unwrap())
+}
+
+/// Every node's volume in equals its volume out (Newton tolerance), and the budget is exact.
+fn assert_conserves(b: &VolumeBudget) {
+    for (k, (vin, vout)) in b.node_in_m3.iter().zip(&b.node_out_m3).enumerate() {
+        let rel = (vin - vout).abs() / vin.abs().max(1e-12);
+        assert!(rel <= 1e-6, "node {k}: in {vin:e}, out {vout:e} (relative {rel:e})");
+    }
+    let out: f64 = b.windkessel_m3.iter().sum();
+    let stored = b.stored_end_m3 - b.stored_start_m3;
+    assert!((b.inflow_m3 - out - stored).abs() <= 1e-10 * b.inflow_m3);
+}
+
+#[test]
+fn a_steep_taper_takes_local_steps_and_matches_global_steps_on_the_same_cells() {
+    let tree = tapered_branch();
+    // On 2 mm cells the branch has 6, each changing the area by 23%; with at most 10% per
+    // cell it has 14, in 3 local steps per global step.
+    let (coarse_grids, coarse) = solve(&tree, &config(None, 1));
+    let (grids, local) = solve(&tree, &config(Some(0.1), 1));
+    assert_eq!(coarse_grids, [(63, 1), (6, 1)]);
+    assert_eq!(grids, [(63, 1), (14, 3)]);
+    // The same cells, every vessel in global steps (the time step cut to the branch's cells).
+    let (reference_grids, reference) = solve(&tree, &config(None, 14));
+    assert_eq!(reference_grids, [(63, 1), (14, 1)]);
+
+    assert_conserves(&local.budget);
+    println!(
+        "dt: branch's original cells {:.3e} s, local steps {:.3e} s, global steps {:.3e} s",
+        coarse.dt_s, local.dt_s, reference.dt_s
+    );
+    assert!(local.dt_s >= coarse.dt_s, "local steps must not cut the global step");
+    assert!(local.dt_s > 2.0 * reference.dt_s);
+
+    let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
+    for (v, name) in [(0, "carotid"), (1, "branch")] {
+        let (p, p_ref) = (
+            &local.trace(v, 0.5).unwrap().p_pa,
+            &reference.trace(v, 0.5).unwrap().p_pa,
+        );
+        let pp = p_ref.iter().cloned().fold(f64::MIN, f64::max) - p_ref.iter().cloned().fold(f64::MAX, f64::min);
+        let worst = p.iter().zip(p_ref).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / pp;
+        let (q, q_ref) = (
+            mean(&local.trace(v, 0.5).unwrap().q_m3_s),
+            mean(&reference.trace(v, 0.5).unwrap().q_m3_s),
+        );
+        let (mp, mp_ref) = (mean(p), mean(p_ref));
+        println!(
+            "{name} midpoint: largest pressure difference {:.3}% of the pulse pressure, mean pressure {:+.4} mmHg, mean flow {:+.2e} relative",
+            100.0 * worst,
+            (mp - mp_ref) / 133.322,
+            q / q_ref - 1.0
+        );
+        // Measured: 0.004% and 0.019%; mean pressure < 1e-4 mmHg; mean flow 1e-6 and 8e-6.
+        assert!(worst < 1e-3, "{name}: {worst:e}");
+        assert!((mp - mp_ref).abs() < 0.01 * 133.322, "{name}: mean pressure");
+        assert!((q / q_ref - 1.0).abs() < 1e-4, "{name}: mean flow");
+    }
+    // What the refinement buys: the branch's 6 original cells are far from the 14 cells'
+    // answer (measured: 2.3 mmHg lower mean pressure at the branch's midpoint).
+    let (p, p_ref) = (
+        &coarse.trace(1, 0.5).unwrap().p_pa,
+        &reference.trace(1, 0.5).unwrap().p_pa,
+    );
+    let shift = (mean(p) - mean(p_ref)) / 133.322;
+    println!("branch midpoint on its 6 original cells: mean pressure {shift:+.3} mmHg");
+    assert!(shift.abs() > 0.5, "{shift}");
+}
