@@ -34,9 +34,9 @@ fn config(max_taper_per_cell: Option<f64>, min_cells: usize) -> SolverConfig {
     }
 }
 
-fn solve(tree: &Tree, cfg: &SolverConfig) -> (Vec<(usize, usize)>, Solution) {
+fn solve(tree: &Tree, cfg: &SolverConfig) -> (Vec<(usize, bool)>, Solution) {
     let mut solver = Solver::new(tree, cfg).unwrap();
-    let grids = solver.grids().iter().map(|g| (g.cells, g.substeps)).collect();
+    let grids = solver.grids().iter().map(|g| (g.cells, g.is_refined())).collect();
     (grids, solver.run_periodic(&mut |_| true).unwrap())
 }
 
@@ -55,14 +55,14 @@ fn assert_conserves(b: &VolumeBudget) {
 fn a_steep_taper_takes_local_steps_and_matches_global_steps_on_the_same_cells() {
     let tree = tapered_branch();
     // On 2 mm cells the branch has 6, each changing the area by 23%; with at most 10% per
-    // cell it has 14, in 3 local steps per global step.
+    // cell it has 14, in local steps.
     let (coarse_grids, coarse) = solve(&tree, &config(None, 1));
     let (grids, local) = solve(&tree, &config(Some(0.1), 1));
-    assert_eq!(coarse_grids, [(63, 1), (6, 1)]);
-    assert_eq!(grids, [(63, 1), (14, 3)]);
+    assert_eq!(coarse_grids, [(63, false), (6, false)]);
+    assert_eq!(grids, [(63, false), (14, true)]);
     // The same cells, every vessel in global steps (the time step cut to the branch's cells).
     let (reference_grids, reference) = solve(&tree, &config(None, 14));
-    assert_eq!(reference_grids, [(63, 1), (14, 1)]);
+    assert_eq!(reference_grids, [(63, false), (14, false)]);
 
     assert_conserves(&local.budget);
     println!(
@@ -70,6 +70,7 @@ fn a_steep_taper_takes_local_steps_and_matches_global_steps_on_the_same_cells() 
         coarse.dt_s, local.dt_s, reference.dt_s
     );
     assert!(local.dt_s >= coarse.dt_s, "local steps must not cut the global step");
+    assert_eq!(local.steps_per_cycle, coarse.steps_per_cycle);
     assert!(local.dt_s > 2.0 * reference.dt_s);
 
     let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
@@ -91,10 +92,11 @@ fn a_steep_taper_takes_local_steps_and_matches_global_steps_on_the_same_cells() 
             (mp - mp_ref) / 133.322,
             q / q_ref - 1.0
         );
-        // Measured: 0.004% and 0.019%; mean pressure < 1e-4 mmHg; mean flow 1e-6 and 8e-6.
+        // Measured: 0.002% and 0.011%; mean pressure within 0.0004 mmHg; mean flow within 4e-7
+        // and 8e-5 (the runs' periodicity, 1e-3 mmHg).
         assert!(worst < 1e-3, "{name}: {worst:e}");
         assert!((mp - mp_ref).abs() < 0.01 * 133.322, "{name}: mean pressure");
-        assert!((q / q_ref - 1.0).abs() < 1e-4, "{name}: mean flow");
+        assert!((q / q_ref - 1.0).abs() < 5e-4, "{name}: mean flow");
     }
     // What the refinement buys: the branch's 6 original cells are far from the 14 cells'
     // answer (measured: 2.3 mmHg lower mean pressure at the branch's midpoint).

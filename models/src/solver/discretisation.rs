@@ -5,7 +5,6 @@
 use super::SolverConfig;
 use super::grid::{GridMode, VesselGrid};
 use super::junction::EndLaw;
-use super::local_steps::{LocalGroup, local_groups};
 use super::solution::Probe;
 use super::step::Flow;
 use crate::tree::{LawKind, Tree, Wall};
@@ -65,11 +64,6 @@ pub(super) struct Discretisation {
     pub p_ext: f64,
     /// Where waveforms are recorded.
     pub probes: Vec<Probe>,
-    /// Per node: its local steps per global step (1 at a node where no vessel takes local
-    /// steps).
-    pub node_substeps: Vec<usize>,
-    /// The vessels in local steps, by their number of local steps.
-    pub local_groups: Vec<LocalGroup>,
 }
 
 impl Discretisation {
@@ -106,7 +100,7 @@ impl Discretisation {
         let c_min = cfg
             .wave_speed_reference_m_s
             .unwrap_or_else(|| c_ref.iter().cloned().fold(f64::INFINITY, f64::min));
-        let mut grids: Vec<VesselGrid> = tree
+        let grids: Vec<VesselGrid> = tree
             .vessels
             .iter()
             .enumerate()
@@ -120,14 +114,14 @@ impl Discretisation {
                 let fine = cfg
                     .max_taper_per_cell
                     .map_or(cells, |t| cells.max((taper / t).ceil() as usize));
-                // A refined vessel takes as many local steps as keep each at the Courant number
-                // its original cells allowed the global step.
+                // The global step stays what the original cells allowed (`local_steps`).
                 let mut grid = VesselGrid::new(v, fine);
-                grid.substeps = fine.div_ceil(cells);
+                if fine > cells {
+                    grid.dx_step = v.length_m / cells as f64;
+                }
                 grid
             })
             .collect();
-        let (node_substeps, local_groups) = local_groups(tree, &mut grids);
         let end_laws = grids
             .iter()
             .zip(&laws)
@@ -168,8 +162,6 @@ impl Discretisation {
             rho,
             p_ext,
             probes,
-            node_substeps,
-            local_groups,
         }
     }
 }

@@ -18,17 +18,18 @@ pub enum GridMode {
     WaveSpeed,
 }
 
-/// Finite-volume grid of one vessel: `cells` cells of width `dx` on [0, L], advanced in
-/// `substeps` local steps per global time step.
+/// Finite-volume grid of one vessel: `cells` cells of width `dx` on [0, L].
 #[derive(Debug, Clone)]
 pub struct VesselGrid {
     /// Number of cells.
     pub cells: usize,
     /// Cell width, m.
     pub dx: f64,
-    /// Local time steps per global step (1 for most vessels; more where a vessel has more cells
-    /// than its wave speed needs, see [`super::SolverConfig::max_taper_per_cell`]).
-    pub substeps: usize,
+    /// The cell length that limits the global time step here, m: `dx`, or for a vessel given
+    /// more cells for its taper ([`super::SolverConfig::max_taper_per_cell`]), the length of
+    /// the cells it had before; such a vessel takes as many local steps per global step as its
+    /// shorter cells need.
+    pub dx_step: f64,
     /// Reference area at cell centres, m^2.
     pub a_ref_cell: Vec<f64>,
     /// 1 / A_ref at cell centres.
@@ -57,7 +58,7 @@ impl VesselGrid {
         Self {
             cells,
             dx,
-            substeps: 1,
+            dx_step: dx,
             inv_a_ref_cell: a_ref_cell.iter().map(|a| 1.0 / a).collect(),
             inv_a_ref_face: a_ref_face.iter().map(|a| 1.0 / a).collect(),
             a_ref_cell,
@@ -67,14 +68,9 @@ impl VesselGrid {
         }
     }
 
-    /// The length the global time step must resolve: dx times the local steps per global step
-    /// (the global step's Courant number in this vessel is speed dt / `dx_step`).
-    pub fn dx_step(&self) -> f64 {
-        self.dx * self.substeps as f64
-    }
-
-    /// Cell updates per global time step.
-    pub fn updates_per_step(&self) -> usize {
-        self.cells * self.substeps
+    /// Whether the vessel has more cells than the global time step resolves (it takes local
+    /// steps).
+    pub fn is_refined(&self) -> bool {
+        self.dx_step > self.dx
     }
 }

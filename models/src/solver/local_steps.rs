@@ -1,6 +1,7 @@
-//! Local time stepping: a vessel with more cells than its wave speed needs (a steep taper,
-//! [`super::SolverConfig::max_taper_per_cell`]) takes [`VesselGrid::substeps`] local steps per
-//! global step, so that its short cells do not cut the global time step.
+//! Local time stepping: a vessel with more cells than the global time step resolves (a steep
+//! taper, [`super::SolverConfig::max_taper_per_cell`]) takes as many local steps per global
+//! step as its shorter cells need at that step ([`super::time_step`]), so that they do not cut
+//! the global time step.
 //!
 //! At each local step the nodes at its ends are solved again at that step's half time: the
 //! vessel's own characteristic is traced over its local step, a neighbour's (which takes one
@@ -14,7 +15,6 @@
 //! a 5 mm basilar artery, enough to shift 1.5% of the flow through the circle of Willis.)
 
 use super::discretisation::with_law;
-use super::grid::VesselGrid;
 use super::solution::{Trace, VolumeBudget};
 use super::{Solver, step};
 use crate::SolverError;
@@ -33,8 +33,8 @@ pub(super) struct LocalGroup {
 
 /// Each node's local steps per global step (the most of its vessels'), and the groups. Vessels
 /// in local steps that meet at a node take the same number (the largest of theirs), so that a
-/// node is solved at one set of times; `grids`' substeps are raised to match.
-pub(super) fn local_groups(tree: &Tree, grids: &mut [VesselGrid]) -> (Vec<usize>, Vec<LocalGroup>) {
+/// node is solved at one set of times; `substeps` (per vessel) is raised to match.
+pub(super) fn local_groups(tree: &Tree, substeps: &mut [usize]) -> (Vec<usize>, Vec<LocalGroup>) {
     let ends = |v: usize| [tree.proximal_node(v), tree.distal_node(v)];
     let node_substeps = loop {
         let node_substeps: Vec<usize> = tree
@@ -44,16 +44,16 @@ pub(super) fn local_groups(tree: &Tree, grids: &mut [VesselGrid]) -> (Vec<usize>
                 n.incoming
                     .iter()
                     .chain(&n.outgoing)
-                    .map(|&v| grids[v].substeps)
+                    .map(|&v| substeps[v])
                     .max()
                     .unwrap_or(1)
             })
             .collect();
         let mut changed = false;
-        for (v, g) in grids.iter_mut().enumerate() {
+        for (v, s) in substeps.iter_mut().enumerate() {
             let k = ends(v).map(|n| node_substeps[n]).into_iter().max().unwrap_or(1);
-            if g.substeps > 1 && k > g.substeps {
-                g.substeps = k;
+            if *s > 1 && k > *s {
+                *s = k;
                 changed = true;
             }
         }
@@ -61,14 +61,14 @@ pub(super) fn local_groups(tree: &Tree, grids: &mut [VesselGrid]) -> (Vec<usize>
             break node_substeps;
         }
     };
-    let mut counts: Vec<usize> = grids.iter().map(|g| g.substeps).filter(|&k| k > 1).collect();
+    let mut counts: Vec<usize> = substeps.iter().copied().filter(|&k| k > 1).collect();
     counts.sort_unstable();
     counts.dedup();
     let groups = counts
         .into_iter()
         .map(|k| LocalGroup {
             substeps: k,
-            vessels: (0..grids.len()).filter(|&v| grids[v].substeps == k).collect(),
+            vessels: (0..substeps.len()).filter(|&v| substeps[v] == k).collect(),
             nodes: (0..node_substeps.len()).filter(|&n| node_substeps[n] == k).collect(),
         })
         .collect();
@@ -90,7 +90,7 @@ impl Solver<'_> {
     ) -> Result<(), SolverError> {
         let flow = self.disc.flow;
         let (k, vessels, nodes) = {
-            let g = &self.disc.local_groups[group];
+            let g = &self.clock.groups[group];
             (g.substeps, g.vessels.clone(), g.nodes.clone())
         };
         let h = dt / k as f64;
@@ -134,7 +134,7 @@ impl Solver<'_> {
                 .map(|&v| (v, true))
                 .chain(n.outgoing.iter().map(|&v| (v, false)))
             {
-                if self.disc.grids[v].substeps > 1 {
+                if self.clock.substeps[v] > 1 {
                     continue;
                 }
                 let [a, q, p] = self.scratch.summed_faces[v][distal as usize].map(|s| s / k as f64);

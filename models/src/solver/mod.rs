@@ -59,7 +59,7 @@ impl<'t> Solver<'t> {
             cfg: cfg.clone(),
             state: State::new(tree, &disc.grids),
             disc,
-            clock: TimeStep::new(tree.vessels.len()),
+            clock: TimeStep::new(tree),
             scratch: Scratch::new(tree.vessels.len()),
         };
         solver.state.initialise(

@@ -61,7 +61,7 @@ impl Solver<'_> {
         let flow = self.disc.flow;
         for v in 0..self.disc.grids.len() {
             // A vessel in local steps predicts its first local step.
-            let h = dt / self.disc.grids[v].substeps as f64;
+            let h = dt / self.clock.substeps[v] as f64;
             with_law!(self.disc, v, |law| step::predictor(
                 &law,
                 &self.disc.grids[v],
@@ -74,18 +74,18 @@ impl Solver<'_> {
             self.check_states(t, dt, cycle)?;
         }
         for k in 0..self.tree.nodes().len() {
-            if self.disc.node_substeps[k] == 1 {
+            if self.clock.node_substeps[k] == 1 {
                 self.solve_node(k, t, 0.5 * dt, dt, budget)?;
             }
         }
-        for group in 0..self.disc.local_groups.len() {
+        for group in 0..self.clock.groups.len() {
             self.local_steps(group, t, dt, sample, traces, budget)?;
         }
         if let Some(i) = sample {
             self.sample(i, traces, 1);
         }
         for v in 0..self.disc.grids.len() {
-            if self.disc.grids[v].substeps == 1 {
+            if self.clock.substeps[v] == 1 {
                 with_law!(self.disc, v, |law| step::corrector(
                     &law,
                     &self.disc.grids[v],
@@ -114,7 +114,7 @@ impl Solver<'_> {
         let flow = self.disc.flow;
         let node = &self.tree.nodes()[k];
         let t_face = t + since;
-        let local = self.disc.node_substeps[k] > 1;
+        let local = self.clock.node_substeps[k] > 1;
         let ends = || {
             node.incoming
                 .iter()
@@ -123,11 +123,7 @@ impl Solver<'_> {
         };
         self.scratch.ends.clear();
         for (v, distal) in ends() {
-            let traced = if self.disc.grids[v].substeps > 1 {
-                h
-            } else {
-                2.0 * since
-            };
+            let traced = if self.clock.substeps[v] > 1 { h } else { 2.0 * since };
             let (q0, m) = with_law!(self.disc, v, |law| step::end_characteristic(
                 &law,
                 &self.disc.grids[v],
@@ -186,7 +182,7 @@ impl Solver<'_> {
         let (mut vin, mut vout) = (inflow, 0.0);
         for ((e, face), (v, distal)) in self.scratch.ends.iter().zip(&self.scratch.faces).zip(ends()) {
             let q = e.q0 + e.m * face.a;
-            if local && self.disc.grids[v].substeps == 1 {
+            if local && self.clock.substeps[v] == 1 {
                 let sum = &mut self.scratch.summed_faces[v][distal as usize];
                 for (s, x) in sum.iter_mut().zip([face.a, q, face.p]) {
                     *s += x;
@@ -221,7 +217,7 @@ impl Solver<'_> {
     /// (each at its t^n: cells before their first corrector, faces either side).
     pub(super) fn sample(&self, i: usize, traces: &mut [Trace], substeps: usize) {
         for (probe, trace) in self.disc.probes.iter().zip(traces.iter_mut()) {
-            if self.disc.grids[probe.vessel].substeps != substeps {
+            if self.clock.substeps[probe.vessel] != substeps {
                 continue;
             }
             let [a, q, p] = sample_probe(

@@ -4,9 +4,9 @@
 
 use std::time::Instant;
 
+use super::Solver;
 use super::solution::{CycleReport, Solution, Trace, VolumeBudget};
 use super::state::State;
-use super::{Solver, VesselGrid};
 use crate::SolverError;
 use crate::units::pa_to_mmhg;
 
@@ -35,7 +35,6 @@ impl Solver<'_> {
             cell_updates += updates;
         }
         let cells: Vec<usize> = self.disc.grids.iter().map(|g| g.cells).collect();
-        let updates_per_step: usize = self.disc.grids.iter().map(VesselGrid::updates_per_step).sum();
         let mut cycle = 0;
         let mut starts: Vec<Vec<f64>> = Vec::new();
         loop {
@@ -52,7 +51,7 @@ impl Solver<'_> {
             let snapshot = self.state.to_vector();
             let mut retries = 0;
             let (dt, steps, traces, mut budget, speeds_before) = loop {
-                let (dt, m) = self.clock.choose(&self.disc.grids, &self.cfg, period);
+                let (dt, m) = self.clock.choose(&self.disc.grids, &self.cfg, period, self.tree);
                 let steps = m * samples;
                 let mut traces = vec![
                     Trace {
@@ -84,7 +83,7 @@ impl Solver<'_> {
                         self.state.set_from_vector(&snapshot);
                         self.clock.max_speed = speeds_before.iter().map(|c| c / 0.8).collect();
                         let fresh = self.clock.fresh(&self.disc.grids, &self.cfg, period);
-                        self.clock.dt = Some(fresh);
+                        self.clock.set(fresh, &self.disc.grids, &self.cfg, self.tree);
                     }
                     Err(e) => return Err(e),
                 }
@@ -98,7 +97,7 @@ impl Solver<'_> {
                     .for_each(|(c, b)| *c = c.max(*b));
             }
             total_steps += steps;
-            cell_updates += (steps * updates_per_step) as u64;
+            cell_updates += (steps * self.clock.updates_per_step(&self.disc.grids)) as u64;
             budget.stored_end_m3 = self.state.stored_volume(&self.disc.grids);
             let mid_now: Vec<Vec<f64>> = mid.iter().map(|&k| traces[k].p_pa.clone()).collect();
             let rms = match &prev_mid {

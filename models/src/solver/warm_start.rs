@@ -2,7 +2,7 @@
 //! the real grid, then a short burn-in there.
 
 use super::state::sample_probe;
-use super::{GridMode, Solver, VesselGrid};
+use super::{GridMode, Solver};
 use crate::SolverError;
 use crate::tube_law::TubeLaw;
 
@@ -50,7 +50,9 @@ impl Solver<'_> {
         let sol = coarse.run_periodic(&mut |_| true)?;
         // Hand over at t = (1 - BURN_IN) T: the fine grid then relaxes its own start-up
         // transient during the quiet end of diastole, before the cycles it is judged on.
-        let (cdt, cm) = coarse.clock.choose(&coarse.disc.grids, &coarse.cfg, sol.period_s);
+        let (cdt, cm) = coarse
+            .clock
+            .choose(&coarse.disc.grids, &coarse.cfg, sol.period_s, coarse.tree);
         let coarse_burn = ((1.0 - BURN_IN) * (cm * cfg.samples_per_cycle) as f64).round() as usize;
         coarse.advance(0.0, cdt, coarse_burn)?;
         // Transfer pressure and flow (areas follow from this grid's own geometry).
@@ -73,12 +75,12 @@ impl Solver<'_> {
         self.state.wk.clone_from(&coarse.state.wk);
         self.clock.max_speed.clone_from(&coarse.clock.max_speed);
         let period = sol.period_s;
-        let (dt, m) = self.clock.choose(&self.disc.grids, &self.cfg, period);
+        let (dt, m) = self.clock.choose(&self.disc.grids, &self.cfg, period, self.tree);
         let steps = m * self.cfg.samples_per_cycle;
         let burn = steps - ((1.0 - BURN_IN) * steps as f64).round() as usize;
         self.advance((steps - burn) as f64 * dt, dt, burn)?;
-        let total_cells: usize = self.disc.grids.iter().map(VesselGrid::updates_per_step).sum();
-        let coarse_cells: usize = coarse.disc.grids.iter().map(VesselGrid::updates_per_step).sum();
+        let total_cells = self.clock.updates_per_step(&self.disc.grids);
+        let coarse_cells = coarse.clock.updates_per_step(&coarse.disc.grids);
         Ok((
             sol.total_steps + coarse_burn + burn,
             sol.cell_updates + (coarse_burn * coarse_cells + burn * total_cells) as u64,
