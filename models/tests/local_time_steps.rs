@@ -4,7 +4,7 @@
 //! global time step where the vessel's original cells put it.
 
 use hemopinn_models::Tree;
-use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig, VolumeBudget};
+use hemopinn_models::solver::{GridMode, JunctionPressure, Solution, Solver, SolverConfig, VolumeBudget};
 
 /// Boileau's common carotid feeding a branch 11 mm long whose area tapers 4:1 (radius 2 -> 1
 /// mm, as the ophthalmic arteries taper), which ends in the carotid's Windkessel.
@@ -107,4 +107,29 @@ fn a_steep_taper_takes_local_steps_and_matches_global_steps_on_the_same_cells() 
     let shift = (mean(p) - mean(p_ref)) / 133.322;
     println!("branch midpoint on its 6 original cells: mean pressure {shift:+.3} mmHg");
     assert!(shift.abs() > 0.5, "{shift}");
+}
+
+/// The same under total-pressure continuity at the carotid-branch junction (issue 20 item 4).
+#[test]
+fn local_steps_match_global_steps_under_total_pressure_continuity() {
+    let tree = tapered_branch();
+    let total = |max_taper, min_cells| SolverConfig {
+        junction_pressure: JunctionPressure::Total,
+        ..config(max_taper, min_cells)
+    };
+    let (grids, local) = solve(&tree, &total(Some(0.1), 1));
+    let (_, reference) = solve(&tree, &total(None, 14));
+    assert_eq!(grids, [(63, false), (14, true)]);
+    assert_conserves(&local.budget);
+    let (p, p_ref) = (
+        &local.trace(1, 0.5).unwrap().p_pa,
+        &reference.trace(1, 0.5).unwrap().p_pa,
+    );
+    let pp = p_ref.iter().cloned().fold(f64::MIN, f64::max) - p_ref.iter().cloned().fold(f64::MAX, f64::min);
+    let worst = p.iter().zip(p_ref).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / pp;
+    println!(
+        "total pressure: branch midpoint differs by {:.3}% of the pulse pressure",
+        100.0 * worst
+    );
+    assert!(worst < 1e-3, "{worst:e}");
 }

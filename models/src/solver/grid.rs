@@ -69,7 +69,7 @@ impl VesselGrid {
     }
 
     /// Whether the vessel has more cells than the global time step resolves (it takes local
-    /// steps).
+    /// steps when the step needs more than one).
     pub fn is_refined(&self) -> bool {
         self.dx_step > self.dx
     }

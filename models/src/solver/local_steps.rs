@@ -11,8 +11,8 @@
 //! as everywhere else, and the mean of faces at times symmetric about t^{n+1/2} is its face
 //! there to second order. (Solving the node once per global step and handing the vessel the
 //! node's flow leaves a pressure jump between node and vessel: the relation traced over the
-//! global step does not match the steady state of the vessel's shorter steps, 0.2-0.3 mmHg in
-//! a 5 mm basilar artery, enough to shift 1.5% of the flow through the circle of Willis.)
+//! global step does not match the steady state of the vessel's shorter steps, 0.14-0.22 mmHg
+//! at the ends of the 5 mm basilar artery, which moved 1.5% of its mean flow; BENCHMARKS.md.)
 
 use super::discretisation::with_law;
 use super::solution::{Trace, VolumeBudget};
@@ -21,7 +21,7 @@ use crate::SolverError;
 use crate::tree::Tree;
 
 /// The vessels that take the same number of local steps, and the nodes they meet.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub(super) struct LocalGroup {
     /// Local steps per global step.
     pub substeps: usize,
@@ -88,16 +88,42 @@ impl Solver<'_> {
         traces: &mut [Trace],
         budget: &mut VolumeBudget,
     ) -> Result<(), SolverError> {
+        // Taken out for the steps (the node solves borrow the solver), then put back.
+        let g = std::mem::take(&mut self.clock.groups[group]);
+        let result = self.advance_group(&g, t, dt, sample, traces, budget);
+        self.clock.groups[group] = g;
+        result
+    }
+
+    /// [`Solver::local_steps`] of group `g`.
+    fn advance_group(
+        &mut self,
+        g: &LocalGroup,
+        t: f64,
+        dt: f64,
+        sample: Option<usize>,
+        traces: &mut [Trace],
+        budget: &mut VolumeBudget,
+    ) -> Result<(), SolverError> {
         let flow = self.disc.flow;
-        let (k, vessels, nodes) = {
-            let g = &self.clock.groups[group];
-            (g.substeps, g.vessels.clone(), g.nodes.clone())
-        };
+        let k = g.substeps;
         let h = dt / k as f64;
-        self.scratch.summed_faces.iter_mut().for_each(|s| *s = [[0.0; 3]; 2]);
+        let tree = self.tree;
+        let ends = |node: usize| {
+            let n = &tree.nodes()[node];
+            n.incoming
+                .iter()
+                .map(|&v| (v, true))
+                .chain(n.outgoing.iter().map(|&v| (v, false)))
+        };
+        for &node in &g.nodes {
+            for (v, _) in ends(node) {
+                self.scratch.summed_faces[v] = [[0.0; 3]; 2];
+            }
+        }
         for m in 0..k {
             if m > 0 {
-                for &v in &vessels {
+                for &v in &g.vessels {
                     with_law!(self.disc, v, |law| step::predictor(
                         &law,
                         &self.disc.grids[v],
@@ -107,7 +133,7 @@ impl Solver<'_> {
                     ));
                 }
             }
-            for &node in &nodes {
+            for &node in &g.nodes {
                 self.solve_node(node, t, (m as f64 + 0.5) * h, h, budget)?;
             }
             if m == 0
@@ -115,7 +141,7 @@ impl Solver<'_> {
             {
                 self.sample(i, traces, k);
             }
-            for &v in &vessels {
+            for &v in &g.vessels {
                 with_law!(self.disc, v, |law| step::corrector(
                     &law,
                     &self.disc.grids[v],
@@ -126,14 +152,8 @@ impl Solver<'_> {
             }
         }
         // The neighbours' faces: the mean over the local steps.
-        for &node in &nodes {
-            let n = &self.tree.nodes()[node];
-            for (v, distal) in n
-                .incoming
-                .iter()
-                .map(|&v| (v, true))
-                .chain(n.outgoing.iter().map(|&v| (v, false)))
-            {
+        for &node in &g.nodes {
+            for (v, distal) in ends(node) {
                 if self.clock.substeps[v] > 1 {
                     continue;
                 }
@@ -146,5 +166,39 @@ impl Solver<'_> {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Refined vessels meeting at nodes take the largest count among them, through a chain;
+    /// their other neighbours keep one step, and every node they touch is solved at that count.
+    #[test]
+    fn vessels_in_local_steps_that_meet_take_one_count() {
+        let tree = Tree::named_or_file("reymond96").unwrap();
+        let root = 0;
+        let child = tree.nodes()[tree.distal_node(root)].outgoing[0];
+        let grandchild = tree.nodes()[tree.distal_node(child)].outgoing[0];
+        let mut substeps = vec![1; tree.vessels.len()];
+        (substeps[root], substeps[child], substeps[grandchild]) = (2, 3, 4);
+        let (node_substeps, groups) = local_groups(&tree, &mut substeps);
+        let chain = [root, child, grandchild];
+        for (v, &k) in substeps.iter().enumerate() {
+            assert_eq!(k, if chain.contains(&v) { 4 } else { 1 }, "vessel {v}");
+        }
+        assert_eq!(groups.len(), 1);
+        assert_eq!((groups[0].substeps, &groups[0].vessels[..]), (4, &chain[..]));
+        let mut touched: Vec<usize> = chain
+            .iter()
+            .flat_map(|&v| [tree.proximal_node(v), tree.distal_node(v)])
+            .collect();
+        touched.sort_unstable();
+        touched.dedup();
+        assert_eq!(groups[0].nodes, touched);
+        for (n, &k) in node_substeps.iter().enumerate() {
+            assert_eq!(k, if touched.contains(&n) { 4 } else { 1 }, "node {n}");
+        }
     }
 }

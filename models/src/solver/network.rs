@@ -123,14 +123,16 @@ impl Solver<'_> {
         };
         self.scratch.ends.clear();
         for (v, distal) in ends() {
-            let traced = if self.clock.substeps[v] > 1 { h } else { 2.0 * since };
+            let own = self.clock.substeps[v] > 1;
+            let traced = if own { h } else { 2.0 * since };
             let (q0, m) = with_law!(self.disc, v, |law| step::end_characteristic(
                 &law,
                 &self.disc.grids[v],
                 &self.state.vessels[v],
                 flow,
                 traced,
-                distal
+                distal,
+                local && !own
             ));
             let law = self.disc.end_laws[v][distal as usize];
             self.scratch.ends.push(EndRelation {

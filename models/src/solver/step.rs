@@ -111,12 +111,17 @@ pub(crate) fn corrector<L: PointLaw>(law: &L, g: &VesselGrid, st: &mut VesselSta
 }
 
 /// The outgoing characteristic at a vessel end, traced back to t^n and written as the
-/// affine relation Q_b = q0 + m A_b between the end's area and flow at t^{n+1/2}.
+/// affine relation Q_b = q0 + m A_b between the end's area and flow at t^n + `dt`/2 (`dt` is
+/// the vessel's own step, or for a vessel meeting one in local steps twice the time to that
+/// local step's half time).
 ///
 /// Along dx/dt = lambda = alpha u +- c~ (c~^2 = c^2 + alpha (alpha - 1) u^2) the left
 /// eigenvector l = (-alpha u +- c~, 1) of the flux Jacobian gives l . dU/dt = l . S', with
 /// S' = (0, -K_R Q/A + c^2 dA/dx|_P) the source of the quasi-linear form. Freezing l at the
-/// foot is an O(dt^2) local error, so the boundary stays second order.
+/// foot is an O(dt^2) local error, so the boundary stays second order. With `deep` (a vessel
+/// meeting one in local steps) a foot beyond the end's half cell is interpolated between cell
+/// centres, and l and S' are taken at the path's midpoint; otherwise the end's two cells are
+/// extrapolated, as in every vessel's own step.
 pub(crate) fn end_characteristic<L: PointLaw>(
     law: &L,
     g: &VesselGrid,
@@ -124,6 +129,7 @@ pub(crate) fn end_characteristic<L: PointLaw>(
     flow: Flow,
     dt: f64,
     distal: bool,
+    deep: bool,
 ) -> (f64, f64) {
     let n = g.cells;
     let (i0, i1) = if distal {
@@ -142,9 +148,10 @@ pub(crate) fn end_characteristic<L: PointLaw>(
     let (u0, _, ct0) = speed(st.a[i0], st.q[i0], st.p[i0], g.a_ref_cell[i0]);
     let d = (flow.alpha * u0 + sign * ct0).abs() * 0.5 * dt;
     let ratio = |i: usize| st.a[i] * g.inv_a_ref_cell[i];
+    let deep = deep && d > 0.5 * g.dx && i0 != i1;
     // (A, Q, A_ref, taper) at distance `d` from the end.
     let state_at = |d: f64| {
-        if d <= 0.5 * g.dx || i0 == i1 {
+        if !deep || d <= 0.5 * g.dx {
             // Within the end's half cell (every vessel's own step): flow and the area ratio
             // A / A_ref are extrapolated linearly from cells i0 (centre at dx/2 from the end)
             // and i1; the reference area and taper come from the geometry (between the end
@@ -161,11 +168,12 @@ pub(crate) fn end_characteristic<L: PointLaw>(
                 tau,
             ]
         } else {
-            // Deeper (a vessel meeting one in local steps is traced over up to two of its own
-            // steps, see `local_steps`): interpolated between the cell centres either side.
+            // Deeper (a vessel meeting one in local steps is traced over up to twice its own
+            // half step, less than one cell at its Courant number): interpolated between the
+            // cell centres either side.
             let s = d / g.dx - 0.5;
             let j = (s.floor() as usize).min(n - 2);
-            let f = s - j as f64;
+            let f = (s - j as f64).min(1.0);
             let at = |j: usize| if distal { n - 1 - j } else { j };
             let (c0, c1) = (at(j), at(j + 1));
             let lerp = |x: &[f64]| x[c0] + f * (x[c1] - x[c0]);
@@ -182,11 +190,7 @@ pub(crate) fn end_characteristic<L: PointLaw>(
     // The characteristic's direction and source are taken at the foot while it lies within
     // the end's half cell; when it reaches deeper, at the path's midpoint, which keeps the
     // relation second order where the state changes across the path.
-    let along = if d > 0.5 * g.dx && i0 != i1 {
-        state_at(0.5 * d)
-    } else {
-        foot
-    };
+    let along = if deep { state_at(0.5 * d) } else { foot };
     let [am, qm, aref, tau] = along;
     let (pm, _) = law.p_and_b(am, aref, 1.0 / aref);
     let (u, c2, ct) = speed(am, qm, pm, aref);

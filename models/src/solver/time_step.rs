@@ -18,7 +18,8 @@ pub(super) struct TimeStep {
     pub max_speed: Vec<f64>,
     /// The step (s) and the steps per output sample, once chosen.
     pub dt: Option<(f64, usize)>,
-    /// Per vessel: local steps per global step (1 but in refined vessels).
+    /// Per vessel: local steps per global step (1, or more in a refined vessel whose cells
+    /// need them at the current step).
     pub substeps: Vec<usize>,
     /// Per node: local steps per global step (1 where no vessel takes local steps).
     pub node_substeps: Vec<usize>,
@@ -66,8 +67,9 @@ impl TimeStep {
 
     /// Each refined vessel's local steps: the fewest that keep its Courant number at most
     /// `cfg.cfl` at the current step; with `keep`, never fewer than before (a changing number
-    /// perturbs the periodic state as a changing step would). Vessels in local steps that meet
-    /// at a node take the same number.
+    /// perturbs the periodic state as a changing step would; the first sample after a change
+    /// then averages end faces a quarter of the change off t^n). Vessels in local steps that
+    /// meet at a node take the same number.
     fn set_substeps(&mut self, grids: &[VesselGrid], cfg: &SolverConfig, tree: &Tree, keep: bool) {
         let Some((dt, _)) = self.dt else { return };
         for ((k, g), &c) in self.substeps.iter_mut().zip(grids).zip(&self.max_speed) {
