@@ -3,8 +3,11 @@
 //! give the answer of the same cells advanced in global steps, conserve mass, and leave the
 //! global time step where the vessel's original cells put it.
 
+mod common;
+
+use common::assert_conserves;
 use hemopinn_models::Tree;
-use hemopinn_models::solver::{GridMode, JunctionPressure, Solution, Solver, SolverConfig, VolumeBudget};
+use hemopinn_models::solver::{GridMode, JunctionPressure, Solution, Solver, SolverConfig};
 
 /// Boileau's common carotid feeding a branch 11 mm long whose area tapers 4:1 (radius 2 -> 1
 /// mm, as the ophthalmic arteries taper), which ends in the carotid's Windkessel.
@@ -38,17 +41,6 @@ fn solve(tree: &Tree, cfg: &SolverConfig) -> (Vec<(usize, bool)>, Solution) {
     let mut solver = Solver::new(tree, cfg).unwrap();
     let grids = solver.grids().iter().map(|g| (g.cells, g.is_refined())).collect();
     (grids, solver.run_periodic(&mut |_| true).unwrap())
-}
-
-/// Every node's volume in equals its volume out (Newton tolerance), and the budget is exact.
-fn assert_conserves(b: &VolumeBudget) {
-    for (k, (vin, vout)) in b.node_in_m3.iter().zip(&b.node_out_m3).enumerate() {
-        let rel = (vin - vout).abs() / vin.abs().max(1e-12);
-        assert!(rel <= 1e-6, "node {k}: in {vin:e}, out {vout:e} (relative {rel:e})");
-    }
-    let out: f64 = b.windkessel_m3.iter().sum();
-    let stored = b.stored_end_m3 - b.stored_start_m3;
-    assert!((b.inflow_m3 - out - stored).abs() <= 1e-10 * b.inflow_m3);
 }
 
 #[test]

@@ -1,23 +1,12 @@
 //! Physics of a converged `reymond96` solve: junction mass conservation, the global volume
 //! budget and physiological pressures (issue 2).
 
+mod common;
+
+use common::assert_conserves;
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
-use hemopinn_models::solver::{JunctionPressure, Solver, SolverConfig, VolumeBudget};
-
-/// Every junction's volume in equals its volume out over the cycle (Newton tolerance), and the
-/// budget is exact: inflow = outflow + change of the stored volume (round-off). Returns the
-/// terminal outflow and its relative difference from the inflow (periodicity).
-fn assert_conserves(b: &VolumeBudget) -> (f64, f64) {
-    for (k, (vin, vout)) in b.node_in_m3.iter().zip(&b.node_out_m3).enumerate() {
-        let rel = (vin - vout).abs() / vin.abs().max(1e-12);
-        assert!(rel <= 1e-6, "junction {k}: in {vin:e}, out {vout:e} (relative {rel:e})");
-    }
-    let out: f64 = b.windkessel_m3.iter().sum();
-    let stored = b.stored_end_m3 - b.stored_start_m3;
-    assert!((b.inflow_m3 - out - stored).abs() <= 1e-8 * b.inflow_m3);
-    (out, (b.inflow_m3 - out).abs() / b.inflow_m3)
-}
+use hemopinn_models::solver::{JunctionPressure, Solver, SolverConfig};
 
 #[test]
 fn reymond96_conserves_mass_and_is_physiological() {
