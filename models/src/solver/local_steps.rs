@@ -14,9 +14,8 @@
 //! global step does not match the steady state of the vessel's shorter steps, 0.14-0.22 mmHg
 //! at the ends of the 5 mm basilar artery, which moved 1.5% of its mean flow; BENCHMARKS.md.)
 
-use super::discretisation::with_law;
+use super::Solver;
 use super::solution::{Trace, VolumeBudget};
-use super::{Solver, step};
 use crate::SolverError;
 use crate::tree::Tree;
 
@@ -105,32 +104,18 @@ impl Solver<'_> {
         traces: &mut [Trace],
         budget: &mut VolumeBudget,
     ) -> Result<(), SolverError> {
-        let flow = self.disc.flow;
         let k = g.substeps;
         let h = dt / k as f64;
-        let tree = self.tree;
-        let ends = |node: usize| {
-            let n = &tree.nodes()[node];
-            n.incoming
-                .iter()
-                .map(|&v| (v, true))
-                .chain(n.outgoing.iter().map(|&v| (v, false)))
-        };
+        let nodes = self.tree.nodes();
         for &node in &g.nodes {
-            for (v, _) in ends(node) {
+            for (v, _) in nodes[node].ends() {
                 self.scratch.summed_faces[v] = [[0.0; 3]; 2];
             }
         }
         for m in 0..k {
             if m > 0 {
                 for &v in &g.vessels {
-                    with_law!(self.disc, v, |law| step::predictor(
-                        &law,
-                        &self.disc.grids[v],
-                        &mut self.state.vessels[v],
-                        flow,
-                        h
-                    ));
+                    self.predict(v, h);
                 }
             }
             for &node in &g.nodes {
@@ -142,27 +127,16 @@ impl Solver<'_> {
                 self.sample(i, traces, k);
             }
             for &v in &g.vessels {
-                with_law!(self.disc, v, |law| step::corrector(
-                    &law,
-                    &self.disc.grids[v],
-                    &mut self.state.vessels[v],
-                    flow,
-                    h
-                ));
+                self.correct(v, h);
             }
         }
         // The neighbours' faces: the mean over the local steps.
         for &node in &g.nodes {
-            for (v, distal) in ends(node) {
-                if self.clock.substeps[v] > 1 {
-                    continue;
+            for (v, distal) in nodes[node].ends() {
+                if self.clock.substeps[v] == 1 {
+                    let mean = self.scratch.summed_faces[v][distal as usize].map(|s| s / k as f64);
+                    self.state.vessels[v].set_end(distal, mean);
                 }
-                let [a, q, p] = self.scratch.summed_faces[v][distal as usize].map(|s| s / k as f64);
-                let st = &mut self.state.vessels[v];
-                let j = if distal { st.af.len() - 1 } else { 0 };
-                st.af[j] = a;
-                st.qf[j] = q;
-                st.p_end[distal as usize] = p;
             }
         }
         Ok(())

@@ -58,17 +58,9 @@ impl Solver<'_> {
         traces: &mut [Trace],
         budget: &mut VolumeBudget,
     ) -> Result<(), SolverError> {
-        let flow = self.disc.flow;
         for v in 0..self.disc.grids.len() {
             // A vessel in local steps predicts its first local step.
-            let h = dt / self.clock.substeps[v] as f64;
-            with_law!(self.disc, v, |law| step::predictor(
-                &law,
-                &self.disc.grids[v],
-                &mut self.state.vessels[v],
-                flow,
-                h
-            ));
+            self.predict(v, dt / self.clock.substeps[v] as f64);
         }
         if sample.is_some() {
             self.check_states(t, dt, cycle)?;
@@ -86,16 +78,34 @@ impl Solver<'_> {
         }
         for v in 0..self.disc.grids.len() {
             if self.clock.substeps[v] == 1 {
-                with_law!(self.disc, v, |law| step::corrector(
-                    &law,
-                    &self.disc.grids[v],
-                    &mut self.state.vessels[v],
-                    flow,
-                    dt
-                ));
+                self.correct(v, dt);
             }
         }
         Ok(())
+    }
+
+    /// Vessel `v`'s predictor over a step of `h`.
+    pub(super) fn predict(&mut self, v: usize, h: f64) {
+        let flow = self.disc.flow;
+        with_law!(self.disc, v, |law| step::predictor(
+            &law,
+            &self.disc.grids[v],
+            &mut self.state.vessels[v],
+            flow,
+            h
+        ));
+    }
+
+    /// Vessel `v`'s corrector over a step of `h`.
+    pub(super) fn correct(&mut self, v: usize, h: f64) {
+        let flow = self.disc.flow;
+        with_law!(self.disc, v, |law| step::corrector(
+            &law,
+            &self.disc.grids[v],
+            &mut self.state.vessels[v],
+            flow,
+            h
+        ));
     }
 
     /// Solves node `k` for its pressure at t + `since` over a step of `h` (the global step, or
@@ -115,14 +125,8 @@ impl Solver<'_> {
         let node = &self.tree.nodes()[k];
         let t_face = t + since;
         let local = self.clock.node_substeps[k] > 1;
-        let ends = || {
-            node.incoming
-                .iter()
-                .map(|&v| (v, true))
-                .chain(node.outgoing.iter().map(|&v| (v, false)))
-        };
         self.scratch.ends.clear();
-        for (v, distal) in ends() {
+        for (v, distal) in node.ends() {
             let own = self.clock.substeps[v] > 1;
             let traced = if own { h } else { 2.0 * since };
             let (q0, m) = with_law!(self.disc, v, |law| step::end_characteristic(
@@ -182,7 +186,7 @@ impl Solver<'_> {
         })?;
         self.state.node_p[k] = p;
         let (mut vin, mut vout) = (inflow, 0.0);
-        for ((e, face), (v, distal)) in self.scratch.ends.iter().zip(&self.scratch.faces).zip(ends()) {
+        for ((e, face), (v, distal)) in self.scratch.ends.iter().zip(&self.scratch.faces).zip(node.ends()) {
             let q = e.q0 + e.m * face.a;
             if local && self.clock.substeps[v] == 1 {
                 let sum = &mut self.scratch.summed_faces[v][distal as usize];
@@ -190,11 +194,7 @@ impl Solver<'_> {
                     *s += x;
                 }
             } else {
-                let st = &mut self.state.vessels[v];
-                let j = if distal { st.af.len() - 1 } else { 0 };
-                st.af[j] = face.a;
-                st.qf[j] = q;
-                st.p_end[distal as usize] = face.p;
+                self.state.vessels[v].set_end(distal, [face.a, q, face.p]);
             }
             if distal {
                 vin += q;

@@ -56,6 +56,14 @@ impl VesselState {
         let j = if end == 0 { 0 } else { self.af.len() - 1 };
         [self.af[j], self.qf[j], self.p_end[end]]
     }
+
+    /// Sets the boundary face state (A, Q, P) at t^{n+1/2} of the `distal` or proximal end.
+    pub fn set_end(&mut self, distal: bool, [a, q, p]: [f64; 3]) {
+        let j = if distal { self.af.len() - 1 } else { 0 };
+        self.af[j] = a;
+        self.qf[j] = q;
+        self.p_end[distal as usize] = p;
+    }
 }
 
 /// Flow constants shared by all vessels of a tree.

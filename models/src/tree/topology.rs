@@ -17,6 +17,16 @@ pub struct Node {
     pub inlet: bool,
 }
 
+impl Node {
+    /// The vessel ends here, incoming first: (vessel, whether it is the vessel's distal end).
+    pub fn ends(&self) -> impl Iterator<Item = (usize, bool)> + '_ {
+        self.incoming
+            .iter()
+            .map(|&v| (v, true))
+            .chain(self.outgoing.iter().map(|&v| (v, false)))
+    }
+}
+
 impl Tree {
     /// Checks the graph (one inlet without parents, no orphans, no cycles, no open ends) and
     /// groups vessel ends into nodes.
