@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use hemopinn_models::Tree;
 use hemopinn_models::solver::{GridMode, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
-use hemopinn_models::truncate::{CutSpectra, truncated_toml};
+use hemopinn_models::truncate::{CutSpectra, OutletCompliance, truncated_toml};
 
 use crate::output::write_atomic;
 
@@ -29,6 +29,17 @@ pub struct Args {
     /// forward solution (default) or its `linear` transmission-line solution.
     #[arg(long, value_enum, default_value_t = Spectra::Nonlinear)]
     spectra: Spectra,
+    /// The lumped outlets' compliance: `stiffening` (default; the removed arteries' share of C
+    /// follows the tube law) or `constant` (the paper's three-element Windkessel).
+    #[arg(long, value_enum, default_value_t = Compliance::Stiffening)]
+    outlet_compliance: Compliance,
+}
+
+/// The lumped outlets' compliance on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Compliance {
+    Constant,
+    Stiffening,
 }
 
 /// Source of the cut spectra on the command line.
@@ -41,8 +52,12 @@ enum Spectra {
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     let tree = Tree::named_or_file(&args.tree).with_context(|| format!("loading tree '{}'", args.tree))?;
+    let compliance = match args.outlet_compliance {
+        Compliance::Constant => OutletCompliance::Constant,
+        Compliance::Stiffening => OutletCompliance::Stiffening,
+    };
     let text = match args.spectra {
-        Spectra::Linear => truncated_toml(&tree, &args.keep, &args.id, CutSpectra::Linear)?,
+        Spectra::Linear => truncated_toml(&tree, &args.keep, &args.id, CutSpectra::Linear, compliance)?,
         Spectra::Nonlinear => {
             println!("solving the full network {} (nonlinear forward solver) ...", tree.id);
             let cfg = SolverConfig {
@@ -50,7 +65,7 @@ pub fn run(args: &Args) -> Result<()> {
                 ..Default::default()
             };
             let sol = Solver::new(&tree, &cfg)?.run_periodic(&mut |_| true)?;
-            truncated_toml(&tree, &args.keep, &args.id, CutSpectra::Nonlinear(&sol))?
+            truncated_toml(&tree, &args.keep, &args.id, CutSpectra::Nonlinear(&sol), compliance)?
         }
     };
     write_atomic(&args.out, text.as_bytes())?;

@@ -4,7 +4,9 @@
 //! Prints one row per patient, then the mean, mean absolute and worst difference of each
 //! quantity.
 //!
-//!     cargo run --release -p hemopinn-models --example truncation_cohort -- DIR
+//!     cargo run --release -p hemopinn-models --example truncation_cohort -- DIR [TREE]
+//!
+//! TREE: the truncated tree (built-in id or file; default the built-in `reymond8`).
 
 use hemopinn_models::Tree;
 use hemopinn_models::cohort::solver_config;
@@ -12,16 +14,18 @@ use hemopinn_models::patient::Patient;
 use hemopinn_models::truncation_check::{QUANTITIES, truncation_difference};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let dir = std::env::args()
-        .nth(1)
-        .ok_or("usage: truncation_cohort DIR (a cohort folder with patients/*.toml)")?;
+    let mut args = std::env::args().skip(1);
+    let dir = args
+        .next()
+        .ok_or("usage: truncation_cohort DIR [TREE] (a cohort folder with patients/*.toml)")?;
+    let truncated = args.next().unwrap_or_else(|| "reymond8".into());
     let mut files: Vec<_> = std::fs::read_dir(std::path::Path::new(&dir).join("patients"))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     files.sort();
     let full = Tree::named_or_file("reymond96")?;
-    let cut = Tree::named_or_file("reymond8")?;
+    let cut = Tree::named_or_file(&truncated)?;
     let cfg = solver_config(&full);
     println!("patient,age,cfpwv,{}", QUANTITIES.join(","));
     let mut rows = Vec::new();

@@ -8,24 +8,39 @@
 //!     cargo run --release -p hemopinn-models --example truncation_refit -- DIR [MAX [ROOTS]]
 //!
 //! ROOTS (comma-separated vessel ids of `reymond96`) keeps the whole subtree under each of
-//! those removed roots too: which cut's Windkessel carries the error.
+//! those removed roots too: which cut's Windkessel carries the error. `CONSTANT_C=1` fits
+//! constant-C outlets instead of stiffening ones; `REFIT_ONLY=1` skips the scaled built-in
+//! tree.
 
 use hemopinn_models::Tree;
 use hemopinn_models::cohort::solver_config;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::patient_tree_known;
-use hemopinn_models::solver::{Solver, SolverConfig};
-use hemopinn_models::truncate::{CutSpectra, truncate_with};
+use hemopinn_models::solver::{Solution, Solver, SolverConfig};
+use hemopinn_models::truncate::{CutSpectra, OutletCompliance, truncate_with};
 use hemopinn_models::truncation_check::{QUANTITIES, truncation_difference};
 
 /// The `reymond8` vessels (models/trees/reymond8.toml's header).
 const KEEP: [u32; 8] = [1, 2, 14, 18, 3, 4, 7, 8];
 
+/// The refit's outlet kind (`CONSTANT_C` set: constant C).
+fn compliance() -> OutletCompliance {
+    if std::env::var_os("CONSTANT_C").is_some() {
+        OutletCompliance::Constant
+    } else {
+        OutletCompliance::Stiffening
+    }
+}
+
 /// Central and cuff SBP, DBP, MAP of `tree`'s periodic solution, mmHg.
 fn pressures(tree: &Tree, cfg: &SolverConfig) -> Result<[f64; 6], Box<dyn std::error::Error>> {
-    let sol = Solver::new(tree, cfg)?.run_periodic(&mut |_| true)?;
-    let m = ClinicalMetrics::of(tree, &sol);
+    metrics(tree, &Solver::new(tree, cfg)?.run_periodic(&mut |_| true)?)
+}
+
+/// Central and cuff SBP, DBP, MAP of `sol`, a periodic solution of `tree`, mmHg.
+fn metrics(tree: &Tree, sol: &Solution) -> Result<[f64; 6], Box<dyn std::error::Error>> {
+    let m = ClinicalMetrics::of(tree, sol);
     let k = m.cuff.ok_or("no cuff site")?;
     Ok([
         m.central.sbp_mmhg,
@@ -72,16 +87,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut rows = Vec::new();
     for f in &files {
         let p = Patient::load(f)?;
-        let scaled = truncation_difference(&full, &cut, &p, &cfg)?.all();
+        let scaled = if std::env::var_os("REFIT_ONLY").is_some() {
+            [f64::NAN; 6]
+        } else {
+            truncation_difference(&full, &cut, &p, &cfg)?.all()
+        };
         let (patient_full, _) = patient_tree_known(&full, &full, &p)?;
         let sol = Solver::new(&patient_full, &cfg)?.run_periodic(&mut |_| true)?;
-        let (refit, _) = truncate_with(&patient_full, &keep, "reymond8_refit", CutSpectra::Nonlinear(&sol))?;
-        let (a, b) = (pressures(&patient_full, &cfg)?, pressures(&refit, &cfg)?);
+        let (refit, _) = truncate_with(
+            &patient_full,
+            &keep,
+            "reymond8_refit",
+            CutSpectra::Nonlinear(&sol),
+            compliance(),
+        )?;
+        let (a, b) = (metrics(&patient_full, &sol)?, pressures(&refit, &cfg)?);
         let refit_d: Vec<f64> = a.iter().zip(&b).map(|(a, b)| b - a).collect();
         if std::env::var_os("LINEAR").is_some() {
             // Linear theory on both trees, the cut outlets fitted to linear spectra: what the
             // WK3 misses without the walls' nonlinearity.
-            let (lin_cut, _) = truncate_with(&patient_full, &keep, "reymond8_linear", CutSpectra::Linear)?;
+            let (lin_cut, _) = truncate_with(
+                &patient_full,
+                &keep,
+                "reymond8_linear",
+                CutSpectra::Linear,
+                compliance(),
+            )?;
             let linear = |t: &Tree| -> Result<[f64; 4], Box<dyn std::error::Error>> {
                 let net = hemopinn_models::linear::LinearNetwork::new(t, None);
                 let sol = net.periodic(30);

@@ -1,15 +1,13 @@
 //! Truncation of a network to a kept set of vessels, with every removed subtree replaced by a
 //! three-element Windkessel at the junction where it was cut (the paper's 8-artery domain:
-//! `docs/pinn.md`).
+//! `docs/pinn.md`), whose C stiffens with its pressure by default ([`OutletCompliance`]).
 //!
 //! For each removed root (a daughter of a kept vessel that is not kept):
 //! - R_T = P_bar / Q_bar at the cut: the mean pressure at the cut over the mean flow into the
 //!   removed root, in the *full* network. This keeps the mean flow split and the mean pressures.
-//! - R1 and C are fitted (R1 + R2 = R_T held fixed) to the in-situ impedance
-//!   Z_k(w_n) = P_cut(w_n) / Q_root(w_n) over the first 15 harmonics, by least squares weighted
-//!   by n^2 |Q_root(w_n)|^2 (the residual is then the error each harmonic would make in dP/dt,
-//!   which sets the systolic peak), with Nelder-Mead (argmin). R1 is kept within a factor 2 of
-//!   the removed root's characteristic impedance rho c / A (see `FitProblem`).
+//! - R1 and C are fitted (R1 + R2 = R_T held fixed) to the cut's in-situ impedance, and for a
+//!   stiffening outlet (the default) again with its own nonlinear law in the time domain
+//!   ([`crate::outlet_fit`]).
 //!
 //! The spectra at the cuts come either from the full network's linear transmission-line
 //! solution ([`CutSpectra::Linear`]) or from its nonlinear forward solution
@@ -26,17 +24,13 @@
 //! the shared beds to the cuts in proportion to the flows that reach them, so the outlets'
 //! mean flows and impedances reproduce the full network at each cut.
 
-use argmin::core::{CostFunction, Executor, State};
-use argmin::solver::neldermead::NelderMead;
-
 use crate::TreeError;
-use crate::linear::{C64, LinearNetwork};
+use crate::linear::LinearNetwork;
+use crate::outlet_fit::{CutSpectrum, fit_outlet};
+pub use crate::outlet_fit::{FIT_HARMONICS, OutletCompliance};
 use crate::solver::Solution;
 use crate::tree::Tree;
-use crate::tree::spec::WindkesselSpec;
-
-/// Harmonics used for the R1, C fit.
-pub const FIT_HARMONICS: usize = 15;
+use crate::tree::spec::{StiffeningSpec, WindkesselSpec};
 
 /// One lumped outlet as fitted.
 #[derive(Debug, Clone)]
@@ -51,50 +45,10 @@ pub struct LumpedOutlet {
     pub r_total: f64,
     /// Fitted R1.
     pub r1: f64,
-    /// Fitted C.
+    /// Fitted C (at the stiffening's reference pressure when there is one).
     pub c: f64,
     /// Relative weighted RMS misfit of the impedance.
     pub misfit: f64,
-}
-
-struct FitProblem<'a> {
-    omegas: &'a [f64],
-    z: &'a [C64],
-    w: &'a [f64],
-    r_total: f64,
-    /// Characteristic impedance rho c / A of the removed root.
-    z_root: f64,
-    c0: f64,
-}
-
-impl FitProblem<'_> {
-    /// R1 = z_root 4^(tanh th0 - ...) stays within [z_root / 2, 2 z_root] (and below R_T / 2):
-    /// an outlet whose R1 strays far from the removed root's characteristic impedance reflects
-    /// high frequencies that the removed branch does not (seen for the vertebral cut, where the
-    /// unconstrained fit drives R1 to 0).
-    fn params(&self, th: &[f64]) -> (f64, f64) {
-        let r1 = (self.z_root * 2f64.powf(th[0].tanh())).min(0.5 * self.r_total);
-        (r1, self.c0 * th[1].exp())
-    }
-    fn misfit(&self, th: &[f64]) -> f64 {
-        let (r1, c) = self.params(th);
-        let r2 = self.r_total - r1;
-        let (mut num, mut den) = (0.0, 0.0);
-        for ((&om, &z), &w) in self.omegas.iter().zip(self.z).zip(self.w) {
-            let zw = C64::new(r1, 0.0) + C64::new(r2, 0.0) / C64::new(1.0, om * r2 * c);
-            num += w * (zw - z).norm_sqr();
-            den += w * z.norm_sqr();
-        }
-        (num / den).sqrt()
-    }
-}
-
-impl CostFunction for FitProblem<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, th: &Self::Param) -> Result<f64, argmin::core::Error> {
-        Ok(self.misfit(th))
-    }
 }
 
 /// Where the pressure and flow spectra at the cuts come from.
@@ -108,32 +62,19 @@ pub enum CutSpectra<'a> {
     Nonlinear(&'a Solution),
 }
 
-/// Harmonics c_0..c_n of a periodic sampled signal (Q(t) = c_0 + 2 Re sum c_k e^{i k w t}).
-fn dft(x: &[f64], harmonics: usize) -> Vec<C64> {
-    let m = x.len();
-    (0..=harmonics)
-        .map(|n| {
-            x.iter()
-                .enumerate()
-                .map(|(i, &v)| v * C64::from_polar(1.0, -2.0 * std::f64::consts::PI * (n * i) as f64 / m as f64))
-                .sum::<C64>()
-                / m as f64
-        })
-        .collect()
-}
-
-/// Truncates `tree` to the vessels with ids in `keep` using linear-theory spectra at the cuts;
-/// the result is named `id`.
+/// Truncates `tree` to the vessels with ids in `keep` using linear-theory spectra at the cuts
+/// and constant-C outlets; the result is named `id`.
 pub fn truncate(tree: &Tree, keep: &[u32], id: &str) -> Result<(Tree, Vec<LumpedOutlet>), TreeError> {
-    truncate_with(tree, keep, id, CutSpectra::Linear)
+    truncate_with(tree, keep, id, CutSpectra::Linear, OutletCompliance::Constant)
 }
 
-/// Truncates `tree` with the cut spectra from `source`.
+/// Truncates `tree` with the cut spectra from `source` and outlets of kind `compliance`.
 pub fn truncate_with(
     tree: &Tree,
     keep: &[u32],
     id: &str,
     source: CutSpectra,
+    compliance: OutletCompliance,
 ) -> Result<(Tree, Vec<LumpedOutlet>), TreeError> {
     let mut kept = vec![false; tree.vessels.len()];
     for &k in keep {
@@ -161,7 +102,6 @@ pub fn truncate_with(
     }
     let net = LinearNetwork::new(tree, None);
     let sol = net.periodic(FIT_HARMONICS);
-    let p_out = tree.venous_pressure_pa;
     let mut spec = tree.to_spec();
     spec.id = id.to_string();
     spec.description = format!(
@@ -192,53 +132,23 @@ pub fn truncate_with(
                 continue;
             }
             let node = tree.proximal_node(d);
-            let (p_hat, q_hat): (Vec<C64>, Vec<C64>) = match source {
-                CutSpectra::Linear => (0..=FIT_HARMONICS).map(|n| sol.node_and_flow(n, node, d)).unzip(),
+            let cut = match source {
+                CutSpectra::Linear => {
+                    let (p, q) = (0..=FIT_HARMONICS).map(|n| sol.node_and_flow(n, node, d)).unzip();
+                    CutSpectrum { p, q }
+                }
                 CutSpectra::Nonlinear(nl) => {
                     let tr = nl.trace(d, 0.0).expect("vessel inlets are always recorded");
-                    (dft(&tr.p_pa, FIT_HARMONICS), dft(&tr.q_m3_s, FIT_HARMONICS))
+                    CutSpectrum::of_samples(&tr.p_pa, &tr.q_m3_s)
                 }
             };
-            let r_total = (p_hat[0].re - p_out) / q_hat[0].re;
-            let omegas: Vec<f64> = sol.harmonics[1..].iter().map(|h| h.omega).collect();
-            let z: Vec<C64> = (1..=FIT_HARMONICS).map(|n| p_hat[n] / q_hat[n]).collect();
-            let w: Vec<f64> = (1..=FIT_HARMONICS)
-                .map(|n| q_hat[n].norm_sqr() * (n * n) as f64)
-                .collect();
-            // Starting values: R1 = rho c / A at the removed root, C = R_T-scaled compliance
-            // estimate from the impedance at the first harmonic.
-            let s = tree.section(d, 0.0);
-            use crate::tube_law::TubeLaw;
-            let p_ref = net.mean_pressure()[d];
-            let z_root = s.characteristic_impedance(p_ref);
-            let r1_0 = z_root.min(0.5 * r_total);
-            let c0 = {
-                // |Z(w1)| ~ R_T / sqrt(1 + (w1 R2 C)^2): solve for C.
-                let ratio = (r_total / z[0].norm()).powi(2) - 1.0;
-                let r2 = r_total - r1_0;
-                (ratio.max(1e-6).sqrt() / (omegas[0] * r2)).max(1e-14)
-            };
-            let problem = FitProblem {
-                omegas: &omegas,
-                z: &z,
-                w: &w,
-                r_total,
-                z_root: r1_0,
-                c0,
-            };
-            let th0 = vec![0.0, 0.0];
-            let simplex = vec![th0.clone(), vec![th0[0] + 0.5, th0[1]], vec![th0[0], th0[1] + 0.5]];
-            let solver = NelderMead::new(simplex)
-                .with_sd_tolerance(1e-12)
-                .expect("valid tolerance");
-            let res = Executor::new(problem, solver)
-                .configure(|s| s.max_iters(2000))
-                .run()
-                .expect("Nelder-Mead on a finite cost does not fail");
-            let best = res.state().get_best_param().cloned().unwrap_or(th0);
-            let problem = res.problem.problem.as_ref().expect("executor returns the problem");
-            let (r1, c) = problem.params(&best);
+            let fit = fit_outlet(tree, d, &cut, sol.period_s, compliance);
+            let (r_total, r1, c) = (fit.r_total, fit.r1, fit.c);
             let name = tree.vessels[d].name.clone();
+            let stiffening = fit.stiffening.map(|st| StiffeningSpec {
+                arterial_fraction: round_sig(st.arterial_fraction),
+                reference_pressure_pa: round_sig(st.reference_pressure_pa),
+            });
             outlets.push(LumpedOutlet {
                 at_vessel: v.id,
                 removed_root: tree.vessels[d].id,
@@ -246,7 +156,7 @@ pub fn truncate_with(
                 r_total,
                 r1,
                 c,
-                misfit: problem.misfit(&best),
+                misfit: fit.misfit,
             });
             spec.windkessels.push(WindkesselSpec {
                 vessel: v.id,
@@ -255,6 +165,7 @@ pub fn truncate_with(
                 r2_pa_s_m3: round_sig(r_total - r1),
                 c_m3_pa: round_sig(c),
                 removed_root: Some(tree.vessels[d].id),
+                stiffening,
             });
         }
     }
@@ -270,17 +181,27 @@ fn round_sig(x: f64) -> f64 {
 
 /// The truncated tree as TOML text with a header listing the fitted outlets (what the
 /// built-in `reymond8` is: `hemopinn truncate` writes exactly this).
-pub fn truncated_toml(tree: &Tree, keep: &[u32], id: &str, source: CutSpectra) -> Result<String, TreeError> {
-    let (cut, outlets) = truncate_with(tree, keep, id, source)?;
+pub fn truncated_toml(
+    tree: &Tree,
+    keep: &[u32],
+    id: &str,
+    source: CutSpectra,
+    compliance: OutletCompliance,
+) -> Result<String, TreeError> {
+    let (cut, outlets) = truncate_with(tree, keep, id, source, compliance)?;
     let mut text = format!(
-        "# Generated by `hemopinn truncate --tree {} --keep {} --id {id} --spectra {}`; do not edit.\n\
-         # Lumped outlets: R_T = mean P / mean Q at each cut of the full network, R1 and C fitted to\n\
-         # the in-situ impedance over {FIT_HARMONICS} harmonics (models/src/truncate.rs).\n",
+        "# Generated by `hemopinn truncate --tree {} --keep {} --id {id} --spectra {} --outlet-compliance {}`;\n\
+         # do not edit. Lumped outlets: R_T = mean P / mean Q at each cut of the full network, R1 and\n\
+         # C fitted to the in-situ impedance over {FIT_HARMONICS} harmonics (models/src/truncate.rs).\n",
         tree.id,
         keep.iter().map(u32::to_string).collect::<Vec<_>>().join(","),
         match source {
             CutSpectra::Linear => "linear",
             CutSpectra::Nonlinear(_) => "nonlinear",
+        },
+        match compliance {
+            OutletCompliance::Constant => "constant",
+            OutletCompliance::Stiffening => "stiffening",
         },
     );
     for o in &outlets {

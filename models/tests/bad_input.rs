@@ -190,3 +190,36 @@ fn bad_taper_refinement_is_named() {
         assert!(e.contains("max_taper_per_cell") && e.contains("positive"), "{e}");
     }
 }
+
+#[test]
+fn stiffening_on_an_elastic_tree_is_named() {
+    let text = GOOD.replacen(
+        "c_m3_pa = 3.6e-10\n[[windkessel]]",
+        "c_m3_pa = 3.6e-10\nstiffening = { arterial_fraction = 0.5, reference_pressure_pa = 12000.0 }\n[[windkessel]]",
+        1,
+    );
+    let e = err(&text);
+    assert!(
+        e.contains("windkessel on vessel 2") && e.contains("stiffening") && e.contains("Reymond"),
+        "{e}"
+    );
+}
+
+#[test]
+fn stiffening_fraction_outside_the_unit_interval_is_named() {
+    let t8 = Tree::named_or_file("reymond8").unwrap();
+    for bad in [1.5, -0.1, f64::NAN] {
+        let mut spec = t8.to_spec();
+        let st = spec
+            .windkessels
+            .iter_mut()
+            .find_map(|w| w.stiffening.as_mut())
+            .expect("reymond8's lumped outlets stiffen");
+        st.arterial_fraction = bad;
+        let e = Tree::from_spec(spec, t8.inflow.clone()).unwrap_err().to_string();
+        assert!(
+            e.contains("stiffening.arterial_fraction") && e.contains("[0, 1]"),
+            "{e}"
+        );
+    }
+}

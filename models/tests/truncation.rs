@@ -7,7 +7,7 @@ use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin;
-use hemopinn_models::truncate::{CutSpectra, truncated_toml};
+use hemopinn_models::truncate::{CutSpectra, OutletCompliance, truncated_toml};
 
 const KEEP: [u32; 8] = [1, 2, 14, 18, 3, 4, 7, 8];
 
@@ -40,7 +40,14 @@ fn cut() -> &'static (Tree, Solution) {
 #[test]
 fn builtin_reymond8_is_regenerated_identically() {
     let (tree, sol) = full();
-    let text = truncated_toml(tree, &KEEP, "reymond8", CutSpectra::Nonlinear(sol)).unwrap();
+    let text = truncated_toml(
+        tree,
+        &KEEP,
+        "reymond8",
+        CutSpectra::Nonlinear(sol),
+        OutletCompliance::Stiffening,
+    )
+    .unwrap();
     assert_eq!(
         text,
         builtin::builtin_toml("reymond8").unwrap(),
@@ -101,15 +108,16 @@ fn lumped_outlets_preserve_mean_flow() {
 }
 
 /// A young, the default and a stiff patient (issue 20's cases): each patient's `reymond8`
-/// against its `reymond96`, both scaled to the patient. The lumped outlets' R_T is the mean
-/// P / mean Q at each cut of the patient's own full-tree solution (scaling revision 2), so MAP
-/// is the full tree's to the issue's 0.3 mmHg (BENCHMARKS.md "Truncation that follows the
-/// patient": up to 0.9 mmHg off with revision 1's linear DC rule, 2.6-4.1 when R_T followed
-/// the terminal multiplier alone), and DBP within 2.5 mmHg (measured: +2.38 at the root of
-/// the stiff patient, under 0.9 for the others). SBP is not asserted: the stiff patient's is
-/// 13-14 mmHg low, the WK3 outlets' dynamic shortfall (issue 20 item 2).
+/// against its `reymond96`, both scaled to the patient. The lumped outlets are fitted to each
+/// cut of the patient's own full-tree solution, R_T = mean P / mean Q (so MAP is the full
+/// tree's to the issue's 0.3 mmHg) and R1 and a stiffening C to the in-situ impedance (scaling
+/// revision 4; BENCHMARKS.md "An outlet that stiffens"). Measured, mmHg: central SBP +0.67,
+/// -0.88, -1.11 (the stiff patient's was -12.78 with revision 2's constant C and rule-scaled
+/// R1, C), asserted within the issue's 2; DBP +1.44 to +1.96, within 2.5 (a +1.2 mmHg bias
+/// of the stiffening outlets); cuff SBP -3.09, -3.44, -0.99, within 4: the 8-artery tree's
+/// cuff shortfall, which the issue's 2 mmHg does not yet meet.
 #[test]
-fn patient_truncations_keep_the_full_tree_mean_and_diastolic_pressure() {
+fn patient_truncations_keep_the_full_tree_pressures() {
     use hemopinn_models::cohort::solver_config;
     use hemopinn_models::patient::Patient;
     use hemopinn_models::truncation_check::{QUANTITIES, truncation_difference};
@@ -139,7 +147,8 @@ fn patient_truncations_keep_the_full_tree_mean_and_diastolic_pressure() {
             .map(|(q, v)| format!("{q} {v:+.2}"))
             .collect();
         println!("{}: reymond8 - reymond96, mmHg: {}", p.id, shown.join(", "));
-        for (site, [_, dbp, map]) in [("central", d.central), ("cuff", d.cuff)] {
+        for (site, [sbp, dbp, map], sbp_tol) in [("central", d.central, 2.0), ("cuff", d.cuff, 4.0)] {
+            assert!(sbp.abs() <= sbp_tol, "{}: {site} SBP {sbp:+.2} mmHg", p.id);
             assert!(map.abs() <= 0.3, "{}: {site} MAP {map:+.2} mmHg", p.id);
             assert!(dbp.abs() <= 2.5, "{}: {site} DBP {dbp:+.2} mmHg", p.id);
         }

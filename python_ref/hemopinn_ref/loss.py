@@ -79,6 +79,8 @@ class Problem:
         self.r1 = case["windkessel.r1_pa_s_m3"].tolist()
         self.r2 = case["windkessel.r2_pa_s_m3"].tolist()
         self.c = case["windkessel.c_m3_pa"].tolist()
+        self.arterial_fraction = case["windkessel.arterial_fraction"].tolist()
+        self.c_reference_pa = case["windkessel.reference_pressure_pa"].tolist()
         self.template = f("inlet.template_m3_s")
         self.law = Reymond(**m["law"])
         self.period = m["period_s"]
@@ -191,6 +193,11 @@ class Problem:
                 else:
                     qk, qk_t = rest, rest_t
                 r1, r2, c = self.windkessel(k, lam)
+                f = self.arterial_fraction[k]
+                if f > 0.0:
+                    # C(P_c) = C [(1 - f) + f g'(P_c) / g'(P_r)], P_c = P - R1 Q (stiffening outlet).
+                    g_ref = self.law.g_prime(torch.tensor(self.c_reference_pa[k], dtype=self.dtype))
+                    c = c * ((1.0 - f) + f * self.law.g_prime(p_node - r1 * qk) / g_ref)
                 # docs/pinn.md: Q_t = P_t/R1 + (P - P_out)/(R1 R2 C) - (1 + R1/R2) Q/(R1 C), times R1 C.
                 res = r1 * c * qk_t - c * p_node_t - (p_node - m["venous_pressure_pa"]) / r2 + (1.0 + r1 / r2) * qk
                 wk.append(res / q_node)

@@ -23,6 +23,11 @@ class Reymond:
         z_ref = math.atan((self.p_ref_pa - self.p_m_pa) / self.p_w_pa)
         return self.a * (p - self.p_ref_pa) + self.b * self.p_w_pa * (torch.atan((p - self.p_m_pa) / self.p_w_pa) - z_ref)
 
+    def g_prime(self, p: torch.Tensor) -> torch.Tensor:
+        """``a + b / (1 + ((P - P_m)/P_w)^2)``: dA/dP over C_d."""
+        z = (p - self.p_m_pa) / self.p_w_pa
+        return self.a + self.b / (1.0 + z * z)
+
     def area(self, a_ref: torch.Tensor, pwv: torch.Tensor, rho: float, p: torch.Tensor) -> torch.Tensor:
         """Lumen area (m^2) at pressure ``p`` (Pa) for reference area ``a_ref`` and PWV (m/s)."""
         compliance = a_ref / (rho * pwv * pwv)

@@ -5,14 +5,15 @@
 //! (C' = dA/dP at P_bar). Tapered vessels are cut into short uniform pieces whose ABCD
 //! (transmission) matrices are multiplied, which eliminates the internal nodes exactly; what
 //! remains is a nodal admittance system over the junctions only (about 100 unknowns for
-//! `reymond96`), solved per harmonic. Windkessels are admittances to the venous pressure.
+//! `reymond96`), solved per harmonic. Windkessels are admittances to the venous pressure, a
+//! stiffening one's C taken at its mean capacitor pressure.
 //! Anastomoses need nothing special: the nodal system handles any graph.
 
 use nalgebra::{Complex, DMatrix, DVector};
 
 use crate::Inflow;
 use crate::steady;
-use crate::tree::Tree;
+use crate::tree::{Tree, Windkessel};
 use crate::tube_law::TubeLaw;
 
 /// Complex number.
@@ -114,6 +115,8 @@ pub struct LinearNetwork<'t> {
     mean_p: Vec<f64>,
     /// Mean flow through each vessel (from the DC solution), m^3/s.
     mean_q: Vec<f64>,
+    /// The tree's Windkessels with C at their mean capacitor pressure (constant).
+    outlets: Vec<Windkessel>,
     consts: FlowConsts,
 }
 
@@ -182,11 +185,17 @@ impl<'t> LinearNetwork<'t> {
                     .collect()
             })
             .collect();
+        let outlets = tree
+            .windkessels
+            .iter()
+            .map(|w| w.linearised(profile[w.vessel][2], tree.venous_pressure_pa))
+            .collect();
         let mut net = Self {
             tree,
             pieces,
             mean_p,
             mean_q: vec![0.0; tree.vessels.len()],
+            outlets,
             consts,
         };
         let (_, q) = net.solve(0.0, C64::new(tree.inflow.mean_m3_s(), 0.0), None);
@@ -244,7 +253,7 @@ impl<'t> LinearNetwork<'t> {
             y[(b, a)] -= t10 - t11 * t00 * inv;
             y[(b, b)] -= t11 * inv;
         }
-        for w in &tree.windkessels {
+        for w in &self.outlets {
             let b = tree.distal_node(w.vessel);
             let z = w.impedance(omega);
             let zc = C64::new(z.0, z.1);
@@ -449,7 +458,7 @@ impl PeriodicSolution<'_, '_> {
     /// Flow through Windkessel `w` (index in the tree) at time `t`, m^3/s.
     pub fn windkessel_flow_at(&self, w: usize, t: f64) -> f64 {
         let tree = self.net.tree;
-        let wk = &tree.windkessels[w];
+        let wk = &self.net.outlets[w];
         let k = tree.distal_node(wk.vessel);
         self.harmonics
             .iter()

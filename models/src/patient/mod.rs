@@ -3,7 +3,7 @@
 //! tree ([`scaling`]) and the inflow template ([`template`]).
 
 pub mod beat;
-pub mod outlet_resistance;
+pub mod in_situ;
 pub mod population;
 pub mod scaling;
 pub mod template;

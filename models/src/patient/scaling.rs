@@ -15,18 +15,20 @@
 //!   6.2 L/min) and its simulated cuff pressures. R1 follows the terminal vessel's
 //!   characteristic impedance rho c / A; terminal compliances x McVeigh's age factor;
 //!   the lumped outlets of a truncated tree follow their removed subtrees in the patient's full
-//!   tree ([`Scaling::apply_truncated`]; R_T from its forward solution, [`InSituResistance`]);
+//!   tree ([`Scaling::apply_truncated`]; R_T, R1 and a stiffening C fitted to its forward
+//!   solution at each cut, [`InSitu`]);
 //! - the period from HR (the inflow template, [`super::template`]).
 //!
 //! Optional cohort multipliers lambda_RT, lambda_CT act on top of the prior.
 
-use super::outlet_resistance::InSituResistance;
+use super::in_situ::InSitu;
 use super::population::{
     AorticRegion, aortic_stiffening_factor, hansen_carotid_diameter_mm, hickson_aortic_diameter_mm,
     mcveigh_compliance_factor, poppe_sv_ml,
 };
 use super::{Patient, Sex, template};
 use crate::TreeError;
+use crate::outlet_fit::{OutletCompliance, fit_outlet};
 use crate::tree::{Tree, capped_resistances};
 use crate::tube_law::TubeLaw;
 use crate::units::M3_PER_ML;
@@ -51,10 +53,12 @@ pub use crate::tree::R1_CAP_FRACTION;
 /// 1: R_T x the ratio of the removed subtree's DC input resistance in the scaled and the
 /// unscaled full tree (the linear network at zero frequency, issue 20); 2: R_T = mean P / mean
 /// Q at the cut in the nonlinear periodic solution of the patient's full tree
-/// ([`Scaling::apply_truncated`], [`InSituResistance`]); 3: as 2, with the full tree's steeply
+/// ([`Scaling::apply_truncated`], [`InSitu`]); 3: as 2, with the full tree's steeply
 /// tapering vessels (the ophthalmic and basilar arteries) resolved in local time steps
-/// ([`crate::solver::SolverConfig::max_taper_per_cell`]), which moves R_T by up to 0.05%.
-pub const SCALING_REVISION: u32 = 3;
+/// ([`crate::solver::SolverConfig::max_taper_per_cell`]), which moves R_T by up to 0.05%; 4:
+/// R1 and C of every lumped outlet fitted to the in-situ impedance of that solution at its cut
+/// too, C stiffening with the capacitor pressure ([`crate::outlet_fit`], issue 20 item 2).
+pub const SCALING_REVISION: u32 = 4;
 
 /// What the scaling did, for reports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -223,19 +227,18 @@ impl Scaling {
 
     /// Applies the multipliers to `tree`, a truncation of `full`. A lumped outlet (a
     /// Windkessel with a `removed_root`) stands for a removed subtree of vessels and terminals,
-    /// so it follows that subtree as the multipliers change it in `full`: C x the ratio of the
-    /// subtree's total compliance (vessels' volume compliance plus terminal C) in the scaled
-    /// and the unscaled full network, R1 x the ratio of the removed root's characteristic
-    /// impedance rho c / A, and R_T = the removed root's mean input resistance in `in_situ`,
-    /// the periodic solution of the scaled full network at the patient's inflow
-    /// ([`InSituResistance::solve`]), which makes the truncation's MAP the full tree's.
+    /// so it is fitted to what flows into that subtree in `in_situ`, the periodic solution of
+    /// the scaled full network at the patient's inflow ([`InSitu::solve`]): R_T = the removed
+    /// root's mean input resistance (the truncation's MAP is then the full tree's), R1 and C to
+    /// the in-situ impedance, and C stiffening with the capacitor pressure where `tree`'s
+    /// outlet does ([`crate::outlet_fit::fit_outlet`], as `crate::truncate` made the built-in
+    /// outlets from the unscaled tree). Earlier revisions scaled the built-in R1 by rho c / A
+    /// and C by the subtree's compliance ratio; measured on the 50-subject cohort, those rules
+    /// left the stiff subjects' systolic pressure up to 37 mmHg low (BENCHMARKS.md). And
     /// [`Scaling::apply`] alone would scale the removed vessels' compliance as terminal
-    /// compliance, so a stiffer patient's truncated network would keep the compliance of young
-    /// removed arteries (measured: the CO error of the classical inverse on reymond8 then
-    /// correlated with cfPWV at r = 0.53); and R_T x the terminal multiplier alone put the
-    /// patient's MAP 2-5 mmHg off the full tree's (issue 20), because the removed vessels' own
-    /// resistance scales with length / diameter^4.
-    pub fn apply_truncated(&self, tree: &Tree, full: &Tree, in_situ: &InSituResistance) -> Result<Tree, TreeError> {
+    /// compliance (the CO error of the classical inverse then correlated with cfPWV at r =
+    /// 0.53) and put the patient's MAP 2-5 mmHg off the full tree's.
+    pub fn apply_truncated(&self, tree: &Tree, full: &Tree, in_situ: &InSitu) -> Result<Tree, TreeError> {
         let mut out = self.apply(tree)?;
         if !has_lumped_outlets(tree) {
             return Ok(out);
@@ -248,10 +251,7 @@ impl Scaling {
                 item: item(),
                 vessel: root,
             })?;
-            let c_ratio = subtree_compliance(&scaled, i) / subtree_compliance(full, i);
-            let z = |t: &Tree| t.section(i, 0.0).characteristic_impedance(t.reference_pressure());
-            let z_ratio = z(&scaled) / z(full);
-            let rt = in_situ.at(i);
+            let rt = in_situ.resistance(i);
             if !(rt.is_finite() && rt > 0.0) {
                 return Err(TreeError::Value {
                     item: item(),
@@ -260,8 +260,14 @@ impl Scaling {
                     expected: "the patient's full tree must carry a positive mean flow into the removed root",
                 });
             }
-            (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(w0.r1_pa_s_m3 * z_ratio, rt);
-            w.c_m3_pa = w0.c_m3_pa * c_ratio;
+            let compliance = match w0.stiffening {
+                Some(_) => OutletCompliance::Stiffening,
+                None => OutletCompliance::Constant,
+            };
+            let fit = fit_outlet(&scaled, i, in_situ.spectrum(i), in_situ.period_s(), compliance);
+            (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(fit.r1, fit.r_total);
+            w.c_m3_pa = fit.c;
+            w.stiffening = fit.stiffening;
         }
         Ok(out)
     }
@@ -272,42 +278,11 @@ fn has_lumped_outlets(tree: &Tree) -> bool {
     tree.windkessels.iter().any(|w| w.removed_root.is_some())
 }
 
-/// Midpoints per vessel of the volume-compliance quadrature in [`subtree_compliance`].
-const COMPLIANCE_QUADRATURE_POINTS: usize = 16;
-
-/// Total compliance of the subtree from vessel index `root`, m^3/Pa: every vessel's volume
-/// compliance at the reference pressure (midpoint rule along its length) plus the C of every
-/// Windkessel on it. A vessel reached twice (anastomosis) counts once.
-fn subtree_compliance(tree: &Tree, root: usize) -> f64 {
-    let p = tree.reference_pressure();
-    let mut seen = vec![false; tree.vessels.len()];
-    let mut stack = vec![root];
-    let mut total = 0.0;
-    while let Some(i) = stack.pop() {
-        if std::mem::replace(&mut seen[i], true) {
-            continue;
-        }
-        let v = &tree.vessels[i];
-        let dx = v.length_m / COMPLIANCE_QUADRATURE_POINTS as f64;
-        total += (0..COMPLIANCE_QUADRATURE_POINTS)
-            .map(|k| tree.section(i, (k as f64 + 0.5) * dx).compliance(p) * dx)
-            .sum::<f64>();
-        total += tree
-            .windkessels
-            .iter()
-            .filter(|w| w.vessel == i)
-            .map(|w| w.c_m3_pa)
-            .sum::<f64>();
-        stack.extend(&v.daughters);
-    }
-    total
-}
-
 /// The patient's tree: `reference` (`reference_full` itself or a truncation of it) scaled
 /// with multipliers computed on `reference_full` ([`Scaling::apply_truncated`]), with the
 /// inflow template for the patient's heart rate and stroke volume `sv_ml` (the known SV if
 /// given, else the prior). A truncation's lumped outlets take R_T from the forward solution of
-/// the patient's full tree at that inflow ([`InSituResistance::solve`], cached per process).
+/// the patient's full tree at that inflow ([`InSitu::solve`], cached per process).
 pub fn patient_tree(
     reference_full: &Tree,
     reference: &Tree,
@@ -323,7 +298,7 @@ pub fn patient_tree(
         let mut full = s.apply(reference_full)?;
         full.inflow = inflow.clone();
         full.id = format!("{}@{}", reference_full.id, patient.id);
-        let in_situ = InSituResistance::solve(&full, reference_full)?;
+        let in_situ = InSitu::solve(&full, reference_full)?;
         s.apply_truncated(reference, reference_full, &in_situ)?
     } else {
         s.apply(reference)?
@@ -452,32 +427,46 @@ mod tests {
         let roots: Vec<usize> = (0..t.vessels.len())
             .filter(|&i| t.vessels.iter().all(|v| !v.daughters.contains(&i)))
             .collect();
-        roots.iter().map(|&r| subtree_compliance(t, r)).sum()
+        roots
+            .iter()
+            .map(|&r| t.subtree_compliance(r, t.reference_pressure()).total())
+            .sum()
     }
 
+    /// The lumped outlets' C is fitted to the patient's in-situ impedance (revision 4), which
+    /// is a dynamic compliance, not the removed subtree's static one: measured (both at 100
+    /// mmHg, stiffening included) +27%, +8% and -18% off the scaled full tree's for the three
+    /// patients below, against +3% for the built-in tree (and a static C put the stiff
+    /// subjects' SBP 27 mmHg low, BENCHMARKS.md). What must hold: it falls with the patient's
+    /// stiffness as the full tree's does, and the lumped C of a stiff patient is not kept as
+    /// young terminal C (Scaling::apply alone: +33%, the fault this scaling exists for).
     #[test]
-    fn truncated_tree_keeps_the_full_trees_compliance_under_scaling() {
+    fn truncated_tree_follows_the_full_trees_compliance_under_scaling() {
         let (t96, t8) = (full(), Tree::named_or_file("reymond8").unwrap());
         let mismatch = |a: &Tree, b: &Tree| total_compliance(a) / total_compliance(b) - 1.0;
-        let at_reference = mismatch(&t8, &t96);
+        let mut previous: Option<(f64, f64)> = None;
         for (age, pwv) in [(25.0, 5.5), (50.0, 8.0), (72.0, 15.5)] {
             let mut p = Patient::default_patient();
             p.age_years = age;
             p.cfpwv_m_s = pwv;
             let s = Scaling::for_patient(&t96, &p, 1.0, 1.0).unwrap();
             let scaled96 = s.apply(&t96).unwrap();
-            let tracked = mismatch(&patient_tree(&t96, &t8, &p, 1.0, 1.0, None).unwrap().0, &scaled96);
+            let patient8 = patient_tree(&t96, &t8, &p, 1.0, 1.0, None).unwrap().0;
+            let tracked = mismatch(&patient8, &scaled96);
             let plain = mismatch(&s.apply(&t8).unwrap(), &scaled96);
-            println!(
-                "age {age}, cfPWV {pwv}: compliance mismatch reference {at_reference:+.4}, tracked {tracked:+.4}, as terminals {plain:+.4}"
-            );
-            assert!(
-                (tracked - at_reference).abs() < 0.02,
-                "age {age}: {tracked} vs {at_reference}"
-            );
-            if pwv > 10.0 {
-                assert!(plain - at_reference > 0.1, "age {age}: lumped C as terminal C: {plain}");
+            let full_c = total_compliance(&scaled96);
+            println!("age {age}, cfPWV {pwv}: compliance mismatch tracked {tracked:+.4}, as terminals {plain:+.4}");
+            assert!(tracked.abs() < 0.35, "age {age}: {tracked}");
+            if let Some((c_full, c_cut)) = previous {
+                assert!(full_c < c_full && total_compliance(&patient8) < c_cut, "age {age}");
             }
+            if pwv > 10.0 {
+                assert!(
+                    plain - tracked > 0.3,
+                    "age {age}: {tracked} against {plain} as terminal C"
+                );
+            }
+            previous = Some((full_c, total_compliance(&patient8)));
         }
     }
 }

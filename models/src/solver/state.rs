@@ -30,7 +30,14 @@ impl State {
     pub fn new(tree: &Tree, grids: &[VesselGrid]) -> Self {
         Self {
             vessels: grids.iter().map(|g| VesselState::new(g.cells)).collect(),
-            wk: vec![WindkesselState { p_c: 0.0, q: 0.0 }; tree.windkessels.len()],
+            wk: vec![
+                WindkesselState {
+                    p_c: 0.0,
+                    q: 0.0,
+                    rate: 0.0
+                };
+                tree.windkessels.len()
+            ],
             node_p: vec![0.0; tree.nodes().len()],
         }
     }
@@ -90,6 +97,7 @@ impl State {
             self.wk[k] = WindkesselState {
                 p_c: p - w.r1_pa_s_m3 * q,
                 q,
+                rate: 0.0,
             };
         }
         self.node_p = node_p;
@@ -113,7 +121,7 @@ impl State {
             v.extend(st.prev_end.iter().flatten());
         }
         v.extend_from_slice(&self.node_p);
-        v.extend(self.wk.iter().flat_map(|w| [w.p_c, w.q]));
+        v.extend(self.wk.iter().flat_map(|w| [w.p_c, w.q, w.rate]));
         v
     }
 
@@ -132,6 +140,7 @@ impl State {
         for w in &mut self.wk {
             w.p_c = it.next().expect("state vector length");
             w.q = it.next().expect("state vector length");
+            w.rate = it.next().expect("state vector length");
         }
     }
 }

@@ -108,6 +108,10 @@ impl Tree {
                     r2_pa_s_m3: w.r2_pa_s_m3,
                     c_m3_pa: w.c_m3_pa,
                     removed_root: w.removed_root,
+                    stiffening: w.stiffening.map(|s| spec::StiffeningSpec {
+                        arterial_fraction: s.arterial_fraction,
+                        reference_pressure_pa: s.reference_pressure_pa,
+                    }),
                 })
                 .collect(),
         }

@@ -7,6 +7,7 @@
 //! may have several incoming vessels. Windkessel outlets hang at vessels' distal ends.
 
 pub mod builtin;
+mod compliance;
 mod file;
 mod law;
 pub mod spec;
@@ -17,12 +18,13 @@ mod windkessel;
 
 use crate::TreeError;
 use crate::inflow::Inflow;
+pub use compliance::SubtreeCompliance;
 pub use file::parse_spec;
 pub use law::{LawKind, Wall};
-pub use spec::{SCHEMA_VERSION, SiteSpec, TreeSpec, TubeLawSpec, VesselSpec, WindkesselSpec};
+pub use spec::{SCHEMA_VERSION, SiteSpec, StiffeningSpec, TreeSpec, TubeLawSpec, VesselSpec, WindkesselSpec};
 pub use topology::Node;
 pub use vessel::{Blood, Profile, Vessel};
-pub use windkessel::{R1_CAP_FRACTION, Windkessel, capped_resistances};
+pub use windkessel::{R1_CAP_FRACTION, Stiffening, Windkessel, capped_resistances};
 
 /// A named point.
 #[derive(Debug, Clone, PartialEq)]

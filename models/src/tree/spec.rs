@@ -205,6 +205,21 @@ pub struct WindkesselSpec {
     /// that subtree scales in the full network (vessels and terminals), not as one terminal.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub removed_root: Option<u32>,
+    /// For a lumped outlet: how its C follows the capacitor pressure (the removed arteries'
+    /// walls stiffen as the tree's Reymond law does); absent, C is constant.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stiffening: Option<StiffeningSpec>,
+}
+
+/// A lumped outlet's pressure-dependent compliance (`crate::tree::Stiffening`):
+/// C(P_c) = c_m3_pa [(1 - f) + f g'(P_c) / g'(P_r)] with g' the tree's Reymond law.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StiffeningSpec {
+    /// f: the removed arteries' share of C at the reference pressure, in [0, 1].
+    pub arterial_fraction: f64,
+    /// P_r: the capacitor pressure at which C is `c_m3_pa`, Pa.
+    pub reference_pressure_pa: f64,
 }
 
 /// A named point of the network, e.g. the cuff site.

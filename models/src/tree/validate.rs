@@ -1,8 +1,8 @@
 //! Validation of a parsed spec into a [`Tree`]: every value checked, ids resolved to
 //! indices, then the topology built.
 
-use super::spec::{SCHEMA_VERSION, TreeSpec, TubeLawSpec};
-use super::{Blood, LawKind, Profile, Site, Tree, Vessel, Wall, Windkessel};
+use super::spec::{SCHEMA_VERSION, StiffeningSpec, TreeSpec, TubeLawSpec};
+use super::{Blood, LawKind, Profile, Site, Stiffening, Tree, Vessel, Wall, Windkessel};
 use crate::TreeError;
 use crate::inflow::Inflow;
 
@@ -29,6 +29,43 @@ fn positive_item(item: &str, field: &'static str, value: f64) -> Result<(), Tree
             value,
             expected: "must be a positive finite number",
         })
+    }
+}
+
+/// A Windkessel's stiffening, checked: f in [0, 1], a finite reference pressure, and a tree
+/// whose tube law gives the walls' g'.
+fn stiffening(item: &str, st: StiffeningSpec, law: LawKind) -> Result<Stiffening, TreeError> {
+    let value = |field, value, expected| TreeError::Value {
+        item: item.to_string(),
+        field,
+        value,
+        expected,
+    };
+    if !(0.0..=1.0).contains(&st.arterial_fraction) {
+        return Err(value(
+            "stiffening.arterial_fraction",
+            st.arterial_fraction,
+            "must lie in [0, 1] (the removed arteries' share of C)",
+        ));
+    }
+    if !st.reference_pressure_pa.is_finite() {
+        return Err(value(
+            "stiffening.reference_pressure_pa",
+            st.reference_pressure_pa,
+            "must be a finite pressure in Pa",
+        ));
+    }
+    match law {
+        LawKind::Reymond(law) => Ok(Stiffening {
+            arterial_fraction: st.arterial_fraction,
+            reference_pressure_pa: st.reference_pressure_pa,
+            law,
+        }),
+        LawKind::Elastic { .. } => Err(value(
+            "stiffening",
+            st.arterial_fraction,
+            "needs a tree with the Reymond tube law; remove it for an elastic tree",
+        )),
     }
 }
 
@@ -176,6 +213,7 @@ impl Tree {
             positive_item(&item, "r1_pa_s_m3", w.r1_pa_s_m3)?;
             positive_item(&item, "r2_pa_s_m3", w.r2_pa_s_m3)?;
             positive_item(&item, "c_m3_pa", w.c_m3_pa)?;
+            let stiffening = w.stiffening.map(|st| stiffening(&item, st, law)).transpose()?;
             windkessels.push(Windkessel {
                 vessel: vi,
                 name: w.name.clone(),
@@ -183,6 +221,7 @@ impl Tree {
                 r2_pa_s_m3: w.r2_pa_s_m3,
                 c_m3_pa: w.c_m3_pa,
                 removed_root: w.removed_root,
+                stiffening,
             });
         }
         let mut sites = Vec::with_capacity(spec.sites.len());

@@ -251,7 +251,12 @@ impl Problem {
             Some(lam) => lam.clone().mul_scalar(wk.c_m3_pa),
             None => constant(wk.c_m3_pa),
         };
-        Rcr { r1, r2, c }
+        Rcr {
+            r1,
+            r2,
+            c,
+            stiffening: wk.stiffening,
+        }
     }
 }
 

@@ -125,6 +125,14 @@ impl Problem {
         f64s.push(("windkessel.r1_pa_s_m3", vec![nw], wk(&|w| w.r1_pa_s_m3)));
         f64s.push(("windkessel.r2_pa_s_m3", vec![nw], wk(&|w| w.r2_pa_s_m3)));
         f64s.push(("windkessel.c_m3_pa", vec![nw], wk(&|w| w.c_m3_pa)));
+        // A constant-C outlet as f = 0 (its factor is then exactly 1).
+        let st = |w: &hemopinn_models::tree::Windkessel| {
+            w.stiffening.map_or((0.0, self.law.p_ref_pa), |s| {
+                (s.arterial_fraction, s.reference_pressure_pa)
+            })
+        };
+        f64s.push(("windkessel.arterial_fraction", vec![nw], wk(&|w| st(w).0)));
+        f64s.push(("windkessel.reference_pressure_pa", vec![nw], wk(&|w| st(w).1)));
         let bytes_of = |v: &[f64]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
         let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = f64s
             .into_iter()

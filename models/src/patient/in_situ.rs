@@ -1,18 +1,18 @@
-//! The lumped outlets' total resistance from the patient's own full tree (scaling revision 2,
-//! issue 20 item 1).
+//! The lumped outlets from the patient's own full tree (scaling revisions 2 and 4, issue 20
+//! items 1 and 2).
 //!
-//! A truncated tree's lumped outlet stands for a removed subtree; its R_T must be the mean
+//! A truncated tree's lumped outlet stands for a removed subtree. Its R_T must be the mean
 //! pressure at the cut over the mean flow into the removed root *in the patient's full tree*
 //! for the truncated tree's MAP to be the full tree's. Revision 1 scaled the built-in R_T by the
 //! ratio of the subtree's DC input resistance in the scaled and the unscaled full tree, from
 //! the linear network at zero frequency; that left the cohort's MAP 0.46 mmHg off on average
 //! and up to 0.87 (only 15 of 50 subjects within 0.3 mmHg), because the mean flow through
-//! pulsating, pressure-dependent vessels is not the linear network's. Revision 2 solves the
-//! patient's scaled full tree with the nonlinear forward solver and reads each cut's mean P /
-//! mean Q from that solution, which is how the built-in `reymond8` was made from the unscaled
-//! tree (`crate::truncate`). Measured on the 50-subject cohort: every MAP within 0.10 mmHg at
-//! the cohort's grid, and within 0.02 mmHg of that at this module's coarser one
-//! (`docs/validation/truncation_refit/`).
+//! pulsating, pressure-dependent vessels is not the linear network's. Revision 2 solved the
+//! patient's scaled full tree with the nonlinear forward solver and read each cut's mean P /
+//! mean Q from that solution. Revision 4 also fits R1 and C to that solution's in-situ
+//! impedance at each cut, as the built-in `reymond8` was made from the unscaled tree
+//! (`crate::truncate`), with a stiffening C ([`crate::outlet_fit`]): the scaling rules that
+//! revision 2 kept for R1 and C left the stiff subjects' systolic pressure up to 37 mmHg low.
 //!
 //! The solve costs 1.4-4.3 s per patient on two cores at [`OUTLET_SOLVE_DX_M`] and
 //! [`OUTLET_SOLVE_TOLERANCE_MMHG`], so results are kept for the life of the process, keyed
@@ -24,6 +24,7 @@ use std::collections::HashMap;
 use std::sync::{Arc, LazyLock, Mutex};
 
 use crate::TreeError;
+use crate::outlet_fit::CutSpectrum;
 use crate::solver::{Solution, Solver, SolverConfig};
 use crate::tree::Tree;
 
@@ -35,33 +36,37 @@ pub const OUTLET_SOLVE_DX_M: f64 = 3e-3;
 /// Periodicity tolerance of the outlet solve, mmHg (the cohort's truth uses 0.1).
 pub const OUTLET_SOLVE_TOLERANCE_MMHG: f64 = 0.5;
 
-/// Entries the process keeps before it starts again (each holds one resistance per vessel and
-/// its key, the scaled tree's text, ~0.1 MB).
+/// Entries the process keeps before it starts again (each holds 16 harmonics of P and Q per
+/// vessel and its key, the scaled tree's text, ~0.2 MB).
 const CACHE_ENTRIES: usize = 64;
 
-/// Mean input resistances of a whole network's periodic solution, indexed like its vessels:
-/// (mean pressure at the vessel's inlet - venous pressure) / mean flow into the vessel,
-/// Pa s/m^3.
+/// What flows into every vessel of a whole network's periodic solution: the pressure and
+/// flow harmonics at each vessel's inlet, indexed like its vessels, and the period.
 #[derive(Debug, Clone, PartialEq)]
-pub struct InSituResistance(Vec<f64>);
+pub struct InSitu {
+    spectra: Vec<CutSpectrum>,
+    period_s: f64,
+    venous_pressure_pa: f64,
+}
 
-static CACHE: LazyLock<Mutex<HashMap<String, Arc<InSituResistance>>>> = LazyLock::new(|| Mutex::new(HashMap::new()));
+static CACHE: LazyLock<Mutex<HashMap<String, Arc<InSitu>>>> = LazyLock::new(|| Mutex::new(HashMap::new()));
 
-impl InSituResistance {
-    /// The resistances of `solution`, a periodic solution of `tree`.
+impl InSitu {
+    /// The inlet spectra of `solution`, a periodic solution of `tree`.
     pub fn of(tree: &Tree, solution: &Solution) -> Self {
-        let mean = |x: &[f64]| x.iter().sum::<f64>() / x.len() as f64;
-        Self(
-            (0..tree.vessels.len())
+        Self {
+            spectra: (0..tree.vessels.len())
                 .map(|i| {
                     let tr = solution.trace(i, 0.0).expect("vessel inlets are always recorded");
-                    (mean(&tr.p_pa) - tree.venous_pressure_pa) / mean(&tr.q_m3_s)
+                    CutSpectrum::of_samples(&tr.p_pa, &tr.q_m3_s)
                 })
                 .collect(),
-        )
+            period_s: tree.inflow.period_s(),
+            venous_pressure_pa: tree.venous_pressure_pa,
+        }
     }
 
-    /// The resistances of `scaled_full`'s periodic solution (a patient's full tree, with the
+    /// The spectra of `scaled_full`'s periodic solution (a patient's full tree, with the
     /// patient's inflow), solved on the wave-speed grid of `reference_full` at
     /// [`OUTLET_SOLVE_DX_M`] and [`OUTLET_SOLVE_TOLERANCE_MMHG`]; from the process's cache
     /// when the same tree was solved before.
@@ -92,9 +97,21 @@ impl InSituResistance {
         Ok(found)
     }
 
-    /// The mean input resistance of vessel index `i`, Pa s/m^3.
-    pub fn at(&self, i: usize) -> f64 {
-        self.0[i]
+    /// The mean input resistance of vessel index `i`: (mean pressure at its inlet - venous
+    /// pressure) / mean flow into it, Pa s/m^3.
+    pub fn resistance(&self, i: usize) -> f64 {
+        let s = &self.spectra[i];
+        (s.p[0].re - self.venous_pressure_pa) / s.q[0].re
+    }
+
+    /// The pressure and flow harmonics at the inlet of vessel index `i`.
+    pub fn spectrum(&self, i: usize) -> &CutSpectrum {
+        &self.spectra[i]
+    }
+
+    /// The period of the solution, s.
+    pub fn period_s(&self) -> f64 {
+        self.period_s
     }
 }
 
@@ -112,11 +129,11 @@ mod tests {
             Tree::named_or_file("reymond96").unwrap(),
             Tree::named_or_file("reymond8").unwrap(),
         );
-        let in_situ = InSituResistance::solve(&t96, &t96).unwrap();
+        let in_situ = InSitu::solve(&t96, &t96).unwrap();
         let mut checked = 0;
         for w in t8.windkessels.iter().filter(|w| w.removed_root.is_some()) {
             let root = w.removed_root.unwrap();
-            let got = in_situ.at(t96.vessel_index(root).unwrap());
+            let got = in_situ.resistance(t96.vessel_index(root).unwrap());
             let rel = got / w.total_resistance() - 1.0;
             println!(
                 "{}: R_T {got:.4e} against the built-in {:.4e} ({:+.3}%)",
@@ -128,7 +145,7 @@ mod tests {
             checked += 1;
         }
         assert_eq!(checked, 7);
-        assert!(Arc::ptr_eq(&in_situ, &InSituResistance::solve(&t96, &t96).unwrap()));
+        assert!(Arc::ptr_eq(&in_situ, &InSitu::solve(&t96, &t96).unwrap()));
     }
 
     /// A full tree whose solve fails (here a 20-litre stroke volume) is an error naming the
@@ -138,7 +155,7 @@ mod tests {
         let mut t96 = Tree::named_or_file("reymond96").unwrap();
         let reference = t96.clone();
         t96.inflow = crate::patient::template::inflow_template(&reference.inflow, 60.0, 2e-2);
-        let e = InSituResistance::solve(&t96, &reference).unwrap_err().to_string();
+        let e = InSitu::solve(&t96, &reference).unwrap_err().to_string();
         assert!(
             e.contains("reymond96") && e.contains("lumped-outlet resistances") && e.contains("check"),
             "{e}"
@@ -155,7 +172,16 @@ mod tests {
         );
         let p = crate::patient::Patient::default_patient();
         let s = crate::patient::scaling::Scaling::for_patient(&t96, &p, 1.0, 1.0).unwrap();
-        let bad = InSituResistance(vec![-1.0; t96.vessels.len()]);
+        // A flow out of every removed root.
+        let backwards = CutSpectrum {
+            p: vec![crate::linear::C64::new(1.3e4, 0.0); 16],
+            q: vec![crate::linear::C64::new(-1e-6, 0.0); 16],
+        };
+        let bad = InSitu {
+            spectra: vec![backwards; t96.vessels.len()],
+            period_s: 1.0,
+            venous_pressure_pa: 0.0,
+        };
         let e = s.apply_truncated(&t8, &t96, &bad).unwrap_err().to_string();
         assert!(
             e.contains("lumped outlet") && e.contains("r_total") && e.contains("positive mean flow"),
