@@ -127,20 +127,8 @@ mod tests {
     /// P / R_T, and the stored volume V(P_c) balances the flows in and out.
     #[test]
     fn stiffening_outlet_converges_at_second_order() {
-        use crate::tree::Stiffening;
-        use crate::tube_law::ReymondConstants;
         use crate::units::mmhg_to_pa;
-        let st = Stiffening {
-            arterial_fraction: 0.8,
-            reference_pressure_pa: mmhg_to_pa(95.0),
-            law: ReymondConstants {
-                a: 0.4,
-                b: 5.0,
-                p_m_pa: mmhg_to_pa(20.0),
-                p_w_pa: mmhg_to_pa(30.0),
-                p_ref_pa: mmhg_to_pa(100.0),
-            },
-        };
+        let st = crate::tree::windkessel::tests::stiffening_with(0.8);
         let w = Windkessel {
             stiffening: Some(st),
             ..wk()

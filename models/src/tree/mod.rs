@@ -14,7 +14,7 @@ pub mod spec;
 mod topology;
 mod validate;
 mod vessel;
-mod windkessel;
+pub(crate) mod windkessel;
 
 use crate::TreeError;
 use crate::inflow::Inflow;

@@ -119,13 +119,14 @@ pub fn capped_resistances(r1: f64, total: f64) -> (f64, f64) {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::units::mmhg_to_pa;
 
-    fn stiffening() -> Stiffening {
+    /// A stiffening with arterial fraction `f` about 95 mmHg, on Reymond's published law.
+    pub(crate) fn stiffening_with(f: f64) -> Stiffening {
         Stiffening {
-            arterial_fraction: 0.6,
+            arterial_fraction: f,
             reference_pressure_pa: mmhg_to_pa(95.0),
             law: ReymondConstants {
                 a: 0.4,
@@ -135,6 +136,10 @@ mod tests {
                 p_ref_pa: mmhg_to_pa(100.0),
             },
         }
+    }
+
+    fn stiffening() -> Stiffening {
+        stiffening_with(0.6)
     }
 
     /// C is the stored C at P_r, the beds' share (1 - f) at very high pressure where the walls'
