@@ -135,10 +135,10 @@ pub enum TreeError {
         /// Sites that exist.
         known: String,
     },
-    /// The forward solve of a patient's full tree, which sets the lumped outlets' total
-    /// resistance of its truncation, failed.
+    /// The forward solve of a patient's full tree, to which its truncation's lumped outlets
+    /// are fitted, failed.
     #[error(
-        "the forward solve of {tree} that sets its truncation's lumped-outlet resistances failed: {source}; \
+        "the forward solve of {tree} that sets its truncation's lumped outlets failed: {source}; \
          check the patient's heart rate, cfPWV and cuff pressures, or run the full tree itself"
     )]
     OutletSolve {

@@ -1,7 +1,6 @@
 //! The fit of one lumped outlet to what flows into the subtree it stands for: R_T from the
 //! means, R1 and C from the in-situ impedance, and for a stiffening outlet (C = C(P_c),
-//! [`crate::tree::Stiffening`]) R1 and C again in the time domain, with the outlet's own
-//! nonlinear law driven by the cut's flow.
+//! [`crate::tree::Stiffening`]) its reference pressure, arterial fraction and C_r.
 //!
 //! Impedance fit (constant C): R1 and C (R1 + R2 = R_T held) minimise the impedance misfit over
 //! the first [`FIT_HARMONICS`] harmonics weighted by n^2 |Q_n|^2, i.e. the error each harmonic
@@ -12,7 +11,8 @@
 //! pressure P_c = P - R1 Q at the fitted R1, f the removed subtree's arterial share of
 //! compliance there, and C_r the fitted constant C over the secant factor of C(P_c) between
 //! the cycle's lowest and highest P_c, so that the outlet stores the same pulse volume as the
-//! fitted constant C. Tried and not kept: the tangent C at the mean (diastolic pressure of the
+//! fitted constant C. Linear theory (`crate::linear`) takes C at the mean P_c, which is C_r:
+//! the small-pulse limit of the stiffening outlet, not the fitted constant C. Tried and not kept: the tangent C at the mean (diastolic pressure of the
 //! unscaled `reymond8` 0.1 mmHg higher), and R1 and C_r refitted in the time domain with the
 //! nonlinear outlet driven by the cut's flow (the cohort's worst central SBP -3.1 against
 //! -2.2), and C_r = the removed subtree's static compliance at P_r (the stiff subjects' SBP
@@ -21,6 +21,7 @@
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 
+use crate::TreeError;
 use crate::linear::C64;
 use crate::tree::{LawKind, Stiffening, Tree};
 use crate::tube_law::TubeLaw;
@@ -107,8 +108,71 @@ fn synthesise(c: &[C64], samples: usize) -> Vec<f64> {
 }
 
 /// Fits the outlet for removed root `root` (vessel index in `tree`, the full network) to the
-/// cut's spectrum over a cycle of `period_s`.
+/// cut's spectrum over a cycle of `period_s`. A cut without a positive mean flow, or whose flow
+/// does not pulsate at every fitted harmonic, gives no outlet: an error naming it.
 pub fn fit_outlet(
+    tree: &Tree,
+    root: usize,
+    cut: &CutSpectrum,
+    period_s: f64,
+    compliance: OutletCompliance,
+) -> Result<FittedOutlet, TreeError> {
+    let item = || {
+        format!(
+            "lumped outlet for removed vessel {} of {}",
+            tree.vessels[root].id, tree.id
+        )
+    };
+    let bad = |field, value, expected| {
+        Err(TreeError::Value {
+            item: item(),
+            field,
+            value,
+            expected,
+        })
+    };
+    let positive = |x: f64| x.is_finite() && x > 0.0;
+    let pulsatile = "the cut's flow must pulsate at each of its first 15 harmonics for R1 and C to be fitted";
+    if cut.p.len() <= FIT_HARMONICS || cut.q.len() <= FIT_HARMONICS {
+        return bad("harmonics", cut.q.len().min(cut.p.len()) as f64, pulsatile);
+    }
+    let r_total = (cut.p[0].re - tree.venous_pressure_pa) / cut.q[0].re;
+    if !positive(r_total) {
+        return bad(
+            "r_total",
+            r_total,
+            "the cut must carry a positive mean flow into the removed root",
+        );
+    }
+    if let Some(q) = cut.q[1..=FIT_HARMONICS]
+        .iter()
+        .chain(&cut.p[1..=FIT_HARMONICS])
+        .map(|x| x.norm())
+        .find(|m| !positive(*m))
+    {
+        return bad("harmonics", q, pulsatile);
+    }
+    let fit = fit_unchecked(tree, root, cut, period_s, compliance);
+    if !(positive(fit.r1) && fit.misfit.is_finite()) {
+        return bad("r1_pa_s_m3", fit.r1, pulsatile);
+    }
+    if !positive(fit.c) {
+        return bad("c_m3_pa", fit.c, pulsatile);
+    }
+    if let Some(st) = fit.stiffening
+        && !(0.0..=1.0).contains(&st.arterial_fraction)
+    {
+        return bad(
+            "stiffening.arterial_fraction",
+            st.arterial_fraction,
+            "the removed subtree must have compliance at the outlet's mean pressure",
+        );
+    }
+    Ok(fit)
+}
+
+/// [`fit_outlet`] before its result is checked.
+fn fit_unchecked(
     tree: &Tree,
     root: usize,
     cut: &CutSpectrum,
@@ -279,7 +343,7 @@ mod tests {
             })
             .collect();
         let cut = CutSpectrum { p, q };
-        let fit = fit_outlet(&tree, root, &cut, period, OutletCompliance::Constant);
+        let fit = fit_outlet(&tree, root, &cut, period, OutletCompliance::Constant).unwrap();
         let rel = |a: f64, b: f64| (a / b - 1.0).abs();
         assert!(rel(fit.r_total, truth.total_resistance()) < 1e-12);
         assert!(
@@ -290,7 +354,7 @@ mod tests {
         );
         assert!(rel(fit.c, truth.c_m3_pa) < 1e-5, "C {} vs {}", fit.c, truth.c_m3_pa);
         assert!(fit.misfit < 1e-6 && fit.stiffening.is_none());
-        let stiff = fit_outlet(&tree, root, &cut, period, OutletCompliance::Stiffening);
+        let stiff = fit_outlet(&tree, root, &cut, period, OutletCompliance::Stiffening).unwrap();
         let st = stiff.stiffening.expect("a Reymond tree's outlet stiffens");
         assert_eq!((stiff.r1, stiff.r_total), (fit.r1, fit.r_total));
         let p_c = synthesise(
@@ -307,5 +371,35 @@ mod tests {
         assert!(f > 0.0 && f < 1.0 && st.arterial_fraction == f);
         let (lo, hi) = p_c.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
         assert!(rel(stiff.c * st.secant_factor(lo, hi), fit.c) < 1e-12);
+    }
+
+    /// A cut whose flow does not pulsate at one harmonic, or flows backwards on average, is
+    /// an error naming the outlet and the field, not a tree with NaN outlets.
+    #[test]
+    fn a_cut_that_cannot_be_fitted_is_a_clear_error() {
+        let tree = Tree::named_or_file("reymond96").unwrap();
+        let root = tree.vessel_index(27).unwrap();
+        let q: Vec<C64> = (0..=FIT_HARMONICS)
+            .map(|n| C64::new(6e-5 * 0.6f64.powi(n as i32), 0.0))
+            .collect();
+        let p: Vec<C64> = q.iter().map(|&qn| qn * 2e8).collect();
+        let mut still = CutSpectrum {
+            p: p.clone(),
+            q: q.clone(),
+        };
+        still.q[3] = C64::new(0.0, 0.0);
+        let e = fit_outlet(&tree, root, &still, 1.0, OutletCompliance::Stiffening)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("removed vessel 27") && e.contains("harmonics") && e.contains("pulsate"),
+            "{e}"
+        );
+        let mut backwards = CutSpectrum { p, q };
+        backwards.q[0] = -backwards.q[0];
+        let e = fit_outlet(&tree, root, &backwards, 1.0, OutletCompliance::Constant)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("r_total") && e.contains("positive mean flow"), "{e}");
     }
 }

@@ -5,8 +5,8 @@
 //! For each removed root (a daughter of a kept vessel that is not kept):
 //! - R_T = P_bar / Q_bar at the cut: the mean pressure at the cut over the mean flow into the
 //!   removed root, in the *full* network. This keeps the mean flow split and the mean pressures.
-//! - R1 and C are fitted (R1 + R2 = R_T held fixed) to the cut's in-situ impedance, and for a
-//!   stiffening outlet (the default) again with its own nonlinear law in the time domain
+//! - R1 and C are fitted (R1 + R2 = R_T held fixed) to the cut's in-situ impedance; a
+//!   stiffening outlet (the default) stores the same pulse volume with its C(P_c)
 //!   ([`crate::outlet_fit`]).
 //!
 //! The spectra at the cuts come either from the full network's linear transmission-line
@@ -47,6 +47,8 @@ pub struct LumpedOutlet {
     pub r1: f64,
     /// Fitted C (at the stiffening's reference pressure when there is one).
     pub c: f64,
+    /// How its C follows its pressure (`None`: constant).
+    pub stiffening: Option<StiffeningSpec>,
     /// Relative weighted RMS misfit of the impedance.
     pub misfit: f64,
 }
@@ -142,7 +144,7 @@ pub fn truncate_with(
                     CutSpectrum::of_samples(&tr.p_pa, &tr.q_m3_s)
                 }
             };
-            let fit = fit_outlet(tree, d, &cut, sol.period_s, compliance);
+            let fit = fit_outlet(tree, d, &cut, sol.period_s, compliance)?;
             let (r_total, r1, c) = (fit.r_total, fit.r1, fit.c);
             let name = tree.vessels[d].name.clone();
             let stiffening = fit.stiffening.map(|st| StiffeningSpec {
@@ -156,6 +158,7 @@ pub fn truncate_with(
                 r_total,
                 r1,
                 c,
+                stiffening,
                 misfit: fit.misfit,
             });
             spec.windkessels.push(WindkesselSpec {
@@ -206,13 +209,18 @@ pub fn truncated_toml(
     );
     for o in &outlets {
         text.push_str(&format!(
-            "#   at vessel {:>3}: {:<28} R_T {:.4e}  R1 {:.4e}  C {:.4e}  impedance misfit {:.2}%\n",
+            "#   at vessel {:>3}: {:<28} R_T {:.4e}  R1 {:.4e}  C {:.4e}  impedance misfit {:.2}%{}\n",
             o.at_vessel,
             o.name,
             o.r_total,
             o.r1,
             o.c,
-            100.0 * o.misfit
+            100.0 * o.misfit,
+            o.stiffening.map_or(String::new(), |st| format!(
+                "\n#                                                 C at P_r {:.1} mmHg, arterial fraction {:.3}",
+                crate::units::pa_to_mmhg(st.reference_pressure_pa),
+                st.arterial_fraction
+            )),
         ));
     }
     let body = toml::to_string(&cut.to_spec()).map_err(|e| TreeError::Parse {

@@ -157,7 +157,7 @@ mod tests {
         t96.inflow = crate::patient::template::inflow_template(&reference.inflow, 60.0, 2e-2);
         let e = InSitu::solve(&t96, &reference).unwrap_err().to_string();
         assert!(
-            e.contains("reymond96") && e.contains("lumped-outlet resistances") && e.contains("check"),
+            e.contains("reymond96") && e.contains("lumped outlets failed") && e.contains("check"),
             "{e}"
         );
     }

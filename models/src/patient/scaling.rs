@@ -264,7 +264,7 @@ impl Scaling {
                 Some(_) => OutletCompliance::Stiffening,
                 None => OutletCompliance::Constant,
             };
-            let fit = fit_outlet(&scaled, i, in_situ.spectrum(i), in_situ.period_s(), compliance);
+            let fit = fit_outlet(&scaled, i, in_situ.spectrum(i), in_situ.period_s(), compliance)?;
             (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(fit.r1, fit.r_total);
             w.c_m3_pa = fit.c;
             w.stiffening = fit.stiffening;

@@ -22,7 +22,8 @@ impl SubtreeCompliance {
         self.arterial + self.peripheral
     }
 
-    /// The arteries' share of the total (the f of a [`super::Stiffening`]).
+    /// The arteries' share of the total (the f of a [`super::Stiffening`]); NaN for a subtree
+    /// without compliance, which a validated tree cannot have (its C and PWV are positive).
     pub fn arterial_fraction(&self) -> f64 {
         self.arterial / self.total()
     }

@@ -59,8 +59,8 @@ impl Stiffening {
         (1.0 - f) * (p_c - pr) + f * (self.law.g(p_c) - self.law.g(pr)) / self.law.g_prime(pr)
     }
 
-    /// (V(b) - V(a)) / (b - a) / C_r, the secant of [`Stiffening::charge`]; the factor at `a`
-    /// when the two coincide.
+    /// (V(b) - V(a)) / (b - a) / C_r, the secant of [`Stiffening::charge`]; the factor at the
+    /// midpoint when the two (nearly) coincide.
     pub fn secant_factor(&self, a: f64, b: f64) -> f64 {
         // Below this pressure difference (Pa) the secant loses digits to cancellation and
         // equals the tangent to O(|b - a|).
@@ -142,7 +142,7 @@ pub(crate) mod tests {
         stiffening_with(0.6)
     }
 
-    /// C is the stored C at P_r, the beds' share (1 - f) at very high pressure where the walls'
+    /// C is the stored C at P_r, (1 - f) + f a / g'(P_r) at very high pressure where the walls'
     /// g' falls to a, and the charge is the integral of the factor (central differences).
     #[test]
     fn stiffening_factor_and_charge() {

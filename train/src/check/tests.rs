@@ -122,8 +122,8 @@ fn optimality_finds_the_better_neighbour_of_a_multiplier_off_the_optimum() {
 #[test]
 fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
     // The default patient's posterior mode (the classical baseline's answer, scaling revision
-    // 1: `hemopinn invert --method classical`)
-    // leaves 2.5 mmHg of cuff misfit on purpose (the prior's pull), and lambda_CT x 1.01 fits
+    // 4: `hemopinn invert --method classical`)
+    // leaves 2.6 mmHg of cuff misfit on purpose (the prior's pull), and lambda_u x 1.01 fits
     // the cuff alone better; by the posterior no neighbour is better.
     let settings = Settings {
         interior_points: 16,
@@ -136,9 +136,9 @@ fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
         .unwrap()
         .0;
     let l = crate::problem::Lambdas {
-        u: 0.8977,
-        rt: 1.1048,
-        ct: 1.1050,
+        u: 0.9242,
+        rt: 1.0755,
+        ct: 1.0755,
     };
     let cuff = crate::classical::solve(&p.tree, l).unwrap().cuff.unwrap();
     let s = crate::posterior::sensitivity(&p.tree, l, None).unwrap();

@@ -96,7 +96,8 @@ impl Problem {
 }
 
 /// Total peripheral resistance (parallel R_T, Pa s/m^3) and total compliance (sum of C,
-/// m^3/Pa) of `tree`'s outlets with the multipliers `l`.
+/// m^3/Pa; a stiffening outlet's C at its reference pressure, the mean capacitor pressure it
+/// was fitted about) of `tree`'s outlets with the multipliers `l`.
 pub fn outlet_totals(tree: &Tree, l: Lambdas) -> (f64, f64) {
     let conductance: f64 = tree
         .windkessels
