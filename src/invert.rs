@@ -196,6 +196,7 @@ pub fn run(args: &Args) -> Result<()> {
                     adaptive: args.adaptive_collocation,
                     // One design has no segment ends to compare: it runs every iteration.
                     stop_settled: !args.all_iters && args.redraw_every > 0,
+                    ..Schedule::default()
                 },
             };
             let dir = RunDir::new(args.out.clone().expect("clap requires --out without --resume"));

@@ -13,7 +13,7 @@ use hemopinn_models::patient::scaling::Scaling;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
-use crate::check::{FitCheck, PhysicsCheck, ResolveTraces, trusted};
+use crate::check::{FieldCheck, FitCheck, PhysicsCheck, ResolveTraces, trusted};
 use crate::classical::{Classical, classical_inverse};
 use crate::posterior::{Identifiability, Uncertainty, uncertainty};
 use crate::pretrained::initial_point;
@@ -139,10 +139,21 @@ pub struct Rejected {
 
 /// Assesses the network of `problem` at `x`.
 pub fn assess(problem: &Problem, x: &[f64]) -> Result<Assessment, TrainError> {
+    assess_checked(problem, x, None)
+}
+
+/// [`assess`] with the field checks of `x` already made (by the settled stop: the re-solve is
+/// then not solved again).
+pub fn assess_checked(problem: &Problem, x: &[f64], field: Option<FieldCheck>) -> Result<Assessment, TrainError> {
     let clinical = problem.clinical(x);
     let e = problem.evaluate(x);
-    let fit_check = FitCheck::of(problem, x, &clinical, &e.terms)?;
-    let (physics_check, resolve_traces, s) = PhysicsCheck::of(problem, x)?;
+    let (fit_check, (physics_check, resolve_traces, s)) = match field {
+        Some(f) => (f.fit, PhysicsCheck::with(problem, x, f.mass, f.resolve, f.traces)?),
+        None => (
+            FitCheck::of(problem, x, &clinical, &e.terms)?,
+            PhysicsCheck::of(problem, x)?,
+        ),
+    };
     let uncertainty = uncertainty(&s, &problem.settings.prior, problem.mode == Mode::Clinical)?
         .with_central_sbp(clinical.central.sbp_mmhg);
     Ok(Assessment {
@@ -228,7 +239,8 @@ pub fn invert_refined(request: &Request, refine_points: usize, from_first: bool)
     let once = |request: &Request, start: Option<Vec<f64>>| -> Result<(PinnFit, Assessment, f64), TrainError> {
         let mut fit = train_pinn_from(request, start, &mut crate::trainer::Unmonitored)?;
         let start = Instant::now();
-        let assessment = assess(&fit.problem, &fit.trained.x)?;
+        let field = fit.trained.field_check.take();
+        let assessment = assess_checked(&fit.problem, &fit.trained.x, field)?;
         fit.wall_s += start.elapsed().as_secs_f64();
         let wall_s = fit.wall_s;
         Ok((fit, assessment, wall_s))

@@ -23,13 +23,14 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use crate::check::field_passes;
+use crate::check::FieldCheck;
 use crate::optim::rprop::Rprop;
 use crate::optim::ssbroyden::{Carried, SsBroyden};
 use crate::optim::{Objective, StopReason};
-use crate::posterior::{LOG_STEP, Sensitivity, sensitivity};
+use crate::posterior::{LOG_STEP, Linearisation};
 use crate::pretrained::Init;
 use crate::problem::{Lambdas, Mode, Problem, Terms};
+pub use crate::settle::{SETTLE, SegmentEnd, Settle};
 
 /// Default SSBroyden2 iterations between collocation redraws (measured on the default patient
 /// in clinical mode from the pre-trained network: 250 settled after 750 iterations, 500 after
@@ -52,7 +53,7 @@ pub const DEFAULT_CUFF_DECADES: usize = 0;
 pub const DEFAULT_ADAPTIVE: bool = false;
 
 /// How many iterations of each optimiser.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Schedule {
     /// Rprop warm-up iterations.
     pub rprop: usize,
@@ -82,82 +83,14 @@ pub struct Schedule {
     #[serde(default)]
     pub adaptive: bool,
     /// Stop at a segment end once the answer has settled ([`Settle`]) and its field passes
-    /// the fit, mass and re-solve checks ([`field_passes`]) instead of running the whole
+    /// the fit, mass and re-solve checks ([`FieldCheck`]) instead of running the whole
     /// budget. Records without it predate it (false).
     #[serde(default)]
     pub stop_settled: bool,
-}
-
-/// When an answer has settled: between a segment end (the segment-best iterate, each segment
-/// after a projection of the multipliers) and the latest one at least `window` iterations
-/// earlier, CO changed by less than `co_relative`, central SBP by less than `csbp_mmhg` and
-/// each multiplier by less than `lambda_relative`. The window in iterations (not in segments)
-/// keeps the rule the same for any redraw interval: a drift of the answer is judged over the
-/// same stretch of training.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Settle {
-    /// Largest relative change of CO.
-    pub co_relative: f64,
-    /// Largest change of central SBP, mmHg.
-    pub csbp_mmhg: f64,
-    /// Largest relative change of each multiplier.
-    pub lambda_relative: f64,
-    /// Iterations over which the changes are taken.
-    pub window: usize,
-}
-
-/// The tolerances of [`Schedule::stop_settled`]: a fifth of the agreement the answer is held
-/// to against the classical inverse (1%, 1 mmHg; issue 17), so that stopping costs little of it.
-pub const SETTLE: Settle = Settle {
-    co_relative: 0.002,
-    csbp_mmhg: 0.2,
-    lambda_relative: 0.002,
-    window: 500,
-};
-
-impl Settle {
-    /// Whether the last of `ends` has settled against the latest end at least
-    /// [`Settle::window`] iterations before it.
-    pub fn settled(&self, ends: &[SegmentEnd]) -> bool {
-        let Some((last, earlier)) = ends.split_last() else {
-            return false;
-        };
-        earlier
-            .iter()
-            .rev()
-            .find(|e| e.iteration + self.window <= last.iteration)
-            .is_some_and(|e| last.settled_since(e, self))
-    }
-}
-
-/// The answer at one segment end.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SegmentEnd {
-    /// Iteration at the end of the segment.
-    pub iteration: usize,
-    /// Wall time since the start of this run, s.
-    pub wall_s: f64,
-    /// The segment-best iterate's loss on the selection design.
-    pub selection_loss: f64,
-    /// Its multipliers.
-    pub lambdas: Lambdas,
-    /// Its cardiac output, L/min.
-    pub co_l_min: f64,
-    /// Its central (aortic root) SBP, mmHg.
-    pub csbp_mmhg: f64,
-}
-
-impl SegmentEnd {
-    /// Whether the answer moved less than `settle` from `earlier`.
-    pub fn settled_since(&self, earlier: &Self, settle: &Settle) -> bool {
-        let rel = |a: f64, b: f64| (a / b - 1.0).abs();
-        let (l, e) = (self.lambdas, earlier.lambdas);
-        rel(self.co_l_min, earlier.co_l_min) < settle.co_relative
-            && (self.csbp_mmhg - earlier.csbp_mmhg).abs() < settle.csbp_mmhg
-            && [(l.u, e.u), (l.rt, e.rt), (l.ct, e.ct)]
-                .into_iter()
-                .all(|(a, b)| rel(a, b) < settle.lambda_relative)
-    }
+    /// When an answer has settled, for [`Schedule::stop_settled`]. Records without it were
+    /// run with [`crate::settle::SETTLE_FIFTH`].
+    #[serde(default = "crate::settle::settle_fifth")]
+    pub settle: Settle,
 }
 
 impl Default for Schedule {
@@ -170,6 +103,7 @@ impl Default for Schedule {
             cuff_projection: true,
             adaptive: DEFAULT_ADAPTIVE,
             stop_settled: true,
+            settle: SETTLE,
         }
     }
 }
@@ -321,6 +255,9 @@ pub struct Trained {
     pub wall_s: f64,
     /// The answer at each segment end of this run (none without redraws).
     pub segments: Vec<SegmentEnd>,
+    /// The field checks of `x`, when the settled stop made them ([`crate::check::FieldCheck`]:
+    /// the assessment reuses them).
+    pub field_check: Option<FieldCheck>,
 }
 
 /// The problem as an optimiser objective, recording every accepted iterate.
@@ -400,18 +337,7 @@ impl Objective for Tracked<'_> {
 /// answer is the segment-best iterate with the lowest loss on an independent dense design
 /// (the training losses of different designs are not comparable).
 pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, monitor: &mut dyn Monitor) -> Trained {
-    train_with(problem, x0, done, schedule, &SETTLE, monitor)
-}
-
-/// [`train`] with the settling rule `settle` (for [`Schedule::stop_settled`]).
-fn train_with(
-    problem: &Problem,
-    x0: Vec<f64>,
-    done: usize,
-    schedule: &Schedule,
-    settle: &Settle,
-    monitor: &mut dyn Monitor,
-) -> Trained {
+    let settle = &schedule.settle;
     let redraws = schedule.redraw_points();
     let final_weight = problem.settings.weights.cuff;
     // Segment k trains on draw k (draw 0 is the problem's own design) with the continuation's
@@ -471,6 +397,7 @@ fn train_with(
     // Whether the chosen iterate's field was checked and failed: it is not checked again (a
     // forward solve) until another iterate is chosen.
     let mut chosen_failed = false;
+    let mut field_check = None;
     let mut segments: Vec<SegmentEnd> = Vec::new();
     let mut linearised: Option<(Lambdas, Linear)> = None;
     let mut h: Option<Carried> = None;
@@ -482,11 +409,12 @@ fn train_with(
         let segment_start = from == schedule.rprop || redraws.contains(&from);
         if projecting && segment_start {
             let l = problem.lambdas(&x);
-            // The forward solver's sensitivity is solved again only when the multipliers have
-            // moved more than its own step since it was solved.
+            // The forward solver's linearisation is made again only when the multipliers have
+            // moved more than its own step since it was made (in clinical mode by forward
+            // differences, [`Linearisation::at`]).
             if linearised.as_ref().is_none_or(|(at, _)| !near(*at, l)) {
                 let s = match problem.mode {
-                    Mode::Clinical => sensitivity(&problem.tree, l, problem.beat.as_ref())
+                    Mode::Clinical => Linearisation::at(&problem.tree, l, problem.beat.as_ref())
                         .ok()
                         .map(|s| Linear::Posterior(Box::new(s))),
                     _ => crate::classical::cuff_sensitivity(&problem.tree, l).map(Linear::Cuff),
@@ -545,8 +473,12 @@ fn train_with(
                 && settle.settled(&segments)
                 && !chosen_failed;
             if settled {
-                settled = chosen.as_ref().is_some_and(|(_, x)| field_passes(problem, x));
+                let check = chosen.as_ref().and_then(|(_, x)| FieldCheck::of(problem, x).ok());
+                settled = check.as_ref().is_some_and(FieldCheck::passed);
                 chosen_failed = !settled;
+                if settled {
+                    field_check = check;
+                }
             }
             if settled {
                 reason = StopReason::Settled;
@@ -572,13 +504,14 @@ fn train_with(
         evaluations: obj.evaluations,
         wall_s: obj.start.elapsed().as_secs_f64(),
         segments,
+        field_check,
     }
 }
 
 /// The forward solver's linearisation a projection steps with.
 enum Linear {
-    /// Clinical mode: the sensitivity of the cuff (and more) to the three log multipliers.
-    Posterior(Box<Sensitivity>),
+    /// Clinical mode: the cuff (and more) linearised in the three log multipliers.
+    Posterior(Box<Linearisation>),
     /// Validation mode: (dSBP, dDBP) per unit lambda_u, mmHg.
     Cuff((f64, f64)),
 }
@@ -619,6 +552,7 @@ mod tests {
         cuff_projection: false,
         adaptive: false,
         stop_settled: false,
+        settle: SETTLE,
     };
 
     /// Two SSBroyden2 segments of 4 iterations after 4 Rprop, lambda_u by projection.
@@ -630,6 +564,7 @@ mod tests {
         cuff_projection: true,
         adaptive: false,
         stop_settled: false,
+        settle: SETTLE,
     };
 
     struct StopAfter(usize);
@@ -728,7 +663,7 @@ mod tests {
             ..SEGMENTED
         };
         // The default window (500 iterations) is longer than this whole run: no stop.
-        let t = train_with(&p, p.initial(), 0, &schedule, &SETTLE, &mut Unmonitored);
+        let t = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
         let ends = &t.segments;
         assert_eq!((ends.len(), t.records.len()), (4, 20), "{ends:?}");
         assert_eq!(t.reason, StopReason::MaxIterations);
@@ -739,7 +674,8 @@ mod tests {
         }
         // A window of two segments: each end is compared with the one two before it.
         let settle = Settle { window: 8, ..SETTLE };
-        let t = train_with(&p, p.initial(), 0, &schedule, &settle, &mut Unmonitored);
+        let schedule = Schedule { settle, ..schedule };
+        let t = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
         let ends = &t.segments;
         let agree: Vec<bool> = (1..=ends.len()).map(|n| settle.settled(&ends[..n])).collect();
         assert!(
@@ -760,7 +696,7 @@ mod tests {
                 assert_eq!(t.records.len(), 20);
             }
         }
-        let again = train_with(&p, p.initial(), 0, &schedule, &settle, &mut Unmonitored);
+        let again = train(&p, p.initial(), 0, &schedule, &mut Unmonitored);
         assert_eq!(again.x, t.x, "deterministic");
         // The same answers at the same ends (their wall times aside).
         let answers = |t: &Trained| -> Vec<(usize, f64, f64, f64)> {
@@ -788,43 +724,10 @@ mod tests {
             lambda_relative: f64::INFINITY,
             window: 4,
         };
-        let t = train_with(&p, p.initial(), 0, &schedule, &settle, &mut Unmonitored);
+        let t = train(&p, p.initial(), 0, &Schedule { settle, ..schedule }, &mut Unmonitored);
         assert!(settle.settled(&t.segments[..2]), "{:?}", t.segments);
-        assert!(!field_passes(&p, &t.x));
+        assert!(!crate::check::field_passes(&p, &t.x));
         assert_eq!((t.reason, t.records.len()), (StopReason::MaxIterations, 20));
-    }
-
-    #[test]
-    fn settling_compares_co_central_sbp_and_every_multiplier() {
-        let end = |co: f64, csbp: f64, rt: f64| SegmentEnd {
-            iteration: 500,
-            wall_s: 0.0,
-            selection_loss: 1.0,
-            lambdas: Lambdas {
-                u: co / 4.0,
-                rt,
-                ct: 1.0,
-            },
-            co_l_min: co,
-            csbp_mmhg: csbp,
-        };
-        let a = end(4.0, 120.0, 1.0);
-        assert!(end(4.004, 120.1, 1.001).settled_since(&a, &SETTLE));
-        assert!(!end(4.02, 120.0, 1.0).settled_since(&a, &SETTLE), "CO 0.5%");
-        assert!(!end(4.0, 120.3, 1.0).settled_since(&a, &SETTLE), "cSBP 0.3 mmHg");
-        assert!(!end(4.0, 120.0, 1.01).settled_since(&a, &SETTLE), "lambda_RT 1%");
-        // The window: an end 250 iterations after `a` is not compared with it.
-        let b = SegmentEnd {
-            iteration: 750,
-            ..end(4.0, 120.0, 1.0)
-        };
-        let c = SegmentEnd {
-            iteration: 1000,
-            ..end(4.0, 120.0, 1.0)
-        };
-        assert!(!SETTLE.settled(&[a, b]));
-        assert!(SETTLE.settled(&[a, b, c]));
-        assert!(!SETTLE.settled(&[]) && !SETTLE.settled(&[a]));
     }
 
     #[test]

@@ -2,6 +2,8 @@
 //!
 //! - [`FitCheck`]: the loss terms on an independent, denser design (does the network satisfy
 //!   the equations between its collocation points?) and the dense cuff trace.
+//! - [`FieldCheck`]: the fit check, mass conservation and the re-solve together: the checks of
+//!   the field itself, which the settled stop asks before it ends a run.
 //! - [`PhysicsCheck`]: is the answer a solution of its own equations, and the one nearest to
 //!   the reading? Mass conservation of the trained field on a dense grid ([`MassCheck`]), the
 //!   forward 1-D solver on the same tree at the inferred multipliers ([`ResolveCheck`]) and
@@ -9,11 +11,13 @@
 //!
 //! A network is trusted when both pass ([`trusted`]).
 
+mod field;
 mod fit;
 mod mass;
 mod optimality;
 mod resolve;
 
+pub use field::{FieldCheck, field_passes};
 pub use fit::{
     CUFF_MISFIT_TOLERANCE_MMHG, CUFF_SAMPLING_TOLERANCE_MMHG, FitCheck, PDE_RATIO_TOLERANCE, cuff_misfit_mmhg,
     cuff_sampling_passes, pde_ratio_passes,
@@ -47,8 +51,19 @@ impl PhysicsCheck {
     /// forward solver's sensitivity at the inferred multipliers (the re-solve is its centre,
     /// its moved points the optimality check's neighbours: seven solves in all).
     pub fn of(problem: &Problem, x: &[f64]) -> Result<(Self, ResolveTraces, Sensitivity), TrainError> {
-        let mass = MassCheck::of(problem, x);
         let (resolve, traces) = resolve(problem, x)?;
+        Self::with(problem, x, MassCheck::of(problem, x), resolve, traces)
+    }
+
+    /// [`PhysicsCheck::of`] with the mass check and the re-solve (and its traces) of `x`
+    /// already made (six solves then: the sensitivity's moved points).
+    pub fn with(
+        problem: &Problem,
+        x: &[f64],
+        mass: MassCheck,
+        resolve: ResolveCheck,
+        traces: ResolveTraces,
+    ) -> Result<(Self, ResolveTraces, Sensitivity), TrainError> {
         let cuff_at = resolve
             .sites
             .iter()
@@ -107,19 +122,6 @@ impl PhysicsCheck {
         }
         out.join("; ")
     }
-}
-
-/// Whether the field of `problem` at `x` passes the checks of the field itself: the fit
-/// check, mass conservation and the forward re-solve (all of [`trusted`] but the optimality
-/// check, whose neighbour solves judge the multipliers rather than the field). The settled
-/// stop asks it before it ends a run; an error of any check counts as a failure.
-pub fn field_passes(problem: &Problem, x: &[f64]) -> bool {
-    if !MassCheck::of(problem, x).passed || !resolve(problem, x).is_ok_and(|(r, _)| r.passed) {
-        return false;
-    }
-    let clinical = problem.clinical(x);
-    let terms = problem.evaluate(x).terms;
-    FitCheck::of(problem, x, &clinical, &terms).is_ok_and(|f| f.passed)
 }
 
 /// Whether a network with these checks is trusted: it satisfies the equations between its

@@ -24,7 +24,7 @@ use hemopinn_models::units::pa_to_mmhg;
 
 use super::multipliers::{Physical, theta_for};
 use super::{Mode, Problem};
-use crate::posterior::{Rows, Sensitivity, gauss_newton_step, log_multipliers, multipliers_at};
+use crate::posterior::{Linearisation, Rows, gauss_newton_step, log_multipliers, multipliers_at};
 
 /// Samples per cycle of the cuff trace the projection fits (as the clinical outputs).
 const TRACE_SAMPLES: usize = 512;
@@ -64,8 +64,8 @@ impl Problem {
     /// on the negative log posterior (`docs/posterior.md`: the network's cuff misfit in units
     /// of the cuff's SD, its radial beat's misfit in units of the beat's SD when a waveform was
     /// measured, and the log-normal prior of the settings), with the forward solver's
-    /// sensitivity `s` at the current multipliers, each kept inside its bounds. None outside
-    /// clinical mode or if the step is not defined.
+    /// linearisation `s` within its step of the current multipliers, each kept inside its
+    /// bounds. None outside clinical mode or if the step is not defined.
     ///
     /// The multipliers are held while a segment trains the fields, so this step is where the
     /// data set them; a waveform term in the loss would only pull the field, at held
@@ -75,7 +75,7 @@ impl Problem {
     /// design to the next, and 32 rows along the direction the cuff leaves free turn that into
     /// a 1% jitter of lambda_CT between redraws (measured: issue 25's note), so the answer
     /// never settled. The re-solve check holds the network's radial trace to the solver's.
-    pub fn posterior_projection(&self, x: &[f64], s: &Sensitivity) -> Option<Vec<f64>> {
+    pub fn posterior_projection(&self, x: &[f64], s: &Linearisation) -> Option<Vec<f64>> {
         if self.mode != Mode::Clinical {
             return None;
         }

@@ -340,7 +340,7 @@ fn the_posterior_projection_solves_the_linearised_normal_equations() {
         moved: [[[0.0; 4]; 2]; 3],
         radial: None,
     };
-    let y = p.posterior_projection(&x, &s).unwrap();
+    let y = p.posterior_projection(&x, &(&s).into()).unwrap();
     let (before, after) = (p.lambdas(&x), p.lambdas(&y));
     let theta0 = [before.u.ln(), before.rt.ln(), before.ct.ln()];
     let theta = [after.u.ln(), after.rt.ln(), after.ct.ln()];
@@ -361,7 +361,7 @@ fn the_posterior_projection_solves_the_linearised_normal_equations() {
     // Only the three multipliers move, and validation mode has no such step.
     let np = p.shape.parameters();
     assert_eq!(x[..np], y[..np]);
-    assert!(small(Mode::Validation).posterior_projection(&x, &s).is_none());
+    assert!(small(Mode::Validation).posterior_projection(&x, &(&s).into()).is_none());
 }
 
 #[test]
@@ -419,7 +419,7 @@ fn the_posterior_projection_takes_the_radial_rows_of_the_forward_solvers_beat() 
             moved_rms_mmhg: [[0.0; 2]; 3],
         }),
     };
-    let y = p.posterior_projection(&x, &s).unwrap();
+    let y = p.posterior_projection(&x, &(&s).into()).unwrap();
     let (before, after) = (p.lambdas(&x), p.lambdas(&y));
     let theta0 = [before.u.ln(), before.rt.ln(), before.ct.ln()];
     let theta = [after.u.ln(), after.rt.ln(), after.ct.ln()];
@@ -445,5 +445,5 @@ fn the_posterior_projection_takes_the_radial_rows_of_the_forward_solvers_beat() 
     // Without the radial rows of the sensitivity the step is not defined.
     let mut bare = s.clone();
     bare.radial = None;
-    assert!(p.posterior_projection(&x, &bare).is_none());
+    assert!(p.posterior_projection(&x, &(&bare).into()).is_none());
 }

@@ -15,7 +15,7 @@ use serde::de::DeserializeOwned;
 
 use crate::TrainError;
 use crate::check::ResolveTraces;
-use crate::inversion::assess;
+use crate::inversion::assess_checked;
 use crate::optim::StopReason;
 use crate::problem::Problem;
 use crate::trainer::{Record, train};
@@ -255,7 +255,7 @@ impl RunDir {
             on_record,
             error: None,
         };
-        let trained = train(&problem, x0, done, &schedule, &mut monitor);
+        let mut trained = train(&problem, x0, done, &schedule, &mut monitor);
         // The final checkpoint holds the best iterate.
         monitor.checkpoint.x = trained.x.clone();
         if trained.reason == StopReason::Settled {
@@ -289,7 +289,8 @@ impl RunDir {
             }
             _ => {}
         }
-        let assessment = assess(&problem, &trained.x)?;
+        let field = trained.field_check.take();
+        let assessment = assess_checked(&problem, &trained.x, field)?;
         let facts = TrainingFacts {
             stop_reason,
             iterations: checkpoint.records.len(),

@@ -1,0 +1,171 @@
+//! The forward solver's linearisation that the PINN's posterior projection steps with
+//! ([`crate::problem::Problem::posterior_projection`]): the outputs at one point of the log
+//! multipliers and their Jacobian there by forward differences ([`Linearisation::at`]: four
+//! solves, two at a time, against the seven of a central-difference [`Sensitivity`]). The
+//! projection needs the Jacobian and not the moved points on both sides, which only the
+//! optimality check reads; the answer's own sensitivity, for the intervals and that check, is
+//! still solved in full at the answer ([`crate::check::PhysicsCheck`]).
+//!
+//! Secant (Broyden) updates were tried first, one or two solves in place of four (issue 19,
+//! session 27): at the projection's fixed point the prior pulls the multipliers along the
+//! direction the cuff leaves free, so an error of J there moves the answer, and a Jacobian
+//! carried by secants from the prior's centre moved CO 0.4-0.65% away from the classical
+//! answer on the stiff subjects 001, 013 and 037 (0.0-0.35% with a Jacobian at the point;
+//! BENCHMARKS.md, "A stop rule and a cheaper linearisation").
+
+use hemopinn_models::Tree;
+use hemopinn_models::patient::beat::{Aligned, Beat};
+use rayon::prelude::*;
+
+use super::sensitivity::{LOG_STEP, Sensitivity, Solved, moved, solve_outputs};
+use crate::TrainError;
+use crate::problem::Lambdas;
+
+/// Forward solves of one [`Linearisation::at`].
+pub const LINEARISATION_SOLVES: usize = 4;
+
+/// The model's radial beat, aligned with the measured one, and its Jacobian.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RadialRows {
+    /// The calibrated, aligned model beat, mmHg (one value per compared phase).
+    pub values: Vec<f64>,
+    /// d value / d ln lambda (u, RT, CT), one row per compared phase, mmHg.
+    pub jacobian: Vec<[f64; 3]>,
+}
+
+/// The forward solver's outputs at one point and their Jacobian there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Linearisation {
+    /// Where: the multipliers.
+    pub lambdas: Lambdas,
+    /// Cuff SBP, cuff DBP, central SBP (mmHg) and CO (L/min) ([`super::OUTPUTS`]).
+    pub values: [f64; 4],
+    /// d output / d ln lambda: row per output, column per multiplier (u, RT, CT).
+    pub jacobian: [[f64; 3]; 4],
+    /// The radial beat's rows, when a measured beat was given.
+    pub radial: Option<RadialRows>,
+}
+
+impl From<&Sensitivity> for Linearisation {
+    fn from(s: &Sensitivity) -> Self {
+        Self {
+            lambdas: s.lambdas,
+            values: s.values,
+            jacobian: s.jacobian,
+            radial: s.radial.as_ref().map(|r| RadialRows {
+                values: r.values.clone(),
+                jacobian: r.jacobian.clone(),
+            }),
+        }
+    }
+}
+
+impl Linearisation {
+    /// The linearisation of the forward solver on `tree` at `l` by forward differences (step
+    /// [`LOG_STEP`] in each ln lambda): [`LINEARISATION_SOLVES`] solves, two at a time. With a
+    /// measured `beat` each solve's radial trace is aligned with it (the moved points near the
+    /// centre's delay) and the aligned beat gets its rows too.
+    pub fn at(tree: &Tree, l: Lambdas, beat: Option<&Beat>) -> Result<Self, TrainError> {
+        let points: Vec<Lambdas> = std::iter::once(l).chain((0..3).map(|k| moved(l, k, 1.0))).collect();
+        let solved: Vec<Option<Solved>> = points.par_iter().map(|&p| solve_outputs(tree, p)).collect();
+        let failed = |p: &Lambdas, what: &str| TrainError::Optimiser {
+            optimiser: "linearisation",
+            message: format!(
+                "the forward solve at lambda_u {:.4}, lambda_RT {:.4}, lambda_CT {:.4} {what}",
+                p.u, p.rt, p.ct
+            ),
+        };
+        let mut at = Vec::with_capacity(LINEARISATION_SOLVES);
+        let mut aligned: Vec<Aligned> = Vec::with_capacity(LINEARISATION_SOLVES);
+        for (p, s) in points.iter().zip(solved) {
+            let s = s.ok_or_else(|| failed(p, "failed"))?;
+            if let Some(beat) = beat {
+                let around = aligned.first().map(|c| c.delay_s);
+                aligned
+                    .push(beat.align_near(&s.radial_mmhg, around).ok_or_else(|| {
+                        failed(p, "has a radial trace that cannot be aligned with the measured beat")
+                    })?);
+            }
+            at.push(s.values);
+        }
+        let mut jacobian = [[0.0; 3]; 4];
+        for (k, out) in at[1..].iter().enumerate() {
+            for (i, row) in jacobian.iter_mut().enumerate() {
+                row[k] = (out[i] - at[0][i]) / LOG_STEP;
+            }
+        }
+        let radial = (!aligned.is_empty()).then(|| {
+            let centre = &aligned[0].mmhg;
+            let mut rows = vec![[0.0; 3]; centre.len()];
+            for (k, a) in aligned[1..].iter().enumerate() {
+                for (i, row) in rows.iter_mut().enumerate() {
+                    row[k] = (a.mmhg[i] - centre[i]) / LOG_STEP;
+                }
+            }
+            RadialRows {
+                values: centre.clone(),
+                jacobian: rows,
+            }
+        });
+        Ok(Self {
+            lambdas: l,
+            values: at[0],
+            jacobian,
+            radial,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::Vector3;
+
+    use super::*;
+    use crate::posterior::sensitivity;
+    use crate::problem::{Mode, Problem, Settings};
+    use hemopinn_models::patient::Patient;
+
+    /// The unit direction the cuff rows leave free.
+    fn free(j: &[[f64; 3]; 4]) -> Vector3<f64> {
+        Vector3::from(j[0]).cross(&Vector3::from(j[1])).normalize()
+    }
+
+    #[test]
+    fn forward_differences_agree_with_the_central_ones_and_find_the_direction_the_cuff_leaves_free() {
+        let p = Problem::for_patient(&Patient::default_patient(), Mode::Clinical, Settings::default())
+            .unwrap()
+            .0;
+        let l = Lambdas {
+            u: 1.1,
+            rt: 0.88,
+            ct: 0.9,
+        };
+        let central = sensitivity(&p.tree, l, None).unwrap();
+        let forward = Linearisation::at(&p.tree, l, None).unwrap();
+        assert_eq!((forward.lambdas, forward.values), (l, central.values));
+        assert!(forward.radial.is_none());
+        for (i, (f, c)) in forward.jacobian.iter().zip(&central.jacobian).enumerate() {
+            // One-sided differences are off by about half a step of the curvature: within 1% of
+            // the row's largest derivative.
+            let scale = c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            for k in 0..3 {
+                assert!(
+                    (f[k] - c[k]).abs() < 0.01 * scale,
+                    "output {i}, multiplier {k}: {f:?} against {c:?}"
+                );
+            }
+        }
+        // CO is proportional to the inflow: (e^h - 1) / h per unit CO, and no outlet moves it.
+        let co = forward.values[3];
+        let exact = LOG_STEP.exp_m1() / LOG_STEP * co;
+        assert!((forward.jacobian[3][0] - exact).abs() < 1e-6 * co && forward.jacobian[3][1].abs() < 1e-6 * co);
+        // What the projection's fixed point depends on: the direction the cuff leaves free.
+        let angle = free(&forward.jacobian)
+            .dot(&free(&central.jacobian))
+            .abs()
+            .min(1.0)
+            .acos()
+            .to_degrees();
+        assert!(angle < 1.0, "the free direction is off by {angle:.3} degrees");
+    }
+}
