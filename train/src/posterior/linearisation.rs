@@ -14,15 +14,11 @@
 //! BENCHMARKS.md, "A stop rule and a cheaper linearisation").
 
 use hemopinn_models::Tree;
-use hemopinn_models::patient::beat::{Aligned, Beat};
-use rayon::prelude::*;
+use hemopinn_models::patient::beat::Beat;
 
-use super::sensitivity::{LOG_STEP, Sensitivity, Solved, moved, solve_outputs};
+use super::sensitivity::{LOG_STEP, Sensitivity, moved, solve_points};
 use crate::TrainError;
 use crate::problem::Lambdas;
-
-/// Forward solves of one [`Linearisation::at`].
-pub const LINEARISATION_SOLVES: usize = 4;
 
 /// The model's radial beat, aligned with the measured one, and its Jacobian.
 #[derive(Debug, Clone, PartialEq)]
@@ -62,32 +58,13 @@ impl From<&Sensitivity> for Linearisation {
 
 impl Linearisation {
     /// The linearisation of the forward solver on `tree` at `l` by forward differences (step
-    /// [`LOG_STEP`] in each ln lambda): [`LINEARISATION_SOLVES`] solves, two at a time. With a
+    /// [`LOG_STEP`] in each ln lambda): four solves (the point and one step
+    /// along each multiplier), two at a time. With a
     /// measured `beat` each solve's radial trace is aligned with it (the moved points near the
     /// centre's delay) and the aligned beat gets its rows too.
     pub fn at(tree: &Tree, l: Lambdas, beat: Option<&Beat>) -> Result<Self, TrainError> {
         let points: Vec<Lambdas> = std::iter::once(l).chain((0..3).map(|k| moved(l, k, 1.0))).collect();
-        let solved: Vec<Option<Solved>> = points.par_iter().map(|&p| solve_outputs(tree, p)).collect();
-        let failed = |p: &Lambdas, what: &str| TrainError::Optimiser {
-            optimiser: "linearisation",
-            message: format!(
-                "the forward solve at lambda_u {:.4}, lambda_RT {:.4}, lambda_CT {:.4} {what}",
-                p.u, p.rt, p.ct
-            ),
-        };
-        let mut at = Vec::with_capacity(LINEARISATION_SOLVES);
-        let mut aligned: Vec<Aligned> = Vec::with_capacity(LINEARISATION_SOLVES);
-        for (p, s) in points.iter().zip(solved) {
-            let s = s.ok_or_else(|| failed(p, "failed"))?;
-            if let Some(beat) = beat {
-                let around = aligned.first().map(|c| c.delay_s);
-                aligned
-                    .push(beat.align_near(&s.radial_mmhg, around).ok_or_else(|| {
-                        failed(p, "has a radial trace that cannot be aligned with the measured beat")
-                    })?);
-            }
-            at.push(s.values);
-        }
+        let (at, aligned) = solve_points(tree, &points, None, beat, "linearisation")?;
         let mut jacobian = [[0.0; 3]; 4];
         for (k, out) in at[1..].iter().enumerate() {
             for (i, row) in jacobian.iter_mut().enumerate() {

@@ -15,7 +15,7 @@ mod rows;
 mod sensitivity;
 
 pub use laplace::{Identifiability, Interval, Uncertainty, Z90, uncertainty};
-pub use linearisation::{LINEARISATION_SOLVES, Linearisation, RadialRows};
+pub use linearisation::{Linearisation, RadialRows};
 pub use mode::{PosteriorMode, STEP_TOLERANCE, gauss_newton_step, log_multipliers, multipliers_at, posterior_mode};
 pub use prior::{
     DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, DEFAULT_RADIAL_SD_MMHG, Prior,

@@ -10,7 +10,7 @@
 
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
-use hemopinn_models::patient::beat::Beat;
+use hemopinn_models::patient::beat::{Aligned, Beat};
 use hemopinn_models::solver::{Solver, SolverConfig};
 use hemopinn_models::units::pa_to_mmhg;
 use rayon::prelude::*;
@@ -111,6 +111,51 @@ pub(crate) fn solve_outputs(tree: &Tree, l: Lambdas) -> Option<Solved> {
     })
 }
 
+/// The outputs of forward solves of `tree` at `points` (two at a time; the first point's
+/// taken from `centre` when the caller has solved it) and, with a measured `beat`, each solve's
+/// radial trace aligned with it, the later points near the first's delay (a neighbouring
+/// model keeps the trough of the alignment cost its centre chose). Errors name `caller`.
+pub(crate) fn solve_points(
+    tree: &Tree,
+    points: &[Lambdas],
+    centre: Option<Solved>,
+    beat: Option<&Beat>,
+    caller: &'static str,
+) -> Result<(Vec<[f64; 4]>, Vec<Aligned>), TrainError> {
+    let solved: Vec<Option<Solved>> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, &p)| match (i, &centre) {
+            (0, Some(c)) => Some(c.clone()),
+            _ => solve_outputs(tree, p),
+        })
+        .collect();
+    let failed = |p: &Lambdas, what: &str| TrainError::Optimiser {
+        optimiser: caller,
+        message: format!(
+            "the forward solve at lambda_u {:.4}, lambda_RT {:.4}, lambda_CT {:.4} {what}",
+            p.u, p.rt, p.ct
+        ),
+    };
+    let mut at = Vec::with_capacity(points.len());
+    let mut aligned: Vec<Aligned> = Vec::with_capacity(points.len());
+    for (p, s) in points.iter().zip(solved) {
+        let s = s.ok_or_else(|| failed(p, "failed"))?;
+        if let Some(beat) = beat {
+            let around = aligned.first().map(|c| c.delay_s);
+            aligned.push(beat.align_near(&s.radial_mmhg, around).ok_or_else(|| {
+                failed(
+                    p,
+                    "has a radial trace that cannot be aligned with the measured beat \
+                     (the tree has no radial site, or its trace is flat)",
+                )
+            })?);
+        }
+        at.push(s.values);
+    }
+    Ok((at, aligned))
+}
+
 /// The sensitivity of the forward solver on `tree` at `l` (seven solves), with the radial
 /// rows when a measured `beat` is given.
 pub fn sensitivity(tree: &Tree, l: Lambdas, beat: Option<&Beat>) -> Result<Sensitivity, TrainError> {
@@ -128,42 +173,7 @@ pub fn sensitivity_around(
     let points: Vec<Lambdas> = std::iter::once(l)
         .chain((0..3).flat_map(|k| [moved(l, k, -1.0), moved(l, k, 1.0)]))
         .collect();
-    let solved: Vec<Option<Solved>> = points
-        .par_iter()
-        .enumerate()
-        .map(|(i, &p)| match (i, &centre) {
-            (0, Some(c)) => Some(c.clone()),
-            _ => solve_outputs(tree, p),
-        })
-        .collect();
-    let failed = |p: &Lambdas| TrainError::Optimiser {
-        optimiser: "sensitivity",
-        message: format!(
-            "the forward solve at lambda_u {:.4}, lambda_RT {:.4}, lambda_CT {:.4} failed",
-            p.u, p.rt, p.ct
-        ),
-    };
-    let mut at = Vec::with_capacity(7);
-    let mut radial: Vec<hemopinn_models::patient::beat::Aligned> = Vec::with_capacity(7);
-    for (p, s) in points.iter().zip(solved) {
-        let s = s.ok_or_else(|| failed(p))?;
-        if let Some(beat) = beat {
-            // The moved points keep the centre's trough of the alignment cost.
-            let around = radial.first().map(|c| c.delay_s);
-            radial.push(
-                beat.align_near(&s.radial_mmhg, around)
-                    .ok_or_else(|| TrainError::Optimiser {
-                        optimiser: "sensitivity",
-                        message: format!(
-                            "the radial trace of the forward solve at lambda_u {:.4}, lambda_RT {:.4}, lambda_CT {:.4} \
-                     cannot be aligned with the measured beat (the tree has no radial site, or its trace is flat)",
-                            p.u, p.rt, p.ct
-                        ),
-                    })?,
-            );
-        }
-        at.push(s.values);
-    }
+    let (at, radial) = solve_points(tree, &points, centre, beat, "sensitivity")?;
     let mut jacobian = [[0.0; 3]; 4];
     let mut moved_out = [[[0.0; 4]; 2]; 3];
     for (k, pair) in at[1..].chunks(2).enumerate() {
