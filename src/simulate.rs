@@ -51,8 +51,9 @@ pub struct Args {
     #[arg(long)]
     unscaled: bool,
     /// Simulate the patient of a finished `hemopinn invert` run at its inferred parameters
-    /// (its tree, SV, lambda_RT and lambda_CT), as the run's physics check does (that check
-    /// uses `--grid uniform`).
+    /// (its tree, SV, lambda_RT and lambda_CT) with the solver settings the run's own solves
+    /// used (its summary's `forward_solver`), as the run's physics check does; `--grid`,
+    /// `--dx-max-mm`, `--tolerance-mmhg` and `--junction-pressure` are then ignored.
     #[arg(long, conflicts_with_all = ["tree", "patient", "unscaled"])]
     from_run: Option<PathBuf>,
     /// What is continuous where vessels meet: `static` pressure (the model's default, the
@@ -101,9 +102,11 @@ pub fn run(args: &Args) -> Result<()> {
     // (as its physics check re-solves it); a patient file's `[known]` ones on the full tree's
     // terminals before truncation (as the cohort's truth).
     let mut lumped: Option<Lambdas> = None;
+    let mut run_solver: Option<SolverConfig> = None;
     let (tree_id, patient_file) = match &args.from_run {
         Some(dir) => {
             let summary = RunDir::new(dir).load_summary().context("--from-run")?;
+            run_solver = Some(summary.forward_solver.clone());
             let mut patient = summary.patient.clone();
             let l = summary.clinical.lambdas;
             if summary.mode == Mode::Clinical {
@@ -170,18 +173,20 @@ pub fn run(args: &Args) -> Result<()> {
         (tree, Some(patient), Some(scaling))
     };
     let cfg = SolverConfig {
-        grid: match args.grid {
-            Grid::Uniform => GridMode::Uniform,
-            Grid::WaveSpeed => GridMode::WaveSpeed,
-        },
-        dx_max_m: args.dx_max_mm * 1e-3,
-        tolerance_mmhg: args.tolerance_mmhg,
         samples_per_cycle: args.samples,
-        junction_pressure: match args.junction_pressure {
-            Junction::Static => JunctionPressure::Static,
-            Junction::Total => JunctionPressure::Total,
-        },
-        ..Default::default()
+        ..run_solver.unwrap_or(SolverConfig {
+            grid: match args.grid {
+                Grid::Uniform => GridMode::Uniform,
+                Grid::WaveSpeed => GridMode::WaveSpeed,
+            },
+            dx_max_m: args.dx_max_mm * 1e-3,
+            tolerance_mmhg: args.tolerance_mmhg,
+            junction_pressure: match args.junction_pressure {
+                Junction::Static => JunctionPressure::Static,
+                Junction::Total => JunctionPressure::Total,
+            },
+            ..Default::default()
+        })
     };
     let mut solver = Solver::new(&tree, &cfg)?;
     let bar = ProgressBar::new(cfg.max_cycles as u64);

@@ -232,15 +232,7 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     let resolve = std::fs::read_to_string(out.join("resolve.csv")).unwrap();
     assert!(resolve.starts_with("site,t_s,p_forward_mmhg,p_pinn_mmhg") && resolve.contains("\nradial,"));
     let sim = tmp("simulate-from-run");
-    let o = hemopinn(&[
-        "simulate",
-        "--from-run",
-        dir,
-        "--out",
-        sim.to_str().unwrap(),
-        "--grid",
-        "uniform",
-    ]);
+    let o = hemopinn(&["simulate", "--from-run", dir, "--out", sim.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let simulated: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(sim.join("summary.json")).unwrap()).unwrap();

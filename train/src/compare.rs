@@ -4,7 +4,7 @@
 use hemopinn_models::SolverError;
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::{ClinicalMetrics, PressureSummary};
-use hemopinn_models::solver::{Solution, Solver, SolverConfig};
+use hemopinn_models::solver::{Solution, Solver};
 
 use crate::problem::Problem;
 
@@ -25,12 +25,12 @@ impl Truth {
     }
 }
 
-/// Solves the problem's tree with the inflow template scaled by `lambda_u` (default solver
-/// settings: 1 mm cells, periodic to 0.1 mmHg).
+/// Solves the problem's tree with the inflow template scaled by `lambda_u` (the inverse
+/// methods' solver settings, [`crate::forward_solver::settings`]).
 pub fn forward_truth(problem: &Problem, lambda_u: f64) -> Result<Truth, SolverError> {
     let mut tree = problem.tree.clone();
     tree.inflow = tree.inflow.scaled(lambda_u);
-    let solution = Solver::new(&tree, &SolverConfig::default())?.run_periodic(&mut |_| true)?;
+    let solution = Solver::new(&tree, crate::forward_solver::settings())?.run_periodic(&mut |_| true)?;
     let metrics = ClinicalMetrics::of(&tree, &solution);
     Ok(Truth {
         tree,

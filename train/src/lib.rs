@@ -12,7 +12,8 @@
 //!   a posteriori [`check`], the refine-on-failed-check rule, or the [`classical`] baseline by
 //!   repeated forward solves); [`run_dir`] is a run's folder (checkpoint, typed summary,
 //!   history, waveforms, the frozen model); [`study`] is the in-silico validation study of a
-//!   cohort. [`compare`] checks a network against the forward 1-D solver.
+//!   cohort. [`compare`] checks a network against the forward 1-D solver; [`forward_solver`]
+//!   holds the settings of every forward solve the inverse methods make.
 //!
 //! Errors are [`TrainError`]s, which name the item that is wrong.
 
@@ -21,6 +22,7 @@ pub mod check;
 pub mod classical;
 pub mod compare;
 mod error;
+pub mod forward_solver;
 pub mod inversion;
 pub mod network;
 pub mod optim;

@@ -5,7 +5,7 @@
 //! 3.3, 4.1 and 4.2 mmHg RMS at root, cuff and radial).
 
 use hemopinn_models::metrics::{ClinicalMetrics, PressureSummary};
-use hemopinn_models::solver::{Solution, Solver, SolverConfig};
+use hemopinn_models::solver::{Solution, Solver};
 use hemopinn_models::units::pa_to_mmhg;
 use serde::{Deserialize, Serialize};
 
@@ -78,7 +78,7 @@ pub struct ResolveTraces {
 pub fn resolve(problem: &Problem, x: &[f64]) -> Result<(ResolveCheck, ResolveTraces), TrainError> {
     let lambdas = problem.lambdas(x);
     let tree = scaled_tree(&problem.tree, lambdas);
-    let sol: Solution = Solver::new(&tree, &SolverConfig::default())?.run_periodic(&mut |_| true)?;
+    let sol: Solution = Solver::new(&tree, crate::forward_solver::settings())?.run_periodic(&mut |_| true)?;
     let metrics = ClinicalMetrics::of(&tree, &sol);
     let clinical = problem.clinical(x);
     let n = sol.time_s.len();

@@ -142,10 +142,17 @@ impl InverseHessian {
         }
     }
 
-    /// Whether H is positive definite (a Cholesky factorisation of the f64 matrix succeeds;
-    /// O(n^3): ~1.5 s at n = 2.8k).
+    /// Whether H is positive definite: a Cholesky factorisation of its f64 lower triangle
+    /// succeeds. faer's blocked factorisation, on one thread (the same answer on any number
+    /// of cores): ~0.35 s at n = 2.8k, against ~1.3-2.3 s for nalgebra's unblocked one.
     pub fn is_positive_definite(&self) -> bool {
-        self.to_full().cholesky().is_some()
+        use faer::dyn_stack::{MemBuffer, MemStack};
+        use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+        let mut lower = faer::Mat::<f64>::from_fn(self.n, self.n, |i, j| if i >= j { self.get(j, i) } else { 0.0 });
+        let par = faer::Par::Seq;
+        let mut mem = MemBuffer::new(cholesky_in_place_scratch::<f64>(self.n, par, Default::default()));
+        let stack = MemStack::new(&mut mem);
+        cholesky_in_place(lower.as_mut(), Default::default(), par, stack, Default::default()).is_ok()
     }
 
     /// Zeroes row and column `i` but the diagonal entry.

@@ -11,7 +11,7 @@
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::patient::beat::{Aligned, Beat};
-use hemopinn_models::solver::{Solver, SolverConfig};
+use hemopinn_models::solver::Solver;
 use hemopinn_models::units::pa_to_mmhg;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -80,7 +80,7 @@ pub struct Solved {
 /// the solve fails.
 pub(crate) fn solve_with_radial(tree: &Tree, l: Lambdas) -> Option<(ClinicalMetrics, Vec<f64>)> {
     let t = scaled_tree(tree, l);
-    let sol = Solver::new(&t, &SolverConfig::default())
+    let sol = Solver::new(&t, crate::forward_solver::settings())
         .ok()?
         .run_periodic(&mut |_| true)
         .ok()?;

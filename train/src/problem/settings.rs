@@ -107,6 +107,10 @@ pub struct Settings {
     /// How the patient's tree was built ([`SCALING_REVISION`]; 0 in records that predate it).
     #[serde(default)]
     pub scaling: u32,
+    /// The inverse methods' forward-solver settings ([`crate::forward_solver::REVISION`]; 0,
+    /// the uniform grid, in records that predate it).
+    #[serde(default)]
+    pub solver: u32,
     /// Clinical mode's prior and the cuff's measurement error (unused in the other modes;
     /// the default in records that predate it).
     #[serde(default)]
@@ -132,6 +136,7 @@ impl Default for Settings {
             backend: Backend::Flex,
             formulation: FORMULATION,
             scaling: SCALING_REVISION,
+            solver: crate::forward_solver::REVISION,
             prior: Prior::default(),
             init: Init::Pretrained,
         }
@@ -169,6 +174,17 @@ impl Settings {
                 format!(
                     "was made with another construction of the patient's tree than this version's \
                      ({SCALING_REVISION}); start a fresh run (results of different trees are not mixed)"
+                ),
+            ));
+        }
+        if self.solver != crate::forward_solver::REVISION {
+            return Err(TrainError::setting(
+                "solver",
+                self.solver,
+                format!(
+                    "was made with other forward-solver settings than this version's ({}); start a \
+                     fresh run (results checked against different solvers are not mixed)",
+                    crate::forward_solver::REVISION
                 ),
             ));
         }

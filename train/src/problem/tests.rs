@@ -156,6 +156,17 @@ fn bad_settings_and_modes_are_named() {
             .to_string()
             .contains("construction of the patient's tree")
     );
+    // And one checked against the uniform grid's solves, before the solver revision was kept.
+    let mut old = serde_json::to_value(Settings::default()).unwrap();
+    old.as_object_mut().unwrap().remove("solver");
+    let old: Settings = serde_json::from_value(old).unwrap();
+    assert_eq!(old.solver, 0);
+    assert!(
+        old.validate()
+            .unwrap_err()
+            .to_string()
+            .contains("forward-solver settings")
+    );
     assert!(Settings::default().validate().is_ok());
     assert!(
         "sideways"

@@ -4,6 +4,7 @@
 
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::Scaling;
+use hemopinn_models::solver::SolverConfig;
 use serde::{Deserialize, Serialize};
 
 use crate::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck, PhysicsCheck, cuff_misfit_mmhg};
@@ -70,6 +71,11 @@ pub struct Summary {
     /// summaries.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prior: Option<Prior>,
+    /// The settings of every forward solve the run made (the classical inverse's, the
+    /// projections', the physics check's re-solve: [`crate::forward_solver::settings`]);
+    /// summaries written before they were kept read as the uniform 1 mm grid they used.
+    #[serde(default)]
+    pub forward_solver: SolverConfig,
 }
 
 /// Final loss: the unweighted terms by name and the weighted total.
@@ -183,6 +189,7 @@ impl Summary {
             uncertainty: Some(assessment.uncertainty.clone()),
             identifiability: Some(assessment.identifiability.clone()),
             prior: Some(request.settings.prior),
+            forward_solver: crate::forward_solver::settings().clone(),
         }
     }
 
@@ -259,6 +266,7 @@ impl Summary {
             uncertainty: c.uncertainty.clone(),
             identifiability: c.identifiability.clone(),
             prior: Some(request.settings.prior),
+            forward_solver: crate::forward_solver::settings().clone(),
         }
     }
 }

@@ -1,0 +1,72 @@
+//! The forward solver's settings for every solve the inverse methods make: the classical
+//! inverse's, the projections' linearisations, the sensitivities and intervals, the physics
+//! check's re-solve and the validation truth ([`crate::compare`]). One setting for all of
+//! them, so that the PINN is checked against the same solver the classical inverse fits with.
+//!
+//! Revision 1 (this version, [`REVISION`]) is the wave-speed grid with 1 mm cells where the
+//! wave is as slow as in the built-in `reymond8`'s slowest vessel, the rule the cohort's
+//! readings are made with on `reymond96` ([`SolverConfig::wave_speed_grid`]): a stiffer
+//! patient's tree gets longer cells (the same cells per wavelength) and the same time step,
+//! instead of the uniform grid's time step set by its fastest vessel. Measured
+//! (BENCHMARKS.md, "Forward solves on the wave-speed grid"): subject_037's tree (cfPWV 15.5
+//! m/s) solves in 1.0 s instead of 3.6 s, a median subject's in 0.6-0.75 s instead of 1.2 s;
+//! against a uniform 0.25 mm solve, the worst site's pressure RMS is 0.083 mmHg (037) and
+//! 0.008 mmHg (002), beside the re-solve check's 1 mmHg. Revision 0 (records that predate the
+//! revision) was the uniform 1 mm grid, [`SolverConfig::default`].
+
+use std::sync::OnceLock;
+
+use hemopinn_models::Tree;
+use hemopinn_models::solver::SolverConfig;
+use hemopinn_models::tree::builtin::REFERENCE_TRUNCATED;
+
+/// Revision of the inverse methods' forward-solver settings this version uses. Records carry
+/// it ([`crate::problem::Settings::solver`]); one made by another revision is neither resumed
+/// nor mixed with this one's results.
+pub const REVISION: u32 = 1;
+
+/// The settings of every forward solve an inverse method makes (revision [`REVISION`]).
+pub fn settings() -> &'static SolverConfig {
+    static SETTINGS: OnceLock<SolverConfig> = OnceLock::new();
+    SETTINGS.get_or_init(|| {
+        let reference =
+            Tree::named_or_file(REFERENCE_TRUNCATED).expect("the built-in reymond8 parses (a unit test loads it)");
+        SolverConfig::wave_speed_grid(&reference)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use hemopinn_models::solver::{GridMode, Solver};
+
+    use super::*;
+
+    /// The wave-speed grid gives the uniform grid's answer on the built-in tree within a
+    /// small fraction of the re-solve check's 1 mmHg, with fewer cell updates.
+    #[test]
+    fn the_wave_speed_grid_agrees_with_the_uniform_grid_at_fewer_cell_updates() {
+        let s = settings();
+        assert_eq!(s.grid, GridMode::WaveSpeed);
+        let tree = Tree::named_or_file(REFERENCE_TRUNCATED).unwrap();
+        let a = Solver::new(&tree, s).unwrap().run_periodic(&mut |_| true).unwrap();
+        let b = Solver::new(&tree, &SolverConfig::default())
+            .unwrap()
+            .run_periodic(&mut |_| true)
+            .unwrap();
+        assert!(
+            a.cell_updates < b.cell_updates,
+            "{} vs {}",
+            a.cell_updates,
+            b.cell_updates
+        );
+        for site in ["aortic_root", "cuff", "radial"] {
+            let (p, q) = (
+                &a.trace_labelled(site).unwrap().p_pa,
+                &b.trace_labelled(site).unwrap().p_pa,
+            );
+            let rms = (p.iter().zip(q).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / p.len() as f64).sqrt();
+            let rms_mmhg = hemopinn_models::units::pa_to_mmhg(rms);
+            assert!(rms_mmhg < 0.1, "{site}: {rms_mmhg} mmHg RMS between the grids");
+        }
+    }
+}
