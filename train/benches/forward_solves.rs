@@ -14,8 +14,7 @@ use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::patient_tree;
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
-use hemopinn_models::units::pa_to_mmhg;
-use hemopinn_train::check::RESOLVE_SITES;
+use hemopinn_train::check::{RESOLVE_SITES, rms_difference_mmhg};
 use hemopinn_train::forward_solver;
 
 /// Solves `tree` with `cfg` `runs` times; the solution and the median wall time, s.
@@ -39,11 +38,10 @@ fn worst_rms(a: &Solution, b: &Solution) -> f64 {
     RESOLVE_SITES
         .iter()
         .map(|site| {
-            let (p, q) = (
+            rms_difference_mmhg(
                 &a.trace_labelled(site).unwrap().p_pa,
                 &b.trace_labelled(site).unwrap().p_pa,
-            );
-            pa_to_mmhg((p.iter().zip(q).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / p.len() as f64).sqrt())
+            )
         })
         .fold(0.0, f64::max)
 }

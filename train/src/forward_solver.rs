@@ -8,10 +8,11 @@
 //! readings are made with on `reymond96` ([`SolverConfig::wave_speed_grid`]): a stiffer
 //! patient's tree gets longer cells (the same cells per wavelength) and the same time step,
 //! instead of the uniform grid's time step set by its fastest vessel. Measured
-//! (BENCHMARKS.md, "Forward solves on the wave-speed grid"): subject_037's tree (cfPWV 15.5
-//! m/s) solves in 1.0 s instead of 3.6 s, a median subject's in 0.6-0.75 s instead of 1.2 s;
-//! against a uniform 0.25 mm solve, the worst site's pressure RMS is 0.083 mmHg (037) and
-//! 0.008 mmHg (002), beside the re-solve check's 1 mmHg. Revision 0 (records that predate the
+//! (`cargo bench -p hemopinn-train --bench forward_solves`; BENCHMARKS.md, "Forward solves on
+//! the wave-speed grid"): 1.9-8.8x faster than the uniform 1 mm grid on the example patients
+//! (3.07 s -> 0.35 s for the stiffest, cfPWV 15.5 m/s), the worst pressure RMS over the
+//! re-solve sites against a uniform 0.25 mm solve at most 0.016 mmHg, beside the re-solve
+//! check's 1 mmHg. Revision 0 (records that predate the
 //! revision) was the uniform 1 mm grid, [`SolverConfig::default`].
 
 use std::sync::OnceLock;
@@ -59,13 +60,12 @@ mod tests {
             a.cell_updates,
             b.cell_updates
         );
-        for site in ["aortic_root", "cuff", "radial"] {
+        for site in crate::check::RESOLVE_SITES {
             let (p, q) = (
                 &a.trace_labelled(site).unwrap().p_pa,
                 &b.trace_labelled(site).unwrap().p_pa,
             );
-            let rms = (p.iter().zip(q).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / p.len() as f64).sqrt();
-            let rms_mmhg = hemopinn_models::units::pa_to_mmhg(rms);
+            let rms_mmhg = crate::check::rms_difference_mmhg(p, q);
             assert!(rms_mmhg < 0.1, "{site}: {rms_mmhg} mmHg RMS between the grids");
         }
     }

@@ -24,7 +24,9 @@ pub use fit::{
 };
 pub use mass::{Balance, MASS_POSITIONS, MASS_TIMES, MASS_TOLERANCE, MassCheck, VesselFlow};
 pub use optimality::{OPTIMALITY_TOLERANCE_MMHG, OptimalityCheck};
-pub use resolve::{RESOLVE_SITES, RESOLVE_TOLERANCE_MMHG, ResolveCheck, ResolveTraces, SiteAgreement, resolve};
+pub use resolve::{
+    RESOLVE_SITES, RESOLVE_TOLERANCE_MMHG, ResolveCheck, ResolveTraces, SiteAgreement, resolve, rms_difference_mmhg,
+};
 
 use serde::{Deserialize, Serialize};
 

@@ -96,9 +96,8 @@ pub fn resolve(problem: &Problem, x: &[f64]) -> Result<(ResolveCheck, ResolveTra
             .iter()
             .map(|f| f[1])
             .collect();
-        let diff: Vec<f64> = net.iter().zip(&forward).map(|(a, b)| pa_to_mmhg(a - b)).collect();
-        let rms = (diff.iter().map(|d| d * d).sum::<f64>() / n as f64).sqrt();
-        let max = worst_of(diff.iter().map(|d| d.abs()));
+        let rms = rms_difference_mmhg(&net, &forward);
+        let max = worst_of(net.iter().zip(&forward).map(|(a, b)| pa_to_mmhg(a - b).abs()));
         sites.push(SiteAgreement {
             site: name.into(),
             rms_mmhg: rms,
@@ -123,6 +122,12 @@ pub fn resolve(problem: &Problem, x: &[f64]) -> Result<(ResolveCheck, ResolveTra
             sites: traces,
         },
     ))
+}
+
+/// RMS of `a - b` over paired samples (pressures in Pa), mmHg.
+pub fn rms_difference_mmhg(a_pa: &[f64], b_pa: &[f64]) -> f64 {
+    let squares: f64 = a_pa.iter().zip(b_pa).map(|(a, b)| pa_to_mmhg(a - b).powi(2)).sum();
+    (squares / a_pa.len() as f64).sqrt()
 }
 
 /// The largest value, NaN if any is NaN (a NaN difference is the worst of all).

@@ -139,16 +139,18 @@ fn bad_settings_and_modes_are_named() {
         ..Settings::default()
     };
     assert!(s.validate().unwrap_err().to_string().contains("cuff"));
-    // A record written before the formulation was kept reads as revision 0 and is refused.
-    let mut old = serde_json::to_value(Settings::default()).unwrap();
-    old.as_object_mut().unwrap().remove("formulation");
-    let old: Settings = serde_json::from_value(old).unwrap();
+    // A record written before a revision was kept reads it as 0 and is refused, naming why.
+    let predating = |field: &str| -> Settings {
+        let mut old = serde_json::to_value(Settings::default()).unwrap();
+        old.as_object_mut().unwrap().remove(field);
+        serde_json::from_value(old).unwrap()
+    };
+    // The loss formulation.
+    let old = predating("formulation");
     assert_eq!(old.formulation, 0);
     assert!(old.validate().unwrap_err().to_string().contains("formulation"));
-    // So is one made before the patient's tree construction was kept (issue 20's R_T).
-    let mut old = serde_json::to_value(Settings::default()).unwrap();
-    old.as_object_mut().unwrap().remove("scaling");
-    let old: Settings = serde_json::from_value(old).unwrap();
+    // The patient's tree construction (issue 20's R_T).
+    let old = predating("scaling");
     assert_eq!(old.scaling, 0);
     assert!(
         old.validate()
@@ -156,10 +158,8 @@ fn bad_settings_and_modes_are_named() {
             .to_string()
             .contains("construction of the patient's tree")
     );
-    // And one checked against the uniform grid's solves, before the solver revision was kept.
-    let mut old = serde_json::to_value(Settings::default()).unwrap();
-    old.as_object_mut().unwrap().remove("solver");
-    let old: Settings = serde_json::from_value(old).unwrap();
+    // The inverse methods' forward solves (the uniform grid before the revision was kept).
+    let old = predating("solver");
     assert_eq!(old.solver, 0);
     assert!(
         old.validate()
