@@ -1,8 +1,8 @@
 //! Cost of the SSBroyden2 inverse-Hessian work per iteration at the PINN's size (n ~ 2.8k),
-//! for f64 and f32 entries: one product H g from the packed upper triangle (a read of it) and
-//! one fused rank-3 update of the triangle that also yields the next H g (a read and a write
-//! of it); and step 5's positive-definiteness check (a Cholesky factorisation of the f64
-//! matrix). `cargo bench -p hemopinn-train --bench optim`.
+//! for f64 and f32 entries: one pass over the packed upper triangle that applies the last
+//! iteration's deferred rank-3 update and yields H g (a read and a write of it), and the new
+//! update's O(n) work; and step 5's positive-definiteness check (a Cholesky factorisation of
+//! the f64 matrix). `cargo bench -p hemopinn-train --bench optim`.
 
 use hemopinn_train::optim::inverse_hessian::{InverseHessian, Storage};
 use hemopinn_train::optim::ssbroyden::iteration_work;
@@ -30,11 +30,11 @@ fn main() {
             let bytes = (n * (n + 1) / 2) as f64 * if storage == Storage::F64 { 8.0 } else { 4.0 };
             println!(
                 "SSBroyden2 matrix work per iteration, n = {n}, {storage:?} entries: median {:.2} ms (min {:.2}; \
-                 {:.0} MB triangle read 2x and written 1x: {:.1} GB/s)",
+                 {:.0} MB triangle read and written once: {:.1} GB/s)",
                 times[times.len() / 2] * 1e3,
                 times[0] * 1e3,
                 bytes / 1e6,
-                3.0 * bytes / times[times.len() / 2] / 1e9
+                2.0 * bytes / times[times.len() / 2] / 1e9
             );
         }
         // Step 5 (every 500 iterations), on a positive-definite H (one that is not fails

@@ -1,17 +1,22 @@
 //! SSBroyden2's dense inverse-Hessian approximation H, kept as its packed upper triangle
 //! (column j holds rows 0..=j) in f64 or f32 ([`Storage`]). H is symmetric by construction,
-//! so every product and update touches the triangle only; per iteration it is read once
-//! (H g) and read and written once (the rank-3 update, which also yields the next H g), each
-//! pass in two column blocks of about equal entries on two threads. At the PINN's size
-//! (n ~ 2.8k) the triangle is 32 MB in f64 and 16 MB in f32; f32 entries halve the bytes (and
-//! the bench time, but not the time inside a training run: BENCHMARKS.md). The arithmetic is
-//! f64 throughout (each entry is widened on read and rounded once on write), so f32 storage
-//! rounds H to ~6e-8 relative per update and nothing else.
+//! so every product and update touches the triangle only. An iteration's rank-3 update is
+//! deferred ([`InverseHessian::defer`]) and applied in the same pass as the next product, so
+//! per iteration H is read and written once, in two column blocks of about equal entries on
+//! two threads (`passes.rs`). At the PINN's size (n ~ 2.8k) the triangle is 32 MB in f64 and
+//! 16 MB in f32; f32 entries halve the bytes (and the bench time, but not the time inside a
+//! training run: BENCHMARKS.md). The arithmetic is f64 throughout (each entry is widened on
+//! read and rounded once on write), so f32 storage rounds H to ~6e-8 relative per update and
+//! nothing else.
 //!
 //! Hand-written rather than nalgebra: nalgebra has no packed symmetric storage and offers
 //! rank-1 updates (`ger`, `syger`) only, one pass over the matrix each.
 
+mod passes;
+
 use nalgebra::DMatrix;
+
+use passes::{Entry, Update, decouple_in, fill_from, identity_into, product_into, start, update_into};
 
 /// The precision H's entries are stored in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -23,31 +28,34 @@ pub enum Storage {
     F32,
 }
 
-/// A matrix entry in storage: widened to f64 for arithmetic, rounded back on store.
-trait Entry: Copy + Send + Sync {
-    fn get(self) -> f64;
-    fn put(v: f64) -> Self;
+/// A rank-3 update H <- beta H + sum_k c_k u_k u_k^T.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rank3 {
+    /// The factor of H.
+    pub beta: f64,
+    /// The coefficients c_k and vectors u_k.
+    pub terms: [(f64, Vec<f64>); 3],
 }
 
-impl Entry for f64 {
-    #[inline(always)]
-    fn get(self) -> f64 {
-        self
+impl Rank3 {
+    /// The updated matrix times `g`, from `hg` = H g: beta H g + sum_k c_k u_k (u_k . g), in
+    /// O(n) without a pass over H.
+    pub fn times(&self, hg: &[f64], g: &[f64]) -> Vec<f64> {
+        let mut out: Vec<f64> = hg.iter().map(|v| self.beta * v).collect();
+        for (c, u) in &self.terms {
+            let w = c * super::dot(u, g);
+            out.iter_mut().zip(u).for_each(|(o, x)| *o += w * x);
+        }
+        out
     }
-    #[inline(always)]
-    fn put(v: f64) -> Self {
-        v
-    }
-}
 
-impl Entry for f32 {
-    #[inline(always)]
-    fn get(self) -> f64 {
-        self as f64
-    }
-    #[inline(always)]
-    fn put(v: f64) -> Self {
-        v as f32
+    fn borrowed(&self) -> Update<'_> {
+        let [(c0, u0), (c1, u1), (c2, u2)] = &self.terms;
+        Update {
+            beta: self.beta,
+            c: [*c0, *c1, *c2],
+            u: [u0, u1, u2],
+        }
     }
 }
 
@@ -62,17 +70,10 @@ enum Packed {
 pub struct InverseHessian {
     n: usize,
     packed: Packed,
+    /// An update not yet applied to `packed` ([`InverseHessian::defer`]); H is `packed` with
+    /// it applied.
+    pending: Option<Rank3>,
 }
-
-/// Offset of column `j` in the packed triangle.
-fn start(j: usize) -> usize {
-    j * (j + 1) / 2
-}
-
-/// Independent partial sums of a dot product: the reduction's add chain would otherwise be
-/// serial (floating-point addition is not reassociated by the compiler), which caps a pass at
-/// one add per add-latency instead of a few per cycle.
-const LANES: usize = 8;
 
 impl InverseHessian {
     /// The n x n identity in `storage`.
@@ -84,6 +85,7 @@ impl InverseHessian {
                 Storage::F64 => Packed::F64(vec![0.0; len]),
                 Storage::F32 => Packed::F32(vec![0.0; len]),
             },
+            pending: None,
         };
         h.set_identity();
         h
@@ -126,16 +128,27 @@ impl InverseHessian {
         m
     }
 
-    /// Entry (i, j), i <= j.
+    /// Entry (i, j), i <= j, with a deferred update applied.
     fn get(&self, i: usize, j: usize) -> f64 {
-        match &self.packed {
+        let stored = match &self.packed {
             Packed::F64(d) => d[start(j) + i],
             Packed::F32(d) => d[start(j) + i].get(),
+        };
+        match &self.pending {
+            None => stored,
+            Some(up) => {
+                let v = up.beta * stored + up.terms.iter().map(|(c, u)| c * u[i] * u[j]).sum::<f64>();
+                match self.packed {
+                    Packed::F64(_) => v,
+                    Packed::F32(_) => f32::put(v).get(),
+                }
+            }
         }
     }
 
     /// Resets H to the identity.
     pub fn set_identity(&mut self) {
+        self.pending = None;
         match &mut self.packed {
             Packed::F64(d) => identity_into(d, self.n),
             Packed::F32(d) => identity_into(d, self.n),
@@ -157,211 +170,47 @@ impl InverseHessian {
 
     /// Zeroes row and column `i` but the diagonal entry.
     pub fn decouple(&mut self, i: usize) {
+        self.flush();
         match &mut self.packed {
             Packed::F64(d) => decouple_in(d, self.n, i),
             Packed::F32(d) => decouple_in(d, self.n, i),
         }
     }
 
-    /// H v.
-    pub fn product(&self, v: &[f64]) -> Vec<f64> {
+    /// H v, in one read of the triangle; a deferred update is applied in the same pass (a
+    /// read and a write).
+    pub fn product(&mut self, v: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; self.n];
-        match &self.packed {
-            Packed::F64(d) => product_into(d, v, &mut out),
-            Packed::F32(d) => product_into(d, v, &mut out),
+        match self.pending.take() {
+            Some(up) => self.apply(&up, Some((v, &mut out))),
+            None => match &self.packed {
+                Packed::F64(d) => product_into(d, v, &mut out),
+                Packed::F32(d) => product_into(d, v, &mut out),
+            },
         }
         out
     }
 
-    /// H <- beta H + sum_k c_k u_k u_k^T in a single pass, and with `next = (g, out)` the
-    /// product H_new g written into `out` during the same pass.
-    pub fn rank3_update(&mut self, beta: f64, terms: [(f64, &[f64]); 3], next: Option<(&[f64], &mut [f64])>) {
+    /// Makes `up` the next update of H, applied in the pass of the next [`Self::product`] (or
+    /// before any other change of H). An update still deferred is applied first.
+    pub fn defer(&mut self, up: Rank3) {
+        self.flush();
+        self.pending = Some(up);
+    }
+
+    /// Applies a deferred update.
+    fn flush(&mut self) {
+        if let Some(up) = self.pending.take() {
+            self.apply(&up, None);
+        }
+    }
+
+    /// `up` applied to the stored triangle in one pass, with `next = (g, out)` the updated
+    /// matrix times g written into `out`.
+    fn apply(&mut self, up: &Rank3, next: Option<(&[f64], &mut [f64])>) {
         match &mut self.packed {
-            Packed::F64(d) => update_into(d, self.n, beta, terms, next),
-            Packed::F32(d) => update_into(d, self.n, beta, terms, next),
-        }
-    }
-}
-
-fn fill_from<T: Entry>(d: &mut [T], m: &DMatrix<f64>) {
-    for j in 0..m.ncols() {
-        for i in 0..=j {
-            d[start(j) + i] = T::put(m[(i, j)]);
-        }
-    }
-}
-
-fn identity_into<T: Entry>(d: &mut [T], n: usize) {
-    d.fill(T::put(0.0));
-    for j in 0..n {
-        d[start(j) + j] = T::put(1.0);
-    }
-}
-
-fn decouple_in<T: Entry>(d: &mut [T], n: usize, i: usize) {
-    // Column i (rows 0..i) and row i (columns i+1..n).
-    d[start(i)..start(i) + i].fill(T::put(0.0));
-    for j in i + 1..n {
-        d[start(j) + i] = T::put(0.0);
-    }
-}
-
-/// `out += a * c` and the dot product `a . v` in one pass over the column `a`.
-#[inline(always)]
-fn axpy_dot<T: Entry>(a: &[T], c: f64, v: &[f64], out: &mut [f64]) -> f64 {
-    let mut acc = [0.0; LANES];
-    let split = a.len() - a.len() % LANES;
-    for ((a, v), o) in a[..split]
-        .chunks_exact(LANES)
-        .zip(v[..split].chunks_exact(LANES))
-        .zip(out[..split].chunks_exact_mut(LANES))
-    {
-        for k in 0..LANES {
-            let x = a[k].get();
-            o[k] += x * c;
-            acc[k] += x * v[k];
-        }
-    }
-    let mut tail = 0.0;
-    for i in split..a.len() {
-        let x = a[i].get();
-        out[i] += x * c;
-        tail += x * v[i];
-    }
-    acc.iter().sum::<f64>() + tail
-}
-
-/// The first column of the second block: columns `0..c` hold about half the triangle's
-/// entries. The passes run the two blocks on two threads (each with its own output vector,
-/// added in a fixed order: the same bits on any number of cores).
-fn second_block(n: usize) -> usize {
-    ((n as f64 / std::f64::consts::SQRT_2).round() as usize).min(n)
-}
-
-/// Adds `b` into `a`.
-fn add_into(a: &mut [f64], b: &[f64]) {
-    for (x, y) in a.iter_mut().zip(b) {
-        *x += y;
-    }
-}
-
-fn product_into<T: Entry>(d: &[T], v: &[f64], out: &mut [f64]) {
-    let n = v.len();
-    let c = second_block(n);
-    let (lo, hi) = d.split_at(start(c));
-    let mut out_hi = vec![0.0; n];
-    rayon::join(
-        || product_cols(lo, 0..c, v, out),
-        || product_cols(hi, c..n, v, &mut out_hi),
-    );
-    add_into(out, &out_hi);
-}
-
-/// H v over the columns `cols` (their packed block `d`), accumulated into `out`.
-fn product_cols<T: Entry>(d: &[T], cols: std::ops::Range<usize>, v: &[f64], out: &mut [f64]) {
-    let base = start(cols.start);
-    for j in cols {
-        let col = &d[start(j) - base..start(j + 1) - base];
-        let acc = axpy_dot(&col[..j], v[j], &v[..j], &mut out[..j]);
-        out[j] += acc + col[j].get() * v[j];
-    }
-}
-
-/// The rank-3 update's coefficients and vectors.
-#[derive(Clone, Copy)]
-struct Update<'a> {
-    beta: f64,
-    c: [f64; 3],
-    u: [&'a [f64]; 3],
-}
-
-fn update_into<T: Entry>(
-    d: &mut [T],
-    n: usize,
-    beta: f64,
-    terms: [(f64, &[f64]); 3],
-    next: Option<(&[f64], &mut [f64])>,
-) {
-    let [(c0, u0), (c1, u1), (c2, u2)] = terms;
-    let up = Update {
-        beta,
-        c: [c0, c1, c2],
-        u: [u0, u1, u2],
-    };
-    let c = second_block(n);
-    let (lo, hi) = d.split_at_mut(start(c));
-    match next {
-        None => {
-            rayon::join(|| update_cols(lo, 0..c, up, None), || update_cols(hi, c..n, up, None));
-        }
-        Some((g, out)) => {
-            let mut out_hi = vec![0.0; n];
-            out.fill(0.0);
-            rayon::join(
-                || update_cols(lo, 0..c, up, Some((g, out))),
-                || update_cols(hi, c..n, up, Some((g, &mut out_hi))),
-            );
-            add_into(out, &out_hi);
-        }
-    }
-}
-
-/// The update over the columns `cols` (their packed block `d`), with H_new g accumulated into
-/// `out` when asked.
-fn update_cols<T: Entry>(d: &mut [T], cols: std::ops::Range<usize>, up: Update, next: Option<(&[f64], &mut [f64])>) {
-    let Update {
-        beta,
-        c,
-        u: [u0, u1, u2],
-    } = up;
-    let new = |x: T, a: [f64; 3], i: usize| beta * x.get() + a[0] * u0[i] + a[1] * u1[i] + a[2] * u2[i];
-    let base = start(cols.start);
-    match next {
-        None => {
-            for j in cols {
-                let a = [c[0] * u0[j], c[1] * u1[j], c[2] * u2[j]];
-                for (i, x) in d[start(j) - base..start(j + 1) - base].iter_mut().enumerate() {
-                    *x = T::put(new(*x, a, i));
-                }
-            }
-        }
-        Some((g, out)) => {
-            for j in cols {
-                let a = [c[0] * u0[j], c[1] * u1[j], c[2] * u2[j]];
-                let col = &mut d[start(j) - base..start(j + 1) - base];
-                let gj = g[j];
-                let mut acc = [0.0; LANES];
-                let split = j - j % LANES;
-                for (((chunk, o), gc), ((x0, x1), x2)) in col[..split]
-                    .chunks_exact_mut(LANES)
-                    .zip(out[..split].chunks_exact_mut(LANES))
-                    .zip(g[..split].chunks_exact(LANES))
-                    .zip(
-                        u0[..split]
-                            .chunks_exact(LANES)
-                            .zip(u1[..split].chunks_exact(LANES))
-                            .zip(u2[..split].chunks_exact(LANES)),
-                    )
-                {
-                    for k in 0..LANES {
-                        let v = T::put(beta * chunk[k].get() + a[0] * x0[k] + a[1] * x1[k] + a[2] * x2[k]);
-                        chunk[k] = v;
-                        // The product uses the stored (rounded) entry, as the next pass will.
-                        let v = v.get();
-                        o[k] += v * gj;
-                        acc[k] += v * gc[k];
-                    }
-                }
-                let mut tail = 0.0;
-                for i in split..j {
-                    col[i] = T::put(new(col[i], a, i));
-                    let v = col[i].get();
-                    out[i] += v * gj;
-                    tail += v * g[i];
-                }
-                col[j] = T::put(new(col[j], a, j));
-                out[j] += acc.iter().sum::<f64>() + tail + col[j].get() * gj;
-            }
+            Packed::F64(d) => update_into(d, self.n, up.borrowed(), next),
+            Packed::F32(d) => update_into(d, self.n, up.borrowed(), next),
         }
     }
 }
@@ -400,14 +249,48 @@ mod tests {
                     let uk = nalgebra::DVector::from_column_slice(&u[k]);
                     expect += &uk * uk.transpose() * c[k];
                 }
-                let mut out = vec![0.0; n];
-                h.rank3_update(0.8, [(c[0], &u[0]), (c[1], &u[1]), (c[2], &u[2])], Some((&v, &mut out)));
+                let up = Rank3 {
+                    beta: 0.8,
+                    terms: [(c[0], u[0].clone()), (c[1], u[1].clone()), (c[2], u[2].clone())],
+                };
+                let before = h.product(&v);
+                h.defer(up.clone());
+                // A deferred update is seen by every reader of H before it is applied.
+                assert!(
+                    (h.to_full() - &expect).norm() < tol * expect.norm(),
+                    "{storage:?} n = {n}: deferred update"
+                );
+                let fused = h.product(&v);
                 assert!(
                     (h.to_full() - &expect).norm() < tol * expect.norm(),
                     "{storage:?} n = {n}: update"
                 );
                 let direct = h.product(&v);
-                assert!(err(&out, &direct) < 1e-12 * scale, "{storage:?} n = {n}: fused product");
+                assert!(
+                    err(&fused, &direct) < 1e-12 * scale,
+                    "{storage:?} n = {n}: fused product"
+                );
+                let algebraic = up.times(&before, &v);
+                assert!(
+                    err(&algebraic, &direct) < tol * scale,
+                    "{storage:?} n = {n}: update times g"
+                );
+                // Decoupling applies the deferred update first.
+                h.defer(up.clone());
+                h.decouple(0);
+                let mut expect_d = &expect * 0.8;
+                for k in 0..3 {
+                    let uk = nalgebra::DVector::from_column_slice(&u[k]);
+                    expect_d += &uk * uk.transpose() * c[k];
+                }
+                for k in 1..n {
+                    expect_d[(0, k)] = 0.0;
+                    expect_d[(k, 0)] = 0.0;
+                }
+                assert!(
+                    (h.to_full() - &expect_d).norm() < tol * expect_d.norm(),
+                    "{storage:?} n = {n}: decouple after a deferred update"
+                );
             }
         }
     }

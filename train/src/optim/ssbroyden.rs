@@ -3,14 +3,15 @@
 //! approximation H and the strong-Wolfe line search — exactly the algorithm of
 //! `docs/optimisers.md` (step numbers refer to it).
 //!
-//! H is an [`InverseHessian`]: the packed upper triangle, f32 entries by default
-//! ([`Storage`]). Per iteration it is read once (H g_{k+1}, from which
-//! H y = H g_{k+1} - H g_k) and read and written once (the rank-3 update, which also yields the
-//! next H g); each pass runs in two column blocks on two threads.
+//! H is an [`InverseHessian`]: the packed upper triangle, f64 entries by default
+//! ([`Storage`]). Per iteration it is read and written once: one pass applies the last
+//! iteration's update (deferred) and yields H g_{k+1}, from which H y = H g_{k+1} - H g_k;
+//! the new update is deferred to the next pass, and the next search direction H_new g_{k+1}
+//! follows from H g_{k+1} and the update's three vectors ([`Rank3::times`]).
 
 use nalgebra::DVector;
 
-use super::inverse_hessian::{InverseHessian, Storage};
+use super::inverse_hessian::{InverseHessian, Rank3, Storage};
 
 use super::line_search::strong_wolfe;
 use super::{Objective, Outcome, StopReason, dot, stalled};
@@ -37,16 +38,23 @@ impl Default for SsBroyden {
 }
 
 /// Step 4: the self-scaled Broyden update of H with s = x_{k+1} - x_k, y = g_{k+1} - g_k,
-/// step length `alpha` and old gradient `g_old`. Returns false (H untouched) when y.s <= eps
-/// or a scalar is not finite.
+/// step length `alpha` and old gradient `g_old`, deferred to H's next pass. Returns false (H
+/// untouched) when y.s <= eps or a scalar is not finite.
 pub fn update(h: &mut InverseHessian, s: &DVector<f64>, y: &DVector<f64>, alpha: f64, g_old: &DVector<f64>) -> bool {
     let hy = DVector::from_vec(h.product(y.as_slice()));
-    update_fused(h, s, y, &hy, alpha, g_old, None)
+    match broyden_update(s, y, &hy, alpha, g_old) {
+        Some(up) => {
+            h.defer(up);
+            true
+        }
+        None => false,
+    }
 }
 
-/// The iteration's matrix work as [`SsBroyden::run`] does it: H y from `hg_old` = H g_old and
-/// one product H g_new, then the update, returning H_new g_new (None when the update was
-/// skipped). For the benchmark.
+/// The iteration's matrix work as [`SsBroyden::run`] does it: one pass that applies the
+/// deferred update and yields H g_new, H y from it and `hg_old` = H g_old, then the new
+/// update deferred, returning H_new g_new (None when the update was skipped). For the
+/// benchmark.
 pub fn iteration_work(
     h: &mut InverseHessian,
     s: &DVector<f64>,
@@ -56,28 +64,28 @@ pub fn iteration_work(
     hg_old: &DVector<f64>,
     g_new: &DVector<f64>,
 ) -> Option<DVector<f64>> {
-    let hg_new = DVector::from_vec(h.product(g_new.as_slice()));
-    let hy = &hg_new - hg_old;
-    let mut next = DVector::zeros(s.len());
-    update_fused(h, s, y, &hy, alpha, g_old, Some((g_new, &mut next))).then_some(next)
+    let hg_new = h.product(g_new.as_slice());
+    let hy = DVector::from_column_slice(&hg_new) - hg_old;
+    let up = broyden_update(s, y, &hy, alpha, g_old)?;
+    let next = up.times(&hg_new, g_new.as_slice());
+    h.defer(up);
+    Some(DVector::from_vec(next))
 }
 
-/// The update with H y given, and optionally `(g, out)`: the product H_new g accumulated into
-/// `out` during the same pass over H (the next iteration's search direction needs it), so an
-/// iteration reads H once for H g_{k+1} and reads and writes it once here.
-fn update_fused(
-    h: &mut InverseHessian,
+/// The update with H y given: H_new = (1/tau) [H - Hy Hy^T / yHy + phi yHy v v^T] + rho s s^T
+/// as one rank-3 update (three separate rank-1 updates would read and write the matrix three
+/// times). None when y.s <= eps or a scalar is not finite.
+fn broyden_update(
     s: &DVector<f64>,
     y: &DVector<f64>,
     hy: &DVector<f64>,
     alpha: f64,
     g_old: &DVector<f64>,
-    next: Option<(&DVector<f64>, &mut DVector<f64>)>,
-) -> bool {
+) -> Option<Rank3> {
     let n = s.len() as f64;
     let ys = y.dot(s);
     if ys.is_nan() || ys <= f64::EPSILON {
-        return false;
+        return None;
     }
     let rho = 1.0 / ys;
     let yhy = y.dot(hy);
@@ -99,21 +107,17 @@ fn update_fused(
     };
     let phi = (1.0 - theta) / (1.0 + a * theta);
     if ![yhy, b, a, tau, phi, theta].iter().all(|v| v.is_finite()) || tau <= 0.0 {
-        return false;
+        return None;
     }
     let v = s * rho - hy / yhy;
-    // H <- (1/tau) [H - Hy Hy^T / yHy + phi yHy v v^T] + rho s s^T, in one fused pass over H
-    // (three separate rank-1 updates would read and write the matrix three times).
-    h.rank3_update(
-        1.0 / tau,
-        [
-            (-1.0 / (tau * yhy), hy.as_slice()),
-            (phi * yhy / tau, v.as_slice()),
-            (rho, s.as_slice()),
+    Some(Rank3 {
+        beta: 1.0 / tau,
+        terms: [
+            (-1.0 / (tau * yhy), hy.as_slice().to_vec()),
+            (phi * yhy / tau, v.as_slice().to_vec()),
+            (rho, s.as_slice().to_vec()),
         ],
-        next.map(|(g, out)| (g.as_slice(), out.as_mut_slice())),
-    );
-    true
+    })
 }
 
 /// An inverse Hessian carried from one run to the next, with the number of
@@ -237,16 +241,18 @@ impl SsBroyden {
             // Steps 3-4: the update.
             let s = DVector::from_iterator(n, acc.x.iter().zip(&x).map(|(a, b)| a - b));
             let y = DVector::from_iterator(n, acc.g.iter().zip(&g).map(|(a, b)| a - b));
-            let g_new = DVector::from_column_slice(&acc.g);
-            // H y = H g_{k+1} - H g_k, one read of H; the update pass then yields H_new g_{k+1}.
-            let hg_new = DVector::from_vec(h.product(&acc.g));
-            let hy = &hg_new - &hg;
-            let mut next = DVector::zeros(n);
-            hg = if update_fused(&mut h, &s, &y, &hy, acc.alpha, &gv, Some((&g_new, &mut next))) {
-                next
-            } else {
-                hg_new
-            };
+            // H g_{k+1} in the pass that applies the last update; H y = H g_{k+1} - H g_k; the
+            // new update waits for the next pass, and H_new g_{k+1} follows from its vectors.
+            let hg_new = h.product(&acc.g);
+            let hy = DVector::from_column_slice(&hg_new) - &hg;
+            hg = DVector::from_vec(match broyden_update(&s, &y, &hy, acc.alpha, &gv) {
+                Some(up) => {
+                    let next = up.times(&hg_new, &acc.g);
+                    h.defer(up);
+                    next
+                }
+                None => hg_new,
+            });
             f_prev = f;
             (x, f, g) = (acc.x, acc.f, acc.g);
             history.push(f);
