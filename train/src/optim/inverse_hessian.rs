@@ -24,7 +24,7 @@ pub enum Storage {
     /// 64-bit entries (the reference).
     #[default]
     F64,
-    /// 32-bit entries: half the memory traffic of the two passes per iteration.
+    /// 32-bit entries: half the memory traffic of the pass per iteration.
     F32,
 }
 
