@@ -20,11 +20,8 @@ fn main() {
                 let g_old = DVector::from_fn(n, |i, _| -((i * (trial + 1)) as f64 * 0.11).cos());
                 let g_new = &g_old + &y;
                 let t0 = std::time::Instant::now();
-                let next = iteration_work(&mut h, &s, &y, 0.7, &g_old, &hg, &g_new);
+                hg = iteration_work(&mut h, &s, &y, 0.7, &g_old, &hg, g_new.as_slice());
                 times.push(t0.elapsed().as_secs_f64());
-                if let Some(next) = next {
-                    hg = next;
-                }
             }
             times.sort_by(f64::total_cmp);
             let bytes = (n * (n + 1) / 2) as f64 * if storage == Storage::F64 { 8.0 } else { 4.0 };

@@ -12,8 +12,8 @@
 //! the wave-speed grid"): 1.9-8.8x faster than the uniform 1 mm grid on the example patients
 //! (3.07 s -> 0.35 s for the stiffest, cfPWV 15.5 m/s), the worst pressure RMS over the
 //! re-solve sites against a uniform 0.25 mm solve at most 0.016 mmHg, beside the re-solve
-//! check's 1 mmHg. Revision 0 (records that predate the
-//! revision) was the uniform 1 mm grid, [`SolverConfig::default`].
+//! check's 1 mmHg. Revision 0 (records that predate the revision) was the uniform 1 mm grid,
+//! [`SolverConfig::default`].
 
 use std::sync::OnceLock;
 

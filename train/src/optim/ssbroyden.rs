@@ -51,10 +51,10 @@ pub fn update(h: &mut InverseHessian, s: &DVector<f64>, y: &DVector<f64>, alpha:
     }
 }
 
-/// The iteration's matrix work as [`SsBroyden::run`] does it: one pass that applies the
-/// deferred update and yields H g_new, H y from it and `hg_old` = H g_old, then the new
-/// update deferred, returning H_new g_new (None when the update was skipped). For the
-/// benchmark.
+/// The iteration's matrix work, as [`SsBroyden::run`] does it: one pass that applies the
+/// deferred update and yields H g_new, H y from it and `hg_old` = H g_old, then the new update
+/// deferred. Returns the next search direction's H_new g_new (H g_new when the update is
+/// skipped).
 pub fn iteration_work(
     h: &mut InverseHessian,
     s: &DVector<f64>,
@@ -62,14 +62,18 @@ pub fn iteration_work(
     alpha: f64,
     g_old: &DVector<f64>,
     hg_old: &DVector<f64>,
-    g_new: &DVector<f64>,
-) -> Option<DVector<f64>> {
-    let hg_new = h.product(g_new.as_slice());
+    g_new: &[f64],
+) -> DVector<f64> {
+    let hg_new = h.product(g_new);
     let hy = DVector::from_column_slice(&hg_new) - hg_old;
-    let up = broyden_update(s, y, &hy, alpha, g_old)?;
-    let next = up.times(&hg_new, g_new.as_slice());
-    h.defer(up);
-    Some(DVector::from_vec(next))
+    DVector::from_vec(match broyden_update(s, y, &hy, alpha, g_old) {
+        Some(up) => {
+            let next = up.times(&hg_new, g_new);
+            h.defer(up);
+            next
+        }
+        None => hg_new,
+    })
 }
 
 /// The update with H y given: H_new = (1/tau) [H - Hy Hy^T / yHy + phi yHy v v^T] + rho s s^T
@@ -243,16 +247,7 @@ impl SsBroyden {
             let y = DVector::from_iterator(n, acc.g.iter().zip(&g).map(|(a, b)| a - b));
             // H g_{k+1} in the pass that applies the last update; H y = H g_{k+1} - H g_k; the
             // new update waits for the next pass, and H_new g_{k+1} follows from its vectors.
-            let hg_new = h.product(&acc.g);
-            let hy = DVector::from_column_slice(&hg_new) - &hg;
-            hg = DVector::from_vec(match broyden_update(&s, &y, &hy, acc.alpha, &gv) {
-                Some(up) => {
-                    let next = up.times(&hg_new, &acc.g);
-                    h.defer(up);
-                    next
-                }
-                None => hg_new,
-            });
+            hg = iteration_work(&mut h, &s, &y, acc.alpha, &gv, &hg, &acc.g);
             f_prev = f;
             (x, f, g) = (acc.x, acc.f, acc.g);
             history.push(f);
