@@ -67,7 +67,7 @@ pub struct Args {
     #[arg(long, default_value = "pretrained")]
     init: Init,
     /// Run every iteration of the schedule instead of stopping at the redraw where CO, central
-    /// SBP and the multipliers have settled (moved less than 0.2%, 0.2 mmHg and 0.2% over the
+    /// SBP and the multipliers have settled (moved less than 0.5%, 0.5 mmHg and 0.5% over the
     /// last 500 iterations) and the field passes its fit, mass and re-solve checks.
     #[arg(long)]
     all_iters: bool,
@@ -82,8 +82,9 @@ pub struct Args {
     /// Interior collocation points per vessel.
     #[arg(long, default_value_t = Settings::default().interior_points)]
     interior_points: usize,
-    /// Tensor precision: f64 (reference) or f32.
-    #[arg(long, default_value = "f64")]
+    /// Tensor precision of the network and the loss: f32 (speed) or f64 (the reference); the
+    /// optimiser works in f64 either way.
+    #[arg(long, default_value_t = Settings::default().precision)]
     precision: Precision,
     /// Tensor backend: flex (CPU) or wgpu (GPU, f32 only; a build with `--features wgpu`).
     #[arg(long, default_value = "flex")]

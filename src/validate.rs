@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Result, bail};
+use hemopinn_train::network::Precision;
 use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::{Mode, Settings};
 use hemopinn_train::study::report::Report;
@@ -67,6 +68,9 @@ pub struct Args {
     /// never.
     #[arg(long, default_value_t = 1024)]
     refine_points: u64,
+    /// Tensor precision of each PINN's network and loss: f32 (speed) or f64 (the reference).
+    #[arg(long, default_value_t = Settings::default().precision)]
+    precision: Precision,
 }
 
 /// Runs the subcommand.
@@ -92,6 +96,7 @@ pub fn run(args: &Args) -> Result<()> {
         prior: args.prior.prior()?,
         init: args.init,
         use_radial: args.prior.use_radial(),
+        precision: args.precision,
         ..defaults
     };
     let start = Instant::now();

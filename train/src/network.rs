@@ -167,12 +167,14 @@ impl std::str::FromStr for Backend {
     }
 }
 
-/// Floating-point precision of the tensors (f64 is the reference; f32 for speed).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, Default)]
+/// Floating-point precision of the tensors: f64 is the reference (parity, the pre-trained
+/// network), f32 the default of training for speed ([`crate::problem::Settings::default`]).
+/// Either way the optimiser's parameters, gradient and inverse Hessian are f64; only the
+/// network's and the loss's tensors take this precision.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Precision {
     /// 64-bit floats.
-    #[default]
     F64,
     /// 32-bit floats.
     F32,
@@ -190,6 +192,15 @@ impl std::str::FromStr for Precision {
                 expected: "'f64' or 'f32'",
             }),
         }
+    }
+}
+
+impl std::fmt::Display for Precision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::F64 => "f64",
+            Self::F32 => "f32",
+        })
     }
 }
 

@@ -199,9 +199,9 @@ impl Pretrained {
     }
 }
 
-/// The command that regenerates the shipped file (from the repository's root).
-pub const PRETRAIN_COMMAND: &str =
-    "hemopinn invert --mode validation --init xavier --out runs/pretrain && hemopinn pretrain --from-run runs/pretrain";
+/// The command that regenerates the shipped file (from the repository's root): the reference
+/// network is trained at the reference precision, f64.
+pub const PRETRAIN_COMMAND: &str = "hemopinn invert --mode validation --init xavier --precision f64 --out runs/pretrain && hemopinn pretrain --from-run runs/pretrain";
 
 impl Pretrained {
     /// The network of a finished `invert` run (its checkpoint's final parameters, its

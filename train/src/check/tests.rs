@@ -9,6 +9,7 @@ fn small() -> Problem {
         interior_points: 32,
         boundary_times: 16,
         cuff_times: 16,
+        precision: crate::network::Precision::F64,
         ..Settings::default()
     };
     Problem::for_patient(&Patient::default_patient(), Mode::Validation, settings)

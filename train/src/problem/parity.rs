@@ -18,7 +18,6 @@ use hemopinn_models::patient::Patient;
 
 use super::{Mode, Problem, Settings, Terms, pwv};
 use crate::TrainError;
-use crate::network::Precision;
 
 /// Schema version of parity-case files (`major.minor`).
 pub const PARITY_SCHEMA: &str = "1.0";
@@ -198,10 +197,7 @@ impl Problem {
                 Mode::Validation => "validation",
                 Mode::Clinical => "clinical",
             },
-            "precision": match self.settings.precision {
-                Precision::F64 => "f64",
-                Precision::F32 => "f32",
-            },
+            "precision": self.settings.precision.to_string(),
             "shape": {
                 "harmonics": self.shape.harmonics,
                 "layers": self.shape.layers,

@@ -132,7 +132,7 @@ impl Default for Settings {
                 ..Weights::splat(1.0)
             },
             seed: 1,
-            precision: Precision::F64,
+            precision: Precision::F32,
             backend: Backend::Flex,
             formulation: FORMULATION,
             scaling: SCALING_REVISION,

@@ -2,14 +2,17 @@
 //! settings errors, the multiplier map.
 
 use super::*;
+use crate::network::Precision;
 
-/// The smallest design the tests train on.
+/// The smallest design the tests train on, at the reference precision (the tests compare to
+/// f64 rounding).
 fn small_settings() -> Settings {
     Settings {
         interior_points: 12,
         boundary_times: 8,
         cuff_times: 8,
         outlet_harmonics: 2,
+        precision: Precision::F64,
         ..Settings::default()
     }
 }
@@ -249,7 +252,11 @@ fn vessel_balance_rows_are_the_mean_flow_changes_between_stations() {
         [4, 2, 0, 0],
         "stations: ceil(L / L0) - 1"
     );
-    let p = Problem::for_patient(&Patient::default_patient(), Mode::Validation, Settings::default())
+    let reference = Settings {
+        precision: Precision::F64,
+        ..Settings::default()
+    };
+    let p = Problem::for_patient(&Patient::default_patient(), Mode::Validation, reference)
         .unwrap()
         .0;
     let nb = p.settings.boundary_times;

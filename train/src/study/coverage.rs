@@ -164,6 +164,7 @@ mod tests {
             prior: Default::default(),
             init: Default::default(),
             use_radial: true,
+            precision: crate::network::Precision::F64,
         };
         let report = Report::new(results, &config, 1, 3.0);
         assert!(report.pinn.is_none() && report.pinn_minus_classical.is_none());

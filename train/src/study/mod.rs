@@ -14,6 +14,7 @@ use crate::TrainError;
 use crate::check::{FitCheck, PhysicsCheck};
 use crate::classical::Classical;
 use crate::inversion::{Refined, Rejected, Request, invert_classical, invert_refined};
+use crate::network::Precision;
 use crate::optim::StopReason;
 use crate::posterior::{Identifiability, Prior, Uncertainty};
 use crate::pretrained::Init;
@@ -88,10 +89,18 @@ pub struct StudyConfig {
     /// waveform, so they were cuff-only either way.
     #[serde(default = "yes")]
     pub use_radial: bool,
+    /// The PINN's tensor precision (f64 in records that predate the choice, when f64 was the
+    /// only precision a study ran in).
+    #[serde(default = "f64_precision")]
+    pub precision: Precision,
 }
 
 fn yes() -> bool {
     true
+}
+
+fn f64_precision() -> Precision {
+    Precision::F64
 }
 
 impl StudyConfig {
@@ -118,6 +127,7 @@ impl StudyConfig {
             prior: Prior::default(),
             init,
             use_radial: true,
+            precision: Settings::default().precision,
         }
     }
 }
@@ -371,6 +381,7 @@ fn settings_of(config: &StudyConfig) -> Settings {
         interior_points: config.interior_points,
         prior: config.prior,
         init: config.init,
+        precision: config.precision,
         ..Settings::default()
     }
 }
