@@ -402,11 +402,11 @@ fn invert_bad_arguments_are_clear_errors() {
     let dir = out.to_str().unwrap();
     let cases: [(&[&str], &str); 7] = [
         (&["invert", "--mode", "sideways", "--out", dir], "sideways"),
-        (&["invert", "--backend", "wgpu", "--out", dir], "precision f32"),
         (
-            &["invert", "--backend", "wgpu", "--precision", "f32", "--out", dir],
-            "--features wgpu",
+            &["invert", "--backend", "wgpu", "--precision", "f64", "--out", dir],
+            "precision f32",
         ),
+        (&["invert", "--backend", "wgpu", "--out", dir], "--features wgpu"),
         (
             &["invert", "--method", "classical", "--mode", "forward", "--out", dir],
             "inverse method",

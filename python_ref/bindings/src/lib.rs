@@ -213,8 +213,10 @@ impl Monitor for Interruptible {
 /// Without `mode`: clinical, or validation for a patient whose `known` gives lambda_rt and
 /// lambda_ct (as `hemopinn invert` chooses). `method` "pinn" (default) or "classical" (the
 /// baseline by repeated forward solves of the same tree; the PINN's settings are then unused).
+/// `precision` "f32" (default, as `hemopinn invert`) or "f64" (the reference) for the
+/// network and the loss.
 #[pyfunction]
-#[pyo3(signature = (patient = None, mode = None, iters = 4000, rprop = None, seed = 1, interior_points = 256, precision = "f64", init = "pretrained", all_iters = false, method = "pinn"))]
+#[pyo3(signature = (patient = None, mode = None, iters = 4000, rprop = None, seed = 1, interior_points = 256, precision = "f32", init = "pretrained", all_iters = false, method = "pinn"))]
 #[allow(clippy::too_many_arguments)]
 fn invert<'py>(
     py: Python<'py>,

@@ -63,7 +63,7 @@ def invert(
     rprop: int | None = None,
     seed: int = 1,
     interior_points: int = 256,
-    precision: str = "f64",
+    precision: str = "f32",
     init: str = "pretrained",
     all_iters: bool = False,
     method: str = "pinn",
@@ -71,7 +71,8 @@ def invert(
     """Inverse PINN of a patient on the patient-scaled reymond8 tree (from the shipped
     pre-trained network, ``init="pretrained"``, or a Xavier draw, ``init="xavier"``, with an
     Rprop warm-up of ``rprop`` iterations: 0 and 100 by default; then SSBroyden2 until the
-    answer settles, or all ``iters`` with ``all_iters=True``). ``mode``: "validation"
+    answer settles, or all ``iters`` with ``all_iters=True``). ``precision``: "f32" (default)
+    or "f64" (the reference) for the network and the loss; the optimiser is f64 either way. ``mode``: "validation"
     (Windkessels fixed, CO learned), "clinical" (CO, lambda_RT, lambda_CT learned; the default
     unless the patient's ``known`` gives lambda_rt and lambda_ct) or "forward". Returns the summary, as in ``summary.json`` of ``hemopinn invert``:
     patient, tree, mode, method, scaling, clinical (co_l_min, sv_ml, central and cuff pressures,
