@@ -15,6 +15,7 @@ use hemopinn_train::check::{MASS_TOLERANCE, RESOLVE_TOLERANCE_MMHG};
 use hemopinn_train::classical::{DEFAULT_MAX_ITERS, default_max_iters};
 use hemopinn_train::compare::{field_errors, forward_truth};
 use hemopinn_train::inversion::{Request, invert_classical, invert_refined};
+use hemopinn_train::network::Precision;
 use hemopinn_train::pretrained::{Init, initial_point};
 use hemopinn_train::problem::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Mode, Problem, Settings};
 use hemopinn_train::trainer::{Schedule, Unmonitored, train};
@@ -137,7 +138,13 @@ fn default_patient_inverse_recovers_co_and_csbp() {
 /// The frozen model's plain-Rust evaluation equals the training crate's on the same weights.
 #[test]
 fn frozen_model_matches_the_training_evaluation() {
-    let (p, _) = Problem::for_patient(&Patient::default_patient(), Mode::Clinical, Settings::default()).unwrap();
+    // At the reference precision: the frozen model evaluates in f64 and is compared to f64
+    // rounding (an f32 problem's fields differ from it by ~1e-5 relative).
+    let settings = Settings {
+        precision: Precision::F64,
+        ..Settings::default()
+    };
+    let (p, _) = Problem::for_patient(&Patient::default_patient(), Mode::Clinical, settings).unwrap();
     let mut x = p.initial();
     for (i, v) in x.iter_mut().enumerate() {
         *v += 0.1 * ((i as f64) * 1.3).cos();
