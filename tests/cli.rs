@@ -562,6 +562,15 @@ fn validate_a_three_subject_cohort_end_to_end_and_resume() {
         !o.status.success() && err.contains("other study settings") && err.contains("subject_00"),
         "{err}"
     );
+    // Nor records of another precision (the study ran at the default f32).
+    let mut args = quick_args(&cohort, &out, "5");
+    args.extend(["--refine-points", "64", "--precision", "f64"]);
+    let o = hemopinn(&args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("other study settings") && err.contains("subject_00"),
+        "{err}"
+    );
     // Nor records of another hemopinn version, even at the same settings.
     let record = out.join("subjects/subject_002.json");
     let mut r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&record).unwrap()).unwrap();

@@ -139,7 +139,8 @@ fn default_patient_inverse_recovers_co_and_csbp() {
 #[test]
 fn frozen_model_matches_the_training_evaluation() {
     // At the reference precision: the frozen model evaluates in f64 and is compared to f64
-    // rounding (an f32 problem's fields differ from it by ~1e-5 relative).
+    // rounding (an f32 problem's fields differ from it by f32 rounding: 9e-5 relative at
+    // most, measured on these points).
     let settings = Settings {
         precision: Precision::F64,
         ..Settings::default()

@@ -481,3 +481,22 @@ pub fn run(
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A study record written before the precision was recorded was made in f64 (the only
+    /// precision studies ran in), so it is not mixed with a study at today's default, f32.
+    #[test]
+    fn a_config_recorded_without_its_precision_reads_f64() {
+        let config = StudyConfig::default_for(Mode::Clinical);
+        assert_eq!(config.precision, Precision::F32);
+        assert_eq!(settings_of(&config).precision, Precision::F32);
+        let mut json = serde_json::to_value(config).unwrap();
+        json.as_object_mut().unwrap().remove("precision");
+        let old: StudyConfig = serde_json::from_value(json).unwrap();
+        assert_eq!(old.precision, Precision::F64);
+        assert_ne!(old, config, "records of the two precisions are not mixed");
+    }
+}
