@@ -427,13 +427,17 @@ fn invert_bad_arguments_are_clear_errors() {
 }
 
 #[test]
-fn a_study_in_forward_mode_and_an_unknown_method_are_clear_errors() {
+fn a_study_in_forward_mode_an_unknown_precision_and_an_unknown_method_are_clear_errors() {
     let out = tmp("validate-forward");
     let dir = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 2] = [
+    let cases: [(&[&str], &str); 3] = [
         (
             &["validate", "--cohort", dir, "--mode", "forward", "--out", dir],
             "use 'validation' or 'clinical'",
+        ),
+        (
+            &["validate", "--cohort", dir, "--precision", "f16", "--out", dir],
+            "unknown precision 'f16': expected 'f64' or 'f32'",
         ),
         (
             &["invert", "--method", "sideways", "--out", dir],
