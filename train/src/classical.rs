@@ -93,7 +93,7 @@ pub fn cuff_sensitivity(tree: &Tree, l: Lambdas) -> Option<(f64, f64)> {
 /// One periodic forward solve of `tree` at the multipliers `l` and its clinical metrics; None if
 /// the solve fails.
 pub(crate) fn solve(tree: &Tree, l: Lambdas) -> Option<ClinicalMetrics> {
-    solve_with_radial(tree, l).map(|(m, _)| m)
+    solve_with_radial(tree, l, crate::forward_solver::settings()).map(|(m, _)| m)
 }
 
 /// Validation mode's cost: lambda_u alone, the cuff misfit.
@@ -176,7 +176,7 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
             (mode.at.lambdas, mode.converged, Some(mode.at))
         }
     };
-    let (m, radial_trace) = solve_with_radial(&problem.tree, lambdas)
+    let (m, radial_trace) = solve_with_radial(&problem.tree, lambdas, crate::forward_solver::settings())
         .ok_or_else(|| optimiser("classical", "the final forward solve failed"))?;
     solves.set(solves.get() + 1);
     let (rt_total_pa_s_m3, ct_total_m3_pa) = outlet_totals(&problem.tree, lambdas);

@@ -1,9 +1,12 @@
 //! The forward solver's settings for every solve the inverse methods make: the classical
 //! inverse's, the projections' linearisations, the sensitivities and intervals, the physics
 //! check's re-solve and the validation truth ([`crate::compare`]). One setting for all of
-//! them, so that the PINN is checked against the same solver the classical inverse fits with.
+//! them but the cuff-only projections' Jacobians, so that the PINN is checked against the same
+//! solver the classical inverse fits with.
 //!
-//! Revision 1 (this version, [`REVISION`]) is the wave-speed grid with 1 mm cells where the
+//! Revision 2 (this version, [`REVISION`]) is revision 1 with the cuff-only projections'
+//! Jacobians on a 2 mm grid ([`jacobian_settings`]); every check, sensitivity, interval and
+//! classical solve is still revision 1's. Revision 1 is the wave-speed grid with 1 mm cells where the
 //! wave is as slow as in the built-in `reymond8`'s slowest vessel, the rule the cohort's
 //! readings are made with on `reymond96` ([`SolverConfig::wave_speed_grid`]): a stiffer
 //! patient's tree gets longer cells (the same cells per wavelength) and the same time step,
@@ -24,15 +27,33 @@ use hemopinn_models::tree::builtin::REFERENCE_TRUNCATED;
 /// Revision of the inverse methods' forward-solver settings this version uses. Records carry
 /// it ([`crate::problem::Settings::solver`]); one made by another revision is neither resumed
 /// nor mixed with this one's results.
-pub const REVISION: u32 = 1;
+pub const REVISION: u32 = 2;
 
-/// The settings of every forward solve an inverse method makes (revision [`REVISION`]).
+/// The settings of every forward solve an inverse method makes but the cuff-only
+/// projections' Jacobians ([`jacobian_settings`]).
 pub fn settings() -> &'static SolverConfig {
     static SETTINGS: OnceLock<SolverConfig> = OnceLock::new();
     SETTINGS.get_or_init(|| {
         let reference =
             Tree::named_or_file(REFERENCE_TRUNCATED).expect("the built-in reymond8 parses (a unit test loads it)");
         SolverConfig::wave_speed_grid(&reference)
+    })
+}
+
+/// Largest cell of the projections' Jacobians, m, on the same wave-speed grid ([`jacobian_settings`]).
+pub const JACOBIAN_DX_M: f64 = 2e-3;
+
+/// The settings of the forward differences a cuff-only projection steps with
+/// ([`crate::posterior::Linearisation::at`]): [`settings`] with cells of [`JACOBIAN_DX_M`],
+/// about a quarter of the cell updates. A derivative carries the grid's error only where it
+/// differs between neighbouring multipliers, so the Jacobian keeps [`settings`]' within a small
+/// fraction of the projection's needs (a test). Every value a check or a result reads, the
+/// answer's own sensitivity and intervals included, is still solved with [`settings`].
+pub fn jacobian_settings() -> &'static SolverConfig {
+    static SETTINGS: OnceLock<SolverConfig> = OnceLock::new();
+    SETTINGS.get_or_init(|| SolverConfig {
+        dx_max_m: JACOBIAN_DX_M,
+        ..settings().clone()
     })
 }
 

@@ -58,13 +58,19 @@ impl From<&Sensitivity> for Linearisation {
 
 impl Linearisation {
     /// The linearisation of the forward solver on `tree` at `l` by forward differences (step
-    /// [`LOG_STEP`] in each ln lambda): four solves (the point and one step
-    /// along each multiplier), two at a time. With a
-    /// measured `beat` each solve's radial trace is aligned with it (the moved points near the
-    /// centre's delay) and the aligned beat gets its rows too.
+    /// [`LOG_STEP`] in each ln lambda): four solves (the point and one step along each
+    /// multiplier), two at a time, on the coarser grid of
+    /// [`crate::forward_solver::jacobian_settings`]. With a measured `beat` each solve's
+    /// radial trace is aligned with it (the moved points near the centre's delay) and the
+    /// aligned beat gets its rows too; the projection then reads the beat's values as well as
+    /// its rows, so those solves keep the checks' grid ([`crate::forward_solver::settings`]).
     pub fn at(tree: &Tree, l: Lambdas, beat: Option<&Beat>) -> Result<Self, TrainError> {
         let points: Vec<Lambdas> = std::iter::once(l).chain((0..3).map(|k| moved(l, k, 1.0))).collect();
-        let (at, aligned) = solve_points(tree, &points, None, beat, "linearisation")?;
+        let cfg = match beat {
+            None => crate::forward_solver::jacobian_settings(),
+            Some(_) => crate::forward_solver::settings(),
+        };
+        let (at, aligned) = solve_points(tree, &points, None, beat, cfg, "linearisation")?;
         let mut jacobian = [[0.0; 3]; 4];
         for (k, out) in at[1..].iter().enumerate() {
             for (i, row) in jacobian.iter_mut().enumerate() {
@@ -107,6 +113,8 @@ mod tests {
         Vector3::from(j[0]).cross(&Vector3::from(j[1])).normalize()
     }
 
+    /// The cuff-only linearisation, on [`crate::forward_solver::jacobian_settings`]' grid,
+    /// against the answer's central-difference sensitivity on the checks' grid.
     #[test]
     fn forward_differences_agree_with_the_central_ones_and_find_the_direction_the_cuff_leaves_free() {
         let p = Problem::for_patient(&Patient::default_patient(), Mode::Clinical, Settings::default())
@@ -119,7 +127,12 @@ mod tests {
         };
         let central = sensitivity(&p.tree, l, None).unwrap();
         let forward = Linearisation::at(&p.tree, l, None).unwrap();
-        assert_eq!((forward.lambdas, forward.values), (l, central.values));
+        assert_eq!(forward.lambdas, l);
+        // Solved on the Jacobian's coarser grid (measured: 0.015 mmHg, 6e-7 of CO, apart).
+        for (i, (f, c)) in forward.values.iter().zip(&central.values).enumerate() {
+            let tolerance = if i == 3 { 1e-5 * c } else { 0.1 };
+            assert!((f - c).abs() < tolerance, "output {i}: {f} against {c}");
+        }
         assert!(forward.radial.is_none());
         for (i, (f, c)) in forward.jacobian.iter().zip(&central.jacobian).enumerate() {
             // One-sided differences are off by about half a step of the curvature: within 1% of

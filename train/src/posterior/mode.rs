@@ -139,7 +139,7 @@ pub fn posterior_mode(
         for _ in 0..=MAX_HALVINGS {
             let l = multipliers_at(&(theta + step));
             solves += 1;
-            if let Some(centre) = solve_outputs(tree, l) {
+            if let Some(centre) = solve_outputs(tree, l, crate::forward_solver::settings()) {
                 let c = trial_cost(prior, l, &centre, reading, beat);
                 if c <= here + COST_NOISE {
                     accepted = Some((l, centre, c));

@@ -11,7 +11,7 @@
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::patient::beat::{Aligned, Beat};
-use hemopinn_models::solver::Solver;
+use hemopinn_models::solver::{Solver, SolverConfig};
 use hemopinn_models::units::pa_to_mmhg;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -76,14 +76,11 @@ pub struct Solved {
     pub radial_mmhg: Vec<f64>,
 }
 
-/// One periodic forward solve of `tree` at `l` and its metrics and radial trace (mmHg); None if
-/// the solve fails.
-pub(crate) fn solve_with_radial(tree: &Tree, l: Lambdas) -> Option<(ClinicalMetrics, Vec<f64>)> {
+/// One periodic forward solve of `tree` at `l` with `cfg` and its metrics and radial trace
+/// (mmHg); None if the solve fails.
+pub(crate) fn solve_with_radial(tree: &Tree, l: Lambdas, cfg: &SolverConfig) -> Option<(ClinicalMetrics, Vec<f64>)> {
     let t = scaled_tree(tree, l);
-    let sol = Solver::new(&t, crate::forward_solver::settings())
-        .ok()?
-        .run_periodic(&mut |_| true)
-        .ok()?;
+    let sol = Solver::new(&t, cfg).ok()?.run_periodic(&mut |_| true).ok()?;
     let radial = sol
         .trace_labelled("radial")
         .map(|tr| tr.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect())
@@ -101,9 +98,9 @@ pub fn moved(l: Lambdas, k: usize, sign: f64) -> Lambdas {
     }
 }
 
-/// One forward solve's outputs at `l` (None if the solve fails).
-pub(crate) fn solve_outputs(tree: &Tree, l: Lambdas) -> Option<Solved> {
-    let (m, radial_mmhg) = solve_with_radial(tree, l)?;
+/// One forward solve's outputs at `l` with `cfg` (None if the solve fails).
+pub(crate) fn solve_outputs(tree: &Tree, l: Lambdas, cfg: &SolverConfig) -> Option<Solved> {
+    let (m, radial_mmhg) = solve_with_radial(tree, l, cfg)?;
     let cuff = m.cuff?;
     Some(Solved {
         values: [cuff.sbp_mmhg, cuff.dbp_mmhg, m.central.sbp_mmhg, m.co_l_min],
@@ -120,6 +117,7 @@ pub(crate) fn solve_points(
     points: &[Lambdas],
     centre: Option<Solved>,
     beat: Option<&Beat>,
+    cfg: &SolverConfig,
     caller: &'static str,
 ) -> Result<(Vec<[f64; 4]>, Vec<Aligned>), TrainError> {
     let solved: Vec<Option<Solved>> = points
@@ -127,7 +125,7 @@ pub(crate) fn solve_points(
         .enumerate()
         .map(|(i, &p)| match (i, &centre) {
             (0, Some(c)) => Some(c.clone()),
-            _ => solve_outputs(tree, p),
+            _ => solve_outputs(tree, p, cfg),
         })
         .collect();
     let failed = |p: &Lambdas, what: &str| TrainError::Optimiser {
@@ -173,7 +171,14 @@ pub fn sensitivity_around(
     let points: Vec<Lambdas> = std::iter::once(l)
         .chain((0..3).flat_map(|k| [moved(l, k, -1.0), moved(l, k, 1.0)]))
         .collect();
-    let (at, radial) = solve_points(tree, &points, centre, beat, "sensitivity")?;
+    let (at, radial) = solve_points(
+        tree,
+        &points,
+        centre,
+        beat,
+        crate::forward_solver::settings(),
+        "sensitivity",
+    )?;
     let mut jacobian = [[0.0; 3]; 4];
     let mut moved_out = [[[0.0; 4]; 2]; 3];
     for (k, pair) in at[1..].chunks(2).enumerate() {

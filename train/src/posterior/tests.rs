@@ -156,7 +156,7 @@ fn a_radial_beat_identifies_what_the_cuff_leaves_to_the_prior() {
         rt: 0.92,
         ct: 1.3,
     };
-    let (m, radial) = crate::posterior::solve_with_radial(&p.tree, truth).unwrap();
+    let (m, radial) = crate::posterior::solve_with_radial(&p.tree, truth, crate::forward_solver::settings()).unwrap();
     let cuff = m.cuff.unwrap();
     let period = 60.0 / m.hr_bpm;
     let n = radial.len();
