@@ -3,8 +3,12 @@
 //! `reymond8` trees at the population prior: the shipped example patients and a stiff one
 //! (the elderly hypertensive at cfPWV 15.5 m/s, as the cohort's subject_037). Accuracy is the
 //! worst RMS pressure difference over the re-solve check's sites against a uniform 0.25 mm
-//! solve, and the differences of the clinical metrics. `cargo bench -p hemopinn-train --bench
-//! forward_solves`.
+//! solve, and the differences of the clinical metrics. Then the cuff-only projections'
+//! Jacobian (revision 2, [`forward_solver::jacobian_settings`], 2 mm cells) against revision
+//! 1's: one solve's time on each grid, a whole `Linearisation::at` (four solves, two at a
+//! time), and its Jacobian against the central differences on the checks' grid (the largest
+//! difference in each row over the row's largest derivative, and the angle of the direction
+//! the cuff leaves free). `cargo bench -p hemopinn-train --bench forward_solves`.
 
 use std::time::Instant;
 
@@ -16,6 +20,14 @@ use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_train::check::{RESOLVE_SITES, rms_difference_mmhg};
 use hemopinn_train::forward_solver;
+use hemopinn_train::posterior::{Linearisation, sensitivity};
+use hemopinn_train::problem::Lambdas;
+use nalgebra::Vector3;
+
+/// The unit direction the cuff rows of `j` leave free.
+fn free(j: &[[f64; 3]; 4]) -> Vector3<f64> {
+    Vector3::from(j[0]).cross(&Vector3::from(j[1])).normalize()
+}
 
 /// Solves `tree` with `cfg` `runs` times; the solution and the median wall time, s.
 fn timed(tree: &Tree, cfg: &SolverConfig, runs: usize) -> (Solution, f64) {
@@ -86,6 +98,44 @@ fn main() {
             mw.cuff.unwrap().sbp_mmhg - mu.cuff.unwrap().sbp_mmhg,
             mw.central.sbp_mmhg - mu.central.sbp_mmhg,
             mw.co_l_min - mu.co_l_min,
+        );
+    }
+    println!(
+        "\n| patient | one solve, 1 mm / 2 mm (s) | linearisation, 2 mm (s) | Jacobian: worst row difference | free direction |"
+    );
+    println!("|---|---|---|---|---|");
+    let l = Lambdas {
+        u: 1.0,
+        rt: 1.0,
+        ct: 1.0,
+    };
+    for p in &patients {
+        let (tree, _) = patient_tree(&full, &base, p, 1.0, 1.0, None).unwrap();
+        let (_, t1) = timed(&tree, forward_solver::settings(), 3);
+        let (_, t2) = timed(&tree, forward_solver::jacobian_settings(), 3);
+        let t0 = Instant::now();
+        let forward = Linearisation::at(&tree, l, None).unwrap();
+        let tl = t0.elapsed().as_secs_f64();
+        let central = sensitivity(&tree, l, None).unwrap();
+        let worst = forward
+            .jacobian
+            .iter()
+            .zip(&central.jacobian)
+            .map(|(f, c)| {
+                let scale = c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                (0..3).map(|k| (f[k] - c[k]).abs() / scale).fold(0.0, f64::max)
+            })
+            .fold(0.0, f64::max);
+        let angle = free(&forward.jacobian)
+            .dot(&free(&central.jacobian))
+            .abs()
+            .min(1.0)
+            .acos();
+        println!(
+            "| {} | {t1:.2} / {t2:.2} | {tl:.2} | {:.2}% | {:.2} degrees |",
+            p.id,
+            100.0 * worst,
+            angle.to_degrees()
         );
     }
 }
