@@ -45,10 +45,12 @@ pub const JACOBIAN_DX_M: f64 = 2e-3;
 
 /// The settings of the forward differences a cuff-only projection steps with
 /// ([`crate::posterior::Linearisation::at`]): [`settings`] with cells of [`JACOBIAN_DX_M`],
-/// about a quarter of the cell updates. A derivative carries the grid's error only where it
-/// differs between neighbouring multipliers, so the Jacobian keeps [`settings`]' within a small
-/// fraction of the projection's needs (a test). Every value a check or a result reads, the
-/// answer's own sensitivity and intervals included, is still solved with [`settings`].
+/// about a quarter of the cell updates. A difference of two solves on the same grid cancels
+/// most of the grid's error, so this Jacobian stays within 1% of each row's largest derivative
+/// of the central differences on [`settings`], and the direction the cuff leaves free within
+/// a degree, on the default patient (a test; 1.2% and 0.15 degrees for a stiff one,
+/// BENCHMARKS.md). Every value a check or a result reads, the answer's own
+/// sensitivity and intervals included, is still solved with [`settings`].
 pub fn jacobian_settings() -> &'static SolverConfig {
     static SETTINGS: OnceLock<SolverConfig> = OnceLock::new();
     SETTINGS.get_or_init(|| SolverConfig {
