@@ -34,7 +34,8 @@ pub struct RadialRows {
 pub struct Linearisation {
     /// Where: the multipliers.
     pub lambdas: Lambdas,
-    /// Cuff SBP, cuff DBP, central SBP (mmHg) and CO (L/min) ([`super::OUTPUTS`]).
+    /// Cuff SBP, cuff DBP, central SBP (mmHg) and CO (L/min) ([`super::OUTPUTS`]), solved on
+    /// the grid of [`Linearisation::at`] (the Jacobian's, without a beat): no check reads them.
     pub values: [f64; 4],
     /// d output / d ln lambda: row per output, column per multiplier (u, RT, CT).
     pub jacobian: [[f64; 3]; 4],
