@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use hemopinn_models::Tree;
 use hemopinn_models::solver::{GridMode, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
-use hemopinn_models::truncate::{CutSpectra, OutletCompliance, truncated_toml};
+use hemopinn_models::truncate::{CutSpectra, OutletCompliance, OutletWave, truncated_toml};
 
 use crate::output::write_atomic;
 
@@ -33,6 +33,17 @@ pub struct Args {
     /// follows the tube law) or `constant` (the paper's three-element Windkessel).
     #[arg(long, value_enum, default_value_t = Compliance::Stiffening)]
     outlet_compliance: Compliance,
+    /// The lumped outlets' wave correction: `fitted` (default; the pressure at the cut that
+    /// the three elements miss, 15 harmonics) or `none` (three elements only).
+    #[arg(long, value_enum, default_value_t = Wave::Fitted)]
+    outlet_wave: Wave,
+}
+
+/// The lumped outlets' wave correction on the command line.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Wave {
+    None,
+    Fitted,
 }
 
 /// The lumped outlets' compliance on the command line.
@@ -56,8 +67,12 @@ pub fn run(args: &Args) -> Result<()> {
         Compliance::Constant => OutletCompliance::Constant,
         Compliance::Stiffening => OutletCompliance::Stiffening,
     };
+    let wave = match args.outlet_wave {
+        Wave::None => OutletWave::None,
+        Wave::Fitted => OutletWave::Fitted,
+    };
     let text = match args.spectra {
-        Spectra::Linear => truncated_toml(&tree, &args.keep, &args.id, CutSpectra::Linear, compliance)?,
+        Spectra::Linear => truncated_toml(&tree, &args.keep, &args.id, CutSpectra::Linear, compliance, wave)?,
         Spectra::Nonlinear => {
             println!("solving the full network {} (nonlinear forward solver) ...", tree.id);
             let cfg = SolverConfig {
@@ -65,7 +80,14 @@ pub fn run(args: &Args) -> Result<()> {
                 ..Default::default()
             };
             let sol = Solver::new(&tree, &cfg)?.run_periodic(&mut |_| true)?;
-            truncated_toml(&tree, &args.keep, &args.id, CutSpectra::Nonlinear(&sol), compliance)?
+            truncated_toml(
+                &tree,
+                &args.keep,
+                &args.id,
+                CutSpectra::Nonlinear(&sol),
+                compliance,
+                wave,
+            )?
         }
     };
     write_atomic(&args.out, text.as_bytes())?;

@@ -18,7 +18,7 @@ use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::patient_tree_known;
 use hemopinn_models::solver::{Solution, Solver, SolverConfig};
-use hemopinn_models::truncate::{CutSpectra, OutletCompliance, truncate_with};
+use hemopinn_models::truncate::{CutSpectra, OutletCompliance, OutletWave, truncate_with};
 use hemopinn_models::truncation_check::{QUANTITIES, truncation_difference};
 
 /// The `reymond8` vessels (models/trees/reymond8.toml's header).
@@ -100,6 +100,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "reymond8_refit",
             CutSpectra::Nonlinear(&sol),
             compliance(),
+            OutletWave::None,
         )?;
         let (a, b) = (metrics(&patient_full, &sol)?, pressures(&refit, &cfg)?);
         let refit_d: Vec<f64> = a.iter().zip(&b).map(|(a, b)| b - a).collect();
@@ -112,6 +113,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 "reymond8_linear",
                 CutSpectra::Linear,
                 compliance(),
+                OutletWave::None,
             )?;
             let linear = |t: &Tree| -> Result<[f64; 4], Box<dyn std::error::Error>> {
                 let net = hemopinn_models::linear::LinearNetwork::new(t, None);

@@ -211,6 +211,19 @@ pub enum SolverError {
         /// Tolerance.
         tol_mmhg: f64,
     },
+    /// A lumped outlet's wave correction belongs to another period than the tree's inflow.
+    #[error(
+        "windkessel '{outlet}': its wave correction was fitted to a {wave_period_s} s cycle but the tree's inflow \
+         has a {inflow_period_s} s cycle; rebuild the tree for this heart rate (or drop the outlet's `wave`)"
+    )]
+    WavePeriod {
+        /// Outlet name.
+        outlet: String,
+        /// The wave's period, s.
+        wave_period_s: f64,
+        /// The inflow's period, s.
+        inflow_period_s: f64,
+    },
     /// The run was interrupted by the caller.
     #[error("interrupted after {cycles} cycles")]
     Interrupted {

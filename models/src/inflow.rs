@@ -174,6 +174,17 @@ impl Inflow {
         }
     }
 
+    /// The RMS of the flow about its mean over a cycle, m^3/s (4096 samples): the scale of the
+    /// pulse, which a lumped outlet's wave correction follows.
+    pub fn pulse_rms_m3_s(&self) -> f64 {
+        let m = 4096;
+        let mean = self.mean_m3_s();
+        let ss: f64 = (0..m)
+            .map(|i| (self.at(self.period_s * i as f64 / m as f64) - mean).powi(2))
+            .sum();
+        (ss / m as f64).sqrt()
+    }
+
     /// The waveform as a small-amplitude perturbation of its mean:
     /// `Q_mean + fraction (Q(t) - Q_mean)` (used to compare with linear theory).
     pub fn with_pulsatility(&self, fraction: f64) -> Self {

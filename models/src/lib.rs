@@ -17,6 +17,7 @@ pub mod error;
 pub mod inflow;
 pub mod linear;
 pub mod metrics;
+pub mod outlet_correction;
 pub mod outlet_fit;
 pub mod patient;
 pub mod solver;

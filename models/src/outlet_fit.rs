@@ -326,6 +326,7 @@ mod tests {
             c_m3_pa: 4e-9,
             removed_root: Some(27),
             stiffening: None,
+            wave: None,
         };
         let q: Vec<C64> = (0..=FIT_HARMONICS)
             .map(|n| C64::from_polar(6e-5 * 0.6f64.powi(n as i32), 0.7 * n as f64))

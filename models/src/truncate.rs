@@ -1,6 +1,7 @@
 //! Truncation of a network to a kept set of vessels, with every removed subtree replaced by a
 //! three-element Windkessel at the junction where it was cut (the paper's 8-artery domain:
-//! `docs/pinn.md`), whose C stiffens with its pressure by default ([`OutletCompliance`]).
+//! `docs/pinn.md`), whose C stiffens with its pressure ([`OutletCompliance`]) and which carries
+//! the subtree's wave ([`OutletWave`]) by default.
 //!
 //! For each removed root (a daughter of a kept vessel that is not kept):
 //! - R_T = P_bar / Q_bar at the cut: the mean pressure at the cut over the mean flow into the
@@ -8,6 +9,11 @@
 //! - R1 and C are fitted (R1 + R2 = R_T held fixed) to the cut's in-situ impedance; a
 //!   stiffening outlet (the default) stores the same pulse volume with its C(P_c)
 //!   ([`crate::outlet_fit`]).
+//! - With [`OutletWave::Fitted`] (the default), the pressure at the cut that those three
+//!   elements, driven by the cut's flow, do not give back is kept as the outlet's wave
+//!   correction ([`crate::outlet_correction`]): the removed arteries' delayed reflections.
+//!   Measured (BENCHMARKS.md): the unscaled `reymond8`'s cuff SBP was 4.1 mmHg below
+//!   `reymond96`'s with three elements alone and is 0.3 above it with the waves.
 //!
 //! The spectra at the cuts come either from the full network's linear transmission-line
 //! solution ([`CutSpectra::Linear`]) or from its nonlinear forward solution
@@ -26,11 +32,23 @@
 
 use crate::TreeError;
 use crate::linear::LinearNetwork;
+use crate::outlet_correction::wave_for;
 use crate::outlet_fit::{CutSpectrum, fit_outlet};
 pub use crate::outlet_fit::{FIT_HARMONICS, OutletCompliance};
 use crate::solver::Solution;
-use crate::tree::Tree;
-use crate::tree::spec::{StiffeningSpec, WindkesselSpec};
+use crate::tree::spec::{StiffeningSpec, WaveSpec, WindkesselSpec};
+use crate::tree::{Tree, Windkessel};
+
+/// Whether the lumped outlets carry the removed subtrees' pressure wave beyond their three
+/// elements ([`crate::tree::WaveCorrection`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutletWave {
+    /// Three elements only (the paper's outlet).
+    None,
+    /// A wave of [`FIT_HARMONICS`] harmonics fitted to the cut (the default of `hemopinn
+    /// truncate`, of the built-in `reymond8` and of every patient's tree).
+    Fitted,
+}
 
 /// One lumped outlet as fitted.
 #[derive(Debug, Clone)]
@@ -51,6 +69,8 @@ pub struct LumpedOutlet {
     pub stiffening: Option<StiffeningSpec>,
     /// Relative weighted RMS misfit of the impedance.
     pub misfit: f64,
+    /// Its wave correction, if it has one.
+    pub wave: Option<WaveSpec>,
 }
 
 /// Where the pressure and flow spectra at the cuts come from.
@@ -65,18 +85,27 @@ pub enum CutSpectra<'a> {
 }
 
 /// Truncates `tree` to the vessels with ids in `keep` using linear-theory spectra at the cuts
-/// and constant-C outlets; the result is named `id`.
+/// and constant-C outlets without waves; the result is named `id`.
 pub fn truncate(tree: &Tree, keep: &[u32], id: &str) -> Result<(Tree, Vec<LumpedOutlet>), TreeError> {
-    truncate_with(tree, keep, id, CutSpectra::Linear, OutletCompliance::Constant)
+    truncate_with(
+        tree,
+        keep,
+        id,
+        CutSpectra::Linear,
+        OutletCompliance::Constant,
+        OutletWave::None,
+    )
 }
 
-/// Truncates `tree` with the cut spectra from `source` and outlets of kind `compliance`.
+/// Truncates `tree` with the cut spectra from `source`, outlets of kind `compliance` and, with
+/// [`OutletWave::Fitted`], each outlet's wave correction.
 pub fn truncate_with(
     tree: &Tree,
     keep: &[u32],
     id: &str,
     source: CutSpectra,
     compliance: OutletCompliance,
+    wave: OutletWave,
 ) -> Result<(Tree, Vec<LumpedOutlet>), TreeError> {
     let mut kept = vec![false; tree.vessels.len()];
     for &k in keep {
@@ -151,6 +180,31 @@ pub fn truncate_with(
                 arterial_fraction: round_sig(st.arterial_fraction),
                 reference_pressure_pa: round_sig(st.reference_pressure_pa),
             });
+            let wave = (wave == OutletWave::Fitted).then(|| {
+                let outlet = Windkessel {
+                    vessel: p,
+                    name: name.clone(),
+                    r1_pa_s_m3: r1,
+                    r2_pa_s_m3: r_total - r1,
+                    c_m3_pa: c,
+                    removed_root: Some(tree.vessels[d].id),
+                    stiffening: fit.stiffening,
+                    wave: None,
+                };
+                let w = wave_for(
+                    &outlet,
+                    &cut,
+                    sol.period_s,
+                    tree.venous_pressure_pa,
+                    tree.inflow.pulse_rms_m3_s(),
+                );
+                WaveSpec {
+                    period_s: w.period_s,
+                    fitted_pulse_m3_s: round_sig(w.fitted_pulse_m3_s),
+                    re_pa: w.harmonics.iter().map(|h| round_sig(h.re)).collect(),
+                    im_pa: w.harmonics.iter().map(|h| round_sig(h.im)).collect(),
+                }
+            });
             outlets.push(LumpedOutlet {
                 at_vessel: v.id,
                 removed_root: tree.vessels[d].id,
@@ -160,6 +214,7 @@ pub fn truncate_with(
                 c,
                 stiffening,
                 misfit: fit.misfit,
+                wave: wave.clone(),
             });
             spec.windkessels.push(WindkesselSpec {
                 vessel: v.id,
@@ -169,6 +224,7 @@ pub fn truncate_with(
                 c_m3_pa: round_sig(c),
                 removed_root: Some(tree.vessels[d].id),
                 stiffening,
+                wave,
             });
         }
     }
@@ -190,12 +246,14 @@ pub fn truncated_toml(
     id: &str,
     source: CutSpectra,
     compliance: OutletCompliance,
+    wave: OutletWave,
 ) -> Result<String, TreeError> {
-    let (cut, outlets) = truncate_with(tree, keep, id, source, compliance)?;
+    let (cut, outlets) = truncate_with(tree, keep, id, source, compliance, wave)?;
     let mut text = format!(
-        "# Generated by `hemopinn truncate --tree {} --keep {} --id {id} --spectra {} --outlet-compliance {}`;\n\
+        "# Generated by `hemopinn truncate --tree {} --keep {} --id {id} --spectra {} --outlet-compliance {} --outlet-wave {}`;\n\
          # do not edit. Lumped outlets: R_T = mean P / mean Q at each cut of the full network, R1 and\n\
-         # C fitted to the in-situ impedance over {FIT_HARMONICS} harmonics (models/src/truncate.rs).\n",
+         # C fitted to the in-situ impedance over {FIT_HARMONICS} harmonics, and a wave correction: the\n\
+         # pressure at the cut the three elements miss (models/src/truncate.rs).\n",
         tree.id,
         keep.iter().map(u32::to_string).collect::<Vec<_>>().join(","),
         match source {
@@ -205,6 +263,10 @@ pub fn truncated_toml(
         match compliance {
             OutletCompliance::Constant => "constant",
             OutletCompliance::Stiffening => "stiffening",
+        },
+        match wave {
+            OutletWave::None => "none",
+            OutletWave::Fitted => "fitted",
         },
     );
     for o in &outlets {

@@ -198,7 +198,7 @@ impl<'t> LinearNetwork<'t> {
             outlets,
             consts,
         };
-        let (_, q) = net.solve(0.0, C64::new(tree.inflow.mean_m3_s(), 0.0), None);
+        let (_, q) = net.solve(0.0, C64::new(tree.inflow.mean_m3_s(), 0.0), None, None);
         net.mean_q = q.iter().map(|q| q.re).collect();
         net
     }
@@ -233,7 +233,9 @@ impl<'t> LinearNetwork<'t> {
     /// `probe` is Some(vessel), with that vessel's proximal end detached onto its own node fed
     /// by a unit flow instead (for its input impedance). Returns node pressures (the detached
     /// node last) and proximal vessel flows.
-    fn solve(&self, omega: f64, q_in: C64, probe: Option<usize>) -> (Vec<C64>, Vec<C64>) {
+    /// With `wave` = Some((n, s)), omega is the n-th harmonic and every outlet's wave
+    /// correction acts as a source s P_n in series with it (a current s P_n / Z into its node).
+    fn solve(&self, omega: f64, q_in: C64, probe: Option<usize>, wave: Option<(usize, f64)>) -> (Vec<C64>, Vec<C64>) {
         let tree = self.tree;
         let k = tree.nodes().len() + usize::from(probe.is_some());
         let mut y = DMatrix::<C64>::zeros(k, k);
@@ -260,6 +262,9 @@ impl<'t> LinearNetwork<'t> {
             y[(b, b)] += zc.inv();
             if omega == 0.0 {
                 j[b] += tree.venous_pressure_pa / zc;
+            }
+            if let Some(source) = wave_source(w, wave) {
+                j[b] += source / zc;
             }
         }
         // A node left with nothing attached (the inlet node when probing the inlet vessel) is
@@ -290,7 +295,7 @@ impl<'t> LinearNetwork<'t> {
 
     /// One harmonic of the network's response to inflow `q_in` (complex amplitude).
     pub fn harmonic(&self, omega: f64, q_in: C64) -> Harmonic {
-        let (node_p, vessel_q) = self.solve(omega, q_in, None);
+        let (node_p, vessel_q) = self.solve(omega, q_in, None, None);
         Harmonic {
             omega,
             node_p,
@@ -301,7 +306,7 @@ impl<'t> LinearNetwork<'t> {
     /// Input impedance looking into vessel `v` at its proximal end, with the rest of the
     /// network downstream of it in place (its parents and siblings detached), Pa s/m^3.
     pub fn input_impedance(&self, v: usize, omega: f64) -> C64 {
-        let (p, _) = self.solve(omega, C64::new(0.0, 0.0), Some(v));
+        let (p, _) = self.solve(omega, C64::new(0.0, 0.0), Some(v), None);
         p[p.len() - 1]
     }
 
@@ -331,21 +336,41 @@ impl<'t> LinearNetwork<'t> {
         self.periodic_with(&self.tree.inflow, harmonics)
     }
 
-    /// Periodic response to an arbitrary inflow with the tree's period.
+    /// Periodic response to an arbitrary inflow with the tree's period, the outlets' wave
+    /// corrections scaled with its pulse as the forward solver scales them.
     pub fn periodic_with(&self, inflow: &Inflow, harmonics: usize) -> PeriodicSolution<'_, 't> {
         let period = inflow.period_s();
         let coeffs = fourier_coefficients(inflow, harmonics);
+        let pulse = inflow.pulse_rms_m3_s();
         let hs = coeffs
             .iter()
             .enumerate()
-            .map(|(n, &qn)| self.harmonic(2.0 * std::f64::consts::PI * n as f64 / period, qn))
+            .map(|(n, &qn)| {
+                let omega = 2.0 * std::f64::consts::PI * n as f64 / period;
+                let (node_p, vessel_q) = self.solve(omega, qn, None, Some((n, pulse)));
+                Harmonic {
+                    omega,
+                    node_p,
+                    vessel_q,
+                }
+            })
             .collect();
         PeriodicSolution {
             net: self,
             period_s: period,
+            pulse_m3_s: pulse,
             harmonics: hs,
         }
     }
+}
+
+/// Outlet `w`'s wave source at harmonic n for an inflow pulse p (`wave` = Some((n, p))), Pa;
+/// None without a wave, at DC or beyond its harmonics.
+fn wave_source(w: &Windkessel, wave: Option<(usize, f64)>) -> Option<C64> {
+    let (n, pulse) = wave?;
+    let c = w.wave.as_ref()?;
+    let h = *c.harmonics.get(n.checked_sub(1)?)?;
+    Some(h * c.scale(pulse))
 }
 
 /// Complex Fourier coefficients c_n (n = 0..=harmonics) of a periodic inflow, with
@@ -375,6 +400,8 @@ pub struct PeriodicSolution<'n, 't> {
     net: &'n LinearNetwork<'t>,
     /// Period, s.
     pub period_s: f64,
+    /// The inflow pulse (RMS about the mean), m^3/s (the wave corrections' scale).
+    pulse_m3_s: f64,
     /// Harmonics 0..=N.
     pub harmonics: Vec<Harmonic>,
 }
@@ -468,7 +495,8 @@ impl PeriodicSolution<'_, '_> {
                 if n == 0 {
                     (h.node_p[k].re - tree.venous_pressure_pa) / zr
                 } else {
-                    2.0 * (h.node_p[k] / C64::new(zr, zi) * C64::from_polar(1.0, h.omega * t)).re
+                    let source = wave_source(wk, Some((n, self.pulse_m3_s))).unwrap_or_default();
+                    2.0 * ((h.node_p[k] - source) / C64::new(zr, zi) * C64::from_polar(1.0, h.omega * t)).re
                 }
             })
             .sum()

@@ -47,6 +47,7 @@ pub struct InSitu {
     spectra: Vec<CutSpectrum>,
     period_s: f64,
     venous_pressure_pa: f64,
+    pulse_m3_s: f64,
 }
 
 static CACHE: LazyLock<Mutex<HashMap<String, Arc<InSitu>>>> = LazyLock::new(|| Mutex::new(HashMap::new()));
@@ -63,6 +64,7 @@ impl InSitu {
                 .collect(),
             period_s: tree.inflow.period_s(),
             venous_pressure_pa: tree.venous_pressure_pa,
+            pulse_m3_s: tree.inflow.pulse_rms_m3_s(),
         }
     }
 
@@ -107,6 +109,11 @@ impl InSitu {
     /// The pressure and flow harmonics at the inlet of vessel index `i`.
     pub fn spectrum(&self, i: usize) -> &CutSpectrum {
         &self.spectra[i]
+    }
+
+    /// The inflow pulse (RMS about the mean) of the solved tree, m^3/s.
+    pub fn pulse_m3_s(&self) -> f64 {
+        self.pulse_m3_s
     }
 
     /// The period of the solution, s.
@@ -181,6 +188,7 @@ mod tests {
             spectra: vec![backwards; t96.vessels.len()],
             period_s: 1.0,
             venous_pressure_pa: 0.0,
+            pulse_m3_s: 1e-4,
         };
         let e = s.apply_truncated(&t8, &t96, &bad).unwrap_err().to_string();
         assert!(

@@ -57,8 +57,11 @@ pub use crate::tree::R1_CAP_FRACTION;
 /// tapering vessels (the ophthalmic and basilar arteries) resolved in local time steps
 /// ([`crate::solver::SolverConfig::max_taper_per_cell`]), which moves R_T by up to 0.05%; 4:
 /// R1 and C of every lumped outlet fitted to the in-situ impedance of that solution at its cut
-/// too, C stiffening with the capacitor pressure ([`crate::outlet_fit`], issue 20 item 2).
-pub const SCALING_REVISION: u32 = 4;
+/// too, C stiffening with the capacitor pressure ([`crate::outlet_fit`], issue 20 item 2); 5:
+/// each lumped outlet also carries the pressure at its cut that its three elements miss, a
+/// [`crate::tree::WaveCorrection`] fitted to the same solution (where the reference tree's
+/// outlet has one, as every built-in `reymond8` outlet does).
+pub const SCALING_REVISION: u32 = 5;
 
 /// What the scaling did, for reports.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -232,7 +235,8 @@ impl Scaling {
     /// root's mean input resistance (the truncation's MAP is then the full tree's), R1 and C to
     /// the in-situ impedance, and C stiffening with the capacitor pressure where `tree`'s
     /// outlet does ([`crate::outlet_fit::fit_outlet`], as `crate::truncate` made the built-in
-    /// outlets from the unscaled tree). Earlier revisions scaled the built-in R1 by rho c / A
+    /// outlets from the unscaled tree), and the pressure at the cut that those three elements
+    /// miss where `tree`'s outlet has a wave ([`crate::outlet_correction::wave_for`]). Earlier revisions scaled the built-in R1 by rho c / A
     /// and C by the subtree's compliance ratio; measured on the 50-subject cohort, those rules
     /// left the stiff subjects' systolic pressure up to 37 mmHg low (BENCHMARKS.md). And
     /// [`Scaling::apply`] alone would scale the removed vessels' compliance as terminal
@@ -268,6 +272,16 @@ impl Scaling {
             (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(fit.r1, fit.r_total);
             w.c_m3_pa = fit.c;
             w.stiffening = fit.stiffening;
+            // The wave is fitted to the outlet as just fitted (revision 5).
+            if w0.wave.is_some() {
+                w.wave = Some(crate::outlet_correction::wave_for(
+                    w,
+                    in_situ.spectrum(i),
+                    in_situ.period_s(),
+                    full.venous_pressure_pa,
+                    in_situ.pulse_m3_s(),
+                ));
+            }
         }
         Ok(out)
     }

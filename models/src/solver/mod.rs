@@ -47,12 +47,15 @@ pub struct Solver<'t> {
     state: State,
     clock: TimeStep,
     scratch: Scratch,
+    /// Per outlet: the inflow pulse's scaling of its wave correction (1 where it has none).
+    wave_scale: Vec<f64>,
 }
 
 impl<'t> Solver<'t> {
     /// Builds grids and the initial state (see [`InitialState`]).
     pub fn new(tree: &'t Tree, cfg: &SolverConfig) -> Result<Self, SolverError> {
         cfg.validate()?;
+        tree.check_wave_periods()?;
         let disc = Discretisation::new(tree, cfg);
         let mut solver = Self {
             tree,
@@ -61,6 +64,11 @@ impl<'t> Solver<'t> {
             disc,
             clock: TimeStep::new(tree),
             scratch: Scratch::new(tree.vessels.len()),
+            wave_scale: tree
+                .windkessels
+                .iter()
+                .map(|w| w.wave.as_ref().map_or(1.0, |c| c.scale(tree.inflow.pulse_rms_m3_s())))
+                .collect(),
         };
         solver.state.initialise(
             tree,

@@ -149,12 +149,11 @@ impl Solver<'_> {
         let p_out = self.tree.venous_pressure_pa;
         self.scratch.wk_affine.clear();
         for &w in &node.windkessels {
-            self.scratch.wk_affine.push(windkessel::affine_flow(
-                &self.tree.windkessels[w],
-                &self.state.wk[w],
-                h,
-                p_out,
-            ));
+            // An outlet's three elements see the junction pressure less its wave correction.
+            let (q0, q1) = windkessel::affine_flow(&self.tree.windkessels[w], &self.state.wk[w], h, p_out);
+            self.scratch
+                .wk_affine
+                .push((q0 - q1 * self.wave_pressure(w, t_face), q1));
         }
         let inflow = if node.inlet { self.tree.inflow.at(t_face) } else { 0.0 };
         let total = self.cfg.junction_pressure == JunctionPressure::Total && self.scratch.ends.len() >= 2;
@@ -203,7 +202,8 @@ impl Solver<'_> {
             }
         }
         for &w in &node.windkessels {
-            let q = windkessel::advance(&self.tree.windkessels[w], &mut self.state.wk[w], h, p_out, p);
+            let p_w = self.wave_pressure(w, t_face);
+            let q = windkessel::advance(&self.tree.windkessels[w], &mut self.state.wk[w], h, p_out, p - p_w);
             budget.windkessel_m3[w] += q * h;
             vout += q;
         }
@@ -213,6 +213,14 @@ impl Solver<'_> {
             budget.inflow_m3 += inflow * h;
         }
         Ok(())
+    }
+
+    /// Outlet `w`'s wave correction at time `t`, scaled with the inflow, Pa (0 without one).
+    fn wave_pressure(&self, w: usize, t: f64) -> f64 {
+        self.tree.windkessels[w]
+            .wave
+            .as_ref()
+            .map_or(0.0, |c| self.wave_scale[w] * c.at(t))
     }
 
     /// Records output sample `i` at the probes of the vessels taking `substeps` local steps

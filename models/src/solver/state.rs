@@ -88,11 +88,16 @@ impl State {
                 self.vessels[i].prev_end[end] = [a, qe[end], pe[end]];
             }
         }
+        let pulse = tree.inflow.pulse_rms_m3_s();
         for (k, w) in tree.windkessels.iter().enumerate() {
             let p = node_p[tree.distal_node(w.vessel)];
-            let q = match &linear {
-                Some(sol) => sol.windkessel_flow_at(k, 0.0),
-                None => (p - tree.venous_pressure_pa) / w.total_resistance(),
+            let (p, q) = match &linear {
+                // The three elements see the node's pressure less the wave correction at t = 0.
+                Some(sol) => (
+                    p - w.wave.as_ref().map_or(0.0, |c| c.scale(pulse) * c.at(0.0)),
+                    sol.windkessel_flow_at(k, 0.0),
+                ),
+                None => (p, (p - tree.venous_pressure_pa) / w.total_resistance()),
             };
             self.wk[k] = WindkesselState {
                 p_c: p - w.r1_pa_s_m3 * q,

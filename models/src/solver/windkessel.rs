@@ -66,6 +66,7 @@ mod tests {
             c_m3_pa: 1.0e-9,
             removed_root: None,
             stiffening: None,
+            wave: None,
         }
     }
 

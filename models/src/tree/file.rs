@@ -112,6 +112,12 @@ impl Tree {
                         arterial_fraction: s.arterial_fraction,
                         reference_pressure_pa: s.reference_pressure_pa,
                     }),
+                    wave: w.wave.as_ref().map(|c| spec::WaveSpec {
+                        period_s: c.period_s,
+                        fitted_pulse_m3_s: c.fitted_pulse_m3_s,
+                        re_pa: c.harmonics.iter().map(|h| h.re).collect(),
+                        im_pa: c.harmonics.iter().map(|h| h.im).collect(),
+                    }),
                 })
                 .collect(),
         }

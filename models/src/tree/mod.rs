@@ -21,10 +21,10 @@ use crate::inflow::Inflow;
 pub use compliance::SubtreeCompliance;
 pub use file::parse_spec;
 pub use law::{LawKind, Wall};
-pub use spec::{SCHEMA_VERSION, SiteSpec, StiffeningSpec, TreeSpec, TubeLawSpec, VesselSpec, WindkesselSpec};
+pub use spec::{SCHEMA_VERSION, SiteSpec, StiffeningSpec, TreeSpec, TubeLawSpec, VesselSpec, WaveSpec, WindkesselSpec};
 pub use topology::Node;
 pub use vessel::{Blood, Profile, Vessel};
-pub use windkessel::{R1_CAP_FRACTION, Stiffening, Windkessel, capped_resistances};
+pub use windkessel::{R1_CAP_FRACTION, Stiffening, WaveCorrection, Windkessel, capped_resistances};
 
 /// A named point.
 #[derive(Debug, Clone, PartialEq)]
@@ -73,6 +73,24 @@ pub struct Tree {
 }
 
 impl Tree {
+    /// An error naming the first lumped outlet whose wave correction belongs to another period
+    /// than the tree's inflow (the inflow was replaced after the tree was built).
+    pub fn check_wave_periods(&self) -> Result<(), crate::SolverError> {
+        let period = self.inflow.period_s();
+        for w in &self.windkessels {
+            if let Some(c) = &w.wave
+                && (c.period_s - period).abs() > 1e-9 * period
+            {
+                return Err(crate::SolverError::WavePeriod {
+                    outlet: w.name.clone(),
+                    wave_period_s: c.period_s,
+                    inflow_period_s: period,
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Junctions and end points.
     pub fn nodes(&self) -> &[Node] {
         &self.nodes

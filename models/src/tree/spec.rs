@@ -209,6 +209,26 @@ pub struct WindkesselSpec {
     /// walls stiffen as the tree's Reymond law does); absent, C is constant.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffening: Option<StiffeningSpec>,
+    /// For a lumped outlet: the removed subtree's pressure wave beyond the three elements
+    /// (`crate::tree::WaveCorrection`); absent, none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wave: Option<WaveSpec>,
+}
+
+/// A lumped outlet's wave correction (`crate::tree::WaveCorrection`): P_w(t) = 2 Re sum_n
+/// (re_pa[n-1] + i im_pa[n-1]) e^{i n 2 pi t / period_s}, scaled with the tree's inflow pulse
+/// (RMS about the mean) over `fitted_pulse_m3_s`.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct WaveSpec {
+    /// The cycle the harmonics belong to, s (the tree's inflow period).
+    pub period_s: f64,
+    /// The tree's inflow pulse (RMS about the mean) when the wave was fitted, m^3/s.
+    pub fitted_pulse_m3_s: f64,
+    /// Real parts of harmonics 1..N, Pa.
+    pub re_pa: Vec<f64>,
+    /// Imaginary parts of harmonics 1..N, Pa.
+    pub im_pa: Vec<f64>,
 }
 
 /// A lumped outlet's pressure-dependent compliance (`crate::tree::Stiffening`):

@@ -1,10 +1,11 @@
 //! Validation of a parsed spec into a [`Tree`]: every value checked, ids resolved to
 //! indices, then the topology built.
 
-use super::spec::{SCHEMA_VERSION, StiffeningSpec, TreeSpec, TubeLawSpec};
-use super::{Blood, LawKind, Profile, Site, Stiffening, Tree, Vessel, Wall, Windkessel};
+use super::spec::{SCHEMA_VERSION, StiffeningSpec, TreeSpec, TubeLawSpec, WaveSpec};
+use super::{Blood, LawKind, Profile, Site, Stiffening, Tree, Vessel, Wall, WaveCorrection, Windkessel};
 use crate::TreeError;
 use crate::inflow::Inflow;
+use crate::linear::C64;
 
 fn positive(vessel: u32, field: &'static str, value: f64) -> Result<(), TreeError> {
     if value.is_finite() && value > 0.0 {
@@ -34,6 +35,52 @@ fn positive_item(item: &str, field: &'static str, value: f64) -> Result<(), Tree
 
 /// A Windkessel's stiffening, checked: f in [0, 1], a finite reference pressure, and a tree
 /// whose tube law gives the walls' g'.
+/// A wave correction from its spec: finite harmonics, as many imaginary as real parts, a
+/// positive fitted inflow and the tree's own period.
+fn wave(item: &str, c: &WaveSpec, period_s: f64) -> Result<WaveCorrection, TreeError> {
+    let value = |field, value, expected| TreeError::Value {
+        item: item.to_string(),
+        field,
+        value,
+        expected,
+    };
+    // A NaN period is refused too.
+    if (c.period_s - period_s).abs() > 1e-9 * period_s || c.period_s.is_nan() {
+        return Err(value(
+            "wave.period_s",
+            c.period_s,
+            "must be the tree's inflow period (the wave was fitted to another heart rate: rebuild the tree)",
+        ));
+    }
+    if !(c.fitted_pulse_m3_s.is_finite() && c.fitted_pulse_m3_s > 0.0) {
+        return Err(value(
+            "wave.fitted_pulse_m3_s",
+            c.fitted_pulse_m3_s,
+            "must be a positive flow pulse (RMS about the mean) in m^3/s",
+        ));
+    }
+    if c.re_pa.len() != c.im_pa.len() {
+        return Err(value(
+            "wave.im_pa",
+            c.im_pa.len() as f64,
+            "must have as many entries as wave.re_pa (one per harmonic)",
+        ));
+    }
+    if let Some(bad) = c.re_pa.iter().chain(&c.im_pa).find(|x| !x.is_finite()) {
+        return Err(value("wave.re_pa", *bad, "every harmonic must be finite, in Pa"));
+    }
+    Ok(WaveCorrection {
+        period_s: c.period_s,
+        harmonics: c
+            .re_pa
+            .iter()
+            .zip(&c.im_pa)
+            .map(|(&re, &im)| C64::new(re, im))
+            .collect(),
+        fitted_pulse_m3_s: c.fitted_pulse_m3_s,
+    })
+}
+
 fn stiffening(item: &str, st: StiffeningSpec, law: LawKind) -> Result<Stiffening, TreeError> {
     let value = |field, value, expected| TreeError::Value {
         item: item.to_string(),
@@ -214,6 +261,7 @@ impl Tree {
             positive_item(&item, "r2_pa_s_m3", w.r2_pa_s_m3)?;
             positive_item(&item, "c_m3_pa", w.c_m3_pa)?;
             let stiffening = w.stiffening.map(|st| stiffening(&item, st, law)).transpose()?;
+            let wave = w.wave.as_ref().map(|c| wave(&item, c, inflow.period_s())).transpose()?;
             windkessels.push(Windkessel {
                 vessel: vi,
                 name: w.name.clone(),
@@ -222,6 +270,7 @@ impl Tree {
                 c_m3_pa: w.c_m3_pa,
                 removed_root: w.removed_root,
                 stiffening,
+                wave,
             });
         }
         let mut sites = Vec::with_capacity(spec.sites.len());

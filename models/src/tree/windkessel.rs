@@ -2,6 +2,7 @@
 //! compliance with its pressure ([`Stiffening`]), and the one rule for rescaling their
 //! resistances ([`capped_resistances`]).
 
+use crate::linear::C64;
 use crate::tube_law::ReymondConstants;
 
 /// A three-element Windkessel outlet.
@@ -21,6 +22,62 @@ pub struct Windkessel {
     pub removed_root: Option<u32>,
     /// How C follows the capacitor pressure; `None`: C is constant.
     pub stiffening: Option<Stiffening>,
+    /// The removed subtree's pressure wave beyond the three elements; `None`: none.
+    pub wave: Option<WaveCorrection>,
+}
+
+/// The pressure wave a lumped outlet's three elements miss of the removed subtree (issue 20
+/// item 2): the delayed reflections of the removed arteries, which no three-element
+/// Windkessel carries.
+///
+/// The outlet's pressure is P = P_c + R1 Q + s P_w(t), P_w(t) = 2 Re sum_{n=1..N} P_n e^{i n w t}
+/// (w = 2 pi / period), with s = the tree's inflow pulse (its RMS about the mean) over the one
+/// it was fitted at: the inverse methods' lambda_u, and 1% for the 1%-pulsatility inflow of
+/// the linear-limit tests. The harmonics are fitted so that the outlet driven by the
+/// flow the removed subtree took in the patient's full tree gives back the pressure at the cut
+/// ([`crate::outlet_correction::wave_for`]). It has no mean, so R_T and MAP are untouched.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WaveCorrection {
+    /// The period the harmonics belong to, s (the tree's inflow period).
+    pub period_s: f64,
+    /// P_1..P_N, Pa.
+    pub harmonics: Vec<C64>,
+    /// The tree's inflow pulse (RMS about the mean) when it was fitted, m^3/s.
+    pub fitted_pulse_m3_s: f64,
+}
+
+impl WaveCorrection {
+    /// P_w at time `t` (s), Pa, before the inflow scaling.
+    pub fn at(&self, t: f64) -> f64 {
+        let e1 = C64::from_polar(1.0, 2.0 * std::f64::consts::PI * t / self.period_s);
+        let mut e = e1;
+        let mut sum = 0.0;
+        for p in &self.harmonics {
+            sum += (p * e).re;
+            e *= e1;
+        }
+        2.0 * sum
+    }
+
+    /// The scaling s in a tree whose inflow pulse (RMS about the mean) is `pulse_m3_s`.
+    pub fn scale(&self, pulse_m3_s: f64) -> f64 {
+        pulse_m3_s / self.fitted_pulse_m3_s
+    }
+
+    /// (P_w, dP_w/dt) at time `t` (s), Pa and Pa/s, before the inflow scaling.
+    pub fn value_and_rate(&self, t: f64) -> (f64, f64) {
+        let w = 2.0 * std::f64::consts::PI / self.period_s;
+        let e1 = C64::from_polar(1.0, w * t);
+        let mut e = e1;
+        let (mut p, mut rate) = (0.0, 0.0);
+        for (n, h) in self.harmonics.iter().enumerate() {
+            let term = h * e;
+            p += term.re;
+            rate += (term * C64::new(0.0, (n + 1) as f64 * w)).re;
+            e *= e1;
+        }
+        (2.0 * p, 2.0 * rate)
+    }
 }
 
 /// A lumped outlet's compliance as a function of its capacitor pressure P_c (issue 20 item 2).
@@ -184,6 +241,7 @@ pub(crate) mod tests {
             c_m3_pa: 1e-9,
             removed_root: Some(27),
             stiffening: Some(stiffening()),
+            wave: None,
         };
         let (p, p_out) = (mmhg_to_pa(120.0), 700.0);
         let lin = w.linearised(p, p_out);
