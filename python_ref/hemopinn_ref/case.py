@@ -40,6 +40,9 @@ class Case:
     def __getitem__(self, name: str) -> torch.Tensor:
         return self.tensors[name]
 
+    def __contains__(self, name: str) -> bool:
+        return name in self.tensors
+
 
 def load(path: str | Path) -> Case:
     """Reads a parity case; refuses files of another format or schema major version."""

@@ -81,6 +81,13 @@ class Problem:
         self.c = case["windkessel.c_m3_pa"].tolist()
         self.arterial_fraction = case["windkessel.arterial_fraction"].tolist()
         self.c_reference_pa = case["windkessel.reference_pressure_pa"].tolist()
+        # Each outlet's wave correction and its rate at the boundary times (schema 1.1; zero in
+        # older cases and for outlets without one), before lambda_u.
+        nw, nb = len(self.r1), m["blocks"]["boundary_times"]
+        self.wave = f("windkessel.wave_pa") if "windkessel.wave_pa" in case else torch.zeros(nw, nb, dtype=self.dtype)
+        self.wave_t = (
+            f("windkessel.wave_rate_pa_s") if "windkessel.wave_rate_pa_s" in case else torch.zeros(nw, nb, dtype=self.dtype)
+        )
         self.template = f("inlet.template_m3_s")
         self.law = Reymond(**m["law"])
         self.period = m["period_s"]
@@ -193,13 +200,17 @@ class Problem:
                 else:
                     qk, qk_t = rest, rest_t
                 r1, r2, c = self.windkessel(k, lam)
+                # The three elements see the node's pressure less the outlet's wave correction,
+                # which scales with lambda_u.
+                p_wk = p_node - lam["lambda_u"] * self.wave[k]
+                p_wk_t = p_node_t - lam["lambda_u"] * self.wave_t[k]
                 f = self.arterial_fraction[k]
                 if f > 0.0:
                     # C(P_c) = C [(1 - f) + f g'(P_c) / g'(P_r)], P_c = P - R1 Q (stiffening outlet).
                     g_ref = self.law.g_prime(torch.tensor(self.c_reference_pa[k], dtype=self.dtype))
-                    c = c * ((1.0 - f) + f * self.law.g_prime(p_node - r1 * qk) / g_ref)
+                    c = c * ((1.0 - f) + f * self.law.g_prime(p_wk - r1 * qk) / g_ref)
                 # docs/pinn.md: Q_t = P_t/R1 + (P - P_out)/(R1 R2 C) - (1 + R1/R2) Q/(R1 C), times R1 C.
-                res = r1 * c * qk_t - c * p_node_t - (p_node - m["venous_pressure_pa"]) / r2 + (1.0 + r1 / r2) * qk
+                res = r1 * c * qk_t - c * p_wk_t - (p_wk - m["venous_pressure_pa"]) / r2 + (1.0 + r1 / r2) * qk
                 wk.append(res / q_node)
         # Each vessel's cycle-mean balance: the change of the mean flow over every stretch
         # between consecutive positions (proximal end, interior stations, distal end), over its

@@ -123,7 +123,7 @@ fn optimality_finds_the_better_neighbour_of_a_multiplier_off_the_optimum() {
 #[test]
 fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
     // The default patient's posterior mode (the classical baseline's answer, scaling revision
-    // 4: `hemopinn invert --method classical`)
+    // 5: `hemopinn invert --method classical`)
     // leaves 2.6 mmHg of cuff misfit on purpose (the prior's pull), and lambda_u x 1.01 fits
     // the cuff alone better; by the posterior no neighbour is better.
     let settings = Settings {
@@ -137,9 +137,9 @@ fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
         .unwrap()
         .0;
     let l = crate::problem::Lambdas {
-        u: 0.9242,
-        rt: 1.0755,
-        ct: 1.0755,
+        u: 0.8875,
+        rt: 1.1136,
+        ct: 1.0937,
     };
     let cuff = crate::classical::solve(&p.tree, l).unwrap().cuff.unwrap();
     let s = crate::posterior::sensitivity(&p.tree, l, None).unwrap();

@@ -136,12 +136,13 @@ mod tests {
         }
         assert!(forward.radial.is_none());
         for (i, (f, c)) in forward.jacobian.iter().zip(&central.jacobian).enumerate() {
-            // One-sided differences are off by about half a step of the curvature: within 1% of
-            // the row's largest derivative.
+            // One-sided differences are off by about half a step of the curvature, on another
+            // grid: within 1.5% of the row's largest derivative (measured: up to 1.0%, cuff DBP
+            // against lambda_RT, since the outlets carry their waves).
             let scale = c.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             for k in 0..3 {
                 assert!(
-                    (f[k] - c[k]).abs() < 0.01 * scale,
+                    (f[k] - c[k]).abs() < 0.015 * scale,
                     "output {i}, multiplier {k}: {f:?} against {c:?}"
                 );
             }

@@ -32,6 +32,9 @@ pub(super) struct Batch {
     pub(super) u_scale: Tensor<2>,
     pub(super) template: Tensor<2>,
     pub(super) fourier: [Tensor<2>; 2],
+    /// Per outlet: its wave correction and the wave's rate at the boundary times (nb x 1, Pa and
+    /// Pa/s, scaled with the tree's inflow pulse, before lambda_u); `None` without one.
+    pub(super) waves: Vec<Option<[Tensor<2>; 2]>>,
 }
 
 impl Batch {
@@ -91,6 +94,7 @@ impl Batch {
             u_scale: cut(&self.u_scale),
             template: self.template.clone(),
             fourier: self.fourier.clone(),
+            waves: self.waves.clone(),
         }
     }
 }
@@ -101,6 +105,28 @@ impl Batch {
 /// `reymond8` (0.42 and 0.24 m) have any.
 pub(super) fn stations_along(length_m: f64) -> usize {
     ((length_m / crate::physics::L0_M).ceil() as usize).saturating_sub(1)
+}
+
+/// Per outlet of `tree`: its wave correction and the wave's rate at times `tb` (Pa, Pa/s),
+/// scaled with the tree's inflow pulse as the forward solver scales them (lambda_u is applied in
+/// the loss); `None` without one.
+pub(super) fn wave_columns(tree: &Tree, tb: &[f64]) -> Vec<Option<[Vec<f64>; 2]>> {
+    tree.windkessels
+        .iter()
+        .map(|wk| {
+            wk.wave.as_ref().map(|c| {
+                let scale = c.scale(tree.inflow.pulse_rms_m3_s());
+                let (p, rate): (Vec<f64>, Vec<f64>) = tb
+                    .iter()
+                    .map(|&tj| {
+                        let (p, r) = c.value_and_rate(tj);
+                        (scale * p, scale * r)
+                    })
+                    .unzip();
+                [p, rate]
+            })
+        })
+        .collect()
 }
 
 /// Latin hypercube in [0, 1)^2: n points, one per row and column stratum, jittered.
@@ -213,6 +239,10 @@ pub(super) fn build_batch(
             ft[row + 2 * k] = k as f64 * w * c;
         }
     }
+    let waves = wave_columns(tree, &tb)
+        .into_iter()
+        .map(|w| w.map(|cols| cols.map(|v| tensor(v, [nb, 1], device, prec))))
+        .collect();
     let pts = Points {
         vessel,
         xi,
@@ -236,5 +266,6 @@ pub(super) fn build_batch(
             tensor(f, [nb, 2 * m + 1], device, prec),
             tensor(ft, [nb, 2 * m + 1], device, prec),
         ],
+        waves,
     }
 }

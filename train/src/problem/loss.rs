@@ -145,12 +145,16 @@ impl Problem {
                     None => (rest.clone(), rest_t.clone()),
                 };
                 let rcr = self.rcr(outlet.windkessel, &lambdas);
-                let r = boundary::windkessel(
-                    [q, q_t],
-                    [p_node.clone(), p_node_t.clone()],
-                    &rcr,
-                    self.tree.venous_pressure_pa,
-                );
+                // The three elements see the node's pressure less the outlet's wave
+                // correction, which scales with the inflow (lambda_u) as the solver's does.
+                let p_wk = match &b.waves[outlet.windkessel] {
+                    Some([w, w_t]) => [
+                        p_node.clone() - w.clone().mul(lambdas.u.clone()),
+                        p_node_t.clone() - w_t.clone().mul(lambdas.u.clone()),
+                    ],
+                    None => [p_node.clone(), p_node_t.clone()],
+                };
+                let r = boundary::windkessel([q, q_t], p_wk, &rcr, self.tree.venous_pressure_pa);
                 wk.push(r.mul_scalar(1.0 / q_node));
             }
         }

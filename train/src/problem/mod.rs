@@ -154,6 +154,7 @@ impl Problem {
         interior: Option<Interior>,
     ) -> Result<Self, TrainError> {
         settings.validate()?;
+        tree.check_wave_periods()?;
         let LawKind::Reymond(law) = tree.law else {
             return Err(TrainError::UnsupportedTree {
                 tree: tree.id.clone(),

@@ -20,7 +20,7 @@ use super::{Mode, Problem, Settings, Terms, pwv};
 use crate::TrainError;
 
 /// Schema version of parity-case files (`major.minor`).
-pub const PARITY_SCHEMA: &str = "1.0";
+pub const PARITY_SCHEMA: &str = "1.1";
 
 /// `x` with every entry moved by `sigma` times a uniform draw in [-1, 1) (seeded): a
 /// "random weights" point away from the Xavier initialisation.
@@ -132,6 +132,18 @@ impl Problem {
         };
         f64s.push(("windkessel.arterial_fraction", vec![nw], wk(&|w| st(w).0)));
         f64s.push(("windkessel.reference_pressure_pa", vec![nw], wk(&|w| st(w).1)));
+        // Each outlet's wave correction and its rate at the boundary times (zero without one),
+        // before lambda_u.
+        let tb: Vec<f64> = (0..nb).map(|j| (j as f64 + 0.5) * period / nb as f64).collect();
+        let waves = super::design::wave_columns(tree, &tb);
+        let wave_rows = |k: usize| -> Vec<f64> {
+            waves
+                .iter()
+                .flat_map(|w| w.as_ref().map_or(vec![0.0; nb], |cols| cols[k].clone()))
+                .collect()
+        };
+        f64s.push(("windkessel.wave_pa", vec![nw, nb], wave_rows(0)));
+        f64s.push(("windkessel.wave_rate_pa_s", vec![nw, nb], wave_rows(1)));
         let bytes_of = |v: &[f64]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
         let mut owned: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = f64s
             .into_iter()
