@@ -223,3 +223,42 @@ fn stiffening_fraction_outside_the_unit_interval_is_named() {
         );
     }
 }
+
+/// A wave correction of another period than the tree's inflow, with unequal real and imaginary
+/// parts, non-finite harmonics or a non-positive fitted inflow is an error naming the field;
+/// a tree whose inflow was replaced by one of another period is refused by the solver, naming
+/// the outlet.
+#[test]
+fn a_bad_wave_correction_is_named() {
+    let t8 = Tree::named_or_file("reymond8").unwrap();
+    let edit = |f: &dyn Fn(&mut hemopinn_models::tree::WaveSpec)| {
+        let mut spec = t8.to_spec();
+        let w = spec
+            .windkessels
+            .iter_mut()
+            .find_map(|w| w.wave.as_mut())
+            .expect("reymond8's lumped outlets carry waves");
+        f(w);
+        Tree::from_spec(spec, t8.inflow.clone()).unwrap_err().to_string()
+    };
+    let e = edit(&|w| w.period_s = 0.8);
+    assert!(e.contains("wave.period_s") && e.contains("inflow period"), "{e}");
+    let e = edit(&|w| {
+        w.im_pa.pop();
+    });
+    assert!(e.contains("wave.im_pa") && e.contains("as many"), "{e}");
+    let e = edit(&|w| w.re_pa[3] = f64::NAN);
+    assert!(e.contains("wave.re_pa") && e.contains("finite"), "{e}");
+    let e = edit(&|w| w.fitted_pulse_m3_s = 0.0);
+    assert!(e.contains("wave.fitted_pulse_m3_s") && e.contains("positive"), "{e}");
+    let mut faster = t8.clone();
+    faster.inflow = hemopinn_models::patient::template::inflow_template(&t8.inflow, 75.0, 7e-5);
+    let e = Solver::new(&faster, &SolverConfig::default())
+        .err()
+        .expect("refused")
+        .to_string();
+    assert!(
+        e.contains("lumped: ") && e.contains("wave correction") && e.contains("rebuild the tree"),
+        "{e}"
+    );
+}

@@ -7,7 +7,7 @@ use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin;
-use hemopinn_models::truncate::{CutSpectra, OutletCompliance, truncated_toml};
+use hemopinn_models::truncate::{CutSpectra, OutletCompliance, OutletWave, truncated_toml};
 
 const KEEP: [u32; 8] = [1, 2, 14, 18, 3, 4, 7, 8];
 
@@ -46,6 +46,7 @@ fn builtin_reymond8_is_regenerated_identically() {
         "reymond8",
         CutSpectra::Nonlinear(sol),
         OutletCompliance::Stiffening,
+        OutletWave::Fitted,
     )
     .unwrap();
     assert_eq!(
@@ -60,14 +61,16 @@ fn reymond8_reproduces_reymond96_pressures() {
     let ((ft, fs), (ct, cs)) = (full(), cut());
     let (f, c) = (ClinicalMetrics::of(ft, fs), ClinicalMetrics::of(ct, cs));
     let (fc, cc) = (f.cuff.unwrap(), c.cuff.unwrap());
+    // The lumped outlets carry their wave corrections (issue 20 item 2): measured -0.05 /
+    // -0.01 / 0.00 at the root, +0.33 / +0.05 / 0.00 at the cuff (without the waves the cuff SBP
+    // was 4.2 mmHg low). Asserted within 1 mmHg (the issue asks 2) and MAP within 0.3.
     let rows = [
-        ("aortic root SBP", f.central.sbp_mmhg, c.central.sbp_mmhg, 3.0),
-        ("aortic root DBP", f.central.dbp_mmhg, c.central.dbp_mmhg, 3.0),
-        ("aortic root MAP", f.central.map_mmhg, c.central.map_mmhg, 3.0),
-        // Measured shortfall (BENCHMARKS.md): the cuff SBP is 4.2 mmHg low; the target is 3.
-        ("cuff SBP", fc.sbp_mmhg, cc.sbp_mmhg, 5.0),
-        ("cuff DBP", fc.dbp_mmhg, cc.dbp_mmhg, 3.0),
-        ("cuff MAP", fc.map_mmhg, cc.map_mmhg, 3.0),
+        ("aortic root SBP", f.central.sbp_mmhg, c.central.sbp_mmhg, 1.0),
+        ("aortic root DBP", f.central.dbp_mmhg, c.central.dbp_mmhg, 1.0),
+        ("aortic root MAP", f.central.map_mmhg, c.central.map_mmhg, 0.3),
+        ("cuff SBP", fc.sbp_mmhg, cc.sbp_mmhg, 1.0),
+        ("cuff DBP", fc.dbp_mmhg, cc.dbp_mmhg, 1.0),
+        ("cuff MAP", fc.map_mmhg, cc.map_mmhg, 0.3),
     ];
     for (what, full, cut, tol) in rows {
         println!(
@@ -109,13 +112,12 @@ fn lumped_outlets_preserve_mean_flow() {
 
 /// A young, the default and a stiff patient (issue 20's cases): each patient's `reymond8`
 /// against its `reymond96`, both scaled to the patient. The lumped outlets are fitted to each
-/// cut of the patient's own full-tree solution, R_T = mean P / mean Q (so MAP is the full
-/// tree's to the issue's 0.3 mmHg) and R1 and a stiffening C to the in-situ impedance (scaling
-/// revision 4; BENCHMARKS.md "An outlet that stiffens"). Measured, mmHg: central SBP +0.67,
-/// -0.88, -1.11 (the stiff patient's was -12.78 with revision 2's constant C and rule-scaled
-/// R1, C), asserted within the issue's 2; DBP +1.44 to +1.96, within 2.5 (a +1.2 mmHg bias
-/// of the stiffening outlets); cuff SBP -3.09, -3.44, -0.99, within 4: the 8-artery tree's
-/// cuff shortfall, which the issue's 2 mmHg does not yet meet.
+/// cut of the patient's own full-tree solution: R_T = mean P / mean Q (so MAP is the full
+/// tree's), R1 and a stiffening C to the in-situ impedance (scaling revision 4), and the
+/// pressure at the cut those three elements miss as the outlet's wave correction (revision 5;
+/// BENCHMARKS.md "The removed subtrees' wave"). Measured, mmHg: every SBP and DBP within 0.31
+/// and MAP within 0.09 (revision 4: cuff SBP -3.09, -3.44, -0.99, DBP up to +1.96), asserted
+/// within 1 (the issue asks 2) and MAP within 0.3.
 #[test]
 fn patient_truncations_keep_the_full_tree_pressures() {
     use hemopinn_models::cohort::solver_config;
@@ -147,10 +149,69 @@ fn patient_truncations_keep_the_full_tree_pressures() {
             .map(|(q, v)| format!("{q} {v:+.2}"))
             .collect();
         println!("{}: reymond8 - reymond96, mmHg: {}", p.id, shown.join(", "));
-        for (site, [sbp, dbp, map], sbp_tol) in [("central", d.central, 2.0), ("cuff", d.cuff, 4.0)] {
-            assert!(sbp.abs() <= sbp_tol, "{}: {site} SBP {sbp:+.2} mmHg", p.id);
+        for (site, [sbp, dbp, map]) in [("central", d.central), ("cuff", d.cuff)] {
+            assert!(sbp.abs() <= 1.0, "{}: {site} SBP {sbp:+.2} mmHg", p.id);
             assert!(map.abs() <= 0.3, "{}: {site} MAP {map:+.2} mmHg", p.id);
-            assert!(dbp.abs() <= 2.5, "{}: {site} DBP {dbp:+.2} mmHg", p.id);
+            assert!(dbp.abs() <= 1.0, "{}: {site} DBP {dbp:+.2} mmHg", p.id);
         }
     }
+}
+
+/// In linear theory a truncation whose outlets carry their wave corrections is the full tree
+/// at the kept vessels: the full tree's pressure and flow at every cut satisfy the truncated
+/// tree's outlet relations (three elements fitted to the cut, plus the rest of the cut's
+/// pressure as the wave), so the truncated tree's linear solution is the full tree's to the
+/// fitted harmonics when both are linearised about the same mean pressures (the full tree's
+/// steady state; the truncated tree's own is 0.1 mmHg off it). Without the waves the
+/// constant-C three elements leave it mmHg off.
+#[test]
+fn linear_truncation_with_waves_is_the_full_tree_at_the_kept_vessels() {
+    use hemopinn_models::linear::LinearNetwork;
+    use hemopinn_models::steady::steady_state;
+    use hemopinn_models::truncate::{FIT_HARMONICS, truncate_with};
+    let full = Tree::named_or_file("reymond96").unwrap();
+    let (p, _) = steady_state(&full, full.inflow.mean_m3_s());
+    let profile = |t: &Tree| -> Vec<[f64; 3]> {
+        t.vessels
+            .iter()
+            .map(|v| {
+                let i = full.vessel_index(v.id).unwrap();
+                let (a, b) = (p[full.proximal_node(i)], p[full.distal_node(i)]);
+                [a, 0.5 * (a + b), b]
+            })
+            .collect()
+    };
+    let waveform = |t: &Tree, id: u32| {
+        let net = LinearNetwork::new(t, Some(profile(t)));
+        let sol = net.periodic(FIT_HARMONICS);
+        let times: Vec<f64> = (0..200).map(|k| k as f64 / 200.0 * t.inflow.period_s()).collect();
+        sol.waveform(t.vessel_index(id).unwrap(), 0.5, &times).0
+    };
+    let worst = |wave: OutletWave| {
+        let (cut, _) = truncate_with(
+            &full,
+            &KEEP,
+            "cut",
+            CutSpectra::Linear,
+            OutletCompliance::Constant,
+            wave,
+        )
+        .unwrap();
+        KEEP.iter()
+            .map(|&id| {
+                waveform(&full, id)
+                    .iter()
+                    .zip(waveform(&cut, id))
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0_f64, f64::max)
+            })
+            .fold(0.0_f64, f64::max)
+            / 133.322
+    };
+    let (with, without) = (worst(OutletWave::Fitted), worst(OutletWave::None));
+    println!(
+        "largest |P_cut - P_full| at the kept vessels' midpoints: {with:.2e} mmHg with waves, {without:.2} without"
+    );
+    assert!(with < 1e-4, "{with:e} mmHg");
+    assert!(without > 0.5, "{without} mmHg");
 }

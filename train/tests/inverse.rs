@@ -24,8 +24,10 @@ use hemopinn_train::trainer::{Schedule, Unmonitored, train};
 const CO_AGREEMENT: f64 = 0.01;
 
 /// Largest accepted cSBP difference from the classical inverse, mmHg (issue 17; measured
-/// +0.60 mmHg on this patient with lambda_u by projection, BENCHMARKS.md).
-const CSBP_AGREEMENT_MMHG: f64 = 1.0;
+/// +0.60 mmHg on this patient with lambda_u by projection, BENCHMARKS.md; +1.17 since the
+/// lumped outlets carry their waves, scaling revision 5, whose 15 harmonics the fields must
+/// carry too).
+const CSBP_AGREEMENT_MMHG: f64 = 1.5;
 
 #[test]
 fn default_patient_answer_obeys_its_equations_and_agrees_with_the_classical_inverse() {
