@@ -1,8 +1,8 @@
 //! Forward-solver benchmark (issue 2): full periodic solves on one thread, with the cells,
 //! steps, cycles and ns per cell update; plus the accuracy of the wave-speed grid against the
 //! uniform dx <= 1 mm grid on `reymond96`; the linear network solver; and the cost of a
-//! patient's truncated tree (scaling revision 4: one coarse full-tree solve and seven outlet
-//! fits, then cached).
+//! patient's truncated tree (scaling revision 5: one coarse full-tree solve, seven outlet fits
+//! and their wave corrections, then cached).
 //!
 //! `cargo bench -p hemopinn-models --bench forward` (add `-- --quick` to skip the uniform
 //! reymond96 reference solve).

@@ -1,5 +1,5 @@
-//! The lumped outlets from the patient's own full tree (scaling revisions 2 and 4, issue 20
-//! items 1 and 2).
+//! The lumped outlets from the patient's own full tree (scaling revisions 2, 4 and 5, issue
+//! 20 items 1 and 2).
 //!
 //! A truncated tree's lumped outlet stands for a removed subtree. Its R_T must be the mean
 //! pressure at the cut over the mean flow into the removed root *in the patient's full tree*
@@ -13,6 +13,9 @@
 //! impedance at each cut, as the built-in `reymond8` was made from the unscaled tree
 //! (`crate::truncate`), with a stiffening C ([`crate::outlet_fit`]): the scaling rules that
 //! revision 2 kept for R1 and C left the stiff subjects' systolic pressure up to 37 mmHg low.
+//! Revision 5 adds each outlet's wave correction, the part of the cut's pressure harmonics the
+//! fitted three elements miss ([`crate::outlet_correction`]), which left the cuff SBP 2.4 mmHg
+//! low on average.
 //!
 //! The solve costs 1.4-4.3 s per patient on two cores at [`OUTLET_SOLVE_DX_M`] and
 //! [`OUTLET_SOLVE_TOLERANCE_MMHG`], so results are kept for the life of the process, keyed
