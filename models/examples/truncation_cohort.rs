@@ -9,9 +9,9 @@
 //! TREE: the truncated tree (built-in id or file; default the built-in `reymond8`).
 
 use hemopinn_models::Tree;
-use hemopinn_models::cohort::solver_config;
+use hemopinn_models::cohort::{patient_files, solver_config};
 use hemopinn_models::patient::Patient;
-use hemopinn_models::truncation_check::{QUANTITIES, truncation_difference};
+use hemopinn_models::truncation_check::{QUANTITIES, summarise, truncation_difference};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
@@ -19,11 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .next()
         .ok_or("usage: truncation_cohort DIR [TREE] (a cohort folder with patients/*.toml)")?;
     let truncated = args.next().unwrap_or_else(|| "reymond8".into());
-    let mut files: Vec<_> = std::fs::read_dir(std::path::Path::new(&dir).join("patients"))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
+    let files = patient_files(std::path::Path::new(&dir))?;
     let full = Tree::named_or_file("reymond96")?;
     let cut = Tree::named_or_file(&truncated)?;
     let cfg = solver_config(&full);
@@ -36,16 +32,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         println!("{},{:.0},{:.1},{}", p.id, p.age_years, p.cfpwv_m_s, cells.join(","));
         rows.push(d);
     }
-    let n = rows.len() as f64;
     println!("\nquantity,mean,mean |d|,worst");
-    for (k, name) in QUANTITIES.iter().enumerate() {
-        let col = rows.iter().map(|r| r[k]);
-        let worst = col.clone().fold(0.0_f64, |w, v| if v.abs() > w.abs() { v } else { w });
-        println!(
-            "{name},{:+.2},{:.2},{worst:+.2}",
-            col.clone().sum::<f64>() / n,
-            col.map(f64::abs).sum::<f64>() / n
-        );
+    for (name, [mean, mean_abs, worst]) in QUANTITIES.iter().zip(summarise(&rows)) {
+        println!("{name},{mean:+.2},{mean_abs:.2},{worst:+.2}");
     }
     Ok(())
 }

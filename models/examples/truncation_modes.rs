@@ -16,30 +16,13 @@
 //! TREE: the truncated tree (built-in id or file; default the built-in `reymond8`).
 
 use hemopinn_models::Tree;
-use hemopinn_models::cohort::solver_config;
-use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::cohort::{patient_files, solver_config};
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::{patient_tree, patient_tree_known};
-use hemopinn_models::solver::{Solver, SolverConfig};
 use hemopinn_models::tree::capped_resistances;
-use hemopinn_models::truncation_check::QUANTITIES;
+use hemopinn_models::truncation_check::{QUANTITIES, site_pressures, summarise};
 
 type Error = Box<dyn std::error::Error>;
-
-/// Central SBP, DBP, MAP and cuff SBP, DBP, MAP of `tree`'s periodic solution, mmHg.
-fn pressures(tree: &Tree, cfg: &SolverConfig) -> Result<[f64; 6], Error> {
-    let sol = Solver::new(tree, cfg)?.run_periodic(&mut |_| true)?;
-    let m = ClinicalMetrics::of(tree, &sol);
-    let k = m.cuff.ok_or("the tree has no cuff site")?;
-    Ok([
-        m.central.sbp_mmhg,
-        m.central.dbp_mmhg,
-        m.central.map_mmhg,
-        k.sbp_mmhg,
-        k.dbp_mmhg,
-        k.map_mmhg,
-    ])
-}
 
 /// `tree` with its inflow x `u` and its outlets' R_T x `rt`, C x `ct` (the inverse methods'
 /// rule, `hemopinn_train::classical::scaled_tree`).
@@ -59,11 +42,7 @@ fn main() -> Result<(), Error> {
         .next()
         .ok_or("usage: truncation_modes DIR [TREE] (a cohort folder with patients/*.toml)")?;
     let truncated = args.next().unwrap_or_else(|| "reymond8".into());
-    let mut files: Vec<_> = std::fs::read_dir(std::path::Path::new(&dir).join("patients"))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
+    let files = patient_files(std::path::Path::new(&dir))?;
     let full = Tree::named_or_file("reymond96")?;
     let cut = Tree::named_or_file(&truncated)?;
     let cfg = solver_config(&full);
@@ -72,7 +51,7 @@ fn main() -> Result<(), Error> {
     let mut rows: Vec<Vec<[f64; 6]>> = vec![Vec::new(); MODES.len()];
     for f in &files {
         let p = Patient::load(f)?;
-        let truth = pressures(&patient_tree_known(&full, &full, &p)?.0, &cfg)?;
+        let truth = site_pressures(&patient_tree_known(&full, &full, &p)?.0, &cfg)?;
         let (lrt, lct) = p.known_lambdas();
         let sv = p.known_sv_ml().ok_or("the patient file has no known SV or CO")?;
         let same = patient_tree_known(&full, &cut, &p)?.0;
@@ -81,7 +60,7 @@ fn main() -> Result<(), Error> {
         let validation = with_multipliers(&at_known, lu, 1.0, 1.0);
         let clinical = with_multipliers(&patient_tree(&full, &cut, &p, 1.0, 1.0, None)?.0, lu, lrt, lct);
         for (k, tree) in [same, validation, clinical].iter().enumerate() {
-            let m = pressures(tree, &cfg)?;
+            let m = site_pressures(tree, &cfg)?;
             let d: [f64; 6] = std::array::from_fn(|i| m[i] - truth[i]);
             let cells: Vec<String> = d.iter().map(|v| format!("{v:+.2}")).collect();
             println!("{},{},{}", p.id, MODES[k], cells.join(","));
@@ -90,15 +69,8 @@ fn main() -> Result<(), Error> {
     }
     println!("\nmode,quantity,mean,mean |d|,worst");
     for (mode, rows) in MODES.iter().zip(&rows) {
-        let n = rows.len() as f64;
-        for (k, name) in QUANTITIES.iter().enumerate() {
-            let col = rows.iter().map(|r| r[k]);
-            let worst = col.clone().fold(0.0_f64, |w, v| if v.abs() > w.abs() { v } else { w });
-            println!(
-                "{mode},{name},{:+.2},{:.2},{worst:+.2}",
-                col.clone().sum::<f64>() / n,
-                col.map(f64::abs).sum::<f64>() / n
-            );
+        for (name, [mean, mean_abs, worst]) in QUANTITIES.iter().zip(summarise(rows)) {
+            println!("{mode},{name},{mean:+.2},{mean_abs:.2},{worst:+.2}");
         }
     }
     Ok(())

@@ -13,13 +13,14 @@
 //! tree.
 
 use hemopinn_models::Tree;
-use hemopinn_models::cohort::solver_config;
-use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::cohort::{patient_files, solver_config};
 use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::patient_tree_known;
-use hemopinn_models::solver::{Solution, Solver, SolverConfig};
+use hemopinn_models::solver::Solver;
 use hemopinn_models::truncate::{CutSpectra, OutletCompliance, OutletWave, truncate_with};
-use hemopinn_models::truncation_check::{QUANTITIES, truncation_difference};
+use hemopinn_models::truncation_check::{
+    QUANTITIES, site_pressures, site_pressures_of, summarise, truncation_difference,
+};
 
 /// The `reymond8` vessels (models/trees/reymond8.toml's header).
 const KEEP: [u32; 8] = [1, 2, 14, 18, 3, 4, 7, 8];
@@ -33,25 +34,6 @@ fn compliance() -> OutletCompliance {
     }
 }
 
-/// Central and cuff SBP, DBP, MAP of `tree`'s periodic solution, mmHg.
-fn pressures(tree: &Tree, cfg: &SolverConfig) -> Result<[f64; 6], Box<dyn std::error::Error>> {
-    metrics(tree, &Solver::new(tree, cfg)?.run_periodic(&mut |_| true)?)
-}
-
-/// Central and cuff SBP, DBP, MAP of `sol`, a periodic solution of `tree`, mmHg.
-fn metrics(tree: &Tree, sol: &Solution) -> Result<[f64; 6], Box<dyn std::error::Error>> {
-    let m = ClinicalMetrics::of(tree, sol);
-    let k = m.cuff.ok_or("no cuff site")?;
-    Ok([
-        m.central.sbp_mmhg,
-        m.central.dbp_mmhg,
-        m.central.map_mmhg,
-        k.sbp_mmhg,
-        k.dbp_mmhg,
-        k.map_mmhg,
-    ])
-}
-
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);
     let dir = args
@@ -62,11 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some(list) => list.split(',').map(str::parse).collect::<Result<_, _>>()?,
         None => Vec::new(),
     };
-    let mut files: Vec<_> = std::fs::read_dir(std::path::Path::new(&dir).join("patients"))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
+    let mut files = patient_files(std::path::Path::new(&dir))?;
     files.truncate(max);
     let full = Tree::named_or_file("reymond96")?;
     let cut = Tree::named_or_file("reymond8")?;
@@ -84,7 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     keep.dedup();
     let names: Vec<String> = QUANTITIES.iter().map(|q| format!("{q} (scaled),{q} (refit)")).collect();
     println!("patient,age,cfpwv,{}", names.join(","));
-    let mut rows = Vec::new();
+    let (mut scaled_rows, mut refit_rows) = (Vec::new(), Vec::new());
     for f in &files {
         let p = Patient::load(f)?;
         let scaled = if std::env::var_os("REFIT_ONLY").is_some() {
@@ -102,8 +80,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             compliance(),
             OutletWave::None,
         )?;
-        let (a, b) = (metrics(&patient_full, &sol)?, pressures(&refit, &cfg)?);
-        let refit_d: Vec<f64> = a.iter().zip(&b).map(|(a, b)| b - a).collect();
+        let (a, b) = (site_pressures_of(&patient_full, &sol)?, site_pressures(&refit, &cfg)?);
+        let refit_d: [f64; 6] = std::array::from_fn(|i| b[i] - a[i]);
         if std::env::var_os("LINEAR").is_some() {
             // Linear theory on both trees, the cut outlets fitted to linear spectra: what the
             // WK3 misses without the walls' nonlinearity.
@@ -148,21 +126,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .map(|(s, r)| format!("{s:+.2},{r:+.2}"))
             .collect();
         println!("{},{:.0},{:.1},{}", p.id, p.age_years, p.cfpwv_m_s, cells.join(","));
-        rows.push((scaled, refit_d));
+        scaled_rows.push(scaled);
+        refit_rows.push(refit_d);
     }
-    let n = rows.len() as f64;
     println!("\nquantity,scaled: mean |d|,worst,refit: mean |d|,worst");
-    let worst = |v: &mut dyn Iterator<Item = f64>| v.fold(0.0_f64, |w, x| if x.abs() > w.abs() { x } else { w });
-    for (k, name) in QUANTITIES.iter().enumerate() {
-        let s: Vec<f64> = rows.iter().map(|r| r.0[k]).collect();
-        let r: Vec<f64> = rows.iter().map(|r| r.1[k]).collect();
-        println!(
-            "{name},{:.2},{:+.2},{:.2},{:+.2}",
-            s.iter().map(|x| x.abs()).sum::<f64>() / n,
-            worst(&mut s.iter().copied()),
-            r.iter().map(|x| x.abs()).sum::<f64>() / n,
-            worst(&mut r.iter().copied())
-        );
+    for ((name, [_, s_abs, s_worst]), [_, r_abs, r_worst]) in QUANTITIES
+        .iter()
+        .zip(summarise(&scaled_rows))
+        .zip(summarise(&refit_rows))
+    {
+        println!("{name},{s_abs:.2},{s_worst:+.2},{r_abs:.2},{r_worst:+.2}");
     }
     Ok(())
 }

@@ -373,6 +373,18 @@ pub fn simulate(
     })
 }
 
+/// The patient files of a cohort folder (`dir/patients/*.toml`, as `hemopinn cohort generate`
+/// writes them), sorted by file name. An unreadable or missing `patients/` folder is the
+/// I/O error of reading it.
+pub fn patient_files(dir: &std::path::Path) -> std::io::Result<Vec<std::path::PathBuf>> {
+    let mut files: Vec<_> = std::fs::read_dir(dir.join("patients"))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    Ok(files)
+}
+
 /// Solver settings for cohort subjects: the wave-speed grid with the cells per wavelength of
 /// the reference `reymond96` at dx = 1 mm in its slowest vessel
 /// ([`SolverConfig::wave_speed_grid`]).

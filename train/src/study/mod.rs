@@ -281,16 +281,10 @@ pub struct SubjectResult {
 
 /// The patients of a cohort folder (`patients/*.toml`), sorted by file name.
 pub fn load_cohort(cohort: &Path) -> Result<Vec<Patient>, TrainError> {
-    let dir = cohort.join("patients");
-    let entries = std::fs::read_dir(&dir).map_err(|_| TrainError::Run {
+    let files = hemopinn_models::cohort::patient_files(cohort).map_err(|_| TrainError::Run {
         path: cohort.into(),
         reason: "no patients/ folder (run `hemopinn cohort generate` first)".into(),
     })?;
-    let mut files: Vec<PathBuf> = entries
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
-        .collect();
-    files.sort();
     if files.is_empty() {
         return Err(TrainError::Run {
             path: cohort.into(),
