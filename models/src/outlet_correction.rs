@@ -4,7 +4,7 @@
 //! The fitted outlet (R1, R2 and a constant or stiffening C) is driven by the flow the removed
 //! subtree took in the patient's full tree, Q(t) from the cut's harmonics; its periodic
 //! pressure P_wk(t) = P_c(t) + R1 Q(t) is found by integrating C(P_c) dP_c/dt = Q - (P_c -
-//! P_out) / R2 (RK4, [`STEPS_PER_CYCLE`] steps a cycle) until a cycle repeats. The wave's
+//! P_out) / R2 (RK4, 1024 steps a cycle) until a cycle repeats. The wave's
 //! harmonics are P_n - P_wk,n: the outlet with it, driven by that flow, gives back the cut's
 //! pressure to [`crate::outlet_fit::FIT_HARMONICS`] harmonics.
 
