@@ -64,16 +64,13 @@ impl<'t> Solver<'t> {
             disc,
             clock: TimeStep::new(tree),
             scratch: Scratch::new(tree.vessels.len()),
-            wave_scale: tree
-                .windkessels
-                .iter()
-                .map(|w| w.wave.as_ref().map_or(1.0, |c| c.scale(tree.inflow.pulse_rms_m3_s())))
-                .collect(),
+            wave_scale: tree.wave_scales(),
         };
         solver.state.initialise(
             tree,
             &solver.disc.grids,
             solver.cfg.initial_state,
+            &solver.wave_scale,
             &mut solver.clock.max_speed,
         );
         Ok(solver)

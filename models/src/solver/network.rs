@@ -18,6 +18,8 @@ pub(super) struct Scratch {
     pub ends: Vec<EndRelation>,
     /// The Windkessels' affine flows (q0, q1) at the node.
     pub wk_affine: Vec<(f64, f64)>,
+    /// The Windkessels' wave corrections at the node's face time, Pa.
+    pub wk_wave: Vec<f64>,
     /// Each end's face state from the junction solve.
     pub faces: Vec<EndFace>,
     /// Per vessel and end: the sum of (A, Q, P) over the local steps of a node in local steps
@@ -31,6 +33,7 @@ impl Scratch {
         Self {
             ends: Vec::with_capacity(8),
             wk_affine: Vec::with_capacity(4),
+            wk_wave: Vec::with_capacity(4),
             faces: Vec::with_capacity(8),
             summed_faces: vec![[[0.0; 3]; 2]; vessels],
         }
@@ -148,12 +151,13 @@ impl Solver<'_> {
         }
         let p_out = self.tree.venous_pressure_pa;
         self.scratch.wk_affine.clear();
+        self.scratch.wk_wave.clear();
         for &w in &node.windkessels {
             // An outlet's three elements see the junction pressure less its wave correction.
             let (q0, q1) = windkessel::affine_flow(&self.tree.windkessels[w], &self.state.wk[w], h, p_out);
-            self.scratch
-                .wk_affine
-                .push((q0 - q1 * self.wave_pressure(w, t_face), q1));
+            let p_w = self.wave_pressure(w, t_face);
+            self.scratch.wk_affine.push((q0 - q1 * p_w, q1));
+            self.scratch.wk_wave.push(p_w);
         }
         let inflow = if node.inlet { self.tree.inflow.at(t_face) } else { 0.0 };
         let total = self.cfg.junction_pressure == JunctionPressure::Total && self.scratch.ends.len() >= 2;
@@ -201,8 +205,7 @@ impl Solver<'_> {
                 vout += q;
             }
         }
-        for &w in &node.windkessels {
-            let p_w = self.wave_pressure(w, t_face);
+        for (&w, &p_w) in node.windkessels.iter().zip(&self.scratch.wk_wave) {
             let q = windkessel::advance(&self.tree.windkessels[w], &mut self.state.wk[w], h, p_out, p - p_w);
             budget.windkessel_m3[w] += q * h;
             vout += q;

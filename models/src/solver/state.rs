@@ -44,8 +44,16 @@ impl State {
 
     /// Sets the initial state: the linear (transmission-line) periodic solution at t = 0, or
     /// the steady mean-flow solution (see [`InitialState`]); `max_speed` receives each
-    /// vessel's initial estimate of its fastest characteristic speed.
-    pub fn initialise(&mut self, tree: &Tree, grids: &[VesselGrid], initial: InitialState, max_speed: &mut [f64]) {
+    /// vessel's initial estimate of its fastest characteristic speed. `wave_scale`: per
+    /// Windkessel, its wave correction's scale ([`Tree::wave_scales`]).
+    pub fn initialise(
+        &mut self,
+        tree: &Tree,
+        grids: &[VesselGrid],
+        initial: InitialState,
+        wave_scale: &[f64],
+        max_speed: &mut [f64],
+    ) {
         let (p_steady, q_steady) = steady_state(tree, tree.inflow.mean_m3_s());
         let net = LinearNetwork::new(tree, None);
         let linear = (initial == InitialState::Linear).then(|| net.periodic(LINEAR_INIT_HARMONICS));
@@ -88,13 +96,12 @@ impl State {
                 self.vessels[i].prev_end[end] = [a, qe[end], pe[end]];
             }
         }
-        let pulse = tree.inflow.pulse_rms_m3_s();
         for (k, w) in tree.windkessels.iter().enumerate() {
             let p = node_p[tree.distal_node(w.vessel)];
             let (p, q) = match &linear {
                 // The three elements see the node's pressure less the wave correction at t = 0.
                 Some(sol) => (
-                    p - w.wave.as_ref().map_or(0.0, |c| c.scale(pulse) * c.at(0.0)),
+                    p - w.wave.as_ref().map_or(0.0, |c| wave_scale[k] * c.at(0.0)),
                     sol.windkessel_flow_at(k, 0.0),
                 ),
                 None => (p, (p - tree.venous_pressure_pa) / w.total_resistance()),

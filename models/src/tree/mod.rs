@@ -79,7 +79,7 @@ impl Tree {
         let period = self.inflow.period_s();
         for w in &self.windkessels {
             if let Some(c) = &w.wave
-                && (c.period_s - period).abs() > 1e-9 * period
+                && !c.belongs_to(period)
             {
                 return Err(crate::SolverError::WavePeriod {
                     outlet: w.name.clone(),
@@ -89,6 +89,16 @@ impl Tree {
             }
         }
         Ok(())
+    }
+
+    /// Per Windkessel: the scale s of its wave correction at this tree's inflow pulse
+    /// ([`WaveCorrection::scale`]; 1 for an outlet without one).
+    pub fn wave_scales(&self) -> Vec<f64> {
+        let pulse = self.inflow.pulse_rms_m3_s();
+        self.windkessels
+            .iter()
+            .map(|w| w.wave.as_ref().map_or(1.0, |c| c.scale(pulse)))
+            .collect()
     }
 
     /// Junctions and end points.

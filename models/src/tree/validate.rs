@@ -33,8 +33,6 @@ fn positive_item(item: &str, field: &'static str, value: f64) -> Result<(), Tree
     }
 }
 
-/// A Windkessel's stiffening, checked: f in [0, 1], a finite reference pressure, and a tree
-/// whose tube law gives the walls' g'.
 /// A wave correction from its spec: finite harmonics, as many imaginary as real parts, a
 /// positive fitted inflow and the tree's own period.
 fn wave(item: &str, c: &WaveSpec, period_s: f64) -> Result<WaveCorrection, TreeError> {
@@ -44,14 +42,6 @@ fn wave(item: &str, c: &WaveSpec, period_s: f64) -> Result<WaveCorrection, TreeE
         value,
         expected,
     };
-    // A NaN period is refused too.
-    if (c.period_s - period_s).abs() > 1e-9 * period_s || c.period_s.is_nan() {
-        return Err(value(
-            "wave.period_s",
-            c.period_s,
-            "must be the tree's inflow period (the wave was fitted to another heart rate: rebuild the tree)",
-        ));
-    }
     if !(c.fitted_pulse_m3_s.is_finite() && c.fitted_pulse_m3_s > 0.0) {
         return Err(value(
             "wave.fitted_pulse_m3_s",
@@ -69,7 +59,7 @@ fn wave(item: &str, c: &WaveSpec, period_s: f64) -> Result<WaveCorrection, TreeE
     if let Some(bad) = c.re_pa.iter().chain(&c.im_pa).find(|x| !x.is_finite()) {
         return Err(value("wave.re_pa", *bad, "every harmonic must be finite, in Pa"));
     }
-    Ok(WaveCorrection {
+    let wave = WaveCorrection {
         period_s: c.period_s,
         harmonics: c
             .re_pa
@@ -78,9 +68,19 @@ fn wave(item: &str, c: &WaveSpec, period_s: f64) -> Result<WaveCorrection, TreeE
             .map(|(&re, &im)| C64::new(re, im))
             .collect(),
         fitted_pulse_m3_s: c.fitted_pulse_m3_s,
-    })
+    };
+    if !wave.belongs_to(period_s) {
+        return Err(value(
+            "wave.period_s",
+            c.period_s,
+            "must be the tree's inflow period (the wave was fitted to another heart rate: rebuild the tree)",
+        ));
+    }
+    Ok(wave)
 }
 
+/// A Windkessel's stiffening, checked: f in [0, 1], a finite reference pressure, and a tree
+/// whose tube law gives the walls' g'.
 fn stiffening(item: &str, st: StiffeningSpec, law: LawKind) -> Result<Stiffening, TreeError> {
     let value = |field, value, expected| TreeError::Value {
         item: item.to_string(),

@@ -59,6 +59,11 @@ impl WaveCorrection {
         2.0 * sum
     }
 
+    /// Whether the harmonics belong to a cycle of `period_s` (to 1e-9 of it; never for a NaN).
+    pub fn belongs_to(&self, period_s: f64) -> bool {
+        (self.period_s - period_s).abs() <= 1e-9 * period_s
+    }
+
     /// The scaling s in a tree whose inflow pulse (RMS about the mean) is `pulse_m3_s`.
     pub fn scale(&self, pulse_m3_s: f64) -> f64 {
         pulse_m3_s / self.fitted_pulse_m3_s

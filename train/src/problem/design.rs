@@ -107,15 +107,20 @@ pub(super) fn stations_along(length_m: f64) -> usize {
     ((length_m / crate::physics::L0_M).ceil() as usize).saturating_sub(1)
 }
 
+/// The `nb` boundary times of a cycle of `period` s: the midpoints of equal intervals.
+pub(super) fn boundary_times(period: f64, nb: usize) -> Vec<f64> {
+    (0..nb).map(|j| (j as f64 + 0.5) * period / nb as f64).collect()
+}
+
 /// Per outlet of `tree`: its wave correction and the wave's rate at times `tb` (Pa, Pa/s),
 /// scaled with the tree's inflow pulse as the forward solver scales them (lambda_u is applied in
 /// the loss); `None` without one.
 pub(super) fn wave_columns(tree: &Tree, tb: &[f64]) -> Vec<Option<[Vec<f64>; 2]>> {
     tree.windkessels
         .iter()
-        .map(|wk| {
+        .zip(tree.wave_scales())
+        .map(|(wk, scale)| {
             wk.wave.as_ref().map(|c| {
-                let scale = c.scale(tree.inflow.pulse_rms_m3_s());
                 let (p, rate): (Vec<f64>, Vec<f64>) = tb
                     .iter()
                     .map(|&tj| {
@@ -177,7 +182,7 @@ pub(super) fn build_batch(
     }
     let n_interior = vessel.len();
     let nb = settings.boundary_times;
-    let tb: Vec<f64> = (0..nb).map(|j| (j as f64 + 0.5) * period / nb as f64).collect();
+    let tb = boundary_times(period, nb);
     for v in 0..nv {
         for end in [0.0, 1.0] {
             for &tj in &tb {

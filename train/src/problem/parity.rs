@@ -71,9 +71,8 @@ impl Problem {
         let tree = &self.tree;
         let nb = self.settings.boundary_times;
         let period = tree.inflow.period_s();
-        let template: Vec<f64> = (0..nb)
-            .map(|j| tree.inflow.at((j as f64 + 0.5) * period / nb as f64))
-            .collect();
+        let tb = super::design::boundary_times(period, nb);
+        let template: Vec<f64> = tb.iter().map(|&t| tree.inflow.at(t)).collect();
         let s = &self.scales;
         let mut f64s: Vec<(&str, Vec<usize>, Vec<f64>)> = vec![
             ("x", vec![x.len()], x.to_vec()),
@@ -134,7 +133,6 @@ impl Problem {
         f64s.push(("windkessel.reference_pressure_pa", vec![nw], wk(&|w| st(w).1)));
         // Each outlet's wave correction and its rate at the boundary times (zero without one),
         // before lambda_u.
-        let tb: Vec<f64> = (0..nb).map(|j| (j as f64 + 0.5) * period / nb as f64).collect();
         let waves = super::design::wave_columns(tree, &tb);
         let wave_rows = |k: usize| -> Vec<f64> {
             waves
