@@ -1,0 +1,95 @@
+//! The size of the model-form term of the posterior (issue 51, item 2): how much pulse per
+//! ml another model family makes, relative to ours, at the same inputs.
+//!
+//! For each subject of the external cohort's calibration half (PWDB, odd subject numbers), our
+//! patient-scaled full `reymond96` is solved at the subject's own age, HR, SV, foot-to-foot
+//! cfPWV and true cuff SBP/DBP (the patient scaling's prior Windkessels: lambda_RT =
+//! lambda_CT = 1), and
+//! delta = ln(cuff PP of PWDB's network / cuff PP of ours).
+//! The posterior's pulse-gain discrepancy has zero mean and the RMS of delta as its SD
+//! (`docs/posterior.md`): another family may differ from ours by as much as PWDB does, in
+//! either direction. The held-out half is not read.
+//!
+//! `cargo run --release -p hemopinn-models --example pulse_discrepancy -- COHORT/external.csv`
+
+use hemopinn_models::Tree;
+use hemopinn_models::cohort::solver_config;
+use hemopinn_models::metrics::ClinicalMetrics;
+use hemopinn_models::patient::scaling::patient_tree;
+use hemopinn_models::patient::{Known, PATIENT_SCHEMA_VERSION, Patient, Sex};
+use hemopinn_models::solver::Solver;
+use rayon::prelude::*;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let path = std::env::args()
+        .nth(1)
+        .ok_or("usage: pulse_discrepancy COHORT/external.csv")?;
+    let rows: Vec<Vec<String>> = std::fs::read_to_string(&path)?
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    let col = |name: &str| {
+        rows[0]
+            .iter()
+            .position(|c| c == name)
+            .ok_or(format!("no column {name}"))
+    };
+    let (n_c, half_c, status_c) = (col("number")?, col("half")?, col("status")?);
+    let (age_c, hr_c, sv_c, pwv_c, bs_c, bd_c) = (
+        col("age_years")?,
+        col("hr_bpm")?,
+        col("sv_ml")?,
+        col("cfpwv_m_s")?,
+        col("cuff_sbp_true_mmhg")?,
+        col("cuff_dbp_true_mmhg")?,
+    );
+    let calibration: Vec<&Vec<String>> = rows
+        .iter()
+        .skip(1)
+        .filter(|r| r[half_c] == "calibration" && r[status_c] == "ok")
+        .collect();
+    let full = Tree::named_or_file("reymond96")?;
+    let cfg = solver_config(&full);
+    let deltas: Vec<(u32, f64, f64)> = calibration
+        .par_iter()
+        .filter_map(|r| {
+            let v = |c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
+            let (sbp, dbp) = (v(bs_c), v(bd_c));
+            let p = Patient {
+                schema_version: PATIENT_SCHEMA_VERSION,
+                id: format!("pwdb_{}", r[n_c]),
+                age_years: v(age_c),
+                sex: Sex::Male,
+                height_m: 1.70,
+                weight_kg: None,
+                heart_rate_bpm: v(hr_c),
+                cfpwv_m_s: v(pwv_c),
+                cuff_sbp_mmhg: sbp,
+                cuff_dbp_mmhg: dbp,
+                radial_waveform: None,
+                known: None::<Known>,
+            };
+            let (tree, _) = patient_tree(&full, &full, &p, 1.0, 1.0, Some(v(sv_c))).ok()?;
+            let sol = Solver::new(&tree, &cfg).ok()?.run_periodic(&mut |_| true).ok()?;
+            let ours = ClinicalMetrics::of(&tree, &sol).cuff?.pp_mmhg;
+            Some((r[n_c].parse().ok()?, v(age_c), ((sbp - dbp) / ours).ln()))
+        })
+        .collect();
+    let n = deltas.len() as f64;
+    let mean = deltas.iter().map(|d| d.2).sum::<f64>() / n;
+    let rms = (deltas.iter().map(|d| d.2 * d.2).sum::<f64>() / n).sqrt();
+    let sd = (deltas.iter().map(|d| (d.2 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    println!("| age | n | mean delta | RMS |\n|---|---|---|---|");
+    for age in [25.0, 35.0, 45.0, 55.0, 65.0, 75.0] {
+        let a: Vec<f64> = deltas.iter().filter(|d| d.1 == age).map(|d| d.2).collect();
+        let m = a.iter().sum::<f64>() / a.len() as f64;
+        let r = (a.iter().map(|d| d * d).sum::<f64>() / a.len() as f64).sqrt();
+        println!("| {age:.0} | {} | {m:+.3} | {r:.3} |", a.len());
+    }
+    println!(
+        "calibration half: {} of {} subjects solved; delta = ln(PP_pwdb / PP_ours): mean {mean:+.4}, SD {sd:.4}, RMS {rms:.4}",
+        deltas.len(),
+        calibration.len()
+    );
+    Ok(())
+}
