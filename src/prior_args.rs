@@ -3,7 +3,8 @@
 
 use hemopinn_models::patient::Patient;
 use hemopinn_train::posterior::{
-    DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, DEFAULT_RADIAL_SD_MMHG, Prior,
+    DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, DEFAULT_PULSE_LOG_SD,
+    DEFAULT_RADIAL_SD_MMHG, Prior,
 };
 
 /// Prior SDs and the cuff's measurement error.
@@ -16,7 +17,8 @@ pub struct PriorArgs {
     /// Clinical mode: prior SD of ln lambda_u (the inflow over the demographic prior).
     #[arg(long, default_value_t = DEFAULT_LOG_SD_U)]
     prior_sd_u: f64,
-    /// Clinical mode: prior SD of ln lambda_RT.
+    /// Clinical mode: prior SD of ln lambda_RT about -ln lambda_u (the resistance that carries
+    /// the CO at the cuff's MAP).
     #[arg(long, default_value_t = DEFAULT_LOG_SD_RT)]
     prior_sd_rt: f64,
     /// Clinical mode: prior SD of ln lambda_CT.
@@ -26,6 +28,10 @@ pub struct PriorArgs {
     /// radial beat, mmHg (the measurement's and the model's error together).
     #[arg(long, default_value_t = DEFAULT_RADIAL_SD_MMHG)]
     radial_sd: f64,
+    /// Clinical mode: SD of the pulse-gain discrepancy ln g, the model-form term (how much more
+    /// or less pulse per ml the patient's arteries may make than the model's; 0: none).
+    #[arg(long, default_value_t = DEFAULT_PULSE_LOG_SD)]
+    model_pulse_sd: f64,
     /// Clinical mode: leave out the patient files' radial waveforms (cuff only).
     #[arg(long)]
     no_radial: bool,
@@ -40,7 +46,12 @@ impl PriorArgs {
             log_sd_ct: self.prior_sd_ct,
             cuff_sd_mmhg: self.cuff_sd,
             radial_sd_mmhg: self.radial_sd,
+            pulse_log_sd: self.model_pulse_sd,
+            resistance_follows_flow: true,
         };
+        if !(self.model_pulse_sd >= 0.0 && self.model_pulse_sd.is_finite()) {
+            anyhow::bail!("--model-pulse-sd {}: must be a finite number >= 0", self.model_pulse_sd);
+        }
         for (flag, v) in [
             ("--cuff-sd", self.cuff_sd),
             ("--radial-sd", self.radial_sd),

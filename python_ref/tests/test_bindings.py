@@ -172,3 +172,14 @@ def test_study_config_takes_the_radial_options():
     for bad in (0.0, -1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="radial_sd"):
             hemopinn.study_config(mode="clinical", radial_sd=bad)
+
+
+def test_study_config_takes_the_model_form_term():
+    """``model_pulse_sd`` is ``--model-pulse-sd``: the default posterior has the model-form
+    term, 0 removes it, a negative or non-finite SD is a ValueError naming the argument."""
+    default = hemopinn.study_config(mode="clinical")
+    assert default["prior"]["pulse_log_sd"] == 0.44
+    assert hemopinn.study_config(mode="clinical", model_pulse_sd=0.0)["prior"]["pulse_log_sd"] == 0.0
+    for bad in (-0.1, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="model_pulse_sd"):
+            hemopinn.study_config(mode="clinical", model_pulse_sd=bad)

@@ -204,7 +204,7 @@ pub fn classical_inverse_from(problem: &Problem, max_iters: usize, from: Lambdas
             sensitivity(&problem.tree, lambdas, problem.beat.as_ref())?
         }
     };
-    let uncertainty = uncertainty(&s, &prior, problem.mode == Mode::Clinical)?;
+    let uncertainty = uncertainty(&s, &prior, problem.mode == Mode::Clinical, problem.cuff_mmhg)?;
     let cuff = m
         .cuff
         .ok_or_else(|| optimiser("classical", "the tree has no cuff site"))?;
@@ -223,7 +223,7 @@ pub fn classical_inverse_from(problem: &Problem, max_iters: usize, from: Lambdas
         forward_solves: solves.get(),
         converged,
         uncertainty: Some(uncertainty),
-        identifiability: Some(Identifiability::of(&s, &prior)),
+        identifiability: Some(Identifiability::of(&s, &prior, problem.mode == Mode::Clinical)),
         wall_s: start.elapsed().as_secs_f64(),
     })
 }

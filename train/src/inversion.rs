@@ -159,8 +159,13 @@ pub fn assess_checked(problem: &Problem, x: &[f64], field: Option<FieldCheck>) -
             PhysicsCheck::of(problem, x)?,
         ),
     };
-    let uncertainty = uncertainty(&s, &problem.settings.prior, problem.mode == Mode::Clinical)?
-        .with_central_sbp(clinical.central.sbp_mmhg);
+    let uncertainty = uncertainty(
+        &s,
+        &problem.settings.prior,
+        problem.mode == Mode::Clinical,
+        problem.cuff_mmhg,
+    )?
+    .with_central_sbp(clinical.central.sbp_mmhg);
     Ok(Assessment {
         clinical,
         loss: e.loss,
@@ -169,7 +174,7 @@ pub fn assess_checked(problem: &Problem, x: &[f64], field: Option<FieldCheck>) -
         physics_check,
         resolve_traces,
         uncertainty,
-        identifiability: Identifiability::of(&s, &problem.settings.prior),
+        identifiability: Identifiability::of(&s, &problem.settings.prior, problem.mode == Mode::Clinical),
     })
 }
 

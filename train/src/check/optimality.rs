@@ -9,12 +9,13 @@
 //! answer is the posterior's mode (`docs/posterior.md`), which leaves some misfit on purpose, so
 //! the neighbours are compared by the posterior in the same units:
 //! sqrt(RMS^2 + (sd_cuff^2 / 2) sum (ln lambda_k / sd_k)^2), with a measured radial beat's
-//! term sd_cuff^2 (N / 2) (RMS_beat / sd_radial)^2 too (N compared phases).
+//! term sd_cuff^2 (N / 2) (RMS_beat / sd_radial)^2 too (N compared phases); the cuff's RMS is
+//! then the posterior's, with the model-form term ([`Rows::cuff`]).
 
 use hemopinn_models::metrics::PressureSummary;
 use serde::{Deserialize, Serialize};
 
-use crate::posterior::{LOG_STEP, Sensitivity, moved};
+use crate::posterior::{LOG_STEP, Rows, Sensitivity, moved};
 use crate::problem::{Lambdas, Mode, Problem};
 
 /// Largest accepted improvement of the re-solve's RMS cuff misfit by a neighbour, mmHg.
@@ -39,11 +40,13 @@ pub struct OptimalityCheck {
 /// radial beat's (its RMS misfit `radial_rms`; module docs).
 fn rms(problem: &Problem, l: Lambdas, (cuff_sbp, cuff_dbp): (f64, f64), radial_rms: Option<f64>) -> f64 {
     let (sbp, dbp) = problem.cuff_mmhg;
-    let data = 0.5 * ((cuff_sbp - sbp).powi(2) + (cuff_dbp - dbp).powi(2));
     let p = problem.settings.prior;
-    let prior = match problem.mode {
-        Mode::Clinical => p.cuff_sd_mmhg.powi(2) * p.prior_cost([l.u.ln(), l.rt.ln(), l.ct.ln()]),
-        _ => 0.0,
+    let (data, prior) = match problem.mode {
+        Mode::Clinical => (
+            p.cuff_sd_mmhg.powi(2) * Rows::cuff(&p, (cuff_sbp, cuff_dbp), [[0.0; 3]; 2], problem.cuff_mmhg).cost(),
+            p.cuff_sd_mmhg.powi(2) * p.prior_cost([l.u.ln(), l.rt.ln(), l.ct.ln()]),
+        ),
+        _ => (0.5 * ((cuff_sbp - sbp).powi(2) + (cuff_dbp - dbp).powi(2)), 0.0),
     };
     let radial = match (radial_rms, &problem.beat) {
         (Some(r), Some(b)) => p.cuff_sd_mmhg.powi(2) * p.radial_cost(r, b.mmhg.len()),

@@ -122,10 +122,9 @@ fn optimality_finds_the_better_neighbour_of_a_multiplier_off_the_optimum() {
 
 #[test]
 fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
-    // The default patient's posterior mode (the classical baseline's answer, scaling revision
-    // 5: `hemopinn invert --method classical`)
-    // leaves 2.6 mmHg of cuff misfit on purpose (the prior's pull), and lambda_u x 1.01 fits
-    // the cuff alone better; by the posterior no neighbour is better.
+    // The default patient's posterior mode (the classical baseline's answer on the prior's
+    // tree) leaves cuff misfit on purpose (the prior's pull, and the model-form term lets the
+    // pulse miss), and a neighbour fits the cuff alone better; by the posterior none is.
     let settings = Settings {
         interior_points: 16,
         boundary_times: 8,
@@ -136,12 +135,10 @@ fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
     let p = Problem::for_patient(&Patient::default_patient(), Mode::Clinical, settings)
         .unwrap()
         .0;
-    let l = crate::problem::Lambdas {
-        u: 0.8875,
-        rt: 1.1136,
-        ct: 1.0937,
-    };
-    let cuff = crate::classical::solve(&p.tree, l).unwrap().cuff.unwrap();
+    let mode = crate::classical::classical_inverse(&p, crate::classical::DEFAULT_CLINICAL_MAX_ITERS).unwrap();
+    let (l, cuff) = (mode.clinical.lambdas, mode.clinical.cuff);
+    let misfit = (cuff.sbp_mmhg - p.cuff_mmhg.0).hypot(cuff.dbp_mmhg - p.cuff_mmhg.1);
+    assert!(misfit > 2.0, "the mode leaves {misfit} mmHg");
     let s = crate::posterior::sensitivity(&p.tree, l, None).unwrap();
     let o = OptimalityCheck::of(&p, l, &cuff, &s);
     assert!(o.passed && o.best_neighbour == "none", "{o:?}");

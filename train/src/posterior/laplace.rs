@@ -8,17 +8,35 @@
 //! cuff SBP and DBP in the learned log multipliers (n = 3 in clinical mode; n = 1, lambda_u
 //! alone with a flat prior, in validation mode), J_b the radial beat's (when measured).
 //! Covariance H^-1; an output y with gradient g has variance g^T H^-1 g.
+//!
+//! In clinical mode with a model-form term ([`Prior::pulse_log_sd`]) the pulse gain delta =
+//! ln g is a fourth parameter: it moves the cuff by PP (2/3, -1/3) and the central SBP by
+//! (cSBP - MAP) per unit, the beat not at all (the tonometer's beat is calibrated to the cuff),
+//! with prior N(0, sd_g^2). The joint covariance's block of the multipliers is the marginal
+//! posterior the Gauss-Newton step whitens for ([`super::Rows::cuff`]); the central SBP's
+//! variance takes delta and its correlation with the multipliers.
 
 use nalgebra::{DMatrix, DVector, Matrix2x3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::prior::Prior;
+use super::rows::{Rows, pulse_direction};
 use super::sensitivity::Sensitivity;
 
 /// The whitened Jacobian rows of the data at `s` (the cuff's two, then the radial beat's if
-/// `s` holds them).
-fn whitened_jacobian(s: &Sensitivity, prior: &Prior) -> Vec<[f64; 3]> {
-    let cuff = [s.jacobian[0], s.jacobian[1]].map(|row| row.map(|v| v / prior.cuff_sd_mmhg));
+/// `s` holds them); in `clinical` mode the cuff's with the model-form term marginalised.
+fn whitened_jacobian(s: &Sensitivity, prior: &Prior, clinical: bool) -> Vec<[f64; 3]> {
+    let model_form = Prior {
+        pulse_log_sd: if clinical { prior.pulse_log_sd } else { 0.0 },
+        ..*prior
+    };
+    let cuff = Rows::cuff(
+        &model_form,
+        (s.values[0], s.values[1]),
+        [s.jacobian[0], s.jacobian[1]],
+        (s.values[0], s.values[1]),
+    )
+    .jacobian;
     let radial = s
         .radial
         .iter()
@@ -62,14 +80,25 @@ pub struct Uncertainty {
     pub lambda_rt: Interval,
     /// Compliance multiplier (log-normal); the known value, a point, in validation mode.
     pub lambda_ct: Interval,
-    /// Posterior covariance of the learned log multipliers (row-major, n x n).
+    /// Posterior covariance of the learned log multipliers (row-major, n x n; the model-form
+    /// term marginalised).
     pub covariance: Vec<Vec<f64>>,
+    /// The pulse gain g of the patient's arteries over the model's (log-normal), when the
+    /// posterior has the model-form term (None without, and in records that predate it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pulse_gain: Option<Interval>,
+    /// What the pulse gain adds to the model's central SBP, mmHg: ln g_hat (cSBP - MAP) (0
+    /// without the model-form term). `central_sbp_mmhg` includes it.
+    #[serde(default)]
+    pub central_sbp_model_form_mmhg: f64,
 }
 
 impl Uncertainty {
-    /// The same intervals with central SBP's moved to centre on `estimate` (a PINN answer's
-    /// own value; the width is the forward solver's).
-    pub fn with_central_sbp(mut self, estimate: f64) -> Self {
+    /// The same intervals with central SBP's moved to centre on the model's central SBP
+    /// `model_mmhg` (a PINN answer's own value) plus the pulse gain's part; the width is the
+    /// forward solver's.
+    pub fn with_central_sbp(mut self, model_mmhg: f64) -> Self {
+        let estimate = model_mmhg + self.central_sbp_model_form_mmhg;
         let shift = estimate - self.central_sbp_mmhg.estimate;
         self.central_sbp_mmhg = Interval {
             estimate,
@@ -82,10 +111,20 @@ impl Uncertainty {
     /// One line for people: each interval as `low-high`.
     pub fn describe(&self) -> String {
         let i = |v: &Interval, digits: usize| format!("{:.*}-{:.*}", digits, v.low, digits, v.high);
+        let given = if let Some(g) = &self.pulse_gain {
+            format!(
+                "with the model-form term: the patient's arteries may make more or less pulse per ml than the \
+                 patient-scaled Reymond network's, by as much as another published network does, pulse gain {:.2} \
+                 ({:.2}-{:.2}), cSBP {:.1} mmHg with it; docs/validation/external",
+                g.estimate, g.low, g.high, self.central_sbp_mmhg.estimate
+            )
+        } else {
+            "given that the patient's arteries are the Reymond network's, patient-scaled: on subjects of another \
+             published network they hold less often, docs/validation/external"
+                .to_string()
+        };
         format!(
-            "90% credible intervals: CO {} L/min, cSBP {} mmHg, lambda_u {}, lambda_RT {}, lambda_CT {} \
-             (given that the patient's arteries are the Reymond network's, patient-scaled: on subjects of another \
-             published network they hold less often, docs/validation/external)",
+            "90% credible intervals: CO {} L/min, cSBP {} mmHg, lambda_u {}, lambda_RT {}, lambda_CT {} ({given})",
             i(&self.co_l_min, 2),
             i(&self.central_sbp_mmhg, 1),
             i(&self.lambda_u, 3),
@@ -113,9 +152,9 @@ pub struct Identifiability {
 
 impl Identifiability {
     /// The identifiability at `s` (its cuff rows; and all its data rows, whitened by `prior`'s
-    /// SDs).
-    pub fn of(s: &Sensitivity, prior: &Prior) -> Self {
-        let rows = whitened_jacobian(s, prior);
+    /// SDs, with the model-form term in `clinical` mode).
+    pub fn of(s: &Sensitivity, prior: &Prior, clinical: bool) -> Self {
+        let rows = whitened_jacobian(s, prior, clinical);
         let j = DMatrix::from_fn(rows.len(), 3, |i, k| rows[i][k]);
         let mut data_singular_values: Vec<f64> = j.singular_values().iter().copied().collect();
         data_singular_values.sort_by(|a, b| b.total_cmp(a));
@@ -139,17 +178,46 @@ impl Identifiability {
     }
 }
 
-/// The Laplace intervals at the answer whose forward sensitivity is `s`; `clinical` learns
-/// the three multipliers under `prior`, otherwise lambda_u alone with a flat prior.
-pub fn uncertainty(s: &Sensitivity, prior: &Prior, clinical: bool) -> Result<Uncertainty, TrainError> {
+/// The Laplace intervals at the answer whose forward sensitivity is `s`, for the cuff
+/// `reading`; `clinical` learns the three multipliers under `prior` (and the pulse gain, module
+/// docs), otherwise lambda_u alone with a flat prior.
+pub fn uncertainty(
+    s: &Sensitivity,
+    prior: &Prior,
+    clinical: bool,
+    reading: (f64, f64),
+) -> Result<Uncertainty, TrainError> {
     let n = if clinical { 3 } else { 1 };
-    let rows = whitened_jacobian(s, prior);
-    let jc = DMatrix::from_fn(rows.len(), n, |i, k| rows[i][k]);
+    let gain = clinical && prior.pulse_log_sd > 0.0;
+    let m = n + usize::from(gain);
+    let cuff_pp = s.values[0] - s.values[1];
+    let d = pulse_direction(cuff_pp);
+    let mut rows: Vec<Vec<f64>> = (0..2)
+        .map(|i| {
+            let mut row: Vec<f64> = s.jacobian[i][..n].to_vec();
+            if gain {
+                row.push(d[i]);
+            }
+            row.iter().map(|v| v / prior.cuff_sd_mmhg).collect()
+        })
+        .collect();
+    rows.extend(s.radial.iter().flat_map(|r| &r.jacobian).map(|j| {
+        let mut row: Vec<f64> = j[..n].iter().map(|v| v / prior.radial_sd_mmhg).collect();
+        row.resize(m, 0.0);
+        row
+    }));
+    let jc = DMatrix::from_fn(rows.len(), m, |i, k| rows[i][k]);
     let mut h = jc.transpose() * &jc;
     if clinical {
-        for (k, lsd) in prior.log_sds().iter().enumerate() {
-            h[(k, k)] += 1.0 / (lsd * lsd);
+        let precision = prior.precision();
+        for i in 0..3 {
+            for k in 0..3 {
+                h[(i, k)] += precision[(i, k)];
+            }
         }
+    }
+    if gain {
+        h[(n, n)] += prior.pulse_log_sd.powi(-2);
     }
     let cov = h
         .try_inverse()
@@ -159,7 +227,7 @@ pub fn uncertainty(s: &Sensitivity, prior: &Prior, clinical: bool) -> Result<Unc
             message: "the posterior Hessian is singular: the cuff does not move the learned multipliers".into(),
         })?;
     let sd_of = |g: &DVector<f64>| (g.transpose() * &cov * g)[(0, 0)].max(0.0).sqrt();
-    let unit = |k: usize| DVector::from_fn(n, |i, _| f64::from(u8::from(i == k)));
+    let unit = |k: usize| DVector::from_fn(m, |i, _| f64::from(u8::from(i == k)));
     let log_normal = |estimate: f64, sd: f64| Interval {
         estimate,
         low: estimate * (-Z90 * sd).exp(),
@@ -171,16 +239,37 @@ pub fn uncertainty(s: &Sensitivity, prior: &Prior, clinical: bool) -> Result<Unc
         high: v,
     };
     let l = s.lambdas;
-    let csbp_gradient = DVector::from_fn(n, |k, _| s.jacobian[2][k]);
+    // The pulse gain moves central SBP about the cuff's one-third-rule mean.
+    let cuff_map = s.values[1] + cuff_pp / 3.0;
+    let csbp_gradient = DVector::from_fn(m, |k, _| {
+        if k < n {
+            s.jacobian[2][k]
+        } else {
+            s.values[2] - cuff_map
+        }
+    });
     let csbp_sd = sd_of(&csbp_gradient);
+    // The pulse gain at the answer: the mean of delta given the multipliers and the cuff's
+    // residual, sd_g^2 d^T (sd_c^2 I + sd_g^2 d d^T)^-1 (reading - model) (Sherman-Morrison),
+    // with d at the reading's pulse pressure as the mode's rows have it.
+    let delta = if gain {
+        let dr = pulse_direction(reading.0 - reading.1);
+        let g2 = prior.pulse_log_sd.powi(2);
+        let along = dr[0] * (reading.0 - s.values[0]) + dr[1] * (reading.1 - s.values[1]);
+        g2 * along / (prior.cuff_sd_mmhg.powi(2) + g2 * (dr[0] * dr[0] + dr[1] * dr[1]))
+    } else {
+        0.0
+    };
+    let model_form = delta * (s.values[2] - cuff_map);
+    let csbp = s.values[2] + model_form;
     // CO = HR x SV_prior x lambda_u: d ln CO / d ln lambda_u = 1.
     let u_sd = sd_of(&unit(0));
     Ok(Uncertainty {
         co_l_min: log_normal(s.values[3], u_sd),
         central_sbp_mmhg: Interval {
-            estimate: s.values[2],
-            low: s.values[2] - Z90 * csbp_sd,
-            high: s.values[2] + Z90 * csbp_sd,
+            estimate: csbp,
+            low: csbp - Z90 * csbp_sd,
+            high: csbp + Z90 * csbp_sd,
         },
         lambda_u: log_normal(l.u, u_sd),
         lambda_rt: if clinical {
@@ -194,5 +283,7 @@ pub fn uncertainty(s: &Sensitivity, prior: &Prior, clinical: bool) -> Result<Unc
             point(l.ct)
         },
         covariance: (0..n).map(|i| (0..n).map(|k| cov[(i, k)]).collect()).collect(),
+        pulse_gain: gain.then(|| log_normal(delta.exp(), sd_of(&unit(n)))),
+        central_sbp_model_form_mmhg: model_form,
     })
 }

@@ -9,7 +9,7 @@
 
 use hemopinn_models::Tree;
 use hemopinn_models::patient::beat::Beat;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 use super::prior::Prior;
 use super::rows::Rows;
@@ -53,9 +53,8 @@ pub fn multipliers_at(theta: &Vector3<f64>) -> Lambdas {
 /// `rows` (the cuff's, and a radial beat's when measured): the solution of the normal
 /// equations of the residuals (rows, theta / sd_theta). None if it is not finite.
 pub fn gauss_newton_step(prior: &Prior, theta: &Vector3<f64>, rows: &Rows) -> Option<Vector3<f64>> {
-    let sds = Vector3::from(prior.log_sds());
-    let mut h = Matrix3::from_diagonal(&sds.map(|v| v.powi(-2)));
-    let mut g = Vector3::from_fn(|k, _| theta[k] / sds[k].powi(2));
+    let mut h = prior.precision();
+    let mut g = h * theta;
     for (r, j) in rows.residuals.iter().zip(&rows.jacobian) {
         let j = Vector3::from(*j);
         h += j * j.transpose();
@@ -76,7 +75,8 @@ fn trial_cost(prior: &Prior, l: Lambdas, centre: &Solved, reading: (f64, f64), b
         },
         None => 0.0,
     };
-    prior.data_cost((centre.values[0], centre.values[1]), reading) + radial + prior.prior_cost([t[0], t[1], t[2]])
+    let cuff = Rows::cuff(prior, (centre.values[0], centre.values[1]), [[0.0; 3]; 2], reading).cost();
+    cuff + radial + prior.prior_cost([t[0], t[1], t[2]])
 }
 
 /// The negative log posterior at a sensitivity's point.

@@ -1,6 +1,7 @@
 //! The prior of clinical mode: independent log-normal multipliers around the patient scaling's
 //! demographic prior, and the cuff's measurement error (`docs/posterior.md`).
 
+use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
@@ -10,10 +11,16 @@ use crate::TrainError;
 /// reference ranges by age; the cohort generator draws CO as median x (1 + 0.2 z)).
 pub const DEFAULT_LOG_SD_U: f64 = 0.2;
 
-/// Default SD of ln lambda_RT: the spread of total peripheral resistance at given MAP and
-/// CO around the scaling's prior, about 20% (the cohort's lambda_RT, an outcome of its CO and
-/// MAP draws, spans 0.7-1.5, i.e. ln lambda_RT within about +-2 SD of 0.2).
-pub const DEFAULT_LOG_SD_RT: f64 = 0.2;
+/// Default SD of ln lambda_RT about -ln lambda_u ([`Prior::resistance_follows_flow`]): the
+/// scaling's prior resistance is the cuff's MAP (one-third rule) over the prior CO, so at a
+/// CO of lambda_u times the prior the resistance that carries it at that MAP is lambda_RT =
+/// 1 / lambda_u; what is left is the one-third rule's MAP against the true mean (the device's
+/// error, 5 mmHg on SBP and DBP: 4% of a MAP of 90 mmHg, and the form factor's spread) and the
+/// model's mean pressure drop, 10% together. (Records that predate it centred ln lambda_RT at
+/// 0 with SD 0.2 independently of lambda_u, which counted the MAP twice: the prior's centre
+/// and the data both held it, and with the model-form term the cuff's MAP then set lambda_u
+/// to SD 0.14 where it has 0.2.)
+pub const DEFAULT_LOG_SD_RT: f64 = 0.1;
 
 /// Default SD of ln lambda_CT: the spread of total arterial compliance at given age and
 /// cfPWV, 20% (the cohort draws lambda_CT log-uniform on 0.7-1.4, whose ln has SD
@@ -32,6 +39,15 @@ pub const DEFAULT_CUFF_SD_MMHG: f64 = 5.0;
 /// give the same answers); 2 mmHg raises r(CO) from 0.865 (cuff alone) to 0.891 and lowers
 /// r(cSBP) from 0.998 to 0.980; 4 mmHg gives 0.861 and 0.996.
 pub const DEFAULT_RADIAL_SD_MMHG: f64 = 2.0;
+
+/// Default SD of the pulse-gain discrepancy ln g (`docs/posterior.md`, "Model-form
+/// uncertainty"): the RMS over the external cohort's calibration half (PWDB, 169 subjects) of
+/// ln(cuff pulse pressure of PWDB's network / that of our patient-scaled `reymond96` at the
+/// subject's own age, HR, SV, cfPWV and cuff reading), from `cargo run --release -p
+/// hemopinn-models --example pulse_discrepancy -- COHORT/external.csv`: 0.438 (mean -0.358,
+/// SD 0.254; cohort settings schema 2, seed 1). Zero-mean: another family may make more or less
+/// pulse per ml than ours by as much as PWDB does.
+pub const DEFAULT_PULSE_LOG_SD: f64 = 0.44;
 
 fn default_radial_sd() -> f64 {
     DEFAULT_RADIAL_SD_MMHG
@@ -53,6 +69,18 @@ pub struct Prior {
     /// waveform; records that predate it read the default).
     #[serde(default = "default_radial_sd")]
     pub radial_sd_mmhg: f64,
+    /// Clinical mode: SD of the pulse-gain discrepancy ln g, the model-form term. The patient's
+    /// arteries make g times the pulse (about the one-third-rule mean) that the model's make at
+    /// the same multipliers, ln g ~ N(0, sd^2), marginalised ([`super::Rows::cuff`]) and in
+    /// the intervals ([`super::uncertainty`]). 0: the model is taken as the patient's (records
+    /// that predate it read 0).
+    #[serde(default)]
+    pub pulse_log_sd: f64,
+    /// Whether ln lambda_RT is centred at -ln lambda_u (the resistance that carries the CO at
+    /// the cuff's MAP, [`DEFAULT_LOG_SD_RT`]) rather than at 0 (records that predate it read
+    /// false).
+    #[serde(default)]
+    pub resistance_follows_flow: bool,
 }
 
 impl Default for Prior {
@@ -63,6 +91,8 @@ impl Default for Prior {
             log_sd_ct: DEFAULT_LOG_SD_CT,
             cuff_sd_mmhg: DEFAULT_CUFF_SD_MMHG,
             radial_sd_mmhg: DEFAULT_RADIAL_SD_MMHG,
+            pulse_log_sd: DEFAULT_PULSE_LOG_SD,
+            resistance_follows_flow: true,
         }
     }
 }
@@ -73,8 +103,15 @@ impl Prior {
         [self.log_sd_u, self.log_sd_rt, self.log_sd_ct]
     }
 
-    /// Checks that every SD is finite and positive.
+    /// Checks that every SD is finite and positive (the pulse gain's may be 0: none).
     pub fn validate(&self) -> Result<(), TrainError> {
+        if !(self.pulse_log_sd >= 0.0 && self.pulse_log_sd.is_finite()) {
+            return Err(TrainError::setting(
+                "prior pulse_log_sd",
+                self.pulse_log_sd,
+                "must be finite and >= 0",
+            ));
+        }
         let named = [
             ("prior log_sd_u", self.log_sd_u),
             ("prior log_sd_rt", self.log_sd_rt),
@@ -90,8 +127,9 @@ impl Prior {
         Ok(())
     }
 
-    /// The data part of the negative log posterior of an answer whose cuff is `cuff_mmhg`
-    /// against the reading `reading_mmhg`: 1/2 sum ((cuff - reading) / sd)^2 over SBP, DBP.
+    /// The cuff's misfit without the model-form term (validation mode, where the model is the
+    /// subject's): 1/2 sum ((cuff - reading) / sd)^2 over SBP, DBP. Clinical mode's is
+    /// [`super::Rows::cuff`]'s.
     pub fn data_cost(&self, cuff_mmhg: (f64, f64), reading_mmhg: (f64, f64)) -> f64 {
         let s = self.cuff_sd_mmhg;
         0.5 * (((cuff_mmhg.0 - reading_mmhg.0) / s).powi(2) + ((cuff_mmhg.1 - reading_mmhg.1) / s).powi(2))
@@ -103,13 +141,33 @@ impl Prior {
         0.5 * points as f64 * (rms_mmhg / self.radial_sd_mmhg).powi(2)
     }
 
+    /// The precision matrix of theta = (ln lambda_u, ln lambda_RT, ln lambda_CT): diagonal, or
+    /// with ln lambda_RT centred at -ln lambda_u ([`Self::resistance_follows_flow`]) the
+    /// precision of (ln lambda_u, ln lambda_RT + ln lambda_u, ln lambda_CT) carried back.
+    pub fn precision(&self) -> Matrix3<f64> {
+        let [u, rt, ct] = self.log_sds().map(|v| v.powi(-2));
+        if self.resistance_follows_flow {
+            Matrix3::new(u + rt, rt, 0.0, rt, rt, 0.0, 0.0, 0.0, ct)
+        } else {
+            Matrix3::from_diagonal(&Vector3::new(u, rt, ct))
+        }
+    }
+
+    /// How far the multipliers `theta` = (ln lambda_u, ln lambda_RT, ln lambda_CT) are from
+    /// the prior's centre, each in its own SDs (ln lambda_RT about -ln lambda_u when the
+    /// resistance follows the flow).
+    pub fn prior_sds(&self, theta: [f64; 3]) -> [f64; 3] {
+        let rt = if self.resistance_follows_flow {
+            theta[1] + theta[0]
+        } else {
+            theta[1]
+        };
+        [theta[0] / self.log_sd_u, rt / self.log_sd_rt, theta[2] / self.log_sd_ct]
+    }
+
     /// The prior part at log multipliers `theta` = (ln lambda_u, ln lambda_RT, ln lambda_CT):
-    /// 1/2 sum (theta_k / sd_k)^2.
+    /// 1/2 theta^T P theta ([`Self::precision`]).
     pub fn prior_cost(&self, theta: [f64; 3]) -> f64 {
-        0.5 * theta
-            .iter()
-            .zip(self.log_sds())
-            .map(|(t, sd)| (t / sd).powi(2))
-            .sum::<f64>()
+        0.5 * self.prior_sds(theta).iter().map(|z| z * z).sum::<f64>()
     }
 }

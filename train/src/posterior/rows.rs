@@ -2,6 +2,13 @@
 //! gradient in the log multipliers divided by the measurement's SD. The cuff gives two rows
 //! (SBP, DBP); a radial beat one per compared phase (issue 25). The Gauss-Newton step, the
 //! Laplace approximation and the identifiability all read the same rows.
+//!
+//! The cuff's two rows carry the model-form term too ([`Prior::pulse_log_sd`]): a pulse gain
+//! g = e^delta about the one-third-rule mean moves (SBP, DBP) by delta PP (2/3, -1/3) to first
+//! order, so with delta ~ N(0, sd_g^2) marginalised the cuff's error covariance is
+//! sd_cuff^2 I + sd_g^2 PP^2 d d^T, d = (2/3, -1/3), PP the reading's; the rows are whitened by
+//! its Cholesky factor ([`cuff_whitening`]). A covariance fixed by the reading keeps the
+//! Gauss-Newton step exact and every cost comparable.
 
 use hemopinn_models::patient::beat::Beat;
 
@@ -17,14 +24,39 @@ pub struct Rows {
     pub jacobian: Vec<[f64; 3]>,
 }
 
+/// How a pulse gain moves the cuff (SBP, DBP) per unit ln g, at pulse pressure `pp_mmhg`:
+/// PP (2/3, -1/3) (the one-third-rule mean is held).
+pub fn pulse_direction(pp_mmhg: f64) -> [f64; 2] {
+    [2.0 / 3.0 * pp_mmhg, -pp_mmhg / 3.0]
+}
+
+/// The inverse of the lower Cholesky factor of the cuff's error covariance at a reading of
+/// pulse pressure `pp_mmhg` (module docs): multiplying a residual pair by it whitens it.
+pub fn cuff_whitening(prior: &Prior, pp_mmhg: f64) -> [[f64; 2]; 2] {
+    let d = pulse_direction(pp_mmhg);
+    let (v, g) = (prior.cuff_sd_mmhg.powi(2), prior.pulse_log_sd.powi(2));
+    let (s11, s21, s22) = (v + g * d[0] * d[0], g * d[0] * d[1], v + g * d[1] * d[1]);
+    let l11 = s11.sqrt();
+    let l21 = s21 / l11;
+    let l22 = (s22 - l21 * l21).sqrt();
+    [[1.0 / l11, 0.0], [-l21 / (l11 * l22), 1.0 / l22]]
+}
+
+/// `w` times the pair (a, b).
+fn whiten(w: &[[f64; 2]; 2], a: f64, b: f64) -> [f64; 2] {
+    [w[0][0] * a + w[0][1] * b, w[1][0] * a + w[1][1] * b]
+}
+
 impl Rows {
     /// The cuff's two rows: the model's cuff (SBP, DBP) `cuff`, its Jacobian `jacobian` (the
-    /// cuff rows of a [`Sensitivity`]) and the reading.
+    /// cuff rows of a [`Sensitivity`]) and the reading, with the model-form term (module docs).
     pub fn cuff(prior: &Prior, cuff: (f64, f64), jacobian: [[f64; 3]; 2], reading: (f64, f64)) -> Self {
-        let sd = prior.cuff_sd_mmhg;
+        let w = cuff_whitening(prior, reading.0 - reading.1);
+        let r = whiten(&w, cuff.0 - reading.0, cuff.1 - reading.1);
+        let columns: Vec<[f64; 2]> = (0..3).map(|k| whiten(&w, jacobian[0][k], jacobian[1][k])).collect();
         Self {
-            residuals: vec![(cuff.0 - reading.0) / sd, (cuff.1 - reading.1) / sd],
-            jacobian: jacobian.map(|row| row.map(|v| v / sd)).to_vec(),
+            residuals: r.to_vec(),
+            jacobian: (0..2).map(|i| [columns[0][i], columns[1][i], columns[2][i]]).collect(),
         }
     }
 

@@ -64,7 +64,7 @@ fn the_cuff_cannot_tell_low_flow_and_high_resistance_from_the_prior() {
         "{:?}",
         j[3]
     );
-    let id = Identifiability::of(&s, &Prior::default());
+    let id = Identifiability::of(&s, &Prior::default(), true);
     let [big, small] = id.singular_values_mmhg;
     assert!(big > small && small > 1.0, "{big} {small}");
     // The unidentified direction: more flow with less resistance (MAP ~ CO x R) ...
@@ -85,18 +85,30 @@ fn the_classical_clinical_answer_is_the_posterior_mode_with_intervals_around_it(
     let l = c.clinical.lambdas;
     let s = sensitivity(&p.tree, l, None).unwrap();
     // Gradient of the negative log posterior at the answer, per unit ln lambda (units of
-    // squared SDs): J_c^T r / sd^2 + theta / sd_theta^2.
+    // squared SDs): J_c^T S^-1 r + theta / sd_theta^2, with the cuff's covariance S = sd^2 I +
+    // sd_g^2 PP^2 d d^T (the model-form term, d = (2/3, -1/3), PP the reading's).
     let prior = p.settings.prior;
+    assert!(
+        prior.pulse_log_sd > 0.0,
+        "the default posterior has the model-form term"
+    );
     let theta = [l.u.ln(), l.rt.ln(), l.ct.ln()];
     let (sbp, dbp) = p.cuff_mmhg;
-    let r = [s.values[0] - sbp, s.values[1] - dbp];
-    let sd2 = prior.cuff_sd_mmhg.powi(2);
+    let r = nalgebra::Vector2::new(s.values[0] - sbp, s.values[1] - dbp);
+    let d = nalgebra::Vector2::new(2.0 / 3.0, -1.0 / 3.0) * (sbp - dbp);
+    let cov =
+        nalgebra::Matrix2::identity() * prior.cuff_sd_mmhg.powi(2) + d * d.transpose() * prior.pulse_log_sd.powi(2);
+    let inv = cov.try_inverse().unwrap();
     let jc = nalgebra::Matrix2x3::from_fn(|i, k| s.jacobian[i][k]);
-    let gradient = nalgebra::Vector3::from_fn(|k, _| {
-        (s.jacobian[0][k] * r[0] + s.jacobian[1][k] * r[1]) / sd2 + theta[k] / prior.log_sds()[k].powi(2)
-    });
-    let hessian = jc.transpose() * jc / sd2
-        + nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::from_fn(|k, _| prior.log_sds()[k].powi(-2)));
+    // The prior: ln lambda_u, ln lambda_RT + ln lambda_u (the resistance follows the flow)
+    // and ln lambda_CT independent, each with its SD.
+    assert!(prior.resistance_follows_flow);
+    let a = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 0.0, 1.0);
+    let w = nalgebra::Matrix3::from_diagonal(&nalgebra::Vector3::from_fn(|k, _| prior.log_sds()[k].powi(-2)));
+    let precision = a.transpose() * w * a;
+    assert!((precision - prior.precision()).amax() < 1e-9 * precision.amax());
+    let gradient = jc.transpose() * inv * r + precision * nalgebra::Vector3::from(theta);
+    let hessian = jc.transpose() * inv * jc + precision;
     // The Gauss-Newton step left to the mode, in ln lambda: under 0.1% per multiplier.
     let step = hessian.lu().solve(&gradient).unwrap();
     assert!(
@@ -116,12 +128,12 @@ fn the_classical_clinical_answer_is_the_posterior_mode_with_intervals_around_it(
     assert!(u.co_l_min.covers(c.clinical.co_l_min));
     // The posterior of each multiplier is narrower than its prior (the cuff says something)
     // but not a point (two numbers cannot fix three unknowns).
+    // (The prior's own SD of ln lambda_RT is sqrt(sd_u^2 + sd_RT^2): it follows the flow.)
+    let [su, srt, sct] = prior.log_sds();
+    let marginal = [su, su.hypot(srt), sct];
     for (k, i) in [u.lambda_u, u.lambda_rt, u.lambda_ct].iter().enumerate() {
         let half = (i.high / i.low).ln() / (2.0 * Z90);
-        assert!(
-            half < prior.log_sds()[k] && half > 0.02,
-            "multiplier {k}: posterior SD {half}"
-        );
+        assert!(half < marginal[k] && half > 0.02, "multiplier {k}: posterior SD {half}");
     }
 }
 
@@ -140,7 +152,7 @@ fn validation_mode_intervals_follow_the_cuff_error_alone() {
     // A wider cuff error widens every interval.
     let mut wide = p.settings.prior;
     wide.cuff_sd_mmhg *= 2.0;
-    let w = uncertainty(&s, &wide, false).unwrap();
+    let w = uncertainty(&s, &wide, false, (s.values[0], s.values[1])).unwrap();
     assert!(w.co_l_min.high - w.co_l_min.low > 1.9 * (u.co_l_min.high - u.co_l_min.low));
 }
 
@@ -229,4 +241,74 @@ fn a_radial_beat_identifies_what_the_cuff_leaves_to_the_prior() {
     ] {
         assert!(ratio(a) < ratio(b), "{a:?} against {b:?}");
     }
+}
+
+#[test]
+fn the_model_form_term_whitens_the_cuff_by_its_covariance_and_leaves_it_alone_at_zero() {
+    use crate::posterior::{Rows, cuff_whitening};
+    let reading = (128.0, 80.0);
+    let j = [[3.0, 1.0, -2.0], [1.5, 2.0, 0.5]];
+    let none = Prior {
+        pulse_log_sd: 0.0,
+        ..Prior::default()
+    };
+    let plain = Rows::cuff(&none, (131.0, 78.0), j, reading);
+    assert!((plain.residuals[0] - 0.6).abs() < 1e-15 && (plain.residuals[1] + 0.4).abs() < 1e-15);
+    // W S W^T = I: the whitening undoes the covariance sd^2 I + sd_g^2 PP^2 d d^T.
+    let p = Prior::default();
+    let w = nalgebra::Matrix2::from_fn(|i, k| cuff_whitening(&p, 48.0)[i][k]);
+    let d = nalgebra::Vector2::new(32.0, -16.0);
+    let cov = nalgebra::Matrix2::identity() * 25.0 + d * d.transpose() * p.pulse_log_sd.powi(2);
+    let identity = w * cov * w.transpose();
+    assert!((identity - nalgebra::Matrix2::identity()).amax() < 1e-12, "{identity}");
+    // A misfit along the pulse (the model makes 10% more pulse) costs far less than one of the
+    // same size in the mean, which no pulse gain explains.
+    let pulse = Rows::cuff(&p, (128.0 + 3.2, 80.0 - 1.6), j, reading).cost();
+    let mean = Rows::cuff(&p, (128.0 + 3.2, 80.0 + 3.2), j, reading).cost();
+    assert!(pulse < 0.2 * mean, "{pulse} {mean}");
+}
+
+#[test]
+fn the_model_form_term_widens_co_and_corrects_central_sbp_along_the_pulse_gain() {
+    let p = problem(Mode::Clinical);
+    let s = sensitivity(
+        &p.tree,
+        Lambdas {
+            u: 1.0,
+            rt: 1.0,
+            ct: 1.0,
+        },
+        None,
+    )
+    .unwrap();
+    let reading = (s.values[0], s.values[1]);
+    let none = Prior {
+        pulse_log_sd: 0.0,
+        ..Prior::default()
+    };
+    let without = uncertainty(&s, &none, true, reading).unwrap();
+    let with = uncertainty(&s, &Prior::default(), true, reading).unwrap();
+    let width = |i: &crate::posterior::Interval| (i.high / i.low).ln();
+    assert!(width(&with.co_l_min) > 1.3 * width(&without.co_l_min));
+    assert!(without.pulse_gain.is_none() && without.central_sbp_model_form_mmhg == 0.0);
+    // A reading the model meets exactly: the gain is 1 and cSBP is the model's.
+    let g = with.pulse_gain.unwrap();
+    assert!((g.estimate - 1.0).abs() < 1e-12 && g.low < 1.0 && g.high > 1.0, "{g:?}");
+    assert!((with.central_sbp_mmhg.estimate - s.values[2]).abs() < 1e-9);
+    // A reading with 20% less pulse about the same mean, at the same multipliers: the gain
+    // takes most of it (the rest is left to the cuff's error), and central SBP comes down
+    // with it.
+    let map = s.values[1] + (s.values[0] - s.values[1]) / 3.0;
+    let smaller = (map + 0.8 * (s.values[0] - map), map + 0.8 * (s.values[1] - map));
+    let moved = uncertainty(&s, &Prior::default(), true, smaller).unwrap();
+    let g = moved.pulse_gain.unwrap().estimate;
+    assert!(g < 0.85 && g > 0.75, "{g}");
+    let expected = s.values[2] + g.ln() * (s.values[2] - map);
+    assert!(
+        (moved.central_sbp_mmhg.estimate - expected).abs() < 0.02 * (s.values[2] - map),
+        "{moved:?}"
+    );
+    // The PINN's interval re-centred on its own central SBP keeps the gain's part.
+    let pinn = moved.clone().with_central_sbp(s.values[2] + 1.0);
+    assert!((pinn.central_sbp_mmhg.estimate - moved.central_sbp_mmhg.estimate - 1.0).abs() < 1e-9);
 }

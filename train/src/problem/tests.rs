@@ -368,12 +368,15 @@ fn the_posterior_projection_solves_the_linearised_normal_equations() {
     let sd = prior.cuff_sd_mmhg;
     let (sbp, dbp) = p.cuff_mmhg;
     let moved = |i: usize| (0..3).map(|k| jacobian[i][k] * (theta[k] - theta0[k])).sum::<f64>();
-    let r = [
-        (cuff.sbp_mmhg + moved(0) - sbp) / sd,
-        (cuff.dbp_mmhg + moved(1) - dbp) / sd,
-    ];
+    // The cuff's covariance with the model-form term: sd^2 I + sd_g^2 PP^2 d d^T, d = (2/3,
+    // -1/3), PP the reading's.
+    let r = nalgebra::Vector2::new(cuff.sbp_mmhg + moved(0) - sbp, cuff.dbp_mmhg + moved(1) - dbp);
+    let d = nalgebra::Vector2::new(2.0 / 3.0, -1.0 / 3.0) * (sbp - dbp);
+    let cov = nalgebra::Matrix2::identity() * sd * sd + d * d.transpose() * prior.pulse_log_sd.powi(2);
+    let weighted = cov.try_inverse().unwrap() * r;
+    let pulled = prior.precision() * nalgebra::Vector3::from(theta);
     for k in 0..3 {
-        let g = (jacobian[0][k] * r[0] + jacobian[1][k] * r[1]) / sd + theta[k] / prior.log_sds()[k].powi(2);
+        let g = jacobian[0][k] * weighted[0] + jacobian[1][k] * weighted[1] + pulled[k];
         assert!(g.abs() < 1e-6, "normal equation {k}: {g}");
     }
     // Only the three multipliers move, and validation mode has no such step.
@@ -403,7 +406,15 @@ fn the_posterior_projection_takes_the_radial_rows_of_the_forward_solvers_beat() 
         radial_waveform: Some(RadialWaveform::from_samples(time_s, pressure_mmhg)),
         ..base
     };
-    let settings = small_settings();
+    // Without the model-form term: the cuff rows are then plain (their whitening with it is
+    // the projection test's above).
+    let settings = Settings {
+        prior: crate::posterior::Prior {
+            pulse_log_sd: 0.0,
+            ..crate::posterior::Prior::default()
+        },
+        ..small_settings()
+    };
     let p = Problem::for_patient(&patient, Mode::Clinical, settings).unwrap().0;
     let beat = p.beat.clone().expect("clinical mode reads the patient's beat");
     assert!(
@@ -454,10 +465,11 @@ fn the_posterior_projection_takes_the_radial_rows_of_the_forward_solvers_beat() 
     let rb: Vec<f64> = (0..BEAT_POINTS)
         .map(|i| (model[i] + lin(&radial_jacobian[i]) - beat.mmhg[i]) / sb)
         .collect();
+    let pulled = prior.precision() * nalgebra::Vector3::from(theta);
     for k in 0..3 {
         let g = (jacobian[0][k] * rc[0] + jacobian[1][k] * rc[1]) / sc
             + (0..BEAT_POINTS).map(|i| radial_jacobian[i][k] * rb[i]).sum::<f64>() / sb
-            + theta[k] / prior.log_sds()[k].powi(2);
+            + pulled[k];
         assert!(g.abs() < 1e-6, "normal equation {k} with the radial rows: {g}");
     }
     // Without the radial rows of the sensitivity the step is not defined.

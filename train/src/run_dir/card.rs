@@ -42,7 +42,11 @@ impl Summary {
             mode: self.mode.name().into(),
             trusted: pinn.trusted,
             cardiac_output_l_min: est(c.co_l_min, u.map(|u| &u.co_l_min), learn_u),
-            central_sbp_mmhg: est(c.central.sbp_mmhg, u.map(|u| &u.central_sbp_mmhg), learn_u),
+            central_sbp_mmhg: est(
+                u.map_or(c.central.sbp_mmhg, |u| u.central_sbp_mmhg.estimate),
+                u.map(|u| &u.central_sbp_mmhg),
+                learn_u,
+            ),
             lambda_u: est(c.lambdas.u, u.map(|u| &u.lambda_u), learn_u),
             lambda_rt: est(c.lambdas.rt, u.map(|u| &u.lambda_rt), learn_wk),
             lambda_ct: est(c.lambdas.ct, u.map(|u| &u.lambda_ct), learn_wk),

@@ -215,7 +215,7 @@ impl Summary {
         match (mode, self.prior) {
             (Mode::Clinical, Some(prior)) => {
                 let l = self.clinical.lambdas;
-                let [su, srt, sct] = prior.log_sds();
+                let [zu, zrt, zct] = prior.prior_sds([l.u.ln(), l.rt.ln(), l.ct.ln()]);
                 (m > limit).then(|| {
                     format!(
                         "the reading cannot be reached within the prior: the posterior mode leaves the cuff {m:.1} mmHg away ({cuff}; \
@@ -224,9 +224,7 @@ impl Summary {
                          be atypical, widen the prior (--prior-sd-u, --prior-sd-rt, --prior-sd-ct)",
                         m / prior.cuff_sd_mmhg,
                         prior.cuff_sd_mmhg,
-                        l.u.ln() / su,
-                        l.rt.ln() / srt,
-                        l.ct.ln() / sct
+                        zu, zrt, zct
                     )
                 })
             }

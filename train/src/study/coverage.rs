@@ -84,6 +84,8 @@ mod tests {
             lambda_rt: interval(l[1], 0.1),
             lambda_ct: interval(l[2], 0.1),
             covariance: vec![],
+            pulse_gain: None,
+            central_sbp_model_form_mmhg: 0.0,
         };
         let classical = Estimate {
             co_l_min: co,

@@ -145,7 +145,8 @@ impl StudyConfig {
 pub struct Estimate {
     /// Cardiac output, L/min.
     pub co_l_min: f64,
-    /// Central SBP, mmHg.
+    /// Central SBP, mmHg: the posterior's (the model's with the model-form term's part, when
+    /// the estimate has intervals).
     pub csbp_mmhg: f64,
     /// Inflow multiplier.
     pub lambda_u: f64,
@@ -223,6 +224,7 @@ impl Estimate {
             iterations: Some(r.fit.trained.records.len()),
             stop_reason: Some(r.fit.trained.reason),
             identifiability: Some(r.assessment.identifiability.clone()),
+            csbp_mmhg: r.assessment.uncertainty.central_sbp_mmhg.estimate,
             ..Self::of(&r.assessment.clinical, r.wall_s)
         }
     }
@@ -240,6 +242,10 @@ impl Estimate {
         Self {
             uncertainty: c.uncertainty.clone(),
             identifiability: c.identifiability.clone(),
+            csbp_mmhg: c
+                .uncertainty
+                .as_ref()
+                .map_or(c.clinical.central.sbp_mmhg, |u| u.central_sbp_mmhg.estimate),
             ..Self::of(&c.clinical, c.wall_s)
         }
     }
