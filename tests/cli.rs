@@ -373,7 +373,9 @@ fn invert_classical_fits_the_cuff_by_forward_solves() {
 #[test]
 fn a_reading_out_of_the_priors_reach_is_a_warning_with_its_misfit() {
     // The default patient with a pulse pressure of 110 mmHg, its multipliers held within 5%
-    // of the population's: the posterior mode cannot come near the reading, and says so.
+    // of the population's and no model-form term (the model's own family: a pulse gain of
+    // 0.44 in ln PP explains this pulse, and the scaling meets any mean): the posterior mode
+    // cannot come near the reading, and says so.
     let dir = tmp("unreachable");
     std::fs::create_dir_all(&dir).unwrap();
     let patient = dir.join("p.toml");
@@ -390,7 +392,7 @@ fn a_reading_out_of_the_priors_reach_is_a_warning_with_its_misfit() {
         patient.to_str().unwrap(),
     ];
     args.extend(["--prior-sd-u", "0.05", "--prior-sd-rt", "0.05", "--prior-sd-ct", "0.05"]);
-    args.extend(["--out", out.to_str().unwrap()]);
+    args.extend(["--model-pulse-sd", "0", "--out", out.to_str().unwrap()]);
     let o = hemopinn(&args);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stdout = String::from_utf8_lossy(&o.stdout);

@@ -21,7 +21,7 @@ pub use prior::{
     DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, DEFAULT_PULSE_LOG_SD,
     DEFAULT_RADIAL_SD_MMHG, Prior,
 };
-pub use rows::{Rows, cuff_whitening, pulse_direction};
+pub use rows::{Rows, cuff_misfit_sds, cuff_whitening, pulse_direction};
 pub(crate) use sensitivity::solve_with_radial;
 pub use sensitivity::{
     LOG_STEP, OUTPUTS, RadialSensitivity, SOLVES, Sensitivity, Solved, moved, sensitivity, sensitivity_around,

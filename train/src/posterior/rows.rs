@@ -42,6 +42,14 @@ pub fn cuff_whitening(prior: &Prior, pp_mmhg: f64) -> [[f64; 2]; 2] {
     [[1.0 / l11, 0.0], [-l21 / (l11 * l22), 1.0 / l22]]
 }
 
+/// The length of the cuff residual `model - reading` (SBP, DBP) in SDs of the cuff's error
+/// covariance, the model-form term included (module docs): its Mahalanobis distance.
+pub fn cuff_misfit_sds(prior: &Prior, model: (f64, f64), reading: (f64, f64)) -> f64 {
+    let w = cuff_whitening(prior, reading.0 - reading.1);
+    let r = whiten(&w, model.0 - reading.0, model.1 - reading.1);
+    r[0].hypot(r[1])
+}
+
 /// `w` times the pair (a, b).
 fn whiten(w: &[[f64; 2]; 2], a: f64, b: f64) -> [f64; 2] {
     [w[0][0] * a + w[0][1] * b, w[1][0] * a + w[1][1] * b]

@@ -269,6 +269,33 @@ fn the_model_form_term_whitens_the_cuff_by_its_covariance_and_leaves_it_alone_at
 }
 
 #[test]
+fn the_cuff_misfit_in_sds_is_the_whitened_length_and_allows_more_along_a_wide_pulse() {
+    use crate::posterior::cuff_misfit_sds;
+    let reading = (128.0, 80.0);
+    let none = Prior {
+        pulse_log_sd: 0.0,
+        ..Prior::default()
+    };
+    // No model-form term: the Euclidean length in device SDs (5 mmHg), 3-4-5.
+    assert!((cuff_misfit_sds(&none, (143.0, 100.0), reading) - 5.0).abs() < 1e-12);
+    let p = Prior::default();
+    // Along the pulse (a 20% gain at PP 48: +6.4/-3.2 mmHg) the term explains most of it;
+    // across it (+3.2/+6.4, orthogonal to the pulse direction) it explains none.
+    let pulse = cuff_misfit_sds(&p, (134.4, 76.8), reading);
+    let across = cuff_misfit_sds(&p, (131.2, 86.4), reading);
+    assert!(pulse < 0.5 * cuff_misfit_sds(&none, (134.4, 76.8), reading), "{pulse}");
+    assert!(
+        (across - cuff_misfit_sds(&none, (131.2, 86.4), reading)).abs() < 1e-12,
+        "{across}"
+    );
+    // The same relative gain at a wider pulse costs about the same (the term scales with PP;
+    // the device's part does not): 0.45 SDs at PP 100 against 0.43 at PP 48.
+    let wide = (160.0, 60.0);
+    let gained = cuff_misfit_sds(&p, (160.0 + 0.2 * 100.0 * 2.0 / 3.0, 60.0 - 0.2 * 100.0 / 3.0), wide);
+    assert!((gained - pulse).abs() < 0.05 && gained > pulse, "{gained} {pulse}");
+}
+
+#[test]
 fn the_model_form_term_widens_co_and_corrects_central_sbp_along_the_pulse_gain() {
     let p = problem(Mode::Clinical);
     let s = sensitivity(

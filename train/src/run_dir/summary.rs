@@ -11,7 +11,7 @@ use crate::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck, PhysicsCheck, cuff_misf
 use crate::classical::Classical;
 use crate::inversion::{Assessment, Method, Request};
 use crate::optim::StopReason;
-use crate::posterior::{Identifiability, Prior, Uncertainty};
+use crate::posterior::{Identifiability, Prior, Uncertainty, cuff_misfit_sds};
 use crate::problem::{Clinical, Mode, Settings, Terms};
 use crate::self_consistent::SelfConsistency;
 use crate::trainer::{Schedule, SegmentEnd};
@@ -19,10 +19,11 @@ use crate::trainer::{Schedule, SegmentEnd};
 /// Version of `summary.json`.
 pub const SUMMARY_VERSION: u32 = 3;
 
-/// In clinical mode an answer whose cuff misfit exceeds this many cuff SDs is flagged: the
-/// posterior mode then sits far in the tail of the cuff's error (two SDs in SBP or DBP alone
-/// has a probability under 5%).
-pub const CLINICAL_MISFIT_SDS: f64 = 2.0;
+/// In clinical mode an answer whose cuff residual lies further than this many SDs of the
+/// cuff's error covariance (the device error and the model-form term, `docs/posterior.md`) is
+/// flagged: the 95% radius of a two-dimensional normal, sqrt(chi-square(2) at 0.95), so the
+/// posterior mode then sits in the 5% tail of what the reading's error allows.
+pub const CLINICAL_MISFIT_SDS: f64 = 2.447_746_830_680_816;
 
 /// The summary of one inversion.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -201,8 +202,9 @@ impl Summary {
 
     /// The warning for a cuff misfit the answer should not leave. Validation mode: above
     /// [`CUFF_MISFIT_TOLERANCE_MMHG`] (lambda_u alone often cannot meet a reading). Clinical
-    /// mode: above [`CLINICAL_MISFIT_SDS`] cuff SDs of the prior, where the reading lies
-    /// outside what the model reaches with plausible multipliers.
+    /// mode: a residual beyond [`CLINICAL_MISFIT_SDS`] SDs of the cuff's error covariance
+    /// (model-form term included), where the reading lies outside what the model reaches with
+    /// plausible multipliers.
     pub fn cuff_misfit_warning(&self) -> Option<String> {
         let m = self.cuff_misfit_mmhg?;
         let limit = self.cuff_misfit_limit_mmhg();
@@ -219,12 +221,17 @@ impl Summary {
                 (m > limit).then(|| {
                     format!(
                         "the reading cannot be reached within the prior: the posterior mode leaves the cuff {m:.1} mmHg away ({cuff}; \
-                         {:.1} cuff SDs of {} mmHg, limit {limit:.1} mmHg) with lambda_u, lambda_RT, lambda_CT already \
+                         {:.1} SDs of the cuff's error (device {} mmHg, model-form pulse gain {} in ln PP), limit {:.2}: \
+                         {limit:.1} mmHg in this direction) with lambda_u, lambda_RT, lambda_CT already \
                          {:+.1}, {:+.1}, {:+.1} prior SDs from the population's. Check the reading; if the patient is known to \
                          be atypical, widen the prior (--prior-sd-u, --prior-sd-rt, --prior-sd-ct)",
-                        m / prior.cuff_sd_mmhg,
+                        m / limit * CLINICAL_MISFIT_SDS,
                         prior.cuff_sd_mmhg,
-                        zu, zrt, zct
+                        prior.pulse_log_sd,
+                        CLINICAL_MISFIT_SDS,
+                        zu,
+                        zrt,
+                        zct
                     )
                 })
             }
@@ -237,12 +244,30 @@ impl Summary {
         }
     }
 
-    /// The cuff misfit above which [`Self::cuff_misfit_warning`] warns, mmHg:
-    /// [`CLINICAL_MISFIT_SDS`] cuff SDs of the prior in clinical mode,
-    /// [`CUFF_MISFIT_TOLERANCE_MMHG`] otherwise.
+    /// The cuff misfit above which [`Self::cuff_misfit_warning`] warns, mmHg. Clinical mode:
+    /// the largest |model - reading| of SBP or DBP at which a residual in the direction the
+    /// answer leaves reaches [`CLINICAL_MISFIT_SDS`] SDs of the cuff's error covariance (a
+    /// wide pulse pressure allows more along the pulse, the model-form term); otherwise
+    /// [`CUFF_MISFIT_TOLERANCE_MMHG`].
     pub fn cuff_misfit_limit_mmhg(&self) -> f64 {
         match (self.mode, self.prior) {
-            (Mode::Clinical, Some(prior)) => CLINICAL_MISFIT_SDS * prior.cuff_sd_mmhg,
+            (Mode::Clinical, Some(prior)) => {
+                let reading = (self.patient.cuff_sbp_mmhg, self.patient.cuff_dbp_mmhg);
+                let r = (
+                    self.clinical.cuff.sbp_mmhg - reading.0,
+                    self.clinical.cuff.dbp_mmhg - reading.1,
+                );
+                let largest = r.0.abs().max(r.1.abs());
+                // A unit step (largest component 1 mmHg) in the residual's direction; SBP alone
+                // when there is no residual to give one.
+                let unit = if largest > 0.0 {
+                    (r.0 / largest, r.1 / largest)
+                } else {
+                    (1.0, 0.0)
+                };
+                let sds = cuff_misfit_sds(&prior, (reading.0 + unit.0, reading.1 + unit.1), reading);
+                CLINICAL_MISFIT_SDS / sds
+            }
             _ => CUFF_MISFIT_TOLERANCE_MMHG,
         }
     }
