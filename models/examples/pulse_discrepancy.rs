@@ -10,6 +10,12 @@
 //! (`docs/posterior.md`): another family may differ from ours by as much as PWDB does, in
 //! either direction. The held-out half is not read.
 //!
+//! It also reports what the gain leaves of the central pressure: the posterior moves central
+//! SBP by ln g (cSBP - MAP) (MAP by the one-third rule on the cuff), so with
+//! delta_c = ln((cSBP - MAP) of PWDB's network / (cSBP - MAP) of ours), epsilon = delta_c -
+//! delta is the part of the central pulse no cuff gain explains: the size a second,
+//! amplification term would take.
+//!
 //! `cargo run --release -p hemopinn-models --example pulse_discrepancy -- COHORT/external.csv`
 
 use hemopinn_models::Tree;
@@ -50,7 +56,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     let full = Tree::named_or_file("reymond96")?;
     let cfg = solver_config(&full);
-    let deltas: Vec<(u32, f64, f64)> = calibration
+    let cs_c = col("csbp_mmhg")?;
+    let deltas: Vec<(u32, f64, f64, f64)> = calibration
         .par_iter()
         .filter_map(|r| {
             let v = |c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
@@ -71,21 +78,35 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             };
             let (tree, _) = patient_tree(&full, &full, &p, 1.0, 1.0, Some(v(sv_c))).ok()?;
             let sol = Solver::new(&tree, &cfg).ok()?.run_periodic(&mut |_| true).ok()?;
-            let ours = ClinicalMetrics::of(&tree, &sol).cuff?.pp_mmhg;
-            Some((r[n_c].parse().ok()?, v(age_c), ((sbp - dbp) / ours).ln()))
+            let metrics = ClinicalMetrics::of(&tree, &sol);
+            let cuff = metrics.cuff?;
+            let map = |s: f64, d: f64| d + (s - d) / 3.0;
+            let theirs_c = v(cs_c) - map(sbp, dbp);
+            let ours_c = metrics.central.sbp_mmhg - map(cuff.sbp_mmhg, cuff.dbp_mmhg);
+            let delta = ((sbp - dbp) / cuff.pp_mmhg).ln();
+            Some((r[n_c].parse().ok()?, v(age_c), delta, (theirs_c / ours_c).ln() - delta))
         })
         .collect();
     let n = deltas.len() as f64;
     let mean = deltas.iter().map(|d| d.2).sum::<f64>() / n;
     let rms = (deltas.iter().map(|d| d.2 * d.2).sum::<f64>() / n).sqrt();
     let sd = (deltas.iter().map(|d| (d.2 - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-    println!("| age | n | mean delta | RMS |\n|---|---|---|---|");
+    let mean_rms = |a: &[f64]| {
+        let n = a.len() as f64;
+        (
+            a.iter().sum::<f64>() / n,
+            (a.iter().map(|d| d * d).sum::<f64>() / n).sqrt(),
+        )
+    };
+    println!("| age | n | mean delta | RMS | mean epsilon | RMS |\n|---|---|---|---|---|---|");
     for age in [25.0, 35.0, 45.0, 55.0, 65.0, 75.0] {
-        let a: Vec<f64> = deltas.iter().filter(|d| d.1 == age).map(|d| d.2).collect();
-        let m = a.iter().sum::<f64>() / a.len() as f64;
-        let r = (a.iter().map(|d| d * d).sum::<f64>() / a.len() as f64).sqrt();
-        println!("| {age:.0} | {} | {m:+.3} | {r:.3} |", a.len());
+        let (a, e): (Vec<f64>, Vec<f64>) = deltas.iter().filter(|d| d.1 == age).map(|d| (d.2, d.3)).unzip();
+        let ((m, r), (me, re)) = (mean_rms(&a), mean_rms(&e));
+        println!("| {age:.0} | {} | {m:+.3} | {r:.3} | {me:+.3} | {re:.3} |", a.len());
     }
+    let eps: Vec<f64> = deltas.iter().map(|d| d.3).collect();
+    let (eps_mean, eps_rms) = mean_rms(&eps);
+    println!("epsilon = ln((cSBP - MAP)_pwdb / (cSBP - MAP)_ours) - delta: mean {eps_mean:+.4}, RMS {eps_rms:.4}");
     println!(
         "calibration half: {} of {} subjects solved; delta = ln(PP_pwdb / PP_ours): mean {mean:+.4}, SD {sd:.4}, RMS {rms:.4}",
         deltas.len(),
