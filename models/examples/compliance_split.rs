@@ -9,6 +9,7 @@
 use hemopinn_models::Tree;
 use hemopinn_models::clinic::foot_to_foot_cfpwv;
 use hemopinn_models::cohort::solver_config;
+use hemopinn_models::external::table::ExternalTable;
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::patient::scaling::patient_tree;
 use hemopinn_models::patient::{Known, PATIENT_SCHEMA_VERSION, Patient, Sex};
@@ -43,16 +44,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let external = std::env::args()
         .nth(1)
         .map_or_else(|| root.join("docs/validation/external/cohort/external.csv"), Into::into);
-    let rows: Vec<Vec<String>> = std::fs::read_to_string(&external)?
-        .lines()
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
-    let col = |name: &str| {
-        rows[0]
-            .iter()
-            .position(|c| c == name)
-            .ok_or(format!("no column {name}"))
-    };
+    let table = ExternalTable::read(&external)?;
+    let col = |name: &str| table.column(name);
     let (n_c, age_c, hr_c, sv_c, pwv_c, bs_c, bd_c) = (
         col("number")?,
         col("age_years")?,
@@ -68,15 +61,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "| subject | age | PWDB: C_art / C_per ml/mmHg, R_T mmHg s/ml, Z0, mean PWV | ours: same | cfPWV given / ours foot-to-foot | cuff PP theirs / ours |\n|---|---|---|---|---|---|"
     );
     let mut seen = std::collections::HashMap::<i64, usize>::new();
-    for r in rows.iter().skip(1).filter(|r| r.get(2).is_some_and(|s| s == "ok")) {
-        let v = |c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
+    for r in table.solved()? {
+        let v = |c| r.value(c);
         let age = v(age_c);
         let count = seen.entry(age as i64).or_default();
         *count += 1;
         if *count > 2 {
             continue;
         }
-        let number: u32 = r[n_c].parse()?;
+        let number: u32 = r.text(n_c).parse()?;
         let (_, theirs) = subject_tree(&dir, number)?;
         let (sbp, dbp) = (v(bs_c), v(bd_c));
         let p = Patient {

@@ -17,6 +17,7 @@
 
 use hemopinn_models::Tree;
 use hemopinn_models::cohort::solver_config;
+use hemopinn_models::external::table::{ExternalTable, Row};
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::patient::population::{cfpwv_reference, poppe_sv_ml};
 use hemopinn_models::patient::scaling::patient_tree;
@@ -57,16 +58,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .nth(1)
         .map_or_else(|| root.join("docs/validation/external/cohort/external.csv"), Into::into);
     let mceniery = std::fs::read_to_string(root.join("models/data/population/mceniery2005_table1_men.csv"))?;
-    let rows: Vec<Vec<String>> = std::fs::read_to_string(&external)?
-        .lines()
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
-    let col = |name: &str| {
-        rows[0]
-            .iter()
-            .position(|c| c == name)
-            .ok_or(format!("no column {name}"))
-    };
+    let table = ExternalTable::read(&external)?;
+    let col = |name: &str| table.column(name);
     let (age_c, hr_c, sv_c, pwv_c) = (col("age_years")?, col("hr_bpm")?, col("sv_ml")?, col("cfpwv_m_s")?);
     let (cs_c, cd_c, bs_c, bd_c) = (
         col("csbp_mmhg")?,
@@ -74,6 +67,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         col("cuff_sbp_true_mmhg")?,
         col("cuff_dbp_true_mmhg")?,
     );
+    let solved = table.solved()?;
     let full = Tree::named_or_file("reymond96")?;
     println!(
         "| age | McEniery brachial / aortic PP | ours, typical man at prior SV: SV, cuff / central PP, SV/cPP | PWDB (n): SV, cuff / central PP, SV/cPP | PWDB's first {PER_AGE}: theirs cuff / central PP | ours for them |\n|---|---|---|---|---|---|"
@@ -84,13 +78,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (med, _, _) = cfpwv_reference(age);
         let typical = patient(age, 70.0, med, 1.75, (bsbp, bdbp));
         let (sv, cuff_pp, central_pp) = ours(&full, &typical, poppe_sv_ml(age))?;
-        let subjects: Vec<&Vec<String>> = rows
-            .iter()
-            .skip(1)
-            .filter(|r| r.get(2).is_some_and(|s| s == "ok") && r[age_c].parse::<f64>().ok() == Some(age))
-            .collect();
-        let v = |r: &Vec<String>, c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
-        let mean = |f: &dyn Fn(&Vec<String>) -> f64| subjects.iter().map(|r| f(r)).sum::<f64>() / subjects.len() as f64;
+        let subjects: Vec<Row> = solved.iter().copied().filter(|r| r.value(age_c) == age).collect();
+        let v = |r: &Row, c| r.value(c);
+        let mean = |f: &dyn Fn(&Row) -> f64| subjects.iter().map(|r| f(r)).sum::<f64>() / subjects.len() as f64;
         let (p_sv, p_cuff, p_central) = (
             mean(&|r| v(r, sv_c)),
             mean(&|r| v(r, bs_c) - v(r, bd_c)),

@@ -20,6 +20,7 @@
 
 use hemopinn_models::Tree;
 use hemopinn_models::cohort::solver_config;
+use hemopinn_models::external::table::{ExternalTable, Row};
 use hemopinn_models::metrics::ClinicalMetrics;
 use hemopinn_models::patient::scaling::patient_tree;
 use hemopinn_models::patient::{Known, PATIENT_SCHEMA_VERSION, Patient, Sex};
@@ -30,17 +31,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = std::env::args()
         .nth(1)
         .ok_or("usage: pulse_discrepancy COHORT/external.csv")?;
-    let rows: Vec<Vec<String>> = std::fs::read_to_string(&path)?
-        .lines()
-        .map(|l| l.split(',').map(str::to_string).collect())
-        .collect();
-    let col = |name: &str| {
-        rows[0]
-            .iter()
-            .position(|c| c == name)
-            .ok_or(format!("no column {name}"))
-    };
-    let (n_c, half_c, status_c) = (col("number")?, col("half")?, col("status")?);
+    let table = ExternalTable::read(std::path::Path::new(&path))?;
+    let col = |name: &str| table.column(name);
+    let (n_c, half_c) = (col("number")?, col("half")?);
     let (age_c, hr_c, sv_c, pwv_c, bs_c, bd_c) = (
         col("age_years")?,
         col("hr_bpm")?,
@@ -49,10 +42,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         col("cuff_sbp_true_mmhg")?,
         col("cuff_dbp_true_mmhg")?,
     );
-    let calibration: Vec<&Vec<String>> = rows
-        .iter()
-        .skip(1)
-        .filter(|r| r[half_c] == "calibration" && r[status_c] == "ok")
+    let calibration: Vec<Row> = table
+        .solved()?
+        .into_iter()
+        .filter(|r| r.text(half_c) == "calibration")
         .collect();
     let full = Tree::named_or_file("reymond96")?;
     let cfg = solver_config(&full);
@@ -60,11 +53,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let deltas: Vec<(u32, f64, f64, f64)> = calibration
         .par_iter()
         .filter_map(|r| {
-            let v = |c: usize| r[c].parse::<f64>().unwrap_or(f64::NAN);
+            let v = |c| r.value(c);
             let (sbp, dbp) = (v(bs_c), v(bd_c));
             let p = Patient {
                 schema_version: PATIENT_SCHEMA_VERSION,
-                id: format!("pwdb_{}", r[n_c]),
+                id: format!("pwdb_{}", r.text(n_c)),
                 age_years: v(age_c),
                 sex: Sex::Male,
                 height_m: 1.70,
@@ -84,7 +77,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let theirs_c = v(cs_c) - map(sbp, dbp);
             let ours_c = metrics.central.sbp_mmhg - map(cuff.sbp_mmhg, cuff.dbp_mmhg);
             let delta = ((sbp - dbp) / cuff.pp_mmhg).ln();
-            Some((r[n_c].parse().ok()?, v(age_c), delta, (theirs_c / ours_c).ln() - delta))
+            Some((r.text(n_c).parse().ok()?, v(age_c), delta, (theirs_c / ours_c).ln() - delta))
         })
         .collect();
     let n = deltas.len() as f64;

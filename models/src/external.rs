@@ -14,6 +14,8 @@
 //! The truth is the subject's own: CO and SV the net flow through its aortic root, central SBP
 //! and DBP at the root. No multipliers are recorded: the subject is not made from ours.
 
+pub mod table;
+
 use std::path::Path;
 
 use crate::clinic::{Transit, foot_to_foot_cfpwv};
