@@ -80,7 +80,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let (sv, cuff_pp, central_pp) = ours(&full, &typical, poppe_sv_ml(age))?;
         let subjects: Vec<Row> = solved.iter().copied().filter(|r| r.value(age_c) == age).collect();
         let v = |r: &Row, c| r.value(c);
-        let mean = |f: &dyn Fn(&Row) -> f64| subjects.iter().map(|r| f(r)).sum::<f64>() / subjects.len() as f64;
+        let mean = |f: &dyn Fn(&Row) -> f64| subjects.iter().map(f).sum::<f64>() / subjects.len() as f64;
         let (p_sv, p_cuff, p_central) = (
             mean(&|r| v(r, sv_c)),
             mean(&|r| v(r, bs_c) - v(r, bd_c)),

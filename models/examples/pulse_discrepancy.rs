@@ -77,7 +77,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let theirs_c = v(cs_c) - map(sbp, dbp);
             let ours_c = metrics.central.sbp_mmhg - map(cuff.sbp_mmhg, cuff.dbp_mmhg);
             let delta = ((sbp - dbp) / cuff.pp_mmhg).ln();
-            Some((r.text(n_c).parse().ok()?, v(age_c), delta, (theirs_c / ours_c).ln() - delta))
+            Some((
+                r.text(n_c).parse().ok()?,
+                v(age_c),
+                delta,
+                (theirs_c / ours_c).ln() - delta,
+            ))
         })
         .collect();
     let n = deltas.len() as f64;

@@ -106,7 +106,10 @@ mod tests {
     #[test]
     fn columns_are_found_by_name_and_a_missing_one_is_named() {
         let path = Path::new("C/external.csv");
-        let t = ExternalTable::parse(path, "number,half,status,sv_ml\n1,calibration,ok,65.5\n2,held_out,failed,\n");
+        let t = ExternalTable::parse(
+            path,
+            "number,half,status,sv_ml\n1,calibration,ok,65.5\n2,held_out,failed,\n",
+        );
         let (number, sv) = (t.column("number").unwrap(), t.column("sv_ml").unwrap());
         let solved = t.solved().unwrap();
         assert_eq!(solved.len(), 1);
@@ -114,6 +117,10 @@ mod tests {
         assert_eq!(solved[0].value(sv), 65.5);
         let e = t.column("cfpwv_m_s").unwrap_err().to_string();
         assert!(e.contains("C/external.csv") && e.contains("'cfpwv_m_s'"), "{e}");
-        assert!(t.rows[1].get(3).is_some_and(|v| Row(&t.rows[1]).value(Column(3)).is_nan() && v.is_empty()));
+        assert!(
+            t.rows[1]
+                .get(3)
+                .is_some_and(|v| Row(&t.rows[1]).value(Column(3)).is_nan() && v.is_empty())
+        );
     }
 }
