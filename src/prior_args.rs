@@ -3,8 +3,8 @@
 
 use hemopinn_models::patient::Patient;
 use hemopinn_train::posterior::{
-    DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, DEFAULT_PULSE_LOG_SD,
-    DEFAULT_RADIAL_SD_MMHG, Prior,
+    DEFAULT_AMPLIFICATION_LOG_SD, DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U,
+    DEFAULT_PULSE_LOG_SD, DEFAULT_RADIAL_SD_MMHG, Prior,
 };
 
 /// Prior SDs and the cuff's measurement error.
@@ -32,6 +32,11 @@ pub struct PriorArgs {
     /// or less pulse per ml the patient's arteries may make than the model's; 0: none).
     #[arg(long, default_value_t = DEFAULT_PULSE_LOG_SD)]
     model_pulse_sd: f64,
+    /// Clinical mode: SD of the amplification discrepancy ln a, the model-form term of the
+    /// central pulse alone (how much the patient's central pulse may differ from the gained
+    /// model's; it widens the central SBP's interval; 0: none).
+    #[arg(long, default_value_t = DEFAULT_AMPLIFICATION_LOG_SD)]
+    model_amplification_sd: f64,
     /// Clinical mode: leave out the patient files' radial waveforms (cuff only).
     #[arg(long)]
     no_radial: bool,
@@ -47,10 +52,16 @@ impl PriorArgs {
             cuff_sd_mmhg: self.cuff_sd,
             radial_sd_mmhg: self.radial_sd,
             pulse_log_sd: self.model_pulse_sd,
+            amplification_log_sd: self.model_amplification_sd,
             resistance_follows_flow: true,
         };
-        if !(self.model_pulse_sd >= 0.0 && self.model_pulse_sd.is_finite()) {
-            anyhow::bail!("--model-pulse-sd {}: must be a finite number >= 0", self.model_pulse_sd);
+        for (flag, v) in [
+            ("--model-pulse-sd", self.model_pulse_sd),
+            ("--model-amplification-sd", self.model_amplification_sd),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                anyhow::bail!("{flag} {v}: must be a finite number >= 0");
+            }
         }
         for (flag, v) in [
             ("--cuff-sd", self.cuff_sd),

@@ -413,8 +413,24 @@ fn a_reading_out_of_the_priors_reach_is_a_warning_with_its_misfit() {
 fn invert_bad_arguments_are_clear_errors() {
     let out = tmp("invert-bad");
     let dir = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 9] = [
         (&["invert", "--mode", "sideways", "--out", dir], "sideways"),
+        (
+            &["invert", "--mode", "clinical", "--model-pulse-sd=-1", "--out", dir],
+            "--model-pulse-sd -1: must be a finite number >= 0",
+        ),
+        (
+            &[
+                "invert",
+                "--mode",
+                "clinical",
+                "--model-amplification-sd",
+                "NaN",
+                "--out",
+                dir,
+            ],
+            "--model-amplification-sd NaN: must be a finite number >= 0",
+        ),
         (
             &["invert", "--backend", "wgpu", "--precision", "f64", "--out", dir],
             "precision f32",

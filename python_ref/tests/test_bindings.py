@@ -183,3 +183,10 @@ def test_study_config_takes_the_model_form_term():
     for bad in (-0.1, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="model_pulse_sd"):
             hemopinn.study_config(mode="clinical", model_pulse_sd=bad)
+    # The central pulse's term, ``model_amplification_sd`` (``--model-amplification-sd``).
+    assert default["prior"]["amplification_log_sd"] == 0.2
+    none = hemopinn.study_config(mode="clinical", model_amplification_sd=0.0)
+    assert none["prior"]["amplification_log_sd"] == 0.0
+    for bad in (-0.1, float("nan"), float("inf")):
+        with pytest.raises(ValueError, match="model_amplification_sd"):
+            hemopinn.study_config(mode="clinical", model_amplification_sd=bad)

@@ -24,10 +24,11 @@ fn to_py<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py,
 /// The settings of a study, as `hemopinn validate` makes them from the same options (its
 /// defaults where an argument is None; `radial = false` is `--no-radial`, `radial_sd` is
 /// `--radial-sd`, `model_pulse_sd` is `--model-pulse-sd` (the model-form term's SD; 0: none),
+/// `model_amplification_sd` is `--model-amplification-sd` (the central pulse's; 0: none),
 /// `tree_at_prior = true` is `--tree-at-prior`). Returns the settings as a dict, the form the other
 /// study functions take and every record keeps under "config".
 #[pyfunction]
-#[pyo3(signature = (mode = "validation", iters = 4000, rprop = None, methods = "both", init = "pretrained", all_iters = false, interior_points = None, refine_points = 1024, classical_iters = None, radial = true, radial_sd = None, model_pulse_sd = None, tree_at_prior = false))]
+#[pyo3(signature = (mode = "validation", iters = 4000, rprop = None, methods = "both", init = "pretrained", all_iters = false, interior_points = None, refine_points = 1024, classical_iters = None, radial = true, radial_sd = None, model_pulse_sd = None, model_amplification_sd = None, tree_at_prior = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn study_config<'py>(
     py: Python<'py>,
@@ -43,6 +44,7 @@ pub fn study_config<'py>(
     radial: bool,
     radial_sd: Option<f64>,
     model_pulse_sd: Option<f64>,
+    model_amplification_sd: Option<f64>,
     tree_at_prior: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let mode: Mode = mode.parse().map_err(value_error)?;
@@ -73,9 +75,16 @@ pub fn study_config<'py>(
             "model_pulse_sd = {pulse_log_sd}: the model-form term's SD of ln g must be finite and >= 0"
         )));
     }
+    let amplification_log_sd = model_amplification_sd.unwrap_or(defaults.prior.amplification_log_sd);
+    if !(amplification_log_sd >= 0.0 && amplification_log_sd.is_finite()) {
+        return Err(value_error(format!(
+            "model_amplification_sd = {amplification_log_sd}: the amplification term's SD of ln a must be finite and >= 0"
+        )));
+    }
     let prior = Prior {
         radial_sd_mmhg,
         pulse_log_sd,
+        amplification_log_sd,
         ..defaults.prior
     };
     let config = StudyConfig {

@@ -10,15 +10,19 @@
 //! Covariance H^-1; an output y with gradient g has variance g^T H^-1 g.
 //!
 //! In clinical mode with a model-form term ([`Prior::pulse_log_sd`]) the pulse gain delta =
-//! ln g is a fourth parameter: it moves the cuff by PP (2/3, -1/3) and the central SBP by
-//! (cSBP - MAP) per unit, the beat not at all (the tonometer's beat is calibrated to the cuff),
-//! with prior N(0, sd_g^2). The joint covariance's block of the multipliers is the marginal
-//! posterior the Gauss-Newton step whitens for ([`super::Rows::cuff`]); the central SBP's
-//! variance takes delta and its correlation with the multipliers.
+//! ln g is a fourth parameter with prior N(0, sd_g^2): it moves the cuff by PP (2/3, -1/3) per
+//! unit (PP the reading's, as the mode's whitening has it), the beat not at all (the
+//! tonometer's beat is calibrated to the cuff). The joint covariance's block of the multipliers
+//! is then the marginal posterior the Gauss-Newton step whitens for ([`super::Rows::cuff`]).
+//! The reported central SBP is MAP + g_hat (cSBP - MAP), g_hat the gain's mode given the
+//! multipliers ([`super::gain::gain_mode`], solved exactly in g); its variance takes delta
+//! (g_hat (cSBP - MAP) per unit) and its correlation with the multipliers, and the
+//! amplification term ([`Prior::amplification_log_sd`]): (sd_a g_hat (cSBP - MAP))^2 more.
 
 use nalgebra::{DMatrix, DVector, Matrix2x3, Vector3};
 use serde::{Deserialize, Serialize};
 
+use super::gain::gain_mode;
 use super::prior::Prior;
 use super::rows::{Rows, pulse_direction};
 use super::sensitivity::Sensitivity;
@@ -191,7 +195,10 @@ pub fn uncertainty(
     let gain = clinical && prior.pulse_log_sd > 0.0;
     let m = n + usize::from(gain);
     let cuff_pp = s.values[0] - s.values[1];
-    let d = pulse_direction(cuff_pp);
+    // The gain's rows as the mode's whitening has them (at the reading's pulse, which the
+    // gained model's pulse meets): the multipliers' block of the joint covariance is then the
+    // marginal the mode was found under.
+    let d = pulse_direction(reading.0 - reading.1);
     let mut rows: Vec<Vec<f64>> = (0..2)
         .map(|i| {
             let mut row: Vec<f64> = s.jacobian[i][..n].to_vec();
@@ -239,28 +246,38 @@ pub fn uncertainty(
         high: v,
     };
     let l = s.lambdas;
-    // The pulse gain moves central SBP about the cuff's one-third-rule mean.
+    // The pulse gain at the answer (its mode given the multipliers, `gain_mode`) scales the
+    // model's central SBP about the cuff's one-third-rule mean.
     let cuff_map = s.values[1] + cuff_pp / 3.0;
-    let csbp_gradient = DVector::from_fn(m, |k, _| {
-        if k < n {
-            s.jacobian[2][k]
-        } else {
-            s.values[2] - cuff_map
-        }
-    });
-    let csbp_sd = sd_of(&csbp_gradient);
-    // The pulse gain at the answer: the mean of delta given the multipliers and the cuff's
-    // residual, sd_g^2 d^T (sd_c^2 I + sd_g^2 d d^T)^-1 (reading - model) (Sherman-Morrison),
-    // with d at the reading's pulse pressure as the mode's rows have it.
     let delta = if gain {
-        let dr = pulse_direction(reading.0 - reading.1);
-        let g2 = prior.pulse_log_sd.powi(2);
-        let along = dr[0] * (reading.0 - s.values[0]) + dr[1] * (reading.1 - s.values[1]);
-        g2 * along / (prior.cuff_sd_mmhg.powi(2) + g2 * (dr[0] * dr[0] + dr[1] * dr[1]))
+        gain_mode(
+            (s.values[0], s.values[1]),
+            reading,
+            prior.cuff_sd_mmhg,
+            prior.pulse_log_sd,
+        )
     } else {
         0.0
     };
-    let model_form = delta * (s.values[2] - cuff_map);
+    let g = delta.exp();
+    let central_pulse = g * (s.values[2] - cuff_map);
+    // d/d theta of MAP + g (cSBP - MAP), and d/d ln g.
+    let csbp_gradient = DVector::from_fn(m, |k, _| {
+        if k < n {
+            let map_k = (s.jacobian[0][k] + 2.0 * s.jacobian[1][k]) / 3.0;
+            map_k + g * (s.jacobian[2][k] - map_k)
+        } else {
+            central_pulse
+        }
+    });
+    // The amplification term: the central pulse's own discrepancy, unseen by the cuff.
+    let amplification = if clinical {
+        prior.amplification_log_sd * central_pulse
+    } else {
+        0.0
+    };
+    let csbp_sd = sd_of(&csbp_gradient).hypot(amplification);
+    let model_form = cuff_map + central_pulse - s.values[2];
     let csbp = s.values[2] + model_form;
     // CO = HR x SV_prior x lambda_u: d ln CO / d ln lambda_u = 1.
     let u_sd = sd_of(&unit(0));

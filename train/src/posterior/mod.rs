@@ -7,6 +7,7 @@
 //! estimate the same posterior mode: the classical baseline finds it by Gauss-Newton over forward solves ([`posterior_mode`]),
 //! the PINN projects its multipliers onto it ([`crate::problem::Problem::cuff_projection`]).
 
+mod gain;
 mod laplace;
 mod linearisation;
 mod mode;
@@ -18,8 +19,8 @@ pub use laplace::{Identifiability, Interval, Uncertainty, Z90, uncertainty};
 pub use linearisation::{Linearisation, RadialRows};
 pub use mode::{PosteriorMode, STEP_TOLERANCE, gauss_newton_step, log_multipliers, multipliers_at, posterior_mode};
 pub use prior::{
-    DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U, DEFAULT_PULSE_LOG_SD,
-    DEFAULT_RADIAL_SD_MMHG, Prior,
+    DEFAULT_AMPLIFICATION_LOG_SD, DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U,
+    DEFAULT_PULSE_LOG_SD, DEFAULT_RADIAL_SD_MMHG, Prior,
 };
 pub use rows::{Rows, cuff_misfit_sds, cuff_whitening, pulse_direction};
 pub(crate) use sensitivity::solve_with_radial;

@@ -49,6 +49,15 @@ pub const DEFAULT_RADIAL_SD_MMHG: f64 = 2.0;
 /// pulse per ml than ours by as much as PWDB does.
 pub const DEFAULT_PULSE_LOG_SD: f64 = 0.44;
 
+/// Default SD of the amplification discrepancy ln a (`docs/posterior.md`, "Model-form
+/// uncertainty"): what is left of the central pulse once the cuff's gain is taken out, the RMS
+/// over the external cohort's calibration half (PWDB, 169 subjects) of ln((cSBP - MAP) of
+/// PWDB's network / that of our patient-scaled `reymond96`) - ln g, g the cuff pulse pressure's
+/// ratio, at each subject's own age, HR, SV, cfPWV and cuff reading, from the same `cargo run
+/// --release -p hemopinn-models --example pulse_discrepancy`: 0.202 (mean +0.069; by age 25-75
+/// RMS 0.16, 0.17, 0.16, 0.21, 0.25, 0.25). Zero-mean, as the gain's.
+pub const DEFAULT_AMPLIFICATION_LOG_SD: f64 = 0.2;
+
 fn default_radial_sd() -> f64 {
     DEFAULT_RADIAL_SD_MMHG
 }
@@ -76,6 +85,13 @@ pub struct Prior {
     /// that predate it read 0).
     #[serde(default)]
     pub pulse_log_sd: f64,
+    /// Clinical mode: SD of the amplification discrepancy ln a, the model-form term of the
+    /// central pulse alone. The patient's central pulse above the mean is a times the gained
+    /// model's (g (cSBP - MAP)), ln a ~ N(0, sd^2); the cuff does not see it, so it widens the
+    /// central SBP's interval and moves nothing else ([`super::uncertainty`]). 0: none
+    /// (records that predate it read 0).
+    #[serde(default)]
+    pub amplification_log_sd: f64,
     /// Whether ln lambda_RT is centred at -ln lambda_u (the resistance that carries the CO at
     /// the cuff's MAP, [`DEFAULT_LOG_SD_RT`]) rather than at 0 (records that predate it read
     /// false).
@@ -92,6 +108,7 @@ impl Default for Prior {
             cuff_sd_mmhg: DEFAULT_CUFF_SD_MMHG,
             radial_sd_mmhg: DEFAULT_RADIAL_SD_MMHG,
             pulse_log_sd: DEFAULT_PULSE_LOG_SD,
+            amplification_log_sd: DEFAULT_AMPLIFICATION_LOG_SD,
             resistance_follows_flow: true,
         }
     }
@@ -103,14 +120,15 @@ impl Prior {
         [self.log_sd_u, self.log_sd_rt, self.log_sd_ct]
     }
 
-    /// Checks that every SD is finite and positive (the pulse gain's may be 0: none).
+    /// Checks that every SD is finite and positive (the model-form terms' may be 0: none).
     pub fn validate(&self) -> Result<(), TrainError> {
-        if !(self.pulse_log_sd >= 0.0 && self.pulse_log_sd.is_finite()) {
-            return Err(TrainError::setting(
-                "prior pulse_log_sd",
-                self.pulse_log_sd,
-                "must be finite and >= 0",
-            ));
+        for (name, v) in [
+            ("prior pulse_log_sd", self.pulse_log_sd),
+            ("prior amplification_log_sd", self.amplification_log_sd),
+        ] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(TrainError::setting(name, v, "must be finite and >= 0"));
+            }
         }
         let named = [
             ("prior log_sd_u", self.log_sd_u),

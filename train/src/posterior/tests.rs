@@ -13,6 +13,16 @@ fn problem(mode: Mode) -> Problem {
         .0
 }
 
+/// The forward solver's sensitivity of `p`'s tree at the prior's multipliers.
+fn at_prior(p: &Problem) -> Sensitivity {
+    let prior = Lambdas {
+        u: 1.0,
+        rt: 1.0,
+        ct: 1.0,
+    };
+    sensitivity(&p.tree, prior, None).unwrap()
+}
+
 #[test]
 fn a_prior_without_spread_is_refused_by_name() {
     for (prior, name) in [
@@ -40,16 +50,7 @@ fn a_prior_without_spread_is_refused_by_name() {
 #[test]
 fn the_cuff_cannot_tell_low_flow_and_high_resistance_from_the_prior() {
     let p = problem(Mode::Clinical);
-    let s = sensitivity(
-        &p.tree,
-        Lambdas {
-            u: 1.0,
-            rt: 1.0,
-            ct: 1.0,
-        },
-        None,
-    )
-    .unwrap();
+    let s = at_prior(&p);
     // More flow or more resistance raise every pressure; more compliance lowers the SBP.
     let j = s.jacobian;
     assert!(
@@ -298,16 +299,7 @@ fn the_cuff_misfit_in_sds_is_the_whitened_length_and_allows_more_along_a_wide_pu
 #[test]
 fn the_model_form_term_widens_co_and_corrects_central_sbp_along_the_pulse_gain() {
     let p = problem(Mode::Clinical);
-    let s = sensitivity(
-        &p.tree,
-        Lambdas {
-            u: 1.0,
-            rt: 1.0,
-            ct: 1.0,
-        },
-        None,
-    )
-    .unwrap();
+    let s = at_prior(&p);
     let reading = (s.values[0], s.values[1]);
     let none = Prior {
         pulse_log_sd: 0.0,
@@ -329,13 +321,57 @@ fn the_model_form_term_widens_co_and_corrects_central_sbp_along_the_pulse_gain()
     let smaller = (map + 0.8 * (s.values[0] - map), map + 0.8 * (s.values[1] - map));
     let moved = uncertainty(&s, &Prior::default(), true, smaller).unwrap();
     let g = moved.pulse_gain.unwrap().estimate;
-    assert!(g < 0.85 && g > 0.75, "{g}");
-    let expected = s.values[2] + g.ln() * (s.values[2] - map);
+    assert!(g < 0.84 && g > 0.8, "{g}");
+    // Central SBP is the model's pulse above the mean scaled by the gain itself (not by
+    // 1 + ln g, which would take 0.78 of it).
+    let expected = map + g * (s.values[2] - map);
     assert!(
-        (moved.central_sbp_mmhg.estimate - expected).abs() < 0.02 * (s.values[2] - map),
+        (moved.central_sbp_mmhg.estimate - expected).abs() < 1e-9 * s.values[2],
         "{moved:?}"
     );
     // The PINN's interval re-centred on its own central SBP keeps the gain's part.
     let pinn = moved.clone().with_central_sbp(s.values[2] + 1.0);
     assert!((pinn.central_sbp_mmhg.estimate - moved.central_sbp_mmhg.estimate - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn the_amplification_term_widens_central_sbp_alone_in_quadrature() {
+    let p = problem(Mode::Clinical);
+    let s = at_prior(&p);
+    // A reading with 20% less pulse than the model's: the gain is about 0.82.
+    let map = s.values[1] + (s.values[0] - s.values[1]) / 3.0;
+    let reading = (map + 0.8 * (s.values[0] - map), map + 0.8 * (s.values[1] - map));
+    let none = Prior {
+        amplification_log_sd: 0.0,
+        ..Prior::default()
+    };
+    let without = uncertainty(&s, &none, true, reading).unwrap();
+    let with = uncertainty(&s, &Prior::default(), true, reading).unwrap();
+    // Nothing but the central SBP's width moves: the cuff does not see the term.
+    assert_eq!(with.co_l_min, without.co_l_min);
+    assert_eq!(with.lambda_ct, without.lambda_ct);
+    assert_eq!(with.pulse_gain, without.pulse_gain);
+    assert_eq!(with.central_sbp_mmhg.estimate, without.central_sbp_mmhg.estimate);
+    // Its variance adds (sd_a g (cSBP - MAP))^2 to the half-width's square over Z90.
+    let half = |i: &crate::posterior::Interval| (i.high - i.low) / (2.0 * Z90);
+    let g = with.pulse_gain.unwrap().estimate;
+    let added = Prior::default().amplification_log_sd * g * (s.values[2] - map);
+    let expected = half(&without.central_sbp_mmhg).hypot(added);
+    assert!((half(&with.central_sbp_mmhg) - expected).abs() < 1e-9, "{with:?}");
+    assert!(added > 1.0, "{added}");
+    // Validation mode (R and C known) has no model-form term.
+    let v = uncertainty(&s, &Prior::default(), false, reading).unwrap();
+    let v0 = uncertainty(&s, &none, false, reading).unwrap();
+    assert_eq!(v, v0);
+    // A negative or non-finite SD is refused by name.
+    for bad in [-0.1, f64::INFINITY] {
+        let e = Prior {
+            amplification_log_sd: bad,
+            ..Prior::default()
+        }
+        .validate()
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("amplification_log_sd"), "{e}");
+    }
 }

@@ -122,6 +122,8 @@ def study_config(
     classical_iters: int | None = None,
     radial: bool = True,
     radial_sd: float | None = None,
+    model_pulse_sd: float | None = None,
+    model_amplification_sd: float | None = None,
     tree_at_prior: bool = False,
 ) -> dict[str, Any]:
     """The settings of a validation study, as ``hemopinn validate`` makes them from the same
@@ -129,6 +131,8 @@ def study_config(
     (PINN and classical) or "classical"; ``refine_points`` 0 never retrains an untrusted
     PINN. In clinical mode the patients' radial waveforms are data unless ``radial`` is False
     (``--no-radial``); ``radial_sd`` is the beat's SD in mmHg (``--radial-sd``, default 2).
+    ``model_pulse_sd`` and ``model_amplification_sd`` are the model-form terms' SDs
+    (``--model-pulse-sd``, ``--model-amplification-sd``; 0 removes a term).
     Each answer's tree is refitted at the answer until it settles unless ``tree_at_prior``
     (``--tree-at-prior``). Returned as the dict every record keeps under "config"."""
 
