@@ -5,7 +5,9 @@
 //! cuff(g) = MAP + g (cuff - MAP), with ln g ~ N(0, sd_g^2) and the device's error N(0, sd_c^2)
 //! on SBP and DBP. Given the multipliers the gain's mode is the minimum in delta = ln g of
 //!
-//!     f(delta) = 1/2 |MAP + e^delta p - reading|^2 / sd_c^2 + 1/2 (delta / sd_g)^2,
+//! ```text
+//! f(delta) = 1/2 |MAP + e^delta p - reading|^2 / sd_c^2 + 1/2 (delta / sd_g)^2,
+//! ```
 //!
 //! p = PP (2/3, -1/3) the model's cuff about its mean. It is solved as it stands, not at
 //! delta = 0 to first order: the first-order mean is 1 - 1 / g rather than ln g (-0.40 for a
