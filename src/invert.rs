@@ -110,7 +110,7 @@ pub struct Args {
     #[arg(long)]
     force: bool,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "init", "all_iters", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct", "radial_sd", "no_radial"])]
+    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "init", "all_iters", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct", "radial_sd", "radial", "no_radial"])]
     resume: Option<PathBuf>,
 }
 

@@ -37,8 +37,14 @@ pub struct PriorArgs {
     /// model's; it widens the central SBP's interval; 0: none).
     #[arg(long, default_value_t = DEFAULT_AMPLIFICATION_LOG_SD)]
     model_amplification_sd: f64,
-    /// Clinical mode: leave out the patient files' radial waveforms (cuff only).
-    #[arg(long)]
+    /// Clinical mode: fit the patient file's radial waveform as well as the cuff. Off by
+    /// default: on PWDB's held-out half the beat made CO's spread twice the cuff's and its
+    /// intervals cover 56% (`docs/validation/external/`), so the cuff alone is the default.
+    #[arg(long, overrides_with = "no_radial")]
+    radial: bool,
+    /// Clinical mode: the cuff alone, leaving out any radial waveform (the default; kept so that
+    /// the commands recorded with earlier studies run unchanged).
+    #[arg(long, overrides_with = "radial")]
     no_radial: bool,
 }
 
@@ -77,16 +83,20 @@ impl PriorArgs {
         Ok(prior)
     }
 
-    /// Whether the patients' radial waveforms are used (not `--no-radial`).
+    /// Whether the patients' radial waveforms are used (`--radial`, the last of `--radial` and
+    /// `--no-radial` given).
     pub fn use_radial(&self) -> bool {
-        !self.no_radial
+        self.radial && !self.no_radial
     }
 
-    /// `patient` as the inverse methods see it: without its radial waveform under
-    /// `--no-radial`.
+    /// `patient` as the inverse methods see it: without its radial waveform unless `--radial`
+    /// (a note says so when the file had one).
     pub fn data_of(&self, mut patient: Patient) -> Patient {
-        if self.no_radial {
-            patient.radial_waveform = None;
+        if !self.use_radial() && patient.radial_waveform.take().is_some() {
+            eprintln!(
+                "note: {}'s radial waveform is not used (the cuff alone is the default: docs/validation/external/); --radial fits it as well",
+                patient.id
+            );
         }
         patient
     }

@@ -223,23 +223,35 @@ fn cohort_generate_refuses_a_folder_holding_another_cohort() {
     assert!(text.contains("file = \"subject_001_radial.csv\""), "{text}");
     let csv = std::fs::read_to_string(dir.join("patients/subject_001_radial.csv")).unwrap();
     assert!(csv.starts_with("time_s,pressure_mmhg\n") && csv.lines().count() == 1 + 1024);
-    // A clinical run on it fits the waveform, and the frozen model's card says how well.
-    let run = dir.join("run");
-    let o = hemopinn(&[
-        "invert",
-        "--patient",
-        dir.join("patients/subject_001.toml").to_str().unwrap(),
-        "--mode",
-        "clinical",
-        "--iters",
-        "2",
-        "--out",
-        run.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let model = run.join("model.json");
-    let card: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(model).unwrap()).unwrap();
-    let radial = &card["card"]["radial"];
+    // A clinical run on it uses the cuff alone by default and says the waveform was left out;
+    // with --radial it fits the waveform, and the frozen model's card says how well.
+    let patient = dir.join("patients/subject_001.toml");
+    let card_of = |run: &std::path::Path, extra: &[&str]| {
+        let mut args = vec![
+            "invert",
+            "--patient",
+            patient.to_str().unwrap(),
+            "--mode",
+            "clinical",
+            "--iters",
+            "2",
+            "--out",
+            run.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = hemopinn(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let model = std::fs::read_to_string(run.join("model.json")).unwrap();
+        let card: serde_json::Value = serde_json::from_str(&model).unwrap();
+        (card["card"]["radial"].clone(), stderr(&o))
+    };
+    let (radial, err) = card_of(&dir.join("run-cuff"), &[]);
+    assert!(radial.is_null(), "the default fitted the waveform: {radial}");
+    assert!(
+        err.contains("radial waveform is not used") && err.contains("--radial"),
+        "{err}"
+    );
+    let (radial, _) = card_of(&dir.join("run"), &["--radial"]);
     assert_eq!(radial["sd_mmhg"], 2.0, "{radial}");
     assert!(radial["rms_mmhg"].as_f64().unwrap() > 0.0, "{radial}");
 }

@@ -63,9 +63,9 @@ def main(repo: pathlib.Path) -> None:
     config = hemopinn.study_config(mode="clinical")
     assert config["schedule"]["ssbroyden"] == 4000 and config["refine_points"] == 1024, config
     assert config["init"] == "pretrained" and config["methods"] == "both", config
-    assert config["use_radial"] and config["prior"]["radial_sd_mmhg"] == 2.0, config
-    cuff_only = hemopinn.study_config(mode="clinical", radial=False, radial_sd=4.0)
-    assert not cuff_only["use_radial"] and cuff_only["prior"]["radial_sd_mmhg"] == 4.0, cuff_only
+    assert not config["use_radial"] and config["prior"]["radial_sd_mmhg"] == 2.0, config
+    beat = hemopinn.study_config(mode="clinical", radial=True, radial_sd=4.0)
+    assert beat["use_radial"] and beat["prior"]["radial_sd_mmhg"] == 4.0, beat
     print(f"study: hemopinn.study imports; clinical defaults {config['schedule']['ssbroyden']} iterations, classical budget {config['classical_iters']}")
 
     for call, word in (

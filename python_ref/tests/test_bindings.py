@@ -160,13 +160,13 @@ def hemopinn_module():
 
 
 def test_study_config_takes_the_radial_options():
-    """``study_config`` makes what ``validate --no-radial --radial-sd`` makes; a bad SD is a
-    ValueError naming the argument."""
+    """``study_config`` makes what ``validate --radial --radial-sd`` makes (the cuff alone by
+    default); a bad SD is a ValueError naming the argument."""
     default = hemopinn.study_config(mode="clinical")
-    assert default["use_radial"] and default["prior"]["radial_sd_mmhg"] == 2.0
-    cuff_only = hemopinn.study_config(mode="clinical", radial=False, radial_sd=4.0)
-    assert not cuff_only["use_radial"] and cuff_only["prior"]["radial_sd_mmhg"] == 4.0
-    assert {k: v for k, v in cuff_only.items() if k not in ("use_radial", "prior")} == {
+    assert not default["use_radial"] and default["prior"]["radial_sd_mmhg"] == 2.0
+    beat = hemopinn.study_config(mode="clinical", radial=True, radial_sd=4.0)
+    assert beat["use_radial"] and beat["prior"]["radial_sd_mmhg"] == 4.0
+    assert {k: v for k, v in beat.items() if k not in ("use_radial", "prior")} == {
         k: v for k, v in default.items() if k not in ("use_radial", "prior")
     }
     for bad in (0.0, -1.0, float("nan"), float("inf")):

@@ -22,13 +22,13 @@ fn to_py<'py>(py: Python<'py>, v: &impl serde::Serialize) -> PyResult<Bound<'py,
 }
 
 /// The settings of a study, as `hemopinn validate` makes them from the same options (its
-/// defaults where an argument is None; `radial = false` is `--no-radial`, `radial_sd` is
+/// defaults where an argument is None; `radial = true` is `--radial` (the cuff alone by default), `radial_sd` is
 /// `--radial-sd`, `model_pulse_sd` is `--model-pulse-sd` (the model-form term's SD; 0: none),
 /// `model_amplification_sd` is `--model-amplification-sd` (the central pulse's; 0: none),
 /// `tree_at_prior = true` is `--tree-at-prior`). Returns the settings as a dict, the form the other
 /// study functions take and every record keeps under "config".
 #[pyfunction]
-#[pyo3(signature = (mode = "validation", iters = 4000, rprop = None, methods = "both", init = "pretrained", all_iters = false, interior_points = None, refine_points = 1024, classical_iters = None, radial = true, radial_sd = None, model_pulse_sd = None, model_amplification_sd = None, tree_at_prior = false))]
+#[pyo3(signature = (mode = "validation", iters = 4000, rprop = None, methods = "both", init = "pretrained", all_iters = false, interior_points = None, refine_points = 1024, classical_iters = None, radial = false, radial_sd = None, model_pulse_sd = None, model_amplification_sd = None, tree_at_prior = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn study_config<'py>(
     py: Python<'py>,

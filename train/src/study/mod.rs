@@ -87,8 +87,8 @@ pub struct StudyConfig {
     #[serde(default)]
     pub init: Init,
     /// Clinical mode: whether a patient's radial waveform is used when its file has one
-    /// (false: cuff only). Records that predate the choice read true: their patients had no
-    /// waveform, so they were cuff-only either way.
+    /// (false, the default: cuff only). Records that predate the choice read true: their
+    /// patients had no waveform, so they were cuff-only either way.
     #[serde(default = "yes")]
     pub use_radial: bool,
     /// The PINN's tensor precision (f64 in records that predate the choice, when f64 was the
@@ -133,7 +133,7 @@ impl StudyConfig {
             classical_iters: crate::classical::default_max_iters(mode),
             prior: Prior::default(),
             init,
-            use_radial: true,
+            use_radial: false,
             precision: Settings::default().precision,
             self_consistent: Some(Settled::default()),
         }

@@ -120,7 +120,7 @@ def study_config(
     interior_points: int | None = None,
     refine_points: int = 1024,
     classical_iters: int | None = None,
-    radial: bool = True,
+    radial: bool = False,
     radial_sd: float | None = None,
     model_pulse_sd: float | None = None,
     model_amplification_sd: float | None = None,

@@ -151,7 +151,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--refine-points", type=int, default=1024, help="points of the retraining of an untrusted PINN; 0: never")
     ap.add_argument("--classical-iters", type=int, default=None, help="classical optimiser budget (default by mode)")
     ap.add_argument("--radial-sd", type=float, default=None, help="clinical mode: SD of the radial beat's values, mmHg (default 2)")
-    ap.add_argument("--no-radial", action="store_true", help="clinical mode: leave out the patients' radial waveforms")
+    ap.add_argument("--radial", action="store_true", help="clinical mode: fit the patients' radial waveforms as well as the cuff (off by default)")
     ap.add_argument("--tree-at-prior", action="store_true", help="keep each tree fitted at the prior (no refits at the answer)")
     return ap
 
@@ -170,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
             interior_points=args.interior_points,
             refine_points=args.refine_points,
             classical_iters=args.classical_iters,
-            radial=not args.no_radial,
+            radial=args.radial,
             radial_sd=args.radial_sd,
             tree_at_prior=args.tree_at_prior,
         )
