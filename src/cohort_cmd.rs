@@ -26,7 +26,10 @@ pub enum Command {
     /// Draw and simulate a virtual cohort.
     Generate(Args),
     /// Solve and measure the external cohort: PWDB subjects, another model family.
-    External(crate::external_cmd::Args),
+    External(crate::external_cmd::pwdb::Args),
+    /// Solve and measure the ADAN56 family: the population draws on ADAN56's network, a
+    /// family nothing is calibrated on.
+    Adan56(crate::external_cmd::adan56::Args),
 }
 
 /// Arguments of `cohort generate`.
@@ -95,7 +98,8 @@ fn clear_old_cohort(out: &Path, force: bool) -> Result<()> {
 pub fn run(cmd: &Command) -> Result<()> {
     let args = match cmd {
         Command::Generate(args) => args,
-        Command::External(args) => return crate::external_cmd::run(args),
+        Command::External(args) => return crate::external_cmd::pwdb::run(args),
+        Command::Adan56(args) => return crate::external_cmd::adan56::run(args),
     };
     anyhow::ensure!(args.n >= 1, "--n must be at least 1");
     anyhow::ensure!(

@@ -1,6 +1,7 @@
-//! The external cohort (issue 51): subjects of another published model family, PWDB
-//! ([`crate::pwdb`]), each solved on its own 116-artery network with our forward solver and
-//! measured as a clinic would:
+//! The external cohorts (issue 51): subjects of other published model families, PWDB
+//! ([`crate::pwdb`], each subject on its own 116-artery network) and ADAN56
+//! ([`crate::adan56`]), solved with our forward solver and measured as a clinic would
+//! ([`measure`]):
 //! - the cuff: the simulated cuff site's SBP and DBP plus a seeded device error
 //!   ([`crate::cohort::cuff_errors`], SD 5 mmHg by default, the error the posterior assumes);
 //! - cfPWV foot to foot on the carotid and femoral traces over the path-length estimate
@@ -8,8 +9,8 @@
 //! - the radial beat: a tonometer recording of the wrist site with white noise
 //!   ([`crate::cohort::radial_recording`]), calibrated to the cuff's MAP and DBP as a
 //!   tonometer stores it ([`calibrated_to_cuff`]);
-//! - age from PWDB; sex male and height 1.70 m, the person PWDB's baseline network and
-//!   openBF's generator stand for (PWDB varies neither).
+//! - age from the family; sex male and height 1.70 m, the person PWDB's baseline network and
+//!   openBF's generator stand for (neither family varies them).
 //!
 //! The truth is the subject's own: CO and SV the net flow through its aortic root, central SBP
 //! and DBP at the root. No multipliers are recorded: the subject is not made from ours.
@@ -56,16 +57,26 @@ impl Default for Measurement {
     }
 }
 
-/// A solved, measured external subject.
+/// Who a subject is, as a clinic records it: the patient file's id, age and heart rate, and
+/// the index that seeds its recording's noise.
 #[derive(Debug, Clone)]
-pub struct ExternalSubject {
-    /// PWDB's configuration.
-    pub config: Config,
-    /// Its half of the cohort.
-    pub half: Half,
+pub struct Person {
+    /// Patient id.
+    pub id: String,
+    /// Age, years.
+    pub age_years: f64,
+    /// Heart rate, bpm (the tree's inflow period).
+    pub hr_bpm: f64,
+    /// Index of the subject's noise stream ([`radial_recording`]).
+    pub index: usize,
+}
+
+/// A solved subject measured as a clinic would.
+#[derive(Debug, Clone)]
+pub struct Measured {
     /// The patient file (the clinic's measurements; the truth under `known`).
     pub patient: Patient,
-    /// The radial recording.
+    /// The radial recording, calibrated to the cuff.
     pub radial: RadialWaveform,
     /// The solution's metrics (the truth).
     pub metrics: ClinicalMetrics,
@@ -77,33 +88,52 @@ pub struct ExternalSubject {
     pub solution: Solution,
 }
 
+/// A solved, measured PWDB subject.
+#[derive(Debug, Clone)]
+pub struct ExternalSubject {
+    /// PWDB's configuration.
+    pub config: Config,
+    /// Its half of the cohort.
+    pub half: Half,
+    /// What was measured.
+    pub measured: Measured,
+}
+
 /// A subject that could not be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ExternalError {
-    /// The data.
+    /// The PWDB data.
     #[error(transparent)]
     Pwdb(#[from] PwdbError),
+    /// The subject's tree.
+    #[error("{id}: the tree: {source}")]
+    Tree {
+        /// Patient id.
+        id: String,
+        /// Cause.
+        source: crate::TreeError,
+    },
     /// The forward solve.
-    #[error("PWDB subject {number}: {source}")]
+    #[error("{id}: {source}")]
     Solver {
-        /// Subject number.
-        number: u32,
+        /// Patient id.
+        id: String,
         /// Cause.
         source: crate::SolverError,
     },
     /// The measurement.
-    #[error("PWDB subject {number}: {reason}")]
+    #[error("{id}: {reason}")]
     Measurement {
-        /// Subject number.
-        number: u32,
+        /// Patient id.
+        id: String,
         /// What could not be measured.
         reason: String,
     },
     /// The measured reading is not a valid patient (e.g. outside the accepted ranges).
-    #[error("PWDB subject {number}: the measured reading is not a valid patient: {source}")]
+    #[error("{id}: the measured reading is not a valid patient: {source}")]
     Patient {
-        /// Subject number.
-        number: u32,
+        /// Patient id.
+        id: String,
         /// Cause.
         source: crate::patient::PatientError,
     },
@@ -146,37 +176,61 @@ pub fn simulate(
     cuff_error_mmhg: (f64, f64),
 ) -> Result<ExternalSubject, ExternalError> {
     let (config, tree) = subject_tree(dir, number)?;
-    let cfg = SolverConfig::wave_speed_grid(&tree);
-    let solver = |source| ExternalError::Solver { number, source };
-    let solution = Solver::new(&tree, &cfg)
+    let person = Person {
+        id: subject_id(number),
+        age_years: config.age_years,
+        hr_bpm: config.hr_bpm,
+        index: number as usize,
+    };
+    Ok(ExternalSubject {
+        half: Half::of(number),
+        config,
+        measured: measure(&tree, &person, m, cuff_error_mmhg)?,
+    })
+}
+
+/// Solves `tree` (its inflow at `person`'s heart rate) and measures it as a clinic would: the
+/// cuff with the device error `cuff_error_mmhg` (SBP, DBP), cfPWV foot to foot, and the
+/// radial recording of `m` calibrated to the cuff. The person is male and [`PWDB_HEIGHT_M`]
+/// tall (the external families vary neither).
+pub fn measure(
+    tree: &crate::Tree,
+    person: &Person,
+    m: &Measurement,
+    cuff_error_mmhg: (f64, f64),
+) -> Result<Measured, ExternalError> {
+    let id = || person.id.clone();
+    let cfg = SolverConfig::wave_speed_grid(tree);
+    let solver = |source| ExternalError::Solver { id: id(), source };
+    let solution = Solver::new(tree, &cfg)
         .map_err(solver)?
         .run_periodic(&mut |_| true)
         .map_err(solver)?;
     let unmeasured = |reason: &str| ExternalError::Measurement {
-        number,
+        id: id(),
         reason: reason.into(),
     };
-    let metrics = ClinicalMetrics::of(&tree, &solution);
+    let metrics = ClinicalMetrics::of(tree, &solution);
     let cuff = metrics.cuff.ok_or_else(|| unmeasured("the network has no cuff site"))?;
-    let transit = foot_to_foot_cfpwv(&tree, &solution)
+    let transit = foot_to_foot_cfpwv(tree, &solution)
         .map_err(|e| unmeasured(&e.to_string()))?
         .ok_or_else(|| unmeasured("no foot-to-foot transit between the carotid and femoral traces"))?;
-    let raw = radial_recording(&solution, &m.recording, m.seed, number as usize)
+    let raw = radial_recording(&solution, &m.recording, m.seed, person.index)
         .ok_or_else(|| unmeasured("the network has no radial site"))?;
     let reading = (cuff.sbp_mmhg + cuff_error_mmhg.0, cuff.dbp_mmhg + cuff_error_mmhg.1);
-    let radial = calibrated_to_cuff(&raw, config.hr_bpm, reading)
+    let radial = calibrated_to_cuff(&raw, person.hr_bpm, reading)
         .ok_or_else(|| unmeasured("the radial recording is flat or has no whole beat"))?;
     let patient = Patient {
         schema_version: PATIENT_SCHEMA_VERSION,
-        id: subject_id(number),
-        age_years: config.age_years,
+        id: id(),
+        age_years: person.age_years,
         sex: Sex::Male,
         height_m: PWDB_HEIGHT_M,
         weight_kg: None,
-        heart_rate_bpm: config.hr_bpm,
+        heart_rate_bpm: person.hr_bpm,
         cfpwv_m_s: transit.cfpwv_m_s,
-        cuff_sbp_mmhg: cuff.sbp_mmhg + cuff_error_mmhg.0,
-        cuff_dbp_mmhg: cuff.dbp_mmhg + cuff_error_mmhg.1,
+        cuff_sbp_mmhg: reading.0,
+        cuff_dbp_mmhg: reading.1,
         radial_waveform: None,
         known: Some(Known {
             co_l_min: Some(metrics.co_l_min),
@@ -190,10 +244,8 @@ pub fn simulate(
     patient
         .validate()
         .and_then(|()| radial.validate(&patient.id, patient.period_s(), reading))
-        .map_err(|source| ExternalError::Patient { number, source })?;
-    Ok(ExternalSubject {
-        half: Half::of(number),
-        config,
+        .map_err(|source| ExternalError::Patient { id: id(), source })?;
+    Ok(Measured {
         patient,
         radial,
         metrics,

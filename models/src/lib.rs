@@ -12,6 +12,7 @@
 //! assert!(solution.rms_mmhg < 0.1);
 //! ```
 
+pub mod adan56;
 pub mod clinic;
 pub mod cohort;
 pub mod error;

@@ -36,6 +36,7 @@ const BUILTINS: &[Builtin] = &[
     builtin!("boileau_cca", "boileau_cca"),
     builtin!("boileau_uta", "boileau_uta"),
     builtin!("boileau_ibif", "boileau_ibif"),
+    builtin!("adan56", "adan56"),
 ];
 
 /// Ids of the built-in trees.

@@ -5,7 +5,8 @@ Usage, from the repository root:  python3 models/trees/sources/convert.py DATA_D
 
 DATA_DIR (required) holds the source files, laid out as models/trees/README.md describes:
 reymond2009/reymond_full96_{vessels,terminals}.csv, reymond2009/raw/ReymondInflow__669b87c.csv
-and boileau2015/{cca,uta,ibif}/{case}.yaml, {case}_inlet.dat. The outputs are committed
+boileau2015/{cca,uta,ibif}/{case}.yaml, {case}_inlet.dat and boileau2015/adan56/adan56.yaml,
+adan56_inlet.dat. The outputs are committed
 (models/trees/*.toml except reymond8.toml, models/trees/inflow/*.csv); this script is kept so
 that the conversion can be audited and repeated. See models/trees/README.md for the sources
 (upstream repositories, commits, licences) and every choice made here.
@@ -207,9 +208,98 @@ def boileau(data, out):
               "t_s,q_m3_s\n" + "".join(f"{float(t)!r},{float(q)!r}\n" for t, q in rows))
 
 
+def openbf_wall_thickness(r0):
+    """openBF's empirical wall thickness at radius r0 (m), used where a vessel gives no h0."""
+    return r0 * (0.2802 * math.exp(-505.3 * r0) + 0.1324 * math.exp(-11.14 * r0))
+
+
+def adan56(data, out):
+    import re
+
+    text = open(f"{data}/boileau2015/adan56/adan56.yaml").read()
+    rho = float(re.search(r"rho:\s*([0-9.eE+-]+)", text).group(1))
+    mu = float(re.search(r"mu:\s*([0-9.eE+-]+)", text).group(1))
+    vessels = []
+    for b in text.split("  - label:")[1:]:
+        def g(k):
+            m = re.search(rf"\b{k}:\s*([0-9.eE+-]+)", b)
+            return float(m.group(1)) if m else None
+        vessels.append(dict(label=b.split()[0], sn=int(g("sn")), tn=int(g("tn")), L=g("L"), E=g("E"), Rp=g("Rp"),
+                            Rd=g("Rd"), gamma=g("gamma_profile"), pext=g("Pext"), R1=g("R1"), R2=g("R2"), Cc=g("Cc")))
+    (gamma,) = {v["gamma"] for v in vessels}
+    (pext,) = {v["pext"] for v in vessels}
+    index = {v["label"]: i for i, v in enumerate(vessels, start=1)}
+    sites = [
+        ("aortic_root", "aortic_arch_I", 0.0),
+        ("cuff", "brachial_R", 0.6),
+        ("radial", "radial_R", 0.9),
+        ("carotid", "common_carotid_R", 0.5),
+        ("femoral", "femoral_R_I", 0.5),
+    ]
+    lines = [
+        "# ADAN56 (Boileau 2015 benchmark 6; Blanco et al. 2015's ADAN model reduced to 56 arteries, 77 segments,",
+        "# 31 WK3 terminals). Converted by models/trees/sources/convert.py from openBF's parameter set",
+        "# (models/boileau2015/adan56/adan56.yaml, openBF commit 45e5e38); see models/trees/README.md.",
+        "schema_version = 1",
+        'id = "adan56"',
+        'description = "ADAN56: Boileau 2015 benchmark 6, 77 segments, linear elastic law, wall thickness by openBF\'s h(R0)"',
+        'source = "Boileau et al. 2015 IJNMBE 31(10) e02732; Blanco et al. 2015 IEEE TBME 62:736; openBF 45e5e38 (Apache-2.0)"',
+        "inlet_vessel = 1",
+        "venous_pressure_pa = 0.0",
+        "",
+        "[inflow]",
+        'file = "inflow/adan56.csv"',
+        "",
+        "[blood]",
+        f"density_kg_m3 = {fmt(rho)}",
+        f"viscosity_pa_s = {fmt(mu)}",
+        "",
+        "[profile]",
+        "alpha = 1.0",
+        f"gamma = {fmt(gamma)}",
+        "",
+        "[tube_law]",
+        'kind = "elastic"',
+        f"external_pressure_pa = {fmt(pext)}",
+        "",
+    ]
+    for name, label, xi in sites:
+        lines += ["[[site]]", f'name = "{name}"', f"vessel = {index[label]}", f"xi = {fmt(xi)}", ""]
+    for i, v in enumerate(vessels, start=1):
+        daughters = [j for j, w in enumerate(vessels, start=1) if w["sn"] == v["tn"]]
+        lines += [
+            "[[vessel]]",
+            f"id = {i}",
+            f'name = "{v["label"]}"',
+            f"length_m = {fmt(v['L'])}",
+            f"radius_proximal_m = {fmt(v['Rp'])}",
+            f"radius_distal_m = {fmt(v['Rd'])}",
+            f"youngs_modulus_pa = {fmt(v['E'])}",
+            # One thickness per vessel: openBF's h(R0) at the mean radius (openBF evaluates it
+            # node by node along a tapered vessel).
+            f"wall_thickness_m = {openbf_wall_thickness(0.5 * (v['Rp'] + v['Rd']))!r}",
+            f"daughters = {daughters}",
+            "",
+        ]
+    for i, v in enumerate(vessels, start=1):
+        if v["R1"] is not None:
+            lines += [
+                "[[windkessel]]",
+                f"vessel = {i}",
+                f"r1_pa_s_m3 = {fmt(v['R1'])}",
+                f"r2_pa_s_m3 = {fmt(v['R2'])}",
+                f"c_m3_pa = {fmt(v['Cc'])}",
+                "",
+            ]
+    write(f"{out}/adan56.toml", "\n".join(lines))
+    rows = [l.split() for l in open(f"{data}/boileau2015/adan56/adan56_inlet.dat") if l.strip()]
+    write(f"{out}/inflow/adan56.csv", "t_s,q_m3_s\n" + "".join(f"{float(t)!r},{float(q)!r}\n" for t, q in rows))
+
+
 if __name__ == "__main__":
     data = sys.argv[1] if len(sys.argv) == 2 else sys.exit(__doc__)
     out = "models/trees"
     os.makedirs(f"{out}/inflow", exist_ok=True)
     reymond(data, out)
     boileau(data, out)
+    adan56(data, out)

@@ -1,0 +1,197 @@
+//! `hemopinn cohort external`: the external cohort of PWDB subjects
+//! ([`hemopinn_models::external`]), resumable ([`super`]).
+//!
+//! Layout of `--out`: `settings.json`; `calibration/patients/` and `held_out/patients/` (each
+//! a cohort folder `hemopinn validate --cohort` takes); `records/pwdb_NNNN.json`; and
+//! `external.csv`, one row per subject, rebuilt from the records at the end of every run.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use hemopinn_models::cohort::cuff_errors;
+use hemopinn_models::external::{ExternalSubject, simulate, subject_id};
+use hemopinn_models::pwdb::{Half, SUBJECT_STRIDE, SUBJECTS, cohort_subjects, default_data_dir};
+use serde::{Deserialize, Serialize};
+
+use super::{Outcome, Settings, claim, solve_all, write_patient, write_records_csv, write_truth};
+use crate::output::write_json;
+
+/// Version of `settings.json` and the records (2: the radial recordings calibrated to the
+/// cuff).
+const SCHEMA: u32 = 2;
+
+/// Arguments of `cohort external`.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Output folder (resumed when it holds a cohort of the same settings).
+    #[arg(long)]
+    out: PathBuf,
+    /// Only the first N subjects of the cohort (every 13th PWDB subject from 1; 337 in all).
+    #[arg(long)]
+    first: Option<usize>,
+    /// How the clinic measures.
+    #[command(flatten)]
+    clinic: super::ClinicArgs,
+    /// The PWDB data folder (configurations, geometry, names, flow template).
+    #[arg(long)]
+    pwdb: Option<PathBuf>,
+}
+
+/// One subject's line of `external.csv`: what was measured, or why it could not be.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Record {
+    number: u32,
+    half: Half,
+    outcome: Outcome<Solved>,
+}
+
+/// A solved subject's configuration, truth and measurements.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Solved {
+    age_years: f64,
+    hr_bpm: f64,
+    lvet_ms: f64,
+    pwdb_sv_ml: f64,
+    pwdb_mbp_mmhg: f64,
+    co_l_min: f64,
+    sv_ml: f64,
+    csbp_mmhg: f64,
+    cdbp_mmhg: f64,
+    cuff_sbp_true_mmhg: f64,
+    cuff_dbp_true_mmhg: f64,
+    cuff_error_sbp_mmhg: f64,
+    cuff_error_dbp_mmhg: f64,
+    cfpwv_m_s: f64,
+    path_m: f64,
+    cycles: usize,
+    solve_s: f64,
+}
+
+impl Record {
+    fn of(s: &ExternalSubject, solve_s: f64) -> Self {
+        let (m, c) = (&s.measured.metrics, &s.config);
+        let cuff = m.cuff.expect("a measured subject has a cuff");
+        Self {
+            number: c.number,
+            half: s.half,
+            outcome: Outcome::Solved(Solved {
+                age_years: c.age_years,
+                hr_bpm: c.hr_bpm,
+                lvet_ms: c.lvet_ms,
+                pwdb_sv_ml: c.sv_ml,
+                pwdb_mbp_mmhg: c.mbp_mmhg,
+                co_l_min: m.co_l_min,
+                sv_ml: m.sv_ml,
+                csbp_mmhg: m.central.sbp_mmhg,
+                cdbp_mmhg: m.central.dbp_mmhg,
+                cuff_sbp_true_mmhg: cuff.sbp_mmhg,
+                cuff_dbp_true_mmhg: cuff.dbp_mmhg,
+                cuff_error_sbp_mmhg: s.measured.cuff_error_mmhg.0,
+                cuff_error_dbp_mmhg: s.measured.cuff_error_mmhg.1,
+                cfpwv_m_s: s.measured.transit.cfpwv_m_s,
+                path_m: s.measured.transit.path_m,
+                cycles: s.measured.solution.cycles,
+                solve_s,
+            }),
+        }
+    }
+
+    const HEADER: &str = "number,half,status,age_years,hr_bpm,lvet_ms,pwdb_sv_ml,pwdb_mbp_mmhg,co_l_min,sv_ml,\
+                          csbp_mmhg,cdbp_mmhg,cuff_sbp_true_mmhg,cuff_dbp_true_mmhg,cuff_error_sbp_mmhg,\
+                          cuff_error_dbp_mmhg,cfpwv_m_s,path_m,cycles,solve_s";
+
+    fn csv_row(&self) -> String {
+        let head = format!("{},{}", self.number, self.half.name());
+        match &self.outcome {
+            Outcome::Failed(reason) => format!("{head},\"failed: {}\"{}", reason.replace('"', "'"), ",".repeat(17)),
+            Outcome::Solved(r) => format!(
+                "{head},ok,{:.0},{:.3},{:.0},{:.3},{:.3},{:.4},{:.3},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.3},{:.4},{},{:.1}",
+                r.age_years,
+                r.hr_bpm,
+                r.lvet_ms,
+                r.pwdb_sv_ml,
+                r.pwdb_mbp_mmhg,
+                r.co_l_min,
+                r.sv_ml,
+                r.csbp_mmhg,
+                r.cdbp_mmhg,
+                r.cuff_sbp_true_mmhg,
+                r.cuff_dbp_true_mmhg,
+                r.cuff_error_sbp_mmhg,
+                r.cuff_error_dbp_mmhg,
+                r.cfpwv_m_s,
+                r.path_m,
+                r.cycles,
+                r.solve_s
+            ),
+        }
+    }
+}
+
+fn record_path(out: &Path, number: u32) -> PathBuf {
+    out.join("records").join(format!("{}.json", subject_id(number)))
+}
+
+/// Writes one solved subject's patient file, recording and record.
+fn write_subject(out: &Path, s: &ExternalSubject, solve_s: f64) -> Result<()> {
+    write_patient(&out.join(s.half.name()), &s.measured)?;
+    write_json(&record_path(out, s.config.number), &Record::of(s, solve_s))
+}
+
+/// Runs the subcommand.
+pub fn run(args: &Args) -> Result<()> {
+    let data = args.pwdb.clone().unwrap_or_else(default_data_dir);
+    let measurement = args.clinic.measurement()?;
+    // One error per PWDB subject number, so a subject's reading does not depend on which
+    // others are in the run.
+    let errors =
+        cuff_errors(SUBJECTS as usize, args.clinic.seed, args.clinic.cuff_error_sd).context("--cuff-error-sd")?;
+    let settings = Settings {
+        schema: SCHEMA,
+        family: "pwdb".into(),
+        stride: Some(SUBJECT_STRIDE),
+        subjects: None,
+        measurement,
+    };
+    let mut subjects = cohort_subjects();
+    if let Some(n) = args.first {
+        anyhow::ensure!(n >= 1, "--first must be at least 1");
+        subjects.truncate(n);
+    }
+    claim(&args.out, &settings)?;
+    for half in [Half::Calibration, Half::HeldOut] {
+        let truth = format!(
+            "the {} half of the external cohort: PWDB subjects (Charlton et al. 2019), each forward-solved on its own 116-artery \
+             network, {}",
+            half.name().replace('_', "-"),
+            args.clinic.described()
+        );
+        write_truth(&args.out.join(half.name()), &truth)?;
+    }
+    let todo: Vec<u32> = subjects
+        .iter()
+        .copied()
+        .filter(|&n| !record_path(&args.out, n).exists())
+        .collect();
+    let run = solve_all(&args.out, subjects.len(), &todo, |n, t0| {
+        match simulate(&data, n, &measurement, errors[n as usize - 1]) {
+            Ok(s) => write_subject(&args.out, &s, t0.elapsed().as_secs_f64())?,
+            Err(e) => {
+                let r = Record {
+                    number: n,
+                    half: Half::of(n),
+                    outcome: Outcome::Failed(e.to_string()),
+                };
+                write_json(&record_path(&args.out, n), &r)?;
+                return Ok(Some(format!("{}: failed, recorded: {e}", subject_id(n))));
+            }
+        }
+        Ok(None)
+    })?;
+    let rows = subjects.iter().map(|&n| record_path(&args.out, n));
+    let (ok, failed, missing) =
+        write_records_csv(&args.out.join("external.csv"), Record::HEADER, rows, |r: &Record| {
+            (r.csv_row(), matches!(r.outcome, Outcome::Solved(_)))
+        })?;
+    run.finish("external cohort", ok, failed, missing, &args.out)
+}
