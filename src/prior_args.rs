@@ -4,7 +4,7 @@
 use hemopinn_models::patient::Patient;
 use hemopinn_train::posterior::{
     DEFAULT_AMPLIFICATION_LOG_SD, DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U,
-    DEFAULT_PULSE_LOG_SD, DEFAULT_RADIAL_SD_MMHG, Prior,
+    DEFAULT_PULSE_LOG_SD, DEFAULT_RADIAL_SD_MMHG, Prior, PriorField,
 };
 
 /// Prior SDs and the cuff's measurement error.
@@ -38,8 +38,8 @@ pub struct PriorArgs {
     #[arg(long, default_value_t = DEFAULT_AMPLIFICATION_LOG_SD)]
     model_amplification_sd: f64,
     /// Clinical mode: fit the patient file's radial waveform as well as the cuff. Off by
-    /// default: on PWDB's held-out half the beat made CO's spread twice the cuff's and its
-    /// intervals cover 56% (`docs/validation/external/`), so the cuff alone is the default.
+    /// default: on PWDB's held-out half the beat made CO's spread nearly twice the cuff's and
+    /// its intervals cover 59% (`docs/validation/external/`).
     #[arg(long, overrides_with = "no_radial")]
     radial: bool,
     /// Clinical mode: the cuff alone, leaving out any radial waveform (the default; kept so that
@@ -61,24 +61,17 @@ impl PriorArgs {
             amplification_log_sd: self.model_amplification_sd,
             resistance_follows_flow: true,
         };
-        for (flag, v) in [
-            ("--model-pulse-sd", self.model_pulse_sd),
-            ("--model-amplification-sd", self.model_amplification_sd),
-        ] {
-            if !(v >= 0.0 && v.is_finite()) {
-                anyhow::bail!("{flag} {v}: must be a finite number >= 0");
-            }
-        }
-        for (flag, v) in [
-            ("--cuff-sd", self.cuff_sd),
-            ("--radial-sd", self.radial_sd),
-            ("--prior-sd-u", self.prior_sd_u),
-            ("--prior-sd-rt", self.prior_sd_rt),
-            ("--prior-sd-ct", self.prior_sd_ct),
-        ] {
-            if !(v > 0.0 && v.is_finite()) {
-                anyhow::bail!("{flag} {v}: must be a finite number > 0");
-            }
+        if let Some((field, v, rule)) = prior.first_invalid() {
+            let flag = match field {
+                PriorField::LogSdU => "--prior-sd-u",
+                PriorField::LogSdRt => "--prior-sd-rt",
+                PriorField::LogSdCt => "--prior-sd-ct",
+                PriorField::CuffSd => "--cuff-sd",
+                PriorField::RadialSd => "--radial-sd",
+                PriorField::PulseLogSd => "--model-pulse-sd",
+                PriorField::AmplificationLogSd => "--model-amplification-sd",
+            };
+            anyhow::bail!("{flag} {v}: {rule}");
         }
         Ok(prior)
     }

@@ -25,14 +25,11 @@ use crate::external::{ExternalError, Measured, Measurement, Person, measure};
 use crate::patient::population::mcveigh_compliance_factor;
 use crate::patient::template::inflow_template;
 use crate::tree::capped_resistances;
-use crate::units::mmhg_to_pa;
+use crate::units::{M3_PER_ML, mmhg_to_pa};
 use crate::{Tree, TreeError};
 
 /// The built-in tree's id.
 pub const TREE_ID: &str = "adan56";
-
-/// m^3 per ml.
-const M3_PER_ML: f64 = 1e-6;
 
 /// The patient id of ADAN56 subject `number` (1-based).
 pub fn subject_id(number: usize) -> String {

@@ -10,6 +10,13 @@
 use crate::Tree;
 use crate::solver::Solution;
 
+/// Mean arterial pressure of a cuff's (SBP, DBP) by the one-third rule, DBP + (SBP - DBP) / 3,
+/// mmHg: the clinic's convention, and the one mean every part of the project takes from a
+/// reading (the prior's resistance, the pulse gain, the tonometer's calibration).
+pub fn one_third_rule_map_mmhg(sbp_mmhg: f64, dbp_mmhg: f64) -> f64 {
+    dbp_mmhg + (sbp_mmhg - dbp_mmhg) / 3.0
+}
+
 /// The foot of the pulse in a periodic pressure trace sampled uniformly over `period_s`
 /// (sample k at k T / n), s in [0, T); None for a trace without an upstroke.
 pub fn foot_time_s(p: &[f64], period_s: f64) -> Option<f64> {

@@ -160,7 +160,7 @@ pub fn calibrated_to_cuff(w: &RadialWaveform, hr_bpm: f64, (sbp, dbp): (f64, f64
     if (mean - min).is_nan() || mean - min <= 1e-3 {
         return None;
     }
-    let map = dbp + (sbp - dbp) / 3.0;
+    let map = crate::clinic::one_third_rule_map_mmhg(sbp, dbp);
     let gain = (map - dbp) / (mean - min);
     let pressure_mmhg = w.pressure_mmhg.iter().map(|p| dbp + gain * (p - min)).collect();
     Some(RadialWaveform::from_samples(w.time_s.clone(), pressure_mmhg))

@@ -295,7 +295,7 @@ impl Patient {
 
     /// Mean arterial pressure from the cuff, one-third rule: DBP + (SBP - DBP) / 3, mmHg.
     pub fn cuff_map_mmhg(&self) -> f64 {
-        self.cuff_dbp_mmhg + (self.cuff_sbp_mmhg - self.cuff_dbp_mmhg) / 3.0
+        crate::clinic::one_third_rule_map_mmhg(self.cuff_sbp_mmhg, self.cuff_dbp_mmhg)
     }
 }
 

@@ -180,7 +180,7 @@ impl Scaling {
         let co_prior = patient.heart_rate_bpm * sv_prior_ml;
         let co_ref = REFERENCE_HR_BPM * REFERENCE_SV_ML;
         let (rs, rd) = REFERENCE_CUFF_MMHG;
-        let map_ref = rd + (rs - rd) / 3.0;
+        let map_ref = crate::clinic::one_third_rule_map_mmhg(rs, rd);
         let resistance = (patient.cuff_map_mmhg() / co_prior) / (map_ref / co_ref) * lambda_rt;
         let mut s = Self {
             length: patient.height_m / REFERENCE_HEIGHT_M,

@@ -5,7 +5,7 @@
 
 use std::path::PathBuf;
 
-use hemopinn_train::posterior::Prior;
+use hemopinn_train::posterior::{Prior, PriorField};
 use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::Mode;
 use hemopinn_train::study::report::Report;
@@ -63,30 +63,22 @@ pub fn study_config<'py>(
         }
     };
     let defaults = StudyConfig::default_for(mode);
-    let radial_sd_mmhg = radial_sd.unwrap_or(defaults.prior.radial_sd_mmhg);
-    if !(radial_sd_mmhg > 0.0 && radial_sd_mmhg.is_finite()) {
-        return Err(value_error(format!(
-            "radial_sd = {radial_sd_mmhg}: the radial beat's SD in mmHg must be finite and > 0"
-        )));
-    }
-    let pulse_log_sd = model_pulse_sd.unwrap_or(defaults.prior.pulse_log_sd);
-    if !(pulse_log_sd >= 0.0 && pulse_log_sd.is_finite()) {
-        return Err(value_error(format!(
-            "model_pulse_sd = {pulse_log_sd}: the model-form term's SD of ln g must be finite and >= 0"
-        )));
-    }
-    let amplification_log_sd = model_amplification_sd.unwrap_or(defaults.prior.amplification_log_sd);
-    if !(amplification_log_sd >= 0.0 && amplification_log_sd.is_finite()) {
-        return Err(value_error(format!(
-            "model_amplification_sd = {amplification_log_sd}: the amplification term's SD of ln a must be finite and >= 0"
-        )));
-    }
     let prior = Prior {
-        radial_sd_mmhg,
-        pulse_log_sd,
-        amplification_log_sd,
+        radial_sd_mmhg: radial_sd.unwrap_or(defaults.prior.radial_sd_mmhg),
+        pulse_log_sd: model_pulse_sd.unwrap_or(defaults.prior.pulse_log_sd),
+        amplification_log_sd: model_amplification_sd.unwrap_or(defaults.prior.amplification_log_sd),
         ..defaults.prior
     };
+    if let Some((field, v, rule)) = prior.first_invalid() {
+        // Only the three SDs this function takes can be out of range; the rest are defaults.
+        let keyword = match field {
+            PriorField::RadialSd => "radial_sd",
+            PriorField::PulseLogSd => "model_pulse_sd",
+            PriorField::AmplificationLogSd => "model_amplification_sd",
+            other => other.name(),
+        };
+        return Err(value_error(format!("{keyword} = {v}: {rule}")));
+    }
     let config = StudyConfig {
         methods,
         schedule: Schedule {

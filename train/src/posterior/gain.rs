@@ -14,6 +14,8 @@
 //! model that makes 1.4 times the patient's pulse, whose gain is 0.71), and the central SBP it
 //! corrects by (1 + delta) was 0.60 of the model's pulse above the mean where 0.71 is right.
 
+use hemopinn_models::clinic::one_third_rule_map_mmhg;
+
 /// Gauss-Newton steps at most; each halves the error at worst, and the minimum is reached to
 /// rounding in under ten from delta = 0 for any gain within 5 prior SDs.
 const MAX_STEPS: usize = 60;
@@ -24,7 +26,7 @@ pub fn gain_mode(model: (f64, f64), reading: (f64, f64), cuff_sd_mmhg: f64, gain
     if gain_log_sd <= 0.0 {
         return 0.0;
     }
-    let map = model.1 + (model.0 - model.1) / 3.0;
+    let map = one_third_rule_map_mmhg(model.0, model.1);
     let p = [model.0 - map, model.1 - map];
     let (v, g2) = (cuff_sd_mmhg.powi(2), gain_log_sd.powi(2));
     let pp = p[0] * p[0] + p[1] * p[1];
@@ -46,11 +48,11 @@ pub fn gain_mode(model: (f64, f64), reading: (f64, f64), cuff_sd_mmhg: f64, gain
 
 #[cfg(test)]
 mod tests {
-    use super::gain_mode;
+    use super::{gain_mode, one_third_rule_map_mmhg};
 
     /// The (SBP, DBP) pair `p` with its pulse scaled by `g` about its one-third-rule mean.
     fn about_mean(p: (f64, f64), g: f64) -> (f64, f64) {
-        let map = p.1 + (p.0 - p.1) / 3.0;
+        let map = one_third_rule_map_mmhg(p.0, p.1);
         (map + g * (p.0 - map), map + g * (p.1 - map))
     }
 

@@ -20,7 +20,7 @@ pub use linearisation::{Linearisation, RadialRows};
 pub use mode::{PosteriorMode, STEP_TOLERANCE, gauss_newton_step, log_multipliers, multipliers_at, posterior_mode};
 pub use prior::{
     DEFAULT_AMPLIFICATION_LOG_SD, DEFAULT_CUFF_SD_MMHG, DEFAULT_LOG_SD_CT, DEFAULT_LOG_SD_RT, DEFAULT_LOG_SD_U,
-    DEFAULT_PULSE_LOG_SD, DEFAULT_RADIAL_SD_MMHG, Prior,
+    DEFAULT_PULSE_LOG_SD, DEFAULT_RADIAL_SD_MMHG, Prior, PriorField,
 };
 pub use rows::{Rows, cuff_misfit_sds, cuff_whitening, pulse_direction};
 pub(crate) use sensitivity::solve_with_radial;

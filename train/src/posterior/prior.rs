@@ -120,29 +120,35 @@ impl Prior {
         [self.log_sd_u, self.log_sd_rt, self.log_sd_ct]
     }
 
-    /// Checks that every SD is finite and positive (the model-form terms' may be 0: none).
-    pub fn validate(&self) -> Result<(), TrainError> {
-        for (name, v) in [
-            ("prior pulse_log_sd", self.pulse_log_sd),
-            ("prior amplification_log_sd", self.amplification_log_sd),
-        ] {
-            if !(v >= 0.0 && v.is_finite()) {
-                return Err(TrainError::setting(name, v, "must be finite and >= 0"));
-            }
-        }
-        let named = [
-            ("prior log_sd_u", self.log_sd_u),
-            ("prior log_sd_rt", self.log_sd_rt),
-            ("prior log_sd_ct", self.log_sd_ct),
-            ("prior cuff_sd_mmhg", self.cuff_sd_mmhg),
-            ("prior radial_sd_mmhg", self.radial_sd_mmhg),
+    /// The first SD out of its range, its value and the range it must be in, or None. The one
+    /// statement of the rule: every SD finite and positive, the model-form terms' finite and
+    /// >= 0 (0: none). Front ends name the field as their user typed it.
+    pub fn first_invalid(&self) -> Option<(PriorField, f64, &'static str)> {
+        use PriorField::*;
+        let zero_allowed = [
+            (PulseLogSd, self.pulse_log_sd),
+            (AmplificationLogSd, self.amplification_log_sd),
         ];
-        for (name, v) in named {
-            if !(v > 0.0 && v.is_finite()) {
-                return Err(TrainError::setting(name, v, "must be finite and > 0"));
-            }
+        let positive = [
+            (LogSdU, self.log_sd_u),
+            (LogSdRt, self.log_sd_rt),
+            (LogSdCt, self.log_sd_ct),
+            (CuffSd, self.cuff_sd_mmhg),
+            (RadialSd, self.radial_sd_mmhg),
+        ];
+        let bad_zero = zero_allowed.into_iter().find(|&(_, v)| !(v >= 0.0 && v.is_finite()));
+        let bad_positive = || positive.into_iter().find(|&(_, v)| !(v > 0.0 && v.is_finite()));
+        bad_zero
+            .map(|(f, v)| (f, v, "must be a finite number >= 0"))
+            .or_else(|| bad_positive().map(|(f, v)| (f, v, "must be a finite number > 0")))
+    }
+
+    /// Checks every SD ([`Self::first_invalid`]), naming the field.
+    pub fn validate(&self) -> Result<(), TrainError> {
+        match self.first_invalid() {
+            Some((field, v, rule)) => Err(TrainError::setting(field.name(), v, rule)),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     /// The cuff's misfit without the model-form term (validation mode, where the model is the
@@ -187,5 +193,39 @@ impl Prior {
     /// 1/2 theta^T P theta ([`Self::precision`]).
     pub fn prior_cost(&self, theta: [f64; 3]) -> f64 {
         0.5 * self.prior_sds(theta).iter().map(|z| z * z).sum::<f64>()
+    }
+}
+
+/// A constant of the [`Prior`], for an error that names it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PriorField {
+    /// [`Prior::log_sd_u`].
+    LogSdU,
+    /// [`Prior::log_sd_rt`].
+    LogSdRt,
+    /// [`Prior::log_sd_ct`].
+    LogSdCt,
+    /// [`Prior::cuff_sd_mmhg`].
+    CuffSd,
+    /// [`Prior::radial_sd_mmhg`].
+    RadialSd,
+    /// [`Prior::pulse_log_sd`].
+    PulseLogSd,
+    /// [`Prior::amplification_log_sd`].
+    AmplificationLogSd,
+}
+
+impl PriorField {
+    /// The field's name in a settings file.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::LogSdU => "prior log_sd_u",
+            Self::LogSdRt => "prior log_sd_rt",
+            Self::LogSdCt => "prior log_sd_ct",
+            Self::CuffSd => "prior cuff_sd_mmhg",
+            Self::RadialSd => "prior radial_sd_mmhg",
+            Self::PulseLogSd => "prior pulse_log_sd",
+            Self::AmplificationLogSd => "prior amplification_log_sd",
+        }
     }
 }

@@ -40,11 +40,25 @@ fn a_prior_without_spread_is_refused_by_name() {
             },
             "cuff_sd_mmhg",
         ),
+        (
+            Prior {
+                amplification_log_sd: -0.1,
+                ..Prior::default()
+            },
+            "amplification_log_sd",
+        ),
     ] {
         let e = prior.validate().unwrap_err().to_string();
         assert!(e.contains(name), "{e}");
     }
     assert!(Prior::default().validate().is_ok());
+    // The model-form terms may be 0 (none); the other SDs may not.
+    let none = Prior {
+        pulse_log_sd: 0.0,
+        amplification_log_sd: 0.0,
+        ..Prior::default()
+    };
+    assert_eq!(none.first_invalid(), None);
 }
 
 #[test]

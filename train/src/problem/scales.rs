@@ -2,6 +2,7 @@
 //! state and the cuff reading.
 
 use hemopinn_models::Tree;
+use hemopinn_models::clinic::one_third_rule_map_mmhg;
 use hemopinn_models::inflow::Inflow;
 use hemopinn_models::steady::steady_state;
 use hemopinn_models::units::mmhg_to_pa;
@@ -51,7 +52,7 @@ pub(super) fn prior_scales(tree: &Tree, sbp_mmhg: f64, dbp_mmhg: f64) -> Scales 
         .iter()
         .map(|w| (p_node[tree.distal_node(w.vessel)] - tree.venous_pressure_pa) / w.total_resistance())
         .collect();
-    let map = dbp_mmhg + (sbp_mmhg - dbp_mmhg) / 3.0;
+    let map = one_third_rule_map_mmhg(sbp_mmhg, dbp_mmhg);
     Scales {
         p_offset_pa: mmhg_to_pa(map),
         p_scale_pa: mmhg_to_pa(0.5 * (sbp_mmhg - dbp_mmhg)),
