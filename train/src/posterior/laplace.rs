@@ -19,6 +19,7 @@
 //! (g_hat (cSBP - MAP) per unit) and its correlation with the multipliers, and the
 //! amplification term ([`Prior::amplification_log_sd`]): (sd_a g_hat (cSBP - MAP))^2 more.
 
+use hemopinn_models::clinic::one_third_rule_map_mmhg;
 use nalgebra::{DMatrix, DVector, Matrix2x3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -119,7 +120,9 @@ impl Uncertainty {
             format!(
                 "with the model-form term: the patient's arteries may make more or less pulse per ml than the \
                  patient-scaled Reymond network's, by as much as another published network does, pulse gain {:.2} \
-                 ({:.2}-{:.2}), cSBP {:.1} mmHg with it; docs/validation/external",
+                 ({:.2}-{:.2}), cSBP {:.1} mmHg with it; the cSBP interval assumes an arm that amplifies the pulse \
+                 as Reymond's and PWDB's do: on ADAN56's, which barely does, cSBP read 14 mmHg low; \
+                 docs/validation/external",
                 g.estimate, g.low, g.high, self.central_sbp_mmhg.estimate
             )
         } else {
@@ -194,7 +197,6 @@ pub fn uncertainty(
     let n = if clinical { 3 } else { 1 };
     let gain = clinical && prior.pulse_log_sd > 0.0;
     let m = n + usize::from(gain);
-    let cuff_pp = s.values[0] - s.values[1];
     // The gain's rows as the mode's whitening has them (at the reading's pulse, which the
     // gained model's pulse meets): the multipliers' block of the joint covariance is then the
     // marginal the mode was found under.
@@ -248,7 +250,7 @@ pub fn uncertainty(
     let l = s.lambdas;
     // The pulse gain at the answer (its mode given the multipliers, `gain_mode`) scales the
     // model's central SBP about the cuff's one-third-rule mean.
-    let cuff_map = s.values[1] + cuff_pp / 3.0;
+    let cuff_map = one_third_rule_map_mmhg(s.values[0], s.values[1]);
     let delta = if gain {
         gain_mode(
             (s.values[0], s.values[1]),
