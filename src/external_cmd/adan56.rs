@@ -13,7 +13,7 @@ use hemopinn_models::adan56::{Adan56Subject, Family, subject_id};
 use hemopinn_models::cohort::{cuff_errors, draw};
 use serde::{Deserialize, Serialize};
 
-use super::{Outcome, Settings, claim, solve_all, write_patient, write_records_csv, write_truth};
+use super::{Outcome, Settings, Truth, claim, solve_all, write_patient, write_records_csv, write_truth};
 use crate::output::write_json;
 
 /// Version of `settings.json` and the records.
@@ -47,18 +47,8 @@ struct Solved {
     lambda_ct: f64,
     stiffness_factor: f64,
     resistance_factor: f64,
-    co_l_min: f64,
-    sv_ml: f64,
-    csbp_mmhg: f64,
-    cdbp_mmhg: f64,
-    cuff_sbp_true_mmhg: f64,
-    cuff_dbp_true_mmhg: f64,
-    cuff_error_sbp_mmhg: f64,
-    cuff_error_dbp_mmhg: f64,
-    cfpwv_m_s: f64,
-    path_m: f64,
-    cycles: usize,
-    solve_s: f64,
+    #[serde(flatten)]
+    truth: Truth,
 }
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -69,8 +59,7 @@ struct Record {
 
 impl Record {
     fn of(s: &Adan56Subject, solve_s: f64) -> Self {
-        let (m, d) = (&s.measured, &s.draw);
-        let cuff = m.metrics.cuff.expect("a measured subject has a cuff");
+        let d = &s.draw;
         Self {
             number: s.number as u32,
             outcome: Outcome::Solved(Solved {
@@ -82,25 +71,18 @@ impl Record {
                 lambda_ct: d.lambda_ct,
                 stiffness_factor: s.stiffness_factor,
                 resistance_factor: s.resistance_factor,
-                co_l_min: m.metrics.co_l_min,
-                sv_ml: m.metrics.sv_ml,
-                csbp_mmhg: m.metrics.central.sbp_mmhg,
-                cdbp_mmhg: m.metrics.central.dbp_mmhg,
-                cuff_sbp_true_mmhg: cuff.sbp_mmhg,
-                cuff_dbp_true_mmhg: cuff.dbp_mmhg,
-                cuff_error_sbp_mmhg: m.cuff_error_mmhg.0,
-                cuff_error_dbp_mmhg: m.cuff_error_mmhg.1,
-                cfpwv_m_s: m.transit.cfpwv_m_s,
-                path_m: m.transit.path_m,
-                cycles: m.solution.cycles,
-                solve_s,
+                truth: Truth::of(&s.measured, solve_s),
             }),
         }
     }
 
-    const HEADER: &str = "number,status,age_years,hr_bpm,drawn_sv_ml,drawn_map_mmhg,drawn_cfpwv_m_s,lambda_ct,\
-                          stiffness_factor,resistance_factor,co_l_min,sv_ml,csbp_mmhg,cdbp_mmhg,cuff_sbp_true_mmhg,\
-                          cuff_dbp_true_mmhg,cuff_error_sbp_mmhg,cuff_error_dbp_mmhg,cfpwv_m_s,path_m,cycles,solve_s";
+    fn header() -> String {
+        format!(
+            "number,status,age_years,hr_bpm,drawn_sv_ml,drawn_map_mmhg,drawn_cfpwv_m_s,lambda_ct,stiffness_factor,\
+             resistance_factor,{}",
+            Truth::HEADER
+        )
+    }
 
     fn csv_row(&self) -> String {
         match &self.outcome {
@@ -108,10 +90,10 @@ impl Record {
                 "{},\"failed: {}\"{}",
                 self.number,
                 reason.replace('"', "'"),
-                ",".repeat(20)
+                ",".repeat(8 + Truth::COLUMNS)
             ),
             Outcome::Solved(r) => format!(
-                "{},ok,{:.1},{:.2},{:.2},{:.2},{:.3},{:.3},{:.4},{:.4},{:.3},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.3},{:.4},{},{:.1}",
+                "{},ok,{:.1},{:.2},{:.2},{:.2},{:.3},{:.3},{:.4},{:.4},{}",
                 self.number,
                 r.age_years,
                 r.hr_bpm,
@@ -121,18 +103,7 @@ impl Record {
                 r.lambda_ct,
                 r.stiffness_factor,
                 r.resistance_factor,
-                r.co_l_min,
-                r.sv_ml,
-                r.csbp_mmhg,
-                r.cdbp_mmhg,
-                r.cuff_sbp_true_mmhg,
-                r.cuff_dbp_true_mmhg,
-                r.cuff_error_sbp_mmhg,
-                r.cuff_error_dbp_mmhg,
-                r.cfpwv_m_s,
-                r.path_m,
-                r.cycles,
-                r.solve_s
+                r.truth.csv()
             ),
         }
     }
@@ -202,7 +173,7 @@ pub fn run(args: &Args) -> Result<()> {
     })?;
     let (ok, failed, missing) = write_records_csv(
         &args.out.join("adan56.csv"),
-        Record::HEADER,
+        &Record::header(),
         numbers.iter().map(|&n| record_path(&args.out, n)),
         |r: &Record| (r.csv_row(), matches!(r.outcome, Outcome::Solved(_))),
     )?;

@@ -82,6 +82,69 @@ enum Outcome<S> {
     Failed(String),
 }
 
+/// What every external subject's record holds beside its family's parameters: the truth, the
+/// clinic's measurement and the solve.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct Truth {
+    co_l_min: f64,
+    sv_ml: f64,
+    csbp_mmhg: f64,
+    cdbp_mmhg: f64,
+    cuff_sbp_true_mmhg: f64,
+    cuff_dbp_true_mmhg: f64,
+    cuff_error_sbp_mmhg: f64,
+    cuff_error_dbp_mmhg: f64,
+    cfpwv_m_s: f64,
+    path_m: f64,
+    cycles: usize,
+    solve_s: f64,
+}
+
+impl Truth {
+    /// The CSV columns, in [`Self::csv`]'s order.
+    const HEADER: &str = "co_l_min,sv_ml,csbp_mmhg,cdbp_mmhg,cuff_sbp_true_mmhg,cuff_dbp_true_mmhg,\
+                          cuff_error_sbp_mmhg,cuff_error_dbp_mmhg,cfpwv_m_s,path_m,cycles,solve_s";
+    /// How many columns [`Self::HEADER`] names.
+    const COLUMNS: usize = 12;
+
+    fn of(m: &Measured, solve_s: f64) -> Self {
+        let cuff = m.metrics.cuff.expect("a measured subject has a cuff");
+        Self {
+            co_l_min: m.metrics.co_l_min,
+            sv_ml: m.metrics.sv_ml,
+            csbp_mmhg: m.metrics.central.sbp_mmhg,
+            cdbp_mmhg: m.metrics.central.dbp_mmhg,
+            cuff_sbp_true_mmhg: cuff.sbp_mmhg,
+            cuff_dbp_true_mmhg: cuff.dbp_mmhg,
+            cuff_error_sbp_mmhg: m.cuff_error_mmhg.0,
+            cuff_error_dbp_mmhg: m.cuff_error_mmhg.1,
+            cfpwv_m_s: m.transit.cfpwv_m_s,
+            path_m: m.transit.path_m,
+            cycles: m.solution.cycles,
+            solve_s,
+        }
+    }
+
+    /// The CSV cells.
+    fn csv(&self) -> String {
+        format!(
+            "{:.4},{:.3},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.3},{:.4},{},{:.1}",
+            self.co_l_min,
+            self.sv_ml,
+            self.csbp_mmhg,
+            self.cdbp_mmhg,
+            self.cuff_sbp_true_mmhg,
+            self.cuff_dbp_true_mmhg,
+            self.cuff_error_sbp_mmhg,
+            self.cuff_error_dbp_mmhg,
+            self.cfpwv_m_s,
+            self.path_m,
+            self.cycles,
+            self.solve_s
+        )
+    }
+}
+
 /// Writes settings.json, or checks that the folder's equal `settings`.
 fn claim(out: &Path, settings: &Settings) -> Result<()> {
     let path = out.join("settings.json");

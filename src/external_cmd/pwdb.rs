@@ -13,7 +13,7 @@ use hemopinn_models::external::{ExternalSubject, simulate, subject_id};
 use hemopinn_models::pwdb::{Half, SUBJECT_STRIDE, SUBJECTS, cohort_subjects, default_data_dir};
 use serde::{Deserialize, Serialize};
 
-use super::{Outcome, Settings, claim, solve_all, write_patient, write_records_csv, write_truth};
+use super::{Outcome, Settings, Truth, claim, solve_all, write_patient, write_records_csv, write_truth};
 use crate::output::write_json;
 
 /// Version of `settings.json` and the records (2: the radial recordings calibrated to the
@@ -53,24 +53,13 @@ struct Solved {
     lvet_ms: f64,
     pwdb_sv_ml: f64,
     pwdb_mbp_mmhg: f64,
-    co_l_min: f64,
-    sv_ml: f64,
-    csbp_mmhg: f64,
-    cdbp_mmhg: f64,
-    cuff_sbp_true_mmhg: f64,
-    cuff_dbp_true_mmhg: f64,
-    cuff_error_sbp_mmhg: f64,
-    cuff_error_dbp_mmhg: f64,
-    cfpwv_m_s: f64,
-    path_m: f64,
-    cycles: usize,
-    solve_s: f64,
+    #[serde(flatten)]
+    truth: Truth,
 }
 
 impl Record {
     fn of(s: &ExternalSubject, solve_s: f64) -> Self {
-        let (m, c) = (&s.measured.metrics, &s.config);
-        let cuff = m.cuff.expect("a measured subject has a cuff");
+        let c = &s.config;
         Self {
             number: c.number,
             half: s.half,
@@ -80,49 +69,34 @@ impl Record {
                 lvet_ms: c.lvet_ms,
                 pwdb_sv_ml: c.sv_ml,
                 pwdb_mbp_mmhg: c.mbp_mmhg,
-                co_l_min: m.co_l_min,
-                sv_ml: m.sv_ml,
-                csbp_mmhg: m.central.sbp_mmhg,
-                cdbp_mmhg: m.central.dbp_mmhg,
-                cuff_sbp_true_mmhg: cuff.sbp_mmhg,
-                cuff_dbp_true_mmhg: cuff.dbp_mmhg,
-                cuff_error_sbp_mmhg: s.measured.cuff_error_mmhg.0,
-                cuff_error_dbp_mmhg: s.measured.cuff_error_mmhg.1,
-                cfpwv_m_s: s.measured.transit.cfpwv_m_s,
-                path_m: s.measured.transit.path_m,
-                cycles: s.measured.solution.cycles,
-                solve_s,
+                truth: Truth::of(&s.measured, solve_s),
             }),
         }
     }
 
-    const HEADER: &str = "number,half,status,age_years,hr_bpm,lvet_ms,pwdb_sv_ml,pwdb_mbp_mmhg,co_l_min,sv_ml,\
-                          csbp_mmhg,cdbp_mmhg,cuff_sbp_true_mmhg,cuff_dbp_true_mmhg,cuff_error_sbp_mmhg,\
-                          cuff_error_dbp_mmhg,cfpwv_m_s,path_m,cycles,solve_s";
+    fn header() -> String {
+        format!(
+            "number,half,status,age_years,hr_bpm,lvet_ms,pwdb_sv_ml,pwdb_mbp_mmhg,{}",
+            Truth::HEADER
+        )
+    }
 
     fn csv_row(&self) -> String {
         let head = format!("{},{}", self.number, self.half.name());
         match &self.outcome {
-            Outcome::Failed(reason) => format!("{head},\"failed: {}\"{}", reason.replace('"', "'"), ",".repeat(17)),
+            Outcome::Failed(reason) => format!(
+                "{head},\"failed: {}\"{}",
+                reason.replace('"', "'"),
+                ",".repeat(5 + Truth::COLUMNS)
+            ),
             Outcome::Solved(r) => format!(
-                "{head},ok,{:.0},{:.3},{:.0},{:.3},{:.3},{:.4},{:.3},{:.2},{:.2},{:.2},{:.2},{:.2},{:.2},{:.3},{:.4},{},{:.1}",
+                "{head},ok,{:.0},{:.3},{:.0},{:.3},{:.3},{}",
                 r.age_years,
                 r.hr_bpm,
                 r.lvet_ms,
                 r.pwdb_sv_ml,
                 r.pwdb_mbp_mmhg,
-                r.co_l_min,
-                r.sv_ml,
-                r.csbp_mmhg,
-                r.cdbp_mmhg,
-                r.cuff_sbp_true_mmhg,
-                r.cuff_dbp_true_mmhg,
-                r.cuff_error_sbp_mmhg,
-                r.cuff_error_dbp_mmhg,
-                r.cfpwv_m_s,
-                r.path_m,
-                r.cycles,
-                r.solve_s
+                r.truth.csv()
             ),
         }
     }
@@ -190,7 +164,7 @@ pub fn run(args: &Args) -> Result<()> {
     })?;
     let rows = subjects.iter().map(|&n| record_path(&args.out, n));
     let (ok, failed, missing) =
-        write_records_csv(&args.out.join("external.csv"), Record::HEADER, rows, |r: &Record| {
+        write_records_csv(&args.out.join("external.csv"), &Record::header(), rows, |r: &Record| {
             (r.csv_row(), matches!(r.outcome, Outcome::Solved(_)))
         })?;
     run.finish("external cohort", ok, failed, missing, &args.out)
