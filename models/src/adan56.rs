@@ -140,7 +140,7 @@ mod tests {
     use super::*;
     use crate::cohort::draw;
 
-    /// The published network solves to a young adult's pressures, and a subject's tree carries
+    /// The published network's measured cfPWV is a young adult's, and a subject's tree carries
     /// its draw: the inflow's SV and period, the moduli's factor, the resistance that puts the
     /// mean flow at the drawn MAP.
     #[test]
