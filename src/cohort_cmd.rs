@@ -14,7 +14,7 @@ use hemopinn_models::patient::waveform::RadialWaveform;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::output::write_atomic;
+use hemopinn_export::write_atomic;
 use hemopinn_plot::scatter_matrix_png;
 
 /// Largest cohort one command draws (each subject is a full-tree forward solve, ~10 s).

@@ -8,7 +8,7 @@ use hemopinn_models::Tree;
 use hemopinn_models::linear::LinearNetwork;
 use hemopinn_models::tree::builtin::REFERENCE_FULL;
 
-use crate::output::write_atomic;
+use hemopinn_export::write_atomic;
 use hemopinn_plot::{Panel, Series, panels_png};
 
 /// Arguments of `impedance`.

@@ -193,17 +193,16 @@ pub fn run(args: &Args) -> Result<()> {
                     ..Settings::default()
                 },
                 schedule: Schedule {
-                    rprop: args
-                        .rprop
-                        .map_or(Schedule::default_for(args.init).rprop, |n| n as usize),
-                    ssbroyden: args.iters.map_or(Schedule::default().ssbroyden, |n| n as usize),
-                    redraw_every: args.redraw_every,
                     cuff_decades: args.cuff_decades,
                     cuff_projection: !args.no_cuff_projection,
                     adaptive: args.adaptive_collocation,
-                    // One design has no segment ends to compare: it runs every iteration.
-                    stop_settled: !args.all_iters && args.redraw_every > 0,
-                    ..Schedule::default()
+                    ..Schedule::asked(
+                        args.init,
+                        args.rprop.map(|n| n as usize),
+                        args.iters.map(|n| n as usize),
+                        args.redraw_every,
+                        args.all_iters,
+                    )
                 },
             };
             let dir = RunDir::new(args.out.clone().expect("clap requires --out without --resume"));

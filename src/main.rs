@@ -9,7 +9,6 @@ mod export_cmd;
 mod external_cmd;
 mod impedance;
 mod invert;
-mod output;
 mod parity_cmd;
 mod pretrain_cmd;
 mod prior_args;

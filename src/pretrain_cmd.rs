@@ -5,8 +5,9 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
+use hemopinn_export::write_json;
 use hemopinn_train::pretrained::{PRETRAINED_PATH, Pretrained};
-use hemopinn_train::run_dir::{RunDir, write_json};
+use hemopinn_train::run_dir::RunDir;
 
 /// Arguments of `pretrain`.
 #[derive(clap::Args)]

@@ -11,13 +11,13 @@ use hemopinn_models::patient::{Known, Patient};
 use hemopinn_models::solver::{GridMode, JunctionPressure, Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
-use hemopinn_train::classical::scaled_tree;
+use hemopinn_train::problem::scaled_tree;
 use hemopinn_train::problem::{Lambdas, Mode};
 use hemopinn_train::run_dir::RunDir;
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::output::{write_atomic, write_json};
+use hemopinn_export::{write_atomic, write_json};
 use hemopinn_plot::{Panel, Series, panels_png};
 
 /// Arguments of `simulate`.
@@ -266,7 +266,7 @@ fn write_waveforms(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Resul
             )?;
         }
     }
-    write_atomic(path, s.as_bytes())
+    Ok(write_atomic(path, s.as_bytes())?)
 }
 
 fn plot_pressures(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Result<()> {

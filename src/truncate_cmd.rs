@@ -8,7 +8,7 @@ use hemopinn_models::solver::{GridMode, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_models::truncate::{CutSpectra, OutletCompliance, OutletWave, truncated_toml};
 
-use crate::output::write_atomic;
+use hemopinn_export::write_atomic;
 
 /// Arguments of `truncate`.
 #[derive(clap::Args)]

@@ -11,7 +11,7 @@ use hemopinn_train::network::Precision;
 use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::{Mode, Settings};
 use hemopinn_train::study::report::Report;
-use hemopinn_train::study::{Methods, StudyConfig, SubjectResult, load_cohort};
+use hemopinn_train::study::{StudyConfig, StudyMethods, SubjectResult, load_cohort};
 use hemopinn_train::trainer::Schedule;
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -39,7 +39,7 @@ pub struct Args {
     /// `both` (the PINN and the classical baseline) or `classical` (the baseline alone: forward
     /// solves, minutes for a cohort).
     #[arg(long, default_value = "both")]
-    methods: Methods,
+    methods: StudyMethods,
     /// Subjects solved at once (a PINN uses two cores when they are free: `--jobs 1` on a
     /// 2-core machine).
     #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=256))]
@@ -86,14 +86,13 @@ pub fn run(args: &Args) -> Result<()> {
     let defaults = StudyConfig::default_for(args.mode);
     let config = StudyConfig {
         methods: args.methods,
-        schedule: Schedule {
-            rprop: args
-                .rprop
-                .map_or(Schedule::default_for(args.init).rprop, |n| n as usize),
-            ssbroyden: args.iters as usize,
-            stop_settled: !args.all_iters,
-            ..defaults.schedule
-        },
+        schedule: Schedule::asked(
+            args.init,
+            args.rprop.map(|n| n as usize),
+            Some(args.iters as usize),
+            defaults.schedule.redraw_every,
+            args.all_iters,
+        ),
         interior_points: args.interior_points as usize,
         refine_points: args.refine_points as usize,
         classical_iters: args.classical_iters.map_or(defaults.classical_iters, |n| n as usize),

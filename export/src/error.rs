@@ -205,32 +205,9 @@ pub enum ExportError {
         /// Vessels of the model.
         vessels: usize,
     },
-    /// An evaluation asks for a vessel the model does not have.
-    #[error("vessel index {index} out of range (the model has {vessels} vessels)")]
-    VesselIndex {
-        /// The index asked for.
-        index: usize,
-        /// Vessels of the model.
-        vessels: usize,
-    },
-    /// An evaluation position is outside its vessel.
-    #[error("x = {x_m} m outside [0, {length_m}] m of vessel {vessel} ({vessel_name})")]
-    Position {
-        /// The position asked for, m.
-        x_m: f64,
-        /// The vessel's length, m.
-        length_m: f64,
-        /// Vessel id.
-        vessel: u32,
-        /// Vessel name.
-        vessel_name: String,
-    },
-    /// An evaluation time is not finite.
-    #[error("t = {t_s} s is not finite")]
-    Time {
-        /// The time asked for, s.
-        t_s: f64,
-    },
+    /// An evaluation point is out of range.
+    #[error(transparent)]
+    Point(#[from] crate::point::PointError),
     /// protobuf failed to encode a graph.
     #[cfg(feature = "onnx")]
     #[error("protobuf: {0}")]

@@ -82,23 +82,7 @@ impl FrozenModel {
 
     /// u, P, A, Q at (vessel, x in metres, t in seconds). Errors name an out-of-range input.
     pub fn evaluate(&self, vessel: usize, x_m: f64, t_s: f64) -> Result<Fields, ExportError> {
-        let Some(v) = self.vessels.get(vessel) else {
-            return Err(ExportError::VesselIndex {
-                index: vessel,
-                vessels: self.vessels.len(),
-            });
-        };
-        if !(x_m.is_finite() && (0.0..=v.length_m).contains(&x_m)) {
-            return Err(ExportError::Position {
-                x_m,
-                length_m: v.length_m,
-                vessel: v.id,
-                vessel_name: v.name.clone(),
-            });
-        }
-        if !t_s.is_finite() {
-            return Err(ExportError::Time { t_s });
-        }
+        let v = crate::point::check_point(&self.vessels, vessel, x_m, t_s)?;
         let [uh, ph] = self.network(vessel, x_m / v.length_m, t_s);
         let u = v.u_offset_m_s + v.u_scale_m_s * uh;
         let p = self.p_offset_pa + self.p_scale_pa * ph;
@@ -134,7 +118,10 @@ mod tests {
                 .to_string()
                 .contains("outside [0, 0.05]")
         );
-        assert!(matches!(m.evaluate(0, 0.01, f64::NAN), Err(ExportError::Time { .. })));
+        assert!(matches!(
+            m.evaluate(0, 0.01, f64::NAN),
+            Err(ExportError::Point(crate::point::PointError::Time { .. }))
+        ));
     }
 
     /// The law as export wrote it before it used the models crate's: the same bits.

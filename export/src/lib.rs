@@ -19,6 +19,7 @@ mod fixture;
 pub mod model;
 #[cfg(feature = "onnx")]
 pub mod onnx;
+pub mod point;
 pub mod tables;
 mod validate;
 pub mod weights;
@@ -51,4 +52,13 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     std::fs::write(&tmp, bytes).map_err(io)?;
     std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// Serialises `value` as pretty JSON (with a final newline) and writes it atomically
+/// ([`write_atomic`]).
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<(), ExportError> {
+    // The project's types serialise infallibly (string keys only; non-finite floats become null).
+    let mut text = serde_json::to_string_pretty(value).expect("hemopinn types serialise to JSON");
+    text.push('\n');
+    write_atomic(path, text.as_bytes())
 }

@@ -25,7 +25,7 @@ use hemopinn_models::truncation_check::{QUANTITIES, site_pressures, summarise};
 type Error = Box<dyn std::error::Error>;
 
 /// `tree` with its inflow x `u` and its outlets' R_T x `rt`, C x `ct` (the inverse methods'
-/// rule, `hemopinn_train::classical::scaled_tree`).
+/// rule, `hemopinn_inverse::lambdas::scaled_tree`).
 fn with_multipliers(tree: &Tree, u: f64, rt: f64, ct: f64) -> Tree {
     let mut t = tree.clone();
     t.inflow = t.inflow.scaled(u);

@@ -77,25 +77,7 @@ impl Inflow {
             origin: origin.to_string(),
             message,
         };
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        match lines.next() {
-            Some((_, h)) if h.trim().replace(' ', "") == "t_s,q_m3_s" => {}
-            Some((_, h)) => return Err(err(format!("header must be 't_s,q_m3_s', found '{h}'"))),
-            None => return Err(err("file is empty".into())),
-        }
-        let (mut t, mut q) = (Vec::new(), Vec::new());
-        for (n, line) in lines {
-            let mut cols = line.split(',').map(str::trim);
-            let mut num = |name: &str| -> Result<f64, TreeError> {
-                let s = cols
-                    .next()
-                    .ok_or_else(|| err(format!("line {}: missing column {name}", n + 1)))?;
-                s.parse::<f64>()
-                    .map_err(|_| err(format!("line {}: {name} = '{s}' is not a number", n + 1)))
-            };
-            t.push(num("t_s")?);
-            q.push(num("q_m3_s")?);
-        }
+        let (t, q) = crate::columns::two_columns(text, ["t_s", "q_m3_s"], "inflow").map_err(err)?;
         Self::from_samples(origin, t, q)
     }
 

@@ -15,6 +15,7 @@
 pub mod adan56;
 pub mod clinic;
 pub mod cohort;
+pub mod columns;
 pub mod error;
 pub mod external;
 pub mod inflow;

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use hemopinn_export::ExportError;
+use hemopinn_export::point::PointError;
 
 /// Errors of loading and evaluation.
 #[derive(Debug, thiserror::Error)]
@@ -35,36 +36,12 @@ pub enum RuntimeError {
     Point {
         /// Index of the point in the batch.
         point: usize,
-        /// What is wrong with it ([`RuntimeError::VesselIndex`], [`RuntimeError::Position`] or
-        /// [`RuntimeError::Time`]).
-        error: Box<RuntimeError>,
+        /// What is wrong with it.
+        error: PointError,
     },
-    /// A vessel index the model does not have.
-    #[error("vessel index {index} out of range (the model has {vessels} vessels)")]
-    VesselIndex {
-        /// The index asked for.
-        index: usize,
-        /// Vessels of the model.
-        vessels: usize,
-    },
-    /// A position outside its vessel.
-    #[error("x = {x_m} m outside [0, {length_m}] m of vessel {vessel} ({vessel_name})")]
-    Position {
-        /// The position asked for, m.
-        x_m: f64,
-        /// The vessel's length, m.
-        length_m: f64,
-        /// Vessel id.
-        vessel: u32,
-        /// Vessel name.
-        vessel_name: String,
-    },
-    /// A time that is not finite.
-    #[error("t = {t_s} is not finite")]
-    Time {
-        /// The time asked for, s.
-        t_s: f64,
-    },
+    /// A vessel index, position or time out of range.
+    #[error(transparent)]
+    Range(#[from] PointError),
     /// A relative position outside [0, 1].
     #[error("xi = {xi} outside [0, 1]")]
     Xi {

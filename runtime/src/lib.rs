@@ -11,7 +11,9 @@ mod error;
 mod forward;
 mod mlp;
 pub mod model;
+mod precision;
 pub mod tanh;
 
 pub use error::RuntimeError;
-pub use model::{Fields, Model, Precision};
+pub use model::{Fields, Model};
+pub use precision::Precision;

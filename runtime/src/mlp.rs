@@ -14,7 +14,7 @@
 
 use candle_core::{CpuStorage, CustomOp1, Layout, Result, Shape};
 
-use crate::model::Precision;
+use crate::precision::Precision;
 use crate::tanh::{tanh_f32, tanh_f64};
 
 #[cfg(target_arch = "x86_64")]

@@ -6,33 +6,17 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use candle_core::{DType, Device, Tensor};
+use candle_core::{Device, Tensor};
 use hemopinn_export::model::Law;
+use hemopinn_export::point::{Span, check_point, vessel_at};
 use hemopinn_export::weights::ModelFile;
 
 use crate::RuntimeError;
 use crate::mlp::Mlp;
+use crate::precision::Precision;
 
 /// Points per evaluation chunk.
 const CHUNK: usize = 4096;
-
-/// Evaluation precision.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Precision {
-    /// float32 (weights rounded once at load).
-    F32,
-    /// float64 (the file's own precision).
-    F64,
-}
-
-impl Precision {
-    pub(crate) fn dtype(self) -> DType {
-        match self {
-            Self::F32 => DType::F32,
-            Self::F64 => DType::F64,
-        }
-    }
-}
 
 /// A vessel of the model.
 #[derive(Debug, Clone, PartialEq)]
@@ -43,6 +27,18 @@ pub struct Vessel {
     pub name: String,
     /// Length, m.
     pub length_m: f64,
+}
+
+impl Span for Vessel {
+    fn id(&self) -> u32 {
+        self.id
+    }
+    fn name(&self) -> &str {
+        &self.name
+    }
+    fn length_m(&self) -> f64 {
+        self.length_m
+    }
 }
 
 /// u (m/s), P (Pa), A (m^2), Q (m^3/s) at a batch of points.
@@ -154,10 +150,7 @@ impl Model {
 
     /// The vessel at `index`, or an error naming the index.
     pub fn vessel(&self, index: usize) -> Result<&Vessel, RuntimeError> {
-        self.vessels.get(index).ok_or(RuntimeError::VesselIndex {
-            index,
-            vessels: self.vessels.len(),
-        })
+        Ok(vessel_at(&self.vessels, index)?)
     }
 
     /// Named sites: name -> (vessel index, xi).
@@ -197,23 +190,6 @@ impl Model {
             })
     }
 
-    /// Checks one point: the vessel exists, x in [0, L], t finite.
-    fn check_point(&self, vessel: usize, x_m: f64, t_s: f64) -> Result<(), RuntimeError> {
-        let v = self.vessel(vessel)?;
-        if !(x_m.is_finite() && (0.0..=v.length_m).contains(&x_m)) {
-            return Err(RuntimeError::Position {
-                x_m,
-                length_m: v.length_m,
-                vessel: v.id,
-                vessel_name: v.name.clone(),
-            });
-        }
-        if !t_s.is_finite() {
-            return Err(RuntimeError::Time { t_s });
-        }
-        Ok(())
-    }
-
     /// u, P, A, Q at the points (vessel index, x in m, t in s). Out-of-range vessels and x
     /// outside [0, L] are errors naming the point.
     pub fn evaluate(&self, vessel: &[usize], x: &[f64], t: &[f64]) -> Result<Fields, RuntimeError> {
@@ -226,11 +202,8 @@ impl Model {
             });
         }
         for point in 0..n {
-            self.check_point(vessel[point], x[point], t[point])
-                .map_err(|e| RuntimeError::Point {
-                    point,
-                    error: Box::new(e),
-                })?;
+            check_point(&self.vessels, vessel[point], x[point], t[point])
+                .map_err(|error| RuntimeError::Point { point, error })?;
         }
         // Chunks keep each layer's activations in cache (a 206,848-point batch is 23 MB per
         // layer in f32).

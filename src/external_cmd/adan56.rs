@@ -14,7 +14,7 @@ use hemopinn_models::cohort::{cuff_errors, draw};
 use serde::{Deserialize, Serialize};
 
 use super::{Outcome, Settings, Truth, claim, solve_all, write_patient, write_records_csv, write_truth};
-use crate::output::write_json;
+use hemopinn_export::write_json;
 
 /// Version of `settings.json` and the records.
 const SCHEMA: u32 = 1;

@@ -20,7 +20,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::output::{write_atomic, write_json};
+use hemopinn_export::{write_atomic, write_json};
 
 /// How the clinic measures each subject (the options both external cohorts take).
 #[derive(Debug, Clone, clap::Args)]
@@ -160,13 +160,13 @@ fn claim(out: &Path, settings: &Settings) -> Result<()> {
         return Ok(());
     }
     std::fs::create_dir_all(out.join("records")).with_context(|| format!("creating {}", out.display()))?;
-    write_json(&path, settings)
+    Ok(write_json(&path, settings)?)
 }
 
 /// Writes a cohort folder's `TRUTH.txt` (what its subjects are), creating `patients/`.
 fn write_truth(dir: &Path, truth: &str) -> Result<()> {
     std::fs::create_dir_all(dir.join("patients")).with_context(|| format!("creating {}", dir.display()))?;
-    write_atomic(&dir.join("TRUTH.txt"), format!("{truth}\n").as_bytes())
+    Ok(write_atomic(&dir.join("TRUTH.txt"), format!("{truth}\n").as_bytes())?)
 }
 
 /// Writes a measured subject's patient file and radial recording into cohort folder `dir`.
@@ -182,7 +182,10 @@ fn write_patient(dir: &Path, m: &Measured) -> Result<()> {
         }),
         ..m.patient.clone()
     };
-    write_atomic(&dir.join(format!("{id}.toml")), patient.to_toml().as_bytes())
+    Ok(write_atomic(
+        &dir.join(format!("{id}.toml")),
+        patient.to_toml().as_bytes(),
+    )?)
 }
 
 /// A finished or interrupted pass over the subjects.

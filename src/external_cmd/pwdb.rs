@@ -14,7 +14,7 @@ use hemopinn_models::pwdb::{Half, SUBJECT_STRIDE, SUBJECTS, cohort_subjects, def
 use serde::{Deserialize, Serialize};
 
 use super::{Outcome, Settings, Truth, claim, solve_all, write_patient, write_records_csv, write_truth};
-use crate::output::write_json;
+use hemopinn_export::write_json;
 
 /// Version of `settings.json` and the records (2: the radial recordings calibrated to the
 /// cuff).
@@ -109,7 +109,7 @@ fn record_path(out: &Path, number: u32) -> PathBuf {
 /// Writes one solved subject's patient file, recording and record.
 fn write_subject(out: &Path, s: &ExternalSubject, solve_s: f64) -> Result<()> {
     write_patient(&out.join(s.half.name()), &s.measured)?;
-    write_json(&record_path(out, s.config.number), &Record::of(s, solve_s))
+    Ok(write_json(&record_path(out, s.config.number), &Record::of(s, solve_s))?)
 }
 
 /// Runs the subcommand.

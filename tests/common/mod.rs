@@ -43,3 +43,26 @@ pub fn tmp(name: &str) -> PathBuf {
 pub fn read_json(path: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
+
+/// A short PINN schedule on the smallest design (8 interior points per vessel), in
+/// validation mode (no posterior solves at its end).
+pub const QUICK: [&str; 8] = [
+    "--mode",
+    "validation",
+    "--rprop",
+    "2",
+    "--iters",
+    "4",
+    "--interior-points",
+    "8",
+];
+
+/// The process's standard error as text.
+pub fn stderr(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The process's standard output as text.
+pub fn stdout(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}

@@ -1,10 +1,10 @@
-//! Cost and accuracy of the inverse methods' forward solves ([`forward_solver::settings`],
+//! Cost and accuracy of the inverse methods' forward solves ([`solver_settings::settings`],
 //! revision 1: the wave-speed grid) against revision 0's uniform 1 mm grid, on patient-scaled
 //! `reymond8` trees at the population prior: the shipped example patients and a stiff one
 //! (the elderly hypertensive at cfPWV 15.5 m/s, as the cohort's subject_037). Accuracy is the
 //! worst RMS pressure difference over the re-solve check's sites against a uniform 0.25 mm
 //! solve, and the differences of the clinical metrics. Then the cuff-only projections'
-//! Jacobian (revision 2, [`forward_solver::jacobian_settings`], 2 mm cells) against revision
+//! Jacobian (revision 2, [`solver_settings::jacobian_settings`], 2 mm cells) against revision
 //! 1's: one solve's time on each grid, a whole `Linearisation::at` (four solves, two at a
 //! time), and its Jacobian against the central differences on the checks' grid (the largest
 //! difference in each row over the row's largest derivative, and the angle of the direction
@@ -19,9 +19,9 @@ use hemopinn_models::patient::scaling::patient_tree;
 use hemopinn_models::solver::{GridMode, Solution, Solver, SolverConfig};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_train::check::{RESOLVE_SITES, rms_difference_mmhg};
-use hemopinn_train::forward_solver;
 use hemopinn_train::posterior::{Linearisation, sensitivity};
 use hemopinn_train::problem::Lambdas;
+use hemopinn_train::solver_settings;
 use nalgebra::Vector3;
 
 /// The unit direction the cuff rows of `j` leave free.
@@ -84,7 +84,7 @@ fn main() {
         let (tree, _) = patient_tree(&full, &base, p, 1.0, 1.0, None).unwrap();
         let (fine, _) = timed(&tree, &reference, 1);
         let (u, tu) = timed(&tree, &uniform, 3);
-        let (w, tw) = timed(&tree, forward_solver::settings(), 3);
+        let (w, tw) = timed(&tree, solver_settings::settings(), 3);
         let (mu, mw) = (ClinicalMetrics::of(&tree, &u), ClinicalMetrics::of(&tree, &w));
         let cells = |s: &Solution| s.cells.iter().sum::<usize>();
         println!(
@@ -111,8 +111,8 @@ fn main() {
     };
     for p in &patients {
         let (tree, _) = patient_tree(&full, &base, p, 1.0, 1.0, None).unwrap();
-        let (_, t1) = timed(&tree, forward_solver::settings(), 3);
-        let (_, t2) = timed(&tree, forward_solver::jacobian_settings(), 3);
+        let (_, t1) = timed(&tree, solver_settings::settings(), 3);
+        let (_, t2) = timed(&tree, solver_settings::jacobian_settings(), 3);
         let t0 = Instant::now();
         let forward = Linearisation::at(&tree, l, None).unwrap();
         let tl = t0.elapsed().as_secs_f64();

@@ -26,11 +26,11 @@ impl Truth {
 }
 
 /// Solves the problem's tree with the inflow template scaled by `lambda_u` (the inverse
-/// methods' solver settings, [`crate::forward_solver::settings`]).
+/// methods' solver settings, [`crate::solver_settings::settings`]).
 pub fn forward_truth(problem: &Problem, lambda_u: f64) -> Result<Truth, SolverError> {
     let mut tree = problem.tree.clone();
     tree.inflow = tree.inflow.scaled(lambda_u);
-    let solution = Solver::new(&tree, crate::forward_solver::settings())?.run_periodic(&mut |_| true)?;
+    let solution = Solver::new(&tree, crate::solver_settings::settings())?.run_periodic(&mut |_| true)?;
     let metrics = ClinicalMetrics::of(&tree, &solution);
     Ok(Truth {
         tree,

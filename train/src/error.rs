@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use hemopinn_export::ExportError;
+use hemopinn_inverse::InverseError;
 use hemopinn_models::patient::PatientError;
 use hemopinn_models::{SolverError, TreeError};
 
@@ -54,14 +55,6 @@ pub enum TrainError {
         /// Tree id.
         tree: String,
         /// Why.
-        reason: &'static str,
-    },
-    /// The operation does not apply in this mode.
-    #[error("mode {mode}: {reason}")]
-    Mode {
-        /// The mode.
-        mode: &'static str,
-        /// Why, and what to use instead.
         reason: &'static str,
     },
     /// A parameter vector does not fit the problem.
@@ -130,17 +123,12 @@ pub enum TrainError {
         /// What is missing, and the fix.
         reason: String,
     },
-    /// An optimiser of the classical baseline failed.
-    #[error("{optimiser}: {message}")]
-    Optimiser {
-        /// Brent, Gauss-Newton or the sensitivity.
-        optimiser: &'static str,
-        /// Its message.
-        message: String,
-    },
     /// A safetensors container could not be written.
     #[error("safetensors: {0}")]
     Safetensors(#[from] safetensors::SafeTensorError),
+    /// The inverse problem (the classical method, the posterior, the optimisers) failed.
+    #[error(transparent)]
+    Inverse(#[from] InverseError),
     /// The tree is invalid.
     #[error(transparent)]
     Tree(#[from] TreeError),

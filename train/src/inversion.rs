@@ -142,14 +142,10 @@ pub struct Rejected {
     pub physics_check: PhysicsCheck,
 }
 
-/// Assesses the network of `problem` at `x`.
-pub fn assess(problem: &Problem, x: &[f64]) -> Result<Assessment, TrainError> {
-    assess_checked(problem, x, None)
-}
-
-/// [`assess`] with the field checks of `x` already made (by the settled stop: the re-solve is
-/// then not solved again).
-pub fn assess_checked(problem: &Problem, x: &[f64], field: Option<FieldCheck>) -> Result<Assessment, TrainError> {
+/// Assesses the network of `problem` at `x`, with the field checks of `x` when they were made
+/// already (by the settled stop, [`Trained::field_check`]: the re-solve is then not solved
+/// again).
+pub fn assess(problem: &Problem, x: &[f64], field: Option<FieldCheck>) -> Result<Assessment, TrainError> {
     let clinical = problem.clinical(x);
     let e = problem.evaluate(x);
     let (fit_check, (physics_check, resolve_traces, s)) = match field {
@@ -237,7 +233,7 @@ pub fn train_on(
 }
 
 /// A checked PINN answer, possibly from a second, refined training.
-pub struct Refined {
+pub struct PinnAnswer {
     /// The network that gives the answer.
     pub fit: PinnFit,
     /// Its assessment.
@@ -256,19 +252,19 @@ pub struct Refined {
 /// denser design), starting from the first network when `from_first` (its weights and
 /// multipliers do not depend on the design) or from the request's initial point, and answers
 /// with the second network, keeping the first one's checks.
-pub fn invert_refined(request: &Request, refine_points: usize, from_first: bool) -> Result<Refined, TrainError> {
+pub fn invert_refined(request: &Request, refine_points: usize, from_first: bool) -> Result<PinnAnswer, TrainError> {
     let once = |request: &Request, start: Option<Vec<f64>>| -> Result<(PinnFit, Assessment, f64), TrainError> {
         let mut fit = train_pinn_from(request, start, &mut crate::trainer::Unmonitored)?;
         let start = Instant::now();
         let field = fit.trained.field_check.take();
-        let assessment = assess_checked(&fit.problem, &fit.trained.x, field)?;
+        let assessment = assess(&fit.problem, &fit.trained.x, field)?;
         fit.wall_s += start.elapsed().as_secs_f64();
         let wall_s = fit.wall_s;
         Ok((fit, assessment, wall_s))
     };
     let (fit, assessment, wall_s) = once(request, None)?;
     if assessment.trusted() || refine_points == 0 {
-        return Ok(Refined {
+        return Ok(PinnAnswer {
             fit,
             assessment,
             interior_points: request.settings.interior_points,
@@ -285,7 +281,7 @@ pub fn invert_refined(request: &Request, refine_points: usize, from_first: bool)
     };
     let first = assessment.rejected();
     let (fit, assessment, again_s) = once(&denser, from_first.then_some(fit.trained.x))?;
-    Ok(Refined {
+    Ok(PinnAnswer {
         fit,
         assessment,
         interior_points: refine_points,
@@ -314,7 +310,7 @@ pub fn invert_classical(request: &Request, max_iters: usize) -> Result<Classical
     }
     let (problem, scaling) = request.problem()?;
     Ok(ClassicalFit {
-        result: classical_inverse(&problem, max_iters)?,
+        result: classical_inverse(&problem.case(), max_iters)?,
         scaling,
         tree: problem.tree.id.clone(),
         problem,

@@ -6,34 +6,32 @@
 //!   1-D model's residuals ([`physics`]) and the boundary and data terms ([`boundary`]) as
 //!   tensor ops; [`problem`] assembles one patient's loss (collocation design, scales,
 //!   learnable multipliers, named loss [`problem::Terms`]).
-//! - Optimisation: the optimisers of `docs/optimisers.md` ([`optim`]) on one flat f64
-//!   parameter vector; [`trainer`] runs the Rprop + SSBroyden2 schedule with a [`trainer::Monitor`].
+//! - Optimisation: the optimisers of `docs/optimisers.md` ([`optim`], from hemopinn-inverse) on
+//!   one flat f64 parameter vector; [`trainer`] runs the Rprop + SSBroyden2 schedule with a
+//!   [`trainer::Monitor`].
 //! - The pipeline: [`inversion`] inverts one patient (problem, schedule, clinical outputs, the
 //!   a posteriori [`check`], the refine-on-failed-check rule, or the [`classical`] baseline by
-//!   repeated forward solves); [`run_dir`] is a run's folder (checkpoint, typed summary,
+//!   repeated forward solves, from hemopinn-inverse with the [`posterior`]); [`run_dir`] is a run's folder (checkpoint, typed summary,
 //!   history, waveforms, the frozen model); [`study`] is the in-silico validation study of a
-//!   cohort. [`compare`] checks a network against the forward 1-D solver; [`forward_solver`]
+//!   cohort. [`compare`] checks a network against the forward 1-D solver; [`solver_settings`]
 //!   holds the settings of every forward solve the inverse methods make.
 //!
 //! Errors are [`TrainError`]s, which name the item that is wrong.
 
 pub mod boundary;
 pub mod check;
-pub mod classical;
 pub mod compare;
 mod error;
-pub mod forward_solver;
 pub mod inversion;
 pub mod network;
-pub mod optim;
 pub mod physics;
-pub mod posterior;
 pub mod pretrained;
 pub mod problem;
 pub mod run_dir;
 pub mod self_consistent;
-pub mod settle;
 pub mod study;
 pub mod trainer;
 
 pub use error::TrainError;
+// The burn-free inverse (hemopinn-inverse) under the names the pipeline has always used.
+pub use hemopinn_inverse::{classical, optim, posterior, settle, solver_settings};

@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
 use crate::classical::classical_inverse_from;
-use crate::inversion::{ClassicalFit, Refined, Request, assess_checked, invert_classical, invert_refined, train_on};
+use crate::inversion::{ClassicalFit, PinnAnswer, Request, assess, invert_classical, invert_refined, train_on};
 use crate::problem::{Clinical, Mode, Problem};
 use crate::trainer::{Schedule, Unmonitored};
 
@@ -228,7 +228,7 @@ pub fn fixed_point<A: Answer>(
     ))
 }
 
-impl Answer for Refined {
+impl Answer for PinnAnswer {
     fn problem(&self) -> &Problem {
         &self.fit.problem
     }
@@ -271,7 +271,7 @@ pub fn classical_fixed_point(
 ) -> Result<(ClassicalFit, SelfConsistency), TrainError> {
     let first_s = first.result.wall_s;
     let (mut fit, c) = fixed_point(first, settled, |problem, previous| {
-        let mut result = classical_inverse_from(&problem, max_iters, previous.result.clinical.lambdas)?;
+        let mut result = classical_inverse_from(&problem.case(), max_iters, previous.result.clinical.lambdas)?;
         result.forward_solves += previous.result.forward_solves;
         Ok(ClassicalFit {
             result,
@@ -290,7 +290,7 @@ pub fn invert_refined_consistent(
     refine_points: usize,
     from_first: bool,
     settled: &Settled,
-) -> Result<(Refined, SelfConsistency), TrainError> {
+) -> Result<(PinnAnswer, SelfConsistency), TrainError> {
     pinn_fixed_point(
         invert_refined(request, refine_points, from_first)?,
         &request.schedule,
@@ -303,10 +303,10 @@ pub fn invert_refined_consistent(
 /// network) until the answer settles. A refit's network is assessed like the first; the
 /// answer's wall time is that of every round.
 pub fn pinn_fixed_point(
-    first: Refined,
+    first: PinnAnswer,
     schedule: &Schedule,
     settled: &Settled,
-) -> Result<(Refined, SelfConsistency), TrainError> {
+) -> Result<(PinnAnswer, SelfConsistency), TrainError> {
     let first_s = first.wall_s;
     let warm = Schedule { rprop: 0, ..*schedule };
     let (mut refined, c) = fixed_point(first, settled, |problem, previous| {
@@ -314,9 +314,9 @@ pub fn pinn_fixed_point(
         let mut fit = train_on(problem, previous.fit.scaling.clone(), x0, &warm, &mut Unmonitored);
         let field = fit.trained.field_check.take();
         let started = Instant::now();
-        let assessment = assess_checked(&fit.problem, &fit.trained.x, field)?;
+        let assessment = assess(&fit.problem, &fit.trained.x, field)?;
         fit.wall_s += started.elapsed().as_secs_f64();
-        Ok(Refined {
+        Ok(PinnAnswer {
             wall_s: fit.wall_s,
             fit,
             assessment,

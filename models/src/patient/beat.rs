@@ -32,7 +32,7 @@ use nalgebra::{DMatrix, DVector};
 use serde::{Deserialize, Serialize};
 
 use super::PatientError;
-use super::waveform::RadialWaveform;
+use super::waveform::{MIN_SAMPLES_PER_BEAT, RadialWaveform};
 
 /// Harmonics of the heart rate kept in a beat.
 pub const HARMONICS: usize = 12;
@@ -40,8 +40,9 @@ pub const HARMONICS: usize = 12;
 /// Phases at which a model beat is compared with the measured one.
 pub const BEAT_POINTS: usize = 32;
 
-/// Bins of a beat that a recording must fill (two samples per bin: [`super::waveform`]).
-pub const BEAT_BINS: usize = BEAT_POINTS;
+// A recording fills every phase bin of a beat: the waveform's sampling rule asks two samples
+// a bin.
+const _: () = assert!(MIN_SAMPLES_PER_BEAT >= 2 * BEAT_POINTS);
 
 /// Phases over which each curve's minimum (its diastolic anchor) is taken.
 pub const MIN_POINTS: usize = 256;

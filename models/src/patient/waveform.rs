@@ -28,9 +28,9 @@ use super::PatientError;
 /// Largest accepted step between two samples, in units of the recording's median step.
 pub const GAP_FACTOR: f64 = 3.0;
 
-/// Fewest samples per heart period (twice the bins of [`super::beat::BEAT_BINS`], so that every
-/// bin of the beat holds samples).
-pub const MIN_SAMPLES_PER_BEAT: usize = 2 * super::beat::BEAT_BINS;
+/// Fewest samples per heart period: twice the phases a beat is compared at
+/// (`beat::BEAT_POINTS`, 32, which asserts it), so that every phase bin holds samples.
+pub const MIN_SAMPLES_PER_BEAT: usize = 64;
 
 /// Accepted pressures of a waveform, mmHg.
 pub const PLAUSIBLE_MMHG: (f64, f64) = (20.0, 300.0);
@@ -112,28 +112,7 @@ impl RadialWaveform {
             origin: origin.into(),
             message,
         };
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-        match lines.next() {
-            Some((_, h)) if h.trim().replace(' ', "") == CSV_HEADER => {}
-            Some((_, h)) => return Err(err(format!("header must be '{CSV_HEADER}', found '{h}'"))),
-            None => return Err(err("the waveform file is empty".into())),
-        }
-        let (mut t, mut p) = (Vec::new(), Vec::new());
-        for (n, line) in lines {
-            let mut cols = line.split(',').map(str::trim);
-            let mut num = |name: &str| -> Result<f64, PatientError> {
-                let s = cols
-                    .next()
-                    .ok_or_else(|| err(format!("line {}: missing column {name}", n + 1)))?;
-                s.parse::<f64>()
-                    .map_err(|_| err(format!("line {}: {name} = '{s}' is not a number", n + 1)))
-            };
-            t.push(num("time_s")?);
-            p.push(num("pressure_mmhg")?);
-            if cols.next().is_some() {
-                return Err(err(format!("line {}: more than the two columns {CSV_HEADER}", n + 1)));
-            }
-        }
+        let (t, p) = crate::columns::two_columns(text, ["time_s", "pressure_mmhg"], "waveform").map_err(err)?;
         Ok(Self::from_samples(t, p))
     }
 

@@ -22,14 +22,14 @@ mod study;
 use std::path::PathBuf;
 
 use hemopinn_models::patient::Patient;
-use hemopinn_runtime::model::{Model as RuntimeModel, Precision as RuntimePrecision};
+use hemopinn_runtime::{Model as RuntimeModel, Precision as RuntimePrecision};
 use hemopinn_train::classical::default_max_iters;
 use hemopinn_train::inversion::{Request, assess, invert_classical, train_pinn};
 use hemopinn_train::network::Precision;
 use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::{Mode, Settings};
 use hemopinn_train::run_dir::{Summary, TrainingFacts};
-use hemopinn_train::trainer::{Monitor, Record, Schedule};
+use hemopinn_train::trainer::{DEFAULT_REDRAW_EVERY, Monitor, Record, Schedule};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
@@ -245,12 +245,7 @@ fn invert<'py>(
             init,
             ..Settings::default()
         },
-        schedule: Schedule {
-            rprop: rprop.unwrap_or(Schedule::default_for(init).rprop),
-            ssbroyden: iters,
-            stop_settled: !all_iters,
-            ..Schedule::default()
-        },
+        schedule: Schedule::asked(init, rprop, Some(iters), DEFAULT_REDRAW_EVERY, all_iters),
     };
     match method {
         "pinn" => {}
@@ -264,7 +259,7 @@ fn invert<'py>(
         other => return Err(value_error(format!("method '{other}': expected 'pinn' or 'classical'"))),
     }
     let mut monitor = Interruptible { interrupted: None };
-    let fit = train_pinn(&request, &mut monitor).map_err(value_error)?;
+    let mut fit = train_pinn(&request, &mut monitor).map_err(value_error)?;
     if let Some(e) = monitor.interrupted {
         return Err(if e.is_instance_of::<PyKeyboardInterrupt>(py) {
             e
@@ -272,14 +267,15 @@ fn invert<'py>(
             PyKeyboardInterrupt::new_err(e.to_string())
         });
     }
-    let trained = &fit.trained;
+    let trained = &mut fit.trained;
     if !trained.loss.is_finite() {
         return Err(value_error(format!(
             "the loss is not finite ({}): the run diverged",
             trained.loss
         )));
     }
-    let assessment = assess(&fit.problem, &trained.x).map_err(value_error)?;
+    let field = trained.field_check.take();
+    let assessment = assess(&fit.problem, &trained.x, field).map_err(value_error)?;
     let facts = TrainingFacts {
         stop_reason: trained.reason,
         iterations: trained.records.last().map_or(0, |r| r.iteration),

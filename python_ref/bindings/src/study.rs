@@ -9,7 +9,7 @@ use hemopinn_train::posterior::{Prior, PriorField};
 use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::Mode;
 use hemopinn_train::study::report::Report;
-use hemopinn_train::study::{self, Methods, StudyConfig, SubjectResult};
+use hemopinn_train::study::{self, StudyConfig, StudyMethods, SubjectResult};
 use hemopinn_train::trainer::Schedule;
 use pyo3::prelude::*;
 use pyo3::types::PyList;
@@ -54,7 +54,7 @@ pub fn study_config<'py>(
         ));
     }
     let init: Init = init.parse().map_err(value_error)?;
-    let methods: Methods = methods.parse().map_err(value_error)?;
+    let methods: StudyMethods = methods.parse().map_err(value_error)?;
     let check = |name: &str, v: usize, lo: usize| {
         if v < lo {
             Err(value_error(format!("{name} = {v}: must be at least {lo}")))
@@ -81,12 +81,13 @@ pub fn study_config<'py>(
     }
     let config = StudyConfig {
         methods,
-        schedule: Schedule {
-            rprop: rprop.unwrap_or(Schedule::default_for(init).rprop),
-            ssbroyden: check("iters", iters, 1)?,
-            stop_settled: !all_iters,
-            ..defaults.schedule
-        },
+        schedule: Schedule::asked(
+            init,
+            rprop,
+            Some(check("iters", iters, 1)?),
+            defaults.schedule.redraw_every,
+            all_iters,
+        ),
         interior_points: check(
             "interior_points",
             interior_points.unwrap_or(defaults.interior_points),

@@ -10,8 +10,8 @@ use hemopinn_models::units::pa_to_mmhg;
 use serde::{Deserialize, Serialize};
 
 use crate::TrainError;
-use crate::classical::scaled_tree;
 use crate::problem::Problem;
+use crate::problem::scaled_tree;
 
 /// Largest accepted RMS difference between the network's and the re-solve's pressure at each
 /// of [`RESOLVE_SITES`], mmHg.
@@ -78,7 +78,7 @@ pub struct ResolveTraces {
 pub fn resolve(problem: &Problem, x: &[f64]) -> Result<(ResolveCheck, ResolveTraces), TrainError> {
     let lambdas = problem.lambdas(x);
     let tree = scaled_tree(&problem.tree, lambdas);
-    let sol: Solution = Solver::new(&tree, crate::forward_solver::settings())?.run_periodic(&mut |_| true)?;
+    let sol: Solution = Solver::new(&tree, crate::solver_settings::settings())?.run_periodic(&mut |_| true)?;
     let metrics = ClinicalMetrics::of(&tree, &sol);
     let clinical = problem.clinical(x);
     let n = sol.time_s.len();

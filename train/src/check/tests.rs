@@ -1,7 +1,10 @@
 use super::*;
 use crate::problem::{LAMBDA_U_BOUNDS, Mode, Settings, theta_for};
 use crate::trainer::{Schedule, Unmonitored, train};
+use hemopinn_models::Tree;
 use hemopinn_models::patient::Patient;
+use hemopinn_models::solver::{GridMode, Solver, SolverConfig};
+use hemopinn_models::tree::builtin::REFERENCE_TRUNCATED;
 use hemopinn_models::units::m3s_to_mls;
 
 fn small() -> Problem {
@@ -135,7 +138,7 @@ fn in_clinical_mode_the_posterior_mode_has_no_better_neighbour() {
     let p = Problem::for_patient(&Patient::default_patient(), Mode::Clinical, settings)
         .unwrap()
         .0;
-    let mode = crate::classical::classical_inverse(&p, crate::classical::DEFAULT_CLINICAL_MAX_ITERS).unwrap();
+    let mode = crate::classical::classical_inverse(&p.case(), crate::classical::DEFAULT_CLINICAL_MAX_ITERS).unwrap();
     let (l, cuff) = (mode.clinical.lambdas, mode.clinical.cuff);
     let misfit = (cuff.sbp_mmhg - p.cuff_mmhg.0).hypot(cuff.dbp_mmhg - p.cuff_mmhg.1);
     assert!(misfit > 2.0, "the mode leaves {misfit} mmHg");
@@ -176,4 +179,32 @@ fn the_physics_check_shares_its_re_solve_with_the_sensitivity_and_its_neighbours
     assert_eq!([cuff.sbp_mmhg, cuff.dbp_mmhg], fresh.moved[0][0][..2]);
     let o = &physics.optimality;
     assert!(o.misfit_rms_mmhg.is_finite() && o.best_neighbour_rms_mmhg <= o.misfit_rms_mmhg);
+}
+
+/// The wave-speed grid gives the uniform grid's answer on the built-in tree within a
+/// small fraction of the re-solve check's 1 mmHg, with fewer cell updates.
+#[test]
+fn the_wave_speed_grid_agrees_with_the_uniform_grid_at_fewer_cell_updates() {
+    let s = crate::solver_settings::settings();
+    assert_eq!(s.grid, GridMode::WaveSpeed);
+    let tree = Tree::named_or_file(REFERENCE_TRUNCATED).unwrap();
+    let a = Solver::new(&tree, s).unwrap().run_periodic(&mut |_| true).unwrap();
+    let b = Solver::new(&tree, &SolverConfig::default())
+        .unwrap()
+        .run_periodic(&mut |_| true)
+        .unwrap();
+    assert!(
+        a.cell_updates < b.cell_updates,
+        "{} vs {}",
+        a.cell_updates,
+        b.cell_updates
+    );
+    for site in RESOLVE_SITES {
+        let (p, q) = (
+            &a.trace_labelled(site).unwrap().p_pa,
+            &b.trace_labelled(site).unwrap().p_pa,
+        );
+        let rms_mmhg = rms_difference_mmhg(p, q);
+        assert!(rms_mmhg < 0.1, "{site}: {rms_mmhg} mmHg RMS between the grids");
+    }
 }

@@ -33,13 +33,13 @@
 //! 1e-7 finite-difference check of the gradient.
 
 use burn::tensor::Device;
+use hemopinn_inverse::Case;
 use hemopinn_models::Tree;
 use hemopinn_models::patient::Patient;
-use hemopinn_models::patient::answer_tree::{FitPoint, patient_tree_fitted_at};
+use hemopinn_models::patient::answer_tree::FitPoint;
 use hemopinn_models::patient::beat::Beat;
-use hemopinn_models::patient::scaling::{Scaling, patient_tree};
+use hemopinn_models::patient::scaling::Scaling;
 use hemopinn_models::tree::LawKind;
-use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
 use hemopinn_models::tube_law::ReymondConstants;
 
 use crate::TrainError;
@@ -63,12 +63,15 @@ mod tests;
 pub use adaptive::{ADAPTIVE_POOL_FACTOR, ADAPTIVE_UNIFORM_SHARE};
 use design::{Batch, Interior, build_batch, latin_interior};
 pub use evaluate::Evaluation;
+pub use hemopinn_inverse::Mode;
+pub use hemopinn_inverse::clinical::{Clinical, RadialFit, outlet_totals};
+pub use hemopinn_inverse::lambdas::{
+    LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas, lambda_of, scaled_tree, theta_for,
+};
 use multipliers::Physical;
-pub use multipliers::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas, lambda_of, theta_for};
-pub use outputs::{Clinical, RadialFit, outlet_totals};
 pub use scales::Scales;
 use scales::prior_scales;
-pub use settings::{DEFAULT_CUFF_WEIGHT, FORMULATION, Mode, Settings, Weights};
+pub use settings::{DEFAULT_CUFF_WEIGHT, FORMULATION, Settings, Weights};
 pub use terms::Terms;
 
 /// R1 of a Windkessel with a learned lambda_RT is capped at this fraction of R_T, as in the
@@ -156,7 +159,7 @@ impl Problem {
     ) -> Result<Self, TrainError> {
         settings.validate()?;
         tree.check_wave_periods()?;
-        let patient = &seen_by(patient, mode);
+        let patient = &mode.seen(patient);
         let LawKind::Reymond(law) = tree.law else {
             return Err(TrainError::UnsupportedTree {
                 tree: tree.id.clone(),
@@ -255,7 +258,7 @@ impl Problem {
     }
 
     /// [`Problem::for_patient`] with the lumped outlets fitted to the patient's full tree at
-    /// `at` (an answer's SV and multipliers, [`patient_tree_fitted_at`]) when given; the
+    /// `at` (an answer's SV and multipliers, [`Case::patient_tree`]) when given; the
     /// multipliers and their prior keep their meaning.
     pub fn for_patient_at(
         patient: &Patient,
@@ -263,17 +266,8 @@ impl Problem {
         settings: Settings,
         at: Option<FitPoint>,
     ) -> Result<(Self, Scaling), TrainError> {
-        let patient = &seen_by(patient, mode);
-        let full = Tree::named_or_file(REFERENCE_FULL)?;
-        let base = Tree::named_or_file(REFERENCE_TRUNCATED)?;
-        let (lrt, lct) = match mode {
-            Mode::Clinical => (1.0, 1.0),
-            _ => patient.known_lambdas(),
-        };
-        let (tree, scaling) = match at {
-            Some(at) => patient_tree_fitted_at(&full, &base, patient, lrt, lct, at)?,
-            None => patient_tree(&full, &base, patient, lrt, lct, None)?,
-        };
+        let (tree, scaling) = Case::patient_tree(patient, mode, at)?;
+        let patient = &mode.seen(patient);
         let forward_lambda_u = patient.known_sv_ml().map_or(1.0, |sv| sv / scaling.sv_prior_ml);
         Ok((Self::new(tree, patient, mode, settings, forward_lambda_u)?, scaling))
     }
@@ -330,6 +324,18 @@ impl Problem {
     /// The patient as this problem's inverse sees it (in clinical mode without `[known]`).
     pub fn patient(&self) -> &Patient {
         &self.patient
+    }
+
+    /// This problem as the methods without a network read it (its tree, mode, cuff reading,
+    /// beat and prior).
+    pub fn case(&self) -> Case {
+        Case {
+            tree: self.tree.clone(),
+            mode: self.mode,
+            cuff_mmhg: self.cuff_mmhg,
+            beat: self.beat.clone(),
+            prior: self.settings.prior,
+        }
     }
 
     /// Where the physics thetas (lambda_u, lambda_RT, lambda_CT) sit in the parameter vector.
@@ -401,13 +407,6 @@ impl Problem {
 /// The patient as `mode`'s inverse sees it: in clinical mode without its `[known]` values
 /// (the cardiac output and Windkessels clinical mode estimates are kept out of its reach), in
 /// the other modes whole (they read the known Windkessels, and forward mode the known SV).
-fn seen_by(patient: &Patient, mode: Mode) -> Patient {
-    match mode {
-        Mode::Clinical => patient.without_known(),
-        Mode::Validation | Mode::Forward => patient.clone(),
-    }
-}
-
 /// The pulse wave velocity of vessel `v` of a Reymond-law tree (checked by [`Problem::new`]), m/s.
 fn pwv(tree: &Tree, v: usize) -> f64 {
     match tree.vessels[v].wall {

@@ -1,15 +1,6 @@
-//! The learned physics multipliers (lambda_u, lambda_RT, lambda_CT): their bounds and the
-//! arctan map between a multiplier and its unbounded parameter theta.
+//! Which physics multipliers a problem learns, in the order of its parameter vector.
 
-use serde::{Deserialize, Serialize};
-
-/// Bounds of lambda_u (inlet flow multiplier on the prior stroke volume): 0.2-3x the prior.
-pub const LAMBDA_U_BOUNDS: (f64, f64) = (0.2, 3.0);
-
-/// Bounds of lambda_CT (paper: [0.4, 2.265]).
-pub const LAMBDA_CT_BOUNDS: (f64, f64) = (0.4, 2.265);
-/// Bounds of lambda_RT (paper: [0.2, 3.255]).
-pub const LAMBDA_RT_BOUNDS: (f64, f64) = (0.2, 3.255);
+use hemopinn_inverse::lambdas::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS};
 
 /// A physics parameter in the vector.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -27,27 +18,4 @@ impl Physical {
             Self::LambdaCt => LAMBDA_CT_BOUNDS,
         }
     }
-}
-
-/// theta with c + h (2/pi) atan(theta) = lambda.
-pub fn theta_for(lambda: f64, (min, max): (f64, f64)) -> f64 {
-    let (c, h) = (0.5 * (min + max), 0.5 * (max - min));
-    ((lambda - c) / h * std::f64::consts::FRAC_PI_2).tan()
-}
-
-/// lambda = c + h (2/pi) atan(theta) in the bounds (min, max).
-pub fn lambda_of(theta: f64, (min, max): (f64, f64)) -> f64 {
-    let (c, h) = (0.5 * (min + max), 0.5 * (max - min));
-    c + h * std::f64::consts::FRAC_2_PI * theta.atan()
-}
-
-/// Learned values at a parameter vector.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Lambdas {
-    /// Inlet flow multiplier (SV / prior SV).
-    pub u: f64,
-    /// Terminal resistance multiplier (1 unless clinical).
-    pub rt: f64,
-    /// Terminal compliance multiplier (1 unless clinical).
-    pub ct: f64,
 }

@@ -22,9 +22,10 @@
 use hemopinn_models::metrics::PressureSummary;
 use hemopinn_models::units::pa_to_mmhg;
 
-use super::multipliers::{Physical, theta_for};
+use super::multipliers::Physical;
 use super::{Mode, Problem};
 use crate::posterior::{Linearisation, Rows, gauss_newton_step, log_multipliers, multipliers_at};
+use hemopinn_inverse::lambdas::theta_for;
 
 /// Samples per cycle of the cuff trace the projection fits (as the clinical outputs).
 const TRACE_SAMPLES: usize = 512;

@@ -1,64 +1,14 @@
-//! What a problem learns ([`Mode`]) and how it is built ([`Settings`]: collocation design,
-//! loss weights, seed, precision, backend).
+//! How a problem is built ([`Settings`]: collocation design, loss weights, seed, precision,
+//! backend, the prior); what it learns is its [`Mode`](hemopinn_inverse::Mode).
 
-use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::scaling::SCALING_REVISION;
 use serde::{Deserialize, Serialize};
 
 use super::terms::Terms;
 use crate::TrainError;
 use crate::network::{Backend, Precision};
-use crate::posterior::Prior;
 use crate::pretrained::Init;
-
-/// What is learned.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Mode {
-    /// Forward problem: lambda_u fixed (known inflow), Windkessels fixed, no cuff data.
-    Forward,
-    /// Inverse, Windkessels fixed at their given values: lambda_u learned from the cuff.
-    Validation,
-    /// Inverse with lambda_u, lambda_RT and lambda_CT learned from the cuff.
-    Clinical,
-}
-
-impl Mode {
-    /// The mode's name (as on the command line and in files).
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Forward => "forward",
-            Self::Validation => "validation",
-            Self::Clinical => "clinical",
-        }
-    }
-
-    /// The inverse mode for `patient` when none is asked for: validation when its file gives
-    /// the Windkessels (`[known]` lambda_rt and lambda_ct, as a cohort's subjects do), else
-    /// clinical (a real patient: resistance and compliance unknown).
-    pub fn default_for(patient: &Patient) -> Self {
-        match patient.known.as_ref() {
-            Some(k) if k.lambda_rt.is_some() && k.lambda_ct.is_some() => Self::Validation,
-            _ => Self::Clinical,
-        }
-    }
-}
-
-impl std::str::FromStr for Mode {
-    type Err = TrainError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "forward" => Ok(Self::Forward),
-            "validation" => Ok(Self::Validation),
-            "clinical" => Ok(Self::Clinical),
-            other => Err(TrainError::Unknown {
-                what: "mode",
-                value: other.into(),
-                expected: "'forward', 'validation' or 'clinical'",
-            }),
-        }
-    }
-}
+use hemopinn_inverse::posterior::Prior;
 
 /// Weights of the loss terms: 1 for every residual of the equations, [`DEFAULT_CUFF_WEIGHT`]
 /// for the cuff misfit.
@@ -107,7 +57,7 @@ pub struct Settings {
     /// How the patient's tree was built ([`SCALING_REVISION`]; 0 in records that predate it).
     #[serde(default)]
     pub scaling: u32,
-    /// The inverse methods' forward-solver settings ([`crate::forward_solver::REVISION`]; 0,
+    /// The inverse methods' forward-solver settings ([`crate::solver_settings::REVISION`]; 0,
     /// the uniform grid, in records that predate it).
     #[serde(default)]
     pub solver: u32,
@@ -136,7 +86,7 @@ impl Default for Settings {
             backend: Backend::Flex,
             formulation: FORMULATION,
             scaling: SCALING_REVISION,
-            solver: crate::forward_solver::REVISION,
+            solver: crate::solver_settings::REVISION,
             prior: Prior::default(),
             init: Init::Pretrained,
         }
@@ -177,14 +127,14 @@ impl Settings {
                 ),
             ));
         }
-        if self.solver != crate::forward_solver::REVISION {
+        if self.solver != crate::solver_settings::REVISION {
             return Err(TrainError::setting(
                 "solver",
                 self.solver,
                 format!(
                     "was made with other forward-solver settings than this version's ({}); start a \
                      fresh run (results checked against different solvers are not mixed)",
-                    crate::forward_solver::REVISION
+                    crate::solver_settings::REVISION
                 ),
             ));
         }

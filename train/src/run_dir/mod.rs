@@ -9,13 +9,13 @@
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 
+use hemopinn_export::write_json;
 use hemopinn_models::patient::scaling::Scaling;
-use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use crate::TrainError;
 use crate::check::ResolveTraces;
-use crate::inversion::assess_checked;
+use crate::inversion::assess;
 use crate::optim::StopReason;
 use crate::problem::Problem;
 use crate::trainer::{Record, train};
@@ -95,14 +95,6 @@ fn read_versioned<T: DeserializeOwned>(path: &Path, what: &'static str, expected
         });
     }
     serde_json::from_value(value).map_err(|e| malformed(e.to_string()))
-}
-
-/// Serialises `value` as pretty JSON and writes it atomically.
-pub fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), TrainError> {
-    // Our types serialise infallibly (string keys only; non-finite floats become null).
-    let mut text = serde_json::to_string_pretty(value).expect("hemopinn types serialise to JSON");
-    text.push('\n');
-    Ok(hemopinn_export::write_atomic(path, text.as_bytes())?)
 }
 
 /// Builds the problem of `checkpoint` and its starting point, checking that the checkpoint
@@ -194,7 +186,7 @@ impl RunDir {
     /// Writes `checkpoint.json`.
     pub fn save_checkpoint(&self, c: &Checkpoint) -> Result<(), TrainError> {
         self.create()?;
-        write_json(&self.file("checkpoint.json"), c)
+        Ok(write_json(&self.file("checkpoint.json"), c)?)
     }
 
     /// Reads `summary.json`; a missing one means the run has not finished.
@@ -215,7 +207,7 @@ impl RunDir {
     /// Writes `summary.json`.
     pub fn save_summary(&self, s: &Summary) -> Result<(), TrainError> {
         self.create()?;
-        write_json(&self.file("summary.json"), s)
+        Ok(write_json(&self.file("summary.json"), s)?)
     }
 
     fn create(&self) -> Result<(), TrainError> {
@@ -290,7 +282,7 @@ impl RunDir {
             _ => {}
         }
         let field = trained.field_check.take();
-        let assessment = assess_checked(&problem, &trained.x, field)?;
+        let assessment = assess(&problem, &trained.x, field)?;
         let facts = TrainingFacts {
             stop_reason,
             iterations: checkpoint.records.len(),

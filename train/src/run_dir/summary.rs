@@ -74,7 +74,7 @@ pub struct Summary {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub prior: Option<Prior>,
     /// The settings of every forward solve the run made (the classical inverse's, the
-    /// projections', the physics check's re-solve: [`crate::forward_solver::settings`]);
+    /// projections', the physics check's re-solve: [`crate::solver_settings::settings`]);
     /// summaries written before they were kept read as the uniform 1 mm grid they used.
     #[serde(default)]
     pub forward_solver: SolverConfig,
@@ -195,7 +195,7 @@ impl Summary {
             uncertainty: Some(assessment.uncertainty.clone()),
             identifiability: Some(assessment.identifiability.clone()),
             prior: Some(request.settings.prior),
-            forward_solver: crate::forward_solver::settings().clone(),
+            forward_solver: crate::solver_settings::settings().clone(),
             self_consistency: None,
         }
     }
@@ -295,7 +295,7 @@ impl Summary {
             uncertainty: c.uncertainty.clone(),
             identifiability: c.identifiability.clone(),
             prior: Some(request.settings.prior),
-            forward_solver: crate::forward_solver::settings().clone(),
+            forward_solver: crate::solver_settings::settings().clone(),
             self_consistency: None,
         }
     }

@@ -63,7 +63,7 @@ mod tests {
     use super::*;
     use crate::problem::Mode;
     use crate::study::report::Report;
-    use crate::study::{Methods, StudyConfig};
+    use crate::study::{StudyConfig, StudyMethods};
     use crate::trainer::Schedule;
 
     fn interval(estimate: f64, half: f64) -> Interval {
@@ -158,7 +158,7 @@ mod tests {
             .collect();
         let config = StudyConfig {
             mode: Mode::Clinical,
-            methods: Methods::Classical,
+            methods: StudyMethods::Classical,
             schedule: Schedule::default(),
             interior_points: 256,
             refine_points: 0,

@@ -13,15 +13,15 @@ use serde::{Deserialize, Serialize};
 use crate::TrainError;
 use crate::check::{FitCheck, PhysicsCheck};
 use crate::classical::Classical;
-use crate::inversion::{Refined, Rejected, Request, invert_classical, invert_refined};
+use crate::inversion::{PinnAnswer, Rejected, Request, invert_classical, invert_refined};
 use crate::network::Precision;
 use crate::optim::StopReason;
 use crate::posterior::{Identifiability, Prior, Uncertainty};
 use crate::pretrained::Init;
 use crate::problem::{Clinical, Mode, RadialFit, Settings};
-use crate::run_dir::write_json;
 use crate::self_consistent::{SelfConsistency, Settled, invert_classical_consistent, invert_refined_consistent};
 use crate::trainer::Schedule;
+use hemopinn_export::write_json;
 
 mod agreement;
 pub mod consistency;
@@ -36,7 +36,7 @@ pub use agreement::Agreement;
 /// Which methods a study runs on every subject.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Methods {
+pub enum StudyMethods {
     /// The PINN and the classical baseline.
     #[default]
     Both,
@@ -45,7 +45,7 @@ pub enum Methods {
     Classical,
 }
 
-impl std::str::FromStr for Methods {
+impl std::str::FromStr for StudyMethods {
     type Err = TrainError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
@@ -67,7 +67,7 @@ pub struct StudyConfig {
     pub mode: Mode,
     /// The methods run (both in records that predate the choice).
     #[serde(default)]
-    pub methods: Methods,
+    pub methods: StudyMethods,
     /// The PINN's schedule.
     pub schedule: Schedule,
     /// Interior collocation points per vessel of the PINN.
@@ -120,13 +120,8 @@ impl StudyConfig {
         let init = Init::Pretrained;
         Self {
             mode,
-            methods: Methods::Both,
-            schedule: Schedule {
-                rprop: Schedule::default_for(init).rprop,
-                ssbroyden: 4000,
-                stop_settled: true,
-                ..Schedule::default()
-            },
+            methods: StudyMethods::Both,
+            schedule: Schedule::default_for(init),
             interior_points: Settings::default().interior_points,
             refine_points: 1024,
             refine_from_first: true,
@@ -214,7 +209,7 @@ impl Estimate {
     }
 
     /// The estimate of a (possibly refined) PINN.
-    pub fn of_pinn(r: &Refined) -> Self {
+    pub fn of_pinn(r: &PinnAnswer) -> Self {
         Self {
             fit_check: Some(r.assessment.fit_check),
             physics_check: Some(r.assessment.physics_check.clone()),
@@ -355,12 +350,12 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
         schedule: config.schedule,
     };
     let pinn = match (config.methods, config.self_consistent) {
-        (Methods::Classical, _) => None,
-        (Methods::Both, None) => {
+        (StudyMethods::Classical, _) => None,
+        (StudyMethods::Both, None) => {
             let r = invert_refined(&request, config.refine_points, config.refine_from_first)?;
             Some(Estimate::of_pinn(&r))
         }
-        (Methods::Both, Some(settled)) => {
+        (StudyMethods::Both, Some(settled)) => {
             let (r, c) = invert_refined_consistent(&request, config.refine_points, config.refine_from_first, &settled)?;
             Some(Estimate {
                 self_consistency: Some(c),

@@ -8,11 +8,11 @@ use serde::Serialize;
 use super::consistency::ConsistencySummary;
 use super::coverage::Coverage;
 use super::widths::Widths;
-use super::{Agreement, Estimate, Methods, StudyConfig, SubjectResult};
+use super::{Agreement, Estimate, StudyConfig, StudyMethods, SubjectResult};
 use crate::TrainError;
 use crate::problem::Mode;
-use crate::run_dir::write_json;
 use crate::trainer::Schedule;
+use hemopinn_export::write_json;
 
 /// The truth of a virtual cohort made by `hemopinn cohort generate`.
 pub const REYMOND_TRUTH: &str = "forward 1-D solver on the full patient-scaled reymond96";
@@ -62,7 +62,7 @@ pub struct Report {
     /// What was learned.
     pub mode: Mode,
     /// The methods run.
-    pub methods: Methods,
+    pub methods: StudyMethods,
     /// Subjects.
     pub subjects: usize,
     /// The PINN's schedule.

@@ -48,7 +48,7 @@ pub enum StopReason {
     /// The objective asked to stop (e.g. Ctrl-C).
     Interrupted,
     /// The answer settled: CO, central SBP and the multipliers moved less than their
-    /// tolerances between two segment ends ([`crate::trainer::Settle`]).
+    /// tolerances between two segment ends ([`crate::settle::Settle`]).
     Settled,
 }
 

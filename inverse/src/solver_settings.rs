@@ -1,6 +1,6 @@
 //! The forward solver's settings for every solve the inverse methods make: the classical
 //! inverse's, the projections' linearisations, the sensitivities and intervals, the physics
-//! check's re-solve and the validation truth ([`crate::compare`]). One setting for all of
+//! check's re-solve and the validation truth (hemopinn-train's `compare`). One setting for all of
 //! them but the cuff-only projections' Jacobians, so that the PINN is checked against the same
 //! solver the classical inverse fits with.
 //!
@@ -25,7 +25,7 @@ use hemopinn_models::solver::SolverConfig;
 use hemopinn_models::tree::builtin::REFERENCE_TRUNCATED;
 
 /// Revision of the inverse methods' forward-solver settings this version uses. Records carry
-/// it ([`crate::problem::Settings::solver`]); one made by another revision is neither resumed
+/// it (hemopinn-train's `Settings::solver`); one made by another revision is neither resumed
 /// nor mixed with this one's results.
 pub const REVISION: u32 = 2;
 
@@ -57,39 +57,4 @@ pub fn jacobian_settings() -> &'static SolverConfig {
         dx_max_m: JACOBIAN_DX_M,
         ..settings().clone()
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use hemopinn_models::solver::{GridMode, Solver};
-
-    use super::*;
-
-    /// The wave-speed grid gives the uniform grid's answer on the built-in tree within a
-    /// small fraction of the re-solve check's 1 mmHg, with fewer cell updates.
-    #[test]
-    fn the_wave_speed_grid_agrees_with_the_uniform_grid_at_fewer_cell_updates() {
-        let s = settings();
-        assert_eq!(s.grid, GridMode::WaveSpeed);
-        let tree = Tree::named_or_file(REFERENCE_TRUNCATED).unwrap();
-        let a = Solver::new(&tree, s).unwrap().run_periodic(&mut |_| true).unwrap();
-        let b = Solver::new(&tree, &SolverConfig::default())
-            .unwrap()
-            .run_periodic(&mut |_| true)
-            .unwrap();
-        assert!(
-            a.cell_updates < b.cell_updates,
-            "{} vs {}",
-            a.cell_updates,
-            b.cell_updates
-        );
-        for site in crate::check::RESOLVE_SITES {
-            let (p, q) = (
-                &a.trace_labelled(site).unwrap().p_pa,
-                &b.trace_labelled(site).unwrap().p_pa,
-            );
-            let rms_mmhg = crate::check::rms_difference_mmhg(p, q);
-            assert!(rms_mmhg < 0.1, "{site}: {rms_mmhg} mmHg RMS between the grids");
-        }
-    }
 }

@@ -2,10 +2,10 @@
 //! for f64 and f32 entries: one pass over the packed upper triangle that applies the last
 //! iteration's deferred rank-3 update and yields H g (a read and a write of it), and the new
 //! update's O(n) work; and step 5's positive-definiteness check (a Cholesky factorisation of
-//! the f64 matrix). `cargo bench -p hemopinn-train --bench optim`.
+//! the f64 matrix). `cargo bench -p hemopinn-inverse --bench optim`.
 
-use hemopinn_train::optim::inverse_hessian::{InverseHessian, Storage};
-use hemopinn_train::optim::ssbroyden::iteration_work;
+use hemopinn_inverse::optim::inverse_hessian::{InverseHessian, Storage};
+use hemopinn_inverse::optim::ssbroyden::iteration_work;
 use nalgebra::{DMatrix, DVector};
 
 fn main() {

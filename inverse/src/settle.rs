@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::problem::Lambdas;
+use crate::lambdas::Lambdas;
 
 /// When an answer has settled: between a segment end (the segment-best iterate, each segment
 /// after a projection of the multipliers) and the latest one at least `window` iterations
@@ -24,9 +24,10 @@ pub struct Settle {
     pub window: usize,
 }
 
-/// The default tolerances of [`crate::trainer::Schedule::stop_settled`]: half the agreement the
+/// The default tolerances of the PINN trainer's settled stop (hemopinn-train's
+/// `Schedule::stop_settled`): half the agreement the
 /// answer is held to against the classical inverse (1%, 1 mmHg; issue 17). A fifth of it
-/// ([`SETTLE_FIFTH`], the rule before issue 19's session 27) never stopped a stiff subject: its
+/// ([`SETTLE_STRICT`], the rule of earlier versions) never stopped a stiff subject: its
 /// answer wanders in a band of 0.2-0.5% in lambda_RT and 0.2-0.3 mmHg in central SBP between
 /// segment ends 500 iterations apart (subject_037 of the clinical study, 4000 iterations, far
 /// inside its 90% interval of x1.47 in lambda_RT), and half of it stops that band as well as
@@ -40,16 +41,17 @@ pub const SETTLE: Settle = Settle {
 
 /// The tolerances before [`SETTLE`]: a fifth of the agreement with the classical inverse. A
 /// schedule recorded without its own rule was run with these.
-pub const SETTLE_FIFTH: Settle = Settle {
+pub const SETTLE_STRICT: Settle = Settle {
     co_relative: 0.002,
     csbp_mmhg: 0.2,
     lambda_relative: 0.002,
     window: 500,
 };
 
-/// [`SETTLE_FIFTH`], for records that predate [`crate::trainer::Schedule::settle`].
-pub(crate) fn settle_fifth() -> Settle {
-    SETTLE_FIFTH
+/// [`SETTLE_STRICT`], for records that predate a schedule's own rule (hemopinn-train's
+/// `Schedule::settle`, the serde default).
+pub fn settle_strict() -> Settle {
+    SETTLE_STRICT
 }
 
 impl Settle {
@@ -116,10 +118,10 @@ mod tests {
             csbp_mmhg: csbp,
         };
         let a = end(4.0, 120.0, 1.0);
-        assert!(end(4.004, 120.1, 1.001).settled_since(&a, &SETTLE_FIFTH));
-        assert!(!end(4.02, 120.0, 1.0).settled_since(&a, &SETTLE_FIFTH), "CO 0.5%");
-        assert!(!end(4.0, 120.3, 1.0).settled_since(&a, &SETTLE_FIFTH), "cSBP 0.3 mmHg");
-        assert!(!end(4.0, 120.0, 1.01).settled_since(&a, &SETTLE_FIFTH), "lambda_RT 1%");
+        assert!(end(4.004, 120.1, 1.001).settled_since(&a, &SETTLE_STRICT));
+        assert!(!end(4.02, 120.0, 1.0).settled_since(&a, &SETTLE_STRICT), "CO 0.5%");
+        assert!(!end(4.0, 120.3, 1.0).settled_since(&a, &SETTLE_STRICT), "cSBP 0.3 mmHg");
+        assert!(!end(4.0, 120.0, 1.01).settled_since(&a, &SETTLE_STRICT), "lambda_RT 1%");
         // The window: an end 250 iterations after `a` is not compared with it.
         let b = SegmentEnd {
             iteration: 750,
@@ -129,24 +131,13 @@ mod tests {
             iteration: 1000,
             ..end(4.0, 120.0, 1.0)
         };
-        assert!(!SETTLE_FIFTH.settled(&[a, b]));
-        assert!(SETTLE_FIFTH.settled(&[a, b, c]));
-        assert!(!SETTLE_FIFTH.settled(&[]) && !SETTLE_FIFTH.settled(&[a]));
+        assert!(!SETTLE_STRICT.settled(&[a, b]));
+        assert!(SETTLE_STRICT.settled(&[a, b, c]));
+        assert!(!SETTLE_STRICT.settled(&[]) && !SETTLE_STRICT.settled(&[a]));
         // The default rule: half the agreement with the classical inverse.
         assert!(end(4.018, 120.45, 1.0045).settled_since(&a, &SETTLE));
         assert!(!end(4.022, 120.0, 1.0).settled_since(&a, &SETTLE), "CO 0.55%");
         assert!(!end(4.0, 120.55, 1.0).settled_since(&a, &SETTLE), "cSBP 0.55 mmHg");
         assert!(!end(4.0, 120.0, 1.0055).settled_since(&a, &SETTLE), "lambda_RT 0.55%");
-    }
-
-    #[test]
-    fn a_schedule_recorded_without_its_rule_reads_as_the_rule_it_ran_with() {
-        let schedule = crate::trainer::Schedule::default();
-        assert_eq!(schedule.settle, SETTLE);
-        let mut json = serde_json::to_value(schedule).unwrap();
-        json.as_object_mut().unwrap().remove("settle");
-        let old: crate::trainer::Schedule = serde_json::from_value(json).unwrap();
-        assert_eq!(old.settle, SETTLE_FIFTH);
-        assert_ne!(old, schedule, "records of the two rules are not mixed");
     }
 }

@@ -129,13 +129,13 @@ fn broyden_update(
 /// it when that reaches [`SsBroyden::check_every`], not on arrival (a Cholesky factorisation
 /// of the PINN's H takes ~1.5 s, as long as ~50 iterations).
 #[derive(Debug, Clone)]
-pub struct Carried {
+pub struct InverseHessianCarry {
     /// The matrix.
     pub h: InverseHessian,
     since_check: usize,
 }
 
-impl Carried {
+impl InverseHessianCarry {
     /// A matrix from elsewhere: checked before its first use.
     pub fn unchecked(h: InverseHessian) -> Self {
         Self {
@@ -161,8 +161,8 @@ impl SsBroyden {
         obj: &mut O,
         x0: &[f64],
         iterations: usize,
-        h0: Option<Carried>,
-    ) -> (Outcome, Carried) {
+        h0: Option<InverseHessianCarry>,
+    ) -> (Outcome, InverseHessianCarry) {
         let n = x0.len();
         let mut x = x0.to_vec();
         let mut g = vec![0.0; n];
@@ -182,7 +182,7 @@ impl SsBroyden {
                 reason: StopReason::NonFinite,
                 history,
             };
-            return (outcome, Carried { h, since_check });
+            return (outcome, InverseHessianCarry { h, since_check });
         }
         let norm = |g: &[f64]| dot(g, g).sqrt();
         // f_{k-1} at a (re)start: f_0 + ||g_0|| / 2, so that alpha0 = min(1, 1.01 / ||g_0||).
@@ -271,7 +271,7 @@ impl SsBroyden {
             reason,
             history,
         };
-        (outcome, Carried { h, since_check })
+        (outcome, InverseHessianCarry { h, since_check })
     }
 }
 
@@ -307,13 +307,13 @@ mod tests {
         bad[(3, 3)] = -1.0;
         for h0 in [bad.clone(), DMatrix::identity(7, 7)] {
             let h0 = InverseHessian::from_upper(&h0, Storage::F64);
-            let (c, _) = s.run_from(&mut quadratic, &[0.0; 50], 1, Some(Carried::unchecked(h0)));
+            let (c, _) = s.run_from(&mut quadratic, &[0.0; 50], 1, Some(InverseHessianCarry::unchecked(h0)));
             assert_eq!(c.x, fresh.x);
         }
         // A carried one is checked when its check falls due, not on arrival: the indefinite
         // H is used for the iterations left before then and replaced after.
         let early = SsBroyden { check_every: 2, ..s };
-        let carried = |since_check| Carried {
+        let carried = |since_check| InverseHessianCarry {
             h: InverseHessian::from_upper(&bad, Storage::F64),
             since_check,
         };

@@ -1,10 +1,10 @@
 //! The forward solver's linearisation that the PINN's posterior projection steps with
-//! ([`crate::problem::Problem::posterior_projection`]): the outputs at one point of the log
+//! (hemopinn-train's `Problem::posterior_projection`): the outputs at one point of the log
 //! multipliers and their Jacobian there by forward differences ([`Linearisation::at`]: four
 //! solves, two at a time, against the seven of a central-difference [`Sensitivity`]). The
 //! projection needs the Jacobian and not the moved points on both sides, which only the
 //! optimality check reads; the answer's own sensitivity, for the intervals and that check, is
-//! still solved in full at the answer ([`crate::check::PhysicsCheck`]).
+//! still solved in full at the answer (hemopinn-train's `check::PhysicsCheck`).
 //!
 //! Secant (Broyden) updates were tried first, one or two solves in place of four (issue 19,
 //! session 27): at the projection's fixed point the prior pulls the multipliers along the
@@ -17,8 +17,8 @@ use hemopinn_models::Tree;
 use hemopinn_models::patient::beat::Beat;
 
 use super::sensitivity::{LOG_STEP, Sensitivity, moved, solve_points};
-use crate::TrainError;
-use crate::problem::Lambdas;
+use crate::InverseError;
+use crate::lambdas::Lambdas;
 
 /// The model's radial beat, aligned with the measured one, and its Jacobian.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,15 +61,15 @@ impl Linearisation {
     /// The linearisation of the forward solver on `tree` at `l` by forward differences (step
     /// [`LOG_STEP`] in each ln lambda): four solves (the point and one step along each
     /// multiplier), two at a time, on the coarser grid of
-    /// [`crate::forward_solver::jacobian_settings`]. With a measured `beat` each solve's
+    /// [`crate::solver_settings::jacobian_settings`]. With a measured `beat` each solve's
     /// radial trace is aligned with it (the moved points near the centre's delay) and the
     /// aligned beat gets its rows too; the projection then reads the beat's values as well as
-    /// its rows, so those solves keep the checks' grid ([`crate::forward_solver::settings`]).
-    pub fn at(tree: &Tree, l: Lambdas, beat: Option<&Beat>) -> Result<Self, TrainError> {
+    /// its rows, so those solves keep the checks' grid ([`crate::solver_settings::settings`]).
+    pub fn at(tree: &Tree, l: Lambdas, beat: Option<&Beat>) -> Result<Self, InverseError> {
         let points: Vec<Lambdas> = std::iter::once(l).chain((0..3).map(|k| moved(l, k, 1.0))).collect();
         let cfg = match beat {
-            None => crate::forward_solver::jacobian_settings(),
-            Some(_) => crate::forward_solver::settings(),
+            None => crate::solver_settings::jacobian_settings(),
+            Some(_) => crate::solver_settings::settings(),
         };
         let (at, aligned) = solve_points(tree, &points, None, beat, cfg, "linearisation")?;
         let mut jacobian = [[0.0; 3]; 4];
@@ -105,8 +105,10 @@ mod tests {
     use nalgebra::Vector3;
 
     use super::*;
+    use crate::case::Case;
+    use crate::mode::Mode;
+    use crate::posterior::Prior;
     use crate::posterior::sensitivity;
-    use crate::problem::{Mode, Problem, Settings};
     use hemopinn_models::patient::Patient;
 
     /// The unit direction the cuff rows leave free.
@@ -114,11 +116,11 @@ mod tests {
         Vector3::from(j[0]).cross(&Vector3::from(j[1])).normalize()
     }
 
-    /// The cuff-only linearisation, on [`crate::forward_solver::jacobian_settings`]' grid,
+    /// The cuff-only linearisation, on [`crate::solver_settings::jacobian_settings`]' grid,
     /// against the answer's central-difference sensitivity on the checks' grid.
     #[test]
     fn forward_differences_agree_with_the_central_ones_and_find_the_direction_the_cuff_leaves_free() {
-        let p = Problem::for_patient(&Patient::default_patient(), Mode::Clinical, Settings::default())
+        let p = Case::for_patient(&Patient::default_patient(), Mode::Clinical, Prior::default())
             .unwrap()
             .0;
         let l = Lambdas {

@@ -4,17 +4,19 @@
 use hemopinn_models::patient::Patient;
 
 use super::*;
+use crate::case::Case;
 use crate::classical::{DEFAULT_CLINICAL_MAX_ITERS, classical_inverse};
-use crate::problem::{Lambdas, Mode, Problem, Settings};
+use crate::lambdas::Lambdas;
+use crate::mode::Mode;
 
-fn problem(mode: Mode) -> Problem {
-    Problem::for_patient(&Patient::default_patient(), mode, Settings::default())
+fn problem(mode: Mode) -> Case {
+    Case::for_patient(&Patient::default_patient(), mode, Prior::default())
         .unwrap()
         .0
 }
 
 /// The forward solver's sensitivity of `p`'s tree at the prior's multipliers.
-fn at_prior(p: &Problem) -> Sensitivity {
+fn at_prior(p: &Case) -> Sensitivity {
     let prior = Lambdas {
         u: 1.0,
         rt: 1.0,
@@ -102,7 +104,7 @@ fn the_classical_clinical_answer_is_the_posterior_mode_with_intervals_around_it(
     // Gradient of the negative log posterior at the answer, per unit ln lambda (units of
     // squared SDs): J_c^T S^-1 r + theta / sd_theta^2, with the cuff's covariance S = sd^2 I +
     // sd_g^2 PP^2 d d^T (the model-form term, d = (2/3, -1/3), PP the reading's).
-    let prior = p.settings.prior;
+    let prior = p.prior;
     assert!(
         prior.pulse_log_sd > 0.0,
         "the default posterior has the model-form term"
@@ -161,11 +163,11 @@ fn validation_mode_intervals_follow_the_cuff_error_alone() {
     // Flat prior on lambda_u: SD of ln lambda_u = sd_cuff / |J_u| (J_u the cuff column).
     let s = sensitivity(&p.tree, c.clinical.lambdas, None).unwrap();
     let norm = s.jacobian[0][0].hypot(s.jacobian[1][0]);
-    let expected = p.settings.prior.cuff_sd_mmhg / norm;
+    let expected = p.prior.cuff_sd_mmhg / norm;
     let half = (u.lambda_u.high / u.lambda_u.low).ln() / (2.0 * Z90);
     assert!((half / expected - 1.0).abs() < 1e-9, "{half} vs {expected}");
     // A wider cuff error widens every interval.
-    let mut wide = p.settings.prior;
+    let mut wide = p.prior;
     wide.cuff_sd_mmhg *= 2.0;
     let w = uncertainty(&s, &wide, false, (s.values[0], s.values[1])).unwrap();
     assert!(w.co_l_min.high - w.co_l_min.low > 1.9 * (u.co_l_min.high - u.co_l_min.low));
@@ -183,7 +185,7 @@ fn a_radial_beat_identifies_what_the_cuff_leaves_to_the_prior() {
         rt: 0.92,
         ct: 1.3,
     };
-    let (m, radial) = crate::posterior::solve_with_radial(&p.tree, truth, crate::forward_solver::settings()).unwrap();
+    let (m, radial) = crate::posterior::solve_with_radial(&p.tree, truth, crate::solver_settings::settings()).unwrap();
     let cuff = m.cuff.unwrap();
     let period = 60.0 / m.hr_bpm;
     let n = radial.len();
@@ -205,14 +207,11 @@ fn a_radial_beat_identifies_what_the_cuff_leaves_to_the_prior() {
     // must pull the answer to the truth, against the prior, along the direction the cuff
     // leaves free.
     let fit = |patient: &Patient, radial_sd_mmhg: f64| {
-        let settings = Settings {
-            prior: Prior {
-                radial_sd_mmhg,
-                ..Prior::default()
-            },
-            ..Settings::default()
+        let prior = Prior {
+            radial_sd_mmhg,
+            ..Prior::default()
         };
-        let (q, _) = Problem::for_patient(patient, Mode::Clinical, settings).unwrap();
+        let (q, _) = Case::for_patient(patient, Mode::Clinical, prior).unwrap();
         (classical_inverse(&q, DEFAULT_CLINICAL_MAX_ITERS).unwrap(), q)
     };
     let (with, q) = fit(&measured, 0.25);
@@ -243,7 +242,7 @@ fn a_radial_beat_identifies_what_the_cuff_leaves_to_the_prior() {
     let (iw, ic) = (with.identifiability.unwrap(), without.identifiability.unwrap());
     assert_eq!((iw.data_singular_values.len(), ic.data_singular_values.len()), (3, 2));
     assert!(
-        iw.data_singular_values[2] > 1.0 / q.settings.prior.log_sd_ct,
+        iw.data_singular_values[2] > 1.0 / q.prior.log_sd_ct,
         "{:?}",
         iw.data_singular_values
     );

@@ -1,7 +1,7 @@
 //! The classical inverse baseline (issue 9): the multipliers that make repeated forward 1-D
-//! solves of the problem's own tree reproduce the cuff SBP/DBP. Validation mode fits lambda_u
+//! solves of the case's own tree reproduce the cuff SBP/DBP. Validation mode fits lambda_u
 //! alone with Brent's method on its bounds (least squares); clinical mode finds the posterior
-//! mode of (ln lambda_u, ln lambda_RT, ln lambda_CT) under the problem's prior
+//! mode of (ln lambda_u, ln lambda_RT, ln lambda_CT) under the case's prior
 //! (`docs/posterior.md`) by damped Gauss-Newton from the prior's centre
 //! ([`crate::posterior::posterior_mode`]). Each cost evaluation is one periodic forward solve
 //! (0.4-2 s for reymond8, by patient and machine). The budget is in optimiser iterations: one
@@ -16,15 +16,17 @@ use argmin::core::{CostFunction, Executor, State, TerminationReason};
 use argmin::solver::brent::BrentOpt;
 use hemopinn_models::Tree;
 use hemopinn_models::metrics::ClinicalMetrics;
-use hemopinn_models::tree::capped_resistances;
 use serde::{Deserialize, Serialize};
 
-use crate::TrainError;
+use crate::InverseError;
+use crate::case::Case;
+use crate::clinical::{Clinical, RadialFit, outlet_totals};
+use crate::lambdas::{LAMBDA_U_BOUNDS, Lambdas};
+use crate::mode::Mode;
 use crate::posterior::{
     Identifiability, Prior, SOLVES as SENSITIVITY_SOLVES, Uncertainty, posterior_mode, sensitivity, solve_with_radial,
     uncertainty,
 };
-use crate::problem::{Clinical, LAMBDA_U_BOUNDS, Lambdas, Mode, Problem, RadialFit, outlet_totals};
 
 /// Default iteration budget of the baseline's optimiser in validation mode: Brent meets its
 /// tolerance in about 9.
@@ -63,24 +65,12 @@ pub struct Classical {
     pub wall_s: f64,
 }
 
-/// The problem's tree with the inflow x lambda_u and the outlets x (lambda_RT, lambda_CT)
-/// (R1 = min(R1, 0.9 R_T) as in the patient scaling).
-pub fn scaled_tree(tree: &Tree, l: Lambdas) -> Tree {
-    let mut t = tree.clone();
-    t.inflow = t.inflow.scaled(l.u);
-    for w in &mut t.windkessels {
-        (w.r1_pa_s_m3, w.r2_pa_s_m3) = capped_resistances(w.r1_pa_s_m3, l.rt * w.total_resistance());
-        w.c_m3_pa *= l.ct;
-    }
-    t
-}
-
 /// Relative step of [`cuff_sensitivity`]'s central differences.
 const SENSITIVITY_STEP: f64 = 0.01;
 
 /// How the forward solver's cuff SBP and DBP on `tree` change with lambda_u at `l`, mmHg per
 /// unit lambda_u (central differences at lambda_u x (1 -/+ 1%), two forward solves); None if a
-/// solve fails. The PINN's projection of lambda_u ([`Problem::cuff_projection`]) needs it: one
+/// solve fails. The PINN's projection of lambda_u (`Problem::cuff_projection` in hemopinn-train) needs it: one
 /// trained field solves the equations at one lambda_u and cannot say how its own shape would
 /// change with it.
 pub fn cuff_sensitivity(tree: &Tree, l: Lambdas) -> Option<(f64, f64)> {
@@ -92,8 +82,8 @@ pub fn cuff_sensitivity(tree: &Tree, l: Lambdas) -> Option<(f64, f64)> {
 
 /// One periodic forward solve of `tree` at the multipliers `l` and its clinical metrics; None if
 /// the solve fails.
-pub(crate) fn solve(tree: &Tree, l: Lambdas) -> Option<ClinicalMetrics> {
-    solve_with_radial(tree, l, crate::forward_solver::settings()).map(|(m, _)| m)
+pub fn solve(tree: &Tree, l: Lambdas) -> Option<ClinicalMetrics> {
+    solve_with_radial(tree, l, crate::solver_settings::settings()).map(|(m, _)| m)
 }
 
 /// Validation mode's cost: lambda_u alone, the cuff misfit.
@@ -128,11 +118,11 @@ impl CostFunction for Misfit<'_> {
     }
 }
 
-/// Fits the problem's multipliers to its cuff reading by forward solves of its tree. Forward
+/// Fits the case's multipliers to its cuff reading by forward solves of its tree. Forward
 /// mode has nothing to fit and is an error.
-pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classical, TrainError> {
+pub fn classical_inverse(case: &Case, max_iters: usize) -> Result<Classical, InverseError> {
     classical_inverse_from(
-        problem,
+        case,
         max_iters,
         Lambdas {
             u: 1.0,
@@ -145,22 +135,22 @@ pub fn classical_inverse(problem: &Problem, max_iters: usize) -> Result<Classica
 /// [`classical_inverse`] with clinical mode's iteration started at `from` (an earlier
 /// answer) instead of the prior's centre; validation mode's bracketing search of lambda_u
 /// has no start and ignores it.
-pub fn classical_inverse_from(problem: &Problem, max_iters: usize, from: Lambdas) -> Result<Classical, TrainError> {
+pub fn classical_inverse_from(case: &Case, max_iters: usize, from: Lambdas) -> Result<Classical, InverseError> {
     let start = Instant::now();
     let solves = Cell::new(0);
     let met_tolerance = |reason: Option<&TerminationReason>| reason == Some(&TerminationReason::SolverConverged);
-    let prior = problem.settings.prior;
-    let (lambdas, converged, at_answer) = match problem.mode {
+    let prior = case.prior;
+    let (lambdas, converged, at_answer) = match case.mode {
         Mode::Forward => {
-            return Err(TrainError::Mode {
+            return Err(InverseError::Mode {
                 mode: "forward",
                 reason: "the classical baseline is an inverse method: use validation or clinical mode",
             });
         }
         Mode::Validation => {
             let misfit = Misfit {
-                tree: &problem.tree,
-                target: problem.cuff_mmhg,
+                tree: &case.tree,
+                target: case.cuff_mmhg,
                 prior,
                 solves: &solves,
             };
@@ -180,31 +170,24 @@ pub fn classical_inverse_from(problem: &Problem, max_iters: usize, from: Lambdas
             )
         }
         Mode::Clinical => {
-            let mode = posterior_mode(
-                &problem.tree,
-                &prior,
-                problem.cuff_mmhg,
-                problem.beat.as_ref(),
-                max_iters,
-                from,
-            )?;
+            let mode = posterior_mode(&case.tree, &prior, case.cuff_mmhg, case.beat.as_ref(), max_iters, from)?;
             solves.set(solves.get() + mode.solves);
             (mode.at.lambdas, mode.converged, Some(mode.at))
         }
     };
-    let (m, radial_trace) = solve_with_radial(&problem.tree, lambdas, crate::forward_solver::settings())
+    let (m, radial_trace) = solve_with_radial(&case.tree, lambdas, crate::solver_settings::settings())
         .ok_or_else(|| optimiser("classical", "the final forward solve failed"))?;
     solves.set(solves.get() + 1);
-    let (rt_total_pa_s_m3, ct_total_m3_pa) = outlet_totals(&problem.tree, lambdas);
+    let (rt_total_pa_s_m3, ct_total_m3_pa) = outlet_totals(&case.tree, lambdas);
     // Clinical mode's iteration ends with the sensitivity at its answer.
     let s = match at_answer {
         Some(s) => s,
         None => {
             solves.set(solves.get() + SENSITIVITY_SOLVES);
-            sensitivity(&problem.tree, lambdas, problem.beat.as_ref())?
+            sensitivity(&case.tree, lambdas, case.beat.as_ref())?
         }
     };
-    let uncertainty = uncertainty(&s, &prior, problem.mode == Mode::Clinical, problem.cuff_mmhg)?;
+    let uncertainty = uncertainty(&s, &prior, case.mode == Mode::Clinical, case.cuff_mmhg)?;
     let cuff = m
         .cuff
         .ok_or_else(|| optimiser("classical", "the tree has no cuff site"))?;
@@ -218,18 +201,18 @@ pub fn classical_inverse_from(problem: &Problem, max_iters: usize, from: Lambdas
             lambdas,
             rt_total_pa_s_m3,
             ct_total_m3_pa,
-            radial: problem.beat.as_ref().and_then(|b| RadialFit::of(b, &radial_trace)),
+            radial: case.beat.as_ref().and_then(|b| RadialFit::of(b, &radial_trace)),
         },
         forward_solves: solves.get(),
         converged,
         uncertainty: Some(uncertainty),
-        identifiability: Some(Identifiability::of(&s, &prior, problem.mode == Mode::Clinical)),
+        identifiability: Some(Identifiability::of(&s, &prior, case.mode == Mode::Clinical)),
         wall_s: start.elapsed().as_secs_f64(),
     })
 }
 
-fn optimiser(optimiser: &'static str, message: impl std::fmt::Display) -> TrainError {
-    TrainError::Optimiser {
+fn optimiser(optimiser: &'static str, message: impl std::fmt::Display) -> InverseError {
+    InverseError::Optimiser {
         optimiser,
         message: message.to_string(),
     }
@@ -241,11 +224,10 @@ mod tests {
     use hemopinn_models::units::pa_to_mmhg;
 
     use super::*;
-    use crate::problem::Settings;
 
     #[test]
     fn the_cuff_pulse_pressure_rises_faster_than_the_flow_as_the_wall_stiffens() {
-        let p = Problem::for_patient(&Patient::default_patient(), Mode::Validation, Settings::default())
+        let p = Case::for_patient(&Patient::default_patient(), Mode::Validation, Prior::default())
             .unwrap()
             .0;
         let l = Lambdas {

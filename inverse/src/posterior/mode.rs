@@ -14,8 +14,8 @@ use nalgebra::Vector3;
 use super::prior::Prior;
 use super::rows::Rows;
 use super::sensitivity::{Sensitivity, Solved, sensitivity, sensitivity_around, solve_outputs};
-use crate::TrainError;
-use crate::problem::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas};
+use crate::InverseError;
+use crate::lambdas::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas};
 
 /// The iteration has converged when the step left moves no log multiplier by more than this
 /// (0.05%). The forward solver's periodic state is converged to 0.1 mmHg cycle to cycle, and
@@ -113,7 +113,7 @@ pub fn posterior_mode(
     beat: Option<&Beat>,
     max_iters: usize,
     start: Lambdas,
-) -> Result<PosteriorMode, TrainError> {
+) -> Result<PosteriorMode, InverseError> {
     let mut at = sensitivity(tree, multipliers_at(&log_multipliers(start)), beat)?;
     let mut solves = super::SOLVES;
     let mut here = cost(prior, &at, reading, beat);
@@ -140,7 +140,7 @@ pub fn posterior_mode(
         for _ in 0..=MAX_HALVINGS {
             let l = multipliers_at(&(theta + step));
             solves += 1;
-            if let Some(centre) = solve_outputs(tree, l, crate::forward_solver::settings()) {
+            if let Some(centre) = solve_outputs(tree, l, crate::solver_settings::settings()) {
                 let c = trial_cost(prior, l, &centre, reading, beat);
                 if c <= here + COST_NOISE {
                     accepted = Some((l, centre, c));

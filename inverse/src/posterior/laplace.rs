@@ -49,7 +49,7 @@ fn whitened_jacobian(s: &Sensitivity, prior: &Prior, clinical: bool) -> Vec<[f64
         .map(|row| row.map(|v| v / prior.radial_sd_mmhg));
     cuff.into_iter().chain(radial).collect()
 }
-use crate::TrainError;
+use crate::InverseError;
 
 /// The standard normal quantile of 0.95: a central 90% interval is +-1.645 SD.
 pub const Z90: f64 = 1.644_853_626_951_472_2;
@@ -193,7 +193,7 @@ pub fn uncertainty(
     prior: &Prior,
     clinical: bool,
     reading: (f64, f64),
-) -> Result<Uncertainty, TrainError> {
+) -> Result<Uncertainty, InverseError> {
     let n = if clinical { 3 } else { 1 };
     let gain = clinical && prior.pulse_log_sd > 0.0;
     let m = n + usize::from(gain);
@@ -231,7 +231,7 @@ pub fn uncertainty(
     let cov = h
         .try_inverse()
         .filter(|c| c.iter().all(|v| v.is_finite()))
-        .ok_or_else(|| TrainError::Optimiser {
+        .ok_or_else(|| InverseError::Optimiser {
             optimiser: "Laplace approximation",
             message: "the posterior Hessian is singular: the cuff does not move the learned multipliers".into(),
         })?;

@@ -16,9 +16,9 @@ use hemopinn_models::units::pa_to_mmhg;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::TrainError;
-use crate::classical::scaled_tree;
-use crate::problem::Lambdas;
+use crate::InverseError;
+use crate::lambdas::Lambdas;
+use crate::lambdas::scaled_tree;
 
 /// Forward solves of one [`sensitivity()`].
 pub const SOLVES: usize = 7;
@@ -119,7 +119,7 @@ pub(crate) fn solve_points(
     beat: Option<&Beat>,
     cfg: &SolverConfig,
     caller: &'static str,
-) -> Result<(Vec<[f64; 4]>, Vec<Aligned>), TrainError> {
+) -> Result<(Vec<[f64; 4]>, Vec<Aligned>), InverseError> {
     let solved: Vec<Option<Solved>> = points
         .par_iter()
         .enumerate()
@@ -128,7 +128,7 @@ pub(crate) fn solve_points(
             _ => solve_outputs(tree, p, cfg),
         })
         .collect();
-    let failed = |p: &Lambdas, what: &str| TrainError::Optimiser {
+    let failed = |p: &Lambdas, what: &str| InverseError::Optimiser {
         optimiser: caller,
         message: format!(
             "the forward solve at lambda_u {:.4}, lambda_RT {:.4}, lambda_CT {:.4} {what}",
@@ -156,7 +156,7 @@ pub(crate) fn solve_points(
 
 /// The sensitivity of the forward solver on `tree` at `l` (seven solves), with the radial
 /// rows when a measured `beat` is given.
-pub fn sensitivity(tree: &Tree, l: Lambdas, beat: Option<&Beat>) -> Result<Sensitivity, TrainError> {
+pub fn sensitivity(tree: &Tree, l: Lambdas, beat: Option<&Beat>) -> Result<Sensitivity, InverseError> {
     sensitivity_around(tree, l, None, beat)
 }
 
@@ -167,7 +167,7 @@ pub fn sensitivity_around(
     l: Lambdas,
     centre: Option<Solved>,
     beat: Option<&Beat>,
-) -> Result<Sensitivity, TrainError> {
+) -> Result<Sensitivity, InverseError> {
     let points: Vec<Lambdas> = std::iter::once(l)
         .chain((0..3).flat_map(|k| [moved(l, k, -1.0), moved(l, k, 1.0)]))
         .collect();
@@ -176,7 +176,7 @@ pub fn sensitivity_around(
         &points,
         centre,
         beat,
-        crate::forward_solver::settings(),
+        crate::solver_settings::settings(),
         "sensitivity",
     )?;
     let mut jacobian = [[0.0; 3]; 4];

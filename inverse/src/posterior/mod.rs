@@ -5,7 +5,7 @@
 //! ([`Linearisation`]); the Laplace approximation's 90% credible intervals
 //! ([`uncertainty`]) and what the cuff can identify ([`Identifiability`]). Both methods
 //! estimate the same posterior mode: the classical baseline finds it by Gauss-Newton over forward solves ([`posterior_mode`]),
-//! the PINN projects its multipliers onto it ([`crate::problem::Problem::cuff_projection`]).
+//! the PINN projects its multipliers onto it (hemopinn-train's `Problem::cuff_projection`).
 
 mod gain;
 mod laplace;

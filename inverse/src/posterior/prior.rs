@@ -4,7 +4,7 @@
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-use crate::TrainError;
+use crate::InverseError;
 
 /// Default SD of ln lambda_u: the between-subject spread of resting cardiac output at given
 /// age and sex, about 20% (Poppe et al. 2015, JACC Cardiovasc Imaging 8:656, stroke volume
@@ -144,9 +144,9 @@ impl Prior {
     }
 
     /// Checks every SD ([`Self::first_invalid`]), naming the field.
-    pub fn validate(&self) -> Result<(), TrainError> {
+    pub fn validate(&self) -> Result<(), InverseError> {
         match self.first_invalid() {
-            Some((field, v, rule)) => Err(TrainError::setting(field.name(), v, rule)),
+            Some((field, v, rule)) => Err(InverseError::setting(field.name(), v, rule)),
             None => Ok(()),
         }
     }
