@@ -338,12 +338,20 @@ fn classical(request: &Request, dir: &RunDir, self_consistent: bool) -> Result<(
         println!("{}", u.describe());
     }
     if let Some(w) = summary.cuff_misfit_warning() {
-        println!("WARNING: {w}");
+        println!("WARNING: {w}{}", prior_options(summary.mode));
     }
     if !c.converged {
         println!("WARNING: the optimiser stopped at its iteration budget before meeting its tolerance");
     }
     Ok(())
+}
+
+/// The options that widen the prior, after a clinical answer's misfit warning.
+fn prior_options(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Clinical => " (options --prior-sd-u, --prior-sd-rt, --prior-sd-ct)",
+        _ => "",
+    }
 }
 
 /// Plots and prints a finished PINN run.
@@ -397,7 +405,7 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
         println!("{}", u.describe());
     }
     if let Some(w) = s.cuff_misfit_warning() {
-        println!("WARNING: {w}");
+        println!("WARNING: {w}{}", prior_options(s.mode));
     }
     let physics = &pinn.physics_check;
     println!(

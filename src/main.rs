@@ -3,6 +3,7 @@
 //! Subcommands: `invert` (inverse PINN solve of a patient), `simulate` (forward 1-D solve of an arterial tree), `trees` (list the built-in
 //! trees). See README.md.
 
+mod advice;
 mod cohort_cmd;
 mod eval;
 mod export_cmd;
@@ -86,7 +87,10 @@ fn main() {
         }
     };
     if let Err(e) = result {
-        eprintln!("error: {e:#}");
+        match advice::advice(&e) {
+            Some(fix) => eprintln!("error: {e:#}; {fix}"),
+            None => eprintln!("error: {e:#}"),
+        }
         let code = if e.is::<invert::Interrupted>() {
             invert::Interrupted::EXIT_CODE
         } else {

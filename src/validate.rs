@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{Result, bail};
+use anyhow::{Context, Result, bail};
 use hemopinn_train::network::Precision;
 use hemopinn_train::pretrained::Init;
 use hemopinn_train::problem::{Mode, Settings};
@@ -82,7 +82,12 @@ pub fn run(args: &Args) -> Result<()> {
     if args.mode == Mode::Forward {
         bail!("--mode forward: a validation study inverts; use 'validation' or 'clinical'");
     }
-    let patients = load_cohort(&args.cohort)?;
+    let patients = load_cohort(&args.cohort).with_context(|| {
+        format!(
+            "--cohort {} (a folder made by `hemopinn cohort generate`, `cohort external` or `cohort adan56`)",
+            args.cohort.display()
+        )
+    })?;
     let defaults = StudyConfig::default_for(args.mode);
     let config = StudyConfig {
         methods: args.methods,

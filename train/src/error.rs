@@ -42,8 +42,8 @@ pub enum TrainError {
     /// The wgpu backend found no GPU adapter it can run on.
     #[error(
         "backend wgpu: no usable GPU adapter ({detail}); install a Vulkan driver (the GPU's own, or \
-         Mesa's software device: `apt-get install mesa-vulkan-drivers libvulkan1`) or use \
-         `--backend flex`"
+         Mesa's software device: `apt-get install mesa-vulkan-drivers libvulkan1`) or use the flex \
+         (CPU) backend"
     )]
     NoAdapter {
         /// What the runtime reported.
@@ -84,6 +84,26 @@ pub enum TrainError {
         path: PathBuf,
         /// Why, and the fix.
         reason: String,
+    },
+    /// A run folder is not in the state the request needs.
+    #[error("{}: {state}", path.display())]
+    RunState {
+        /// The run folder.
+        path: PathBuf,
+        /// What it holds.
+        state: RunState,
+    },
+    /// The pre-trained network does not fit the problem's layout.
+    #[error("init pretrained: the network in {file} was pre-trained with {what} {found}; this problem needs {wanted}")]
+    PretrainedLayout {
+        /// The pre-trained network's file.
+        file: &'static str,
+        /// What differs (formulation, tree, outlet harmonics, parameters).
+        what: &'static str,
+        /// The network's.
+        found: String,
+        /// The problem's.
+        wanted: String,
     },
     /// A file could not be read or written.
     #[error("{path}: {source}")]
@@ -144,6 +164,45 @@ pub enum TrainError {
     /// A study's plot could not be drawn or written.
     #[error(transparent)]
     Plot(#[from] hemopinn_plot::PlotError),
+}
+
+/// What a run folder holds when a request does not fit it. The front ends add their own fix
+/// (the command line its options, [`TrainError::RunState`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum RunState {
+    /// The files of another run (the first one found).
+    #[error("holds another run ({file})")]
+    Occupied {
+        /// A file of that run.
+        file: &'static str,
+    },
+    /// A checkpoint without its summary: the run has not finished.
+    #[error("incomplete run (no summary.json: it has not finished)")]
+    Unfinished,
+    /// A finished run (its summary is there).
+    #[error("this run has finished ({done} of {total} iterations; summary.json is there)")]
+    Finished {
+        /// Iterations done.
+        done: usize,
+        /// Iterations of its schedule.
+        total: usize,
+    },
+    /// A resumed run asked for fewer SSBroyden2 iterations than it has done.
+    #[error("{asked} SSBroyden2 iterations in all is fewer than the {done} this run has done")]
+    FewerIterations {
+        /// Iterations asked for.
+        asked: usize,
+        /// Iterations done.
+        done: usize,
+    },
+    /// The summary and the checkpoint belong to different runs.
+    #[error("summary.json (run {summary}) and checkpoint.json (run {checkpoint}) belong to different runs")]
+    MixedRuns {
+        /// The summary's run id.
+        summary: String,
+        /// The checkpoint's run id.
+        checkpoint: String,
+    },
 }
 
 impl TrainError {

@@ -32,6 +32,6 @@ pub mod self_consistent;
 pub mod study;
 pub mod trainer;
 
-pub use error::TrainError;
+pub use error::{RunState, TrainError};
 // The burn-free inverse (hemopinn-inverse) under the names the pipeline has always used.
 pub use hemopinn_inverse::{classical, optim, posterior, settle, solver_settings};

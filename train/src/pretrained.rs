@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::TrainError;
+use crate::{RunState, TrainError};
 use crate::problem::{FORMULATION, Mode, Problem, Settings};
 use crate::run_dir::RunDir;
 use crate::trainer::Schedule;
@@ -156,17 +156,16 @@ impl Pretrained {
     }
 
     /// The starting point of `problem` from this network: its network and outlet flows, the
-    /// multipliers at the prior. Refused when the problem's layout differs (another tree,
-    /// formulation or outlet harmonics): regenerate it with `hemopinn pretrain`.
+    /// multipliers at the prior. Refused, naming what differs, when the problem's layout differs
+    /// (another tree, formulation or outlet harmonics).
     pub fn initial_for(&self, problem: &Problem) -> Result<Vec<f64>, TrainError> {
-        let refuse = |what: &str, found: String, wanted: String| {
-            Err(TrainError::setting(
-                "init pretrained",
-                format!("{what} {found}"),
-                format!(
-                    "needs a network pre-trained with {what} {wanted}: regenerate {PRETRAINED_PATH} with `hemopinn pretrain`, or use --init xavier"
-                ),
-            ))
+        let refuse = |what: &'static str, found: String, wanted: String| {
+            Err(TrainError::PretrainedLayout {
+                file: PRETRAINED_PATH,
+                what,
+                found,
+                wanted,
+            })
         };
         if self.formulation != FORMULATION {
             return refuse("formulation", self.formulation.to_string(), FORMULATION.to_string());
@@ -220,14 +219,20 @@ impl Pretrained {
         let Some(pinn) = summary.pinn.as_ref() else {
             return refuse("is a classical run: pre-train from a PINN run".into());
         };
-        if summary.run_id.as_deref().is_some_and(|id| id != checkpoint.run_id) {
-            return refuse("its summary and checkpoint are of different runs: finish it with --resume".into());
+        if let Some(id) = summary.run_id.as_ref().filter(|id| **id != checkpoint.run_id) {
+            return Err(TrainError::RunState {
+                path: dir.path().to_path_buf(),
+                state: RunState::MixedRuns {
+                    summary: id.clone(),
+                    checkpoint: checkpoint.run_id.clone(),
+                },
+            });
         }
         if !pinn.trusted {
             return refuse("its answer is not trusted (a check failed): pre-train from a run that passes".into());
         }
         if checkpoint.settings.init != Init::Xavier {
-            return refuse("started from a pre-trained network: pre-train from a run with --init xavier".into());
+            return refuse("started from a pre-trained network: pre-train from a run started from a Xavier draw".into());
         }
         let (problem, _) = checkpoint.request().problem()?;
         let provenance = Provenance {
@@ -313,13 +318,16 @@ mod tests {
             },
         );
         let e = p.initial_for(&other).unwrap_err().to_string();
-        assert!(e.contains("outlet harmonics") && e.contains("hemopinn pretrain"), "{e}");
+        assert!(e.contains("outlet harmonics 16") && e.contains("needs 4"), "{e}");
         let old = Pretrained {
             formulation: FORMULATION + 1,
             ..p.clone()
         };
-        let e = old.initial_for(&clinical).unwrap_err().to_string();
-        assert!(e.contains("formulation") && e.contains("--init xavier"), "{e}");
+        let e = old.initial_for(&clinical).unwrap_err();
+        assert!(
+            matches!(&e, TrainError::PretrainedLayout { what: "formulation", .. }),
+            "{e}"
+        );
         let e = Pretrained::parse("{\"schema_version\": 1}", Path::new("x.json")).unwrap_err();
         assert!(
             e.to_string().contains("x.json is not a hemopinn pre-trained network"),

@@ -24,6 +24,7 @@ use std::path::PathBuf;
 use hemopinn_models::patient::Patient;
 use hemopinn_runtime::{Model as RuntimeModel, Precision as RuntimePrecision};
 use hemopinn_train::classical::default_max_iters;
+use hemopinn_train::TrainError;
 use hemopinn_train::inversion::{Request, assess, invert_classical, train_pinn};
 use hemopinn_train::network::Precision;
 use hemopinn_train::pretrained::Init;
@@ -37,6 +38,15 @@ use pyo3::types::{PyDict, PyString};
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(e.to_string())
+}
+
+/// A training error as a Python ValueError, with the fix in this module's terms where the
+/// library names one ([`TrainError::PretrainedLayout`]).
+fn train_error(e: TrainError) -> PyErr {
+    match e {
+        TrainError::PretrainedLayout { .. } => value_error(format!("{e}; start from a random draw with init='xavier'")),
+        e => value_error(e),
+    }
 }
 
 /// A JSON value as the equivalent Python object (via the json module).
@@ -259,7 +269,7 @@ fn invert<'py>(
         other => return Err(value_error(format!("method '{other}': expected 'pinn' or 'classical'"))),
     }
     let mut monitor = Interruptible { interrupted: None };
-    let mut fit = train_pinn(&request, &mut monitor).map_err(value_error)?;
+    let mut fit = train_pinn(&request, &mut monitor).map_err(train_error)?;
     if let Some(e) = monitor.interrupted {
         return Err(if e.is_instance_of::<PyKeyboardInterrupt>(py) {
             e

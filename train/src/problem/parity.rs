@@ -63,7 +63,7 @@ impl Problem {
             return Err(TrainError::NonFinite {
                 item: "parity case".into(),
                 loss: eval.loss,
-                hint: ": choose a smaller --perturb".into(),
+                hint: ": choose a smaller perturbation".into(),
             });
         }
         let pts = &self.batch.points;

@@ -149,6 +149,7 @@ impl Monitor for Checkpointing<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::RunState;
 
     #[test]
     fn a_settled_checkpoint_is_done_and_trains_no_further_unless_asked() {
@@ -180,8 +181,12 @@ mod tests {
         c.settled = true;
         dir.save_checkpoint(&c).unwrap();
         std::fs::write(path.join("summary.json"), "{}").unwrap();
-        let e = dir.resume(None).unwrap_err().to_string();
-        assert!(e.contains("has finished") && e.contains("--iters"), "{e}");
+        let e = dir.resume(None).unwrap_err();
+        assert!(
+            matches!(&e, TrainError::RunState { state: RunState::Finished { done: 750, .. }, .. })
+                && e.to_string().contains("has finished"),
+            "{e}"
+        );
         // More iterations: training goes on from the settled answer, the old summary removed.
         let again = dir.resume(Some(1000)).unwrap();
         assert!(!again.settled && !again.training_done());

@@ -2,7 +2,7 @@
 //! killed invocation leaves ([`RunDir::remove_temporaries`]).
 
 use super::RunDir;
-use crate::TrainError;
+use crate::{RunState, TrainError};
 
 /// The files of a run folder besides the exported model ([`hemopinn_export::FILES`]).
 const RUN_FILES: [&str; 7] = [
@@ -46,14 +46,9 @@ impl RunDir {
             return self.remove_temporaries();
         }
         if !force {
-            return Err(TrainError::Run {
+            return Err(TrainError::RunState {
                 path: self.path.clone(),
-                reason: format!(
-                    "holds another run ({}); continue it with `hemopinn invert --resume {}`, write to another folder, \
-                     or pass --force to replace it",
-                    held[0],
-                    self.path.display()
-                ),
+                state: RunState::Occupied { file: held[0] },
             });
         }
         for f in held.into_iter().map(|f| self.file(f)) {

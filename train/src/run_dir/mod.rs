@@ -13,7 +13,7 @@ use hemopinn_export::write_json;
 use hemopinn_models::patient::scaling::Scaling;
 use serde::de::DeserializeOwned;
 
-use crate::TrainError;
+use crate::{RunState, TrainError};
 use crate::check::ResolveTraces;
 use crate::inversion::assess;
 use crate::optim::StopReason;
@@ -108,7 +108,7 @@ pub fn prepare(checkpoint: Checkpoint) -> Result<Prepared, TrainError> {
         checkpoint.x.clone()
     } else {
         return Err(TrainError::Parameters {
-            item: "--resume: the checkpoint".into(),
+            item: "the checkpoint".into(),
             expected: problem.parameters(),
             found: checkpoint.x.len(),
         });
@@ -156,13 +156,10 @@ impl RunDir {
         let done = c.iteration.saturating_sub(c.schedule.rprop);
         if let Some(s) = ssbroyden {
             if s < done {
-                return Err(TrainError::setting(
-                    "--iters",
-                    s,
-                    format!(
-                        "is fewer than the {done} SSBroyden2 iterations this run has done; ask for at least that many"
-                    ),
-                ));
+                return Err(TrainError::RunState {
+                    path: self.path.clone(),
+                    state: RunState::FewerIterations { asked: s, done },
+                });
             }
             c.schedule.ssbroyden = s;
             // More iterations asked for: training goes on from the settled answer.
@@ -171,11 +168,13 @@ impl RunDir {
         let summary = self.file("summary.json");
         if summary.exists() {
             if c.training_done() {
-                return Err(TrainError::setting(
-                    "--resume: iterations",
-                    format!("{} of {} done", c.iteration, c.schedule.total()),
-                    "this run has finished (summary.json is there); ask for more with --iters",
-                ));
+                return Err(TrainError::RunState {
+                    path: self.path.clone(),
+                    state: RunState::Finished {
+                        done: c.iteration,
+                        total: c.schedule.total(),
+                    },
+                });
             }
             // The run goes on: its old summary no longer describes the checkpoint.
             std::fs::remove_file(&summary).map_err(|e| TrainError::io(&summary, e))?;
@@ -193,12 +192,9 @@ impl RunDir {
     pub fn load_summary(&self) -> Result<Summary, TrainError> {
         let path = self.file("summary.json");
         if !path.exists() {
-            return Err(TrainError::Run {
+            return Err(TrainError::RunState {
                 path: self.path.clone(),
-                reason: format!(
-                    "incomplete run (no summary.json: it has not finished; continue it with `hemopinn invert --resume {}`)",
-                    self.path.display()
-                ),
+                state: RunState::Unfinished,
             });
         }
         read_versioned(&path, "summary", SUMMARY_VERSION)
@@ -346,14 +342,12 @@ impl RunDir {
             && !checkpoint.run_id.is_empty()
             && *id != checkpoint.run_id
         {
-            return Err(TrainError::Run {
+            return Err(TrainError::RunState {
                 path: self.path.clone(),
-                reason: format!(
-                    "summary.json (run {id}) and checkpoint.json (run {}) belong to different runs; \
-                     finish the checkpoint's run with `hemopinn invert --resume {}`",
-                    checkpoint.run_id,
-                    self.path.display()
-                ),
+                state: RunState::MixedRuns {
+                    summary: id.clone(),
+                    checkpoint: checkpoint.run_id.clone(),
+                },
             });
         }
         let (problem, _) = checkpoint.request().problem()?;

@@ -224,7 +224,7 @@ impl Summary {
                          {:.1} SDs of the cuff's error (device {} mmHg, model-form pulse gain {} in ln PP), limit {:.2}: \
                          {limit:.1} mmHg in this direction) with lambda_u, lambda_RT, lambda_CT already \
                          {:+.1}, {:+.1}, {:+.1} prior SDs from the population's. Check the reading; if the patient is known to \
-                         be atypical, widen the prior (--prior-sd-u, --prior-sd-rt, --prior-sd-ct)",
+                         be atypical, widen the prior (its SDs of ln lambda_u, ln lambda_RT and ln lambda_CT)",
                         m / limit * CLINICAL_MISFIT_SDS,
                         prior.cuff_sd_mmhg,
                         prior.pulse_log_sd,

@@ -297,7 +297,7 @@ pub struct SubjectResult {
 pub fn load_cohort(cohort: &Path) -> Result<Vec<Patient>, TrainError> {
     let files = hemopinn_models::cohort::patient_files(cohort).map_err(|_| TrainError::Run {
         path: cohort.into(),
-        reason: "no patients/ folder (run `hemopinn cohort generate` first)".into(),
+        reason: "no patients/ folder (a cohort folder holds its subjects in patients/*.toml)".into(),
     })?;
     if files.is_empty() {
         return Err(TrainError::Run {
@@ -335,7 +335,7 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
     let known = patient
         .known
         .clone()
-        .ok_or_else(|| missing("no [known] truth (make the cohort with `hemopinn cohort generate`)"))?;
+        .ok_or_else(|| missing("no [known] truth (a study compares each answer with its subject's truth)"))?;
     let (Some(true_co_l_min), Some(true_csbp_mmhg)) = (known.co_l_min, known.csbp_mmhg) else {
         return Err(missing("[known] needs co_l_min and csbp_mmhg"));
     };
@@ -438,7 +438,7 @@ pub fn finished(
             path,
             reason: "this subject's record was made with other study settings or another hemopinn version \
                      (or by an older version that did not record them); results of different settings are not mixed: \
-                     write the study to another --out folder, or remove the old records"
+                     write the study to another folder, or remove the old records"
                 .into(),
         });
     }
