@@ -34,6 +34,17 @@ pub enum PointError {
     },
 }
 
+/// A vessel as a point is checked against (the runtime's vessels are these).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Vessel {
+    /// Id in the tree file.
+    pub id: u32,
+    /// Anatomical name.
+    pub name: String,
+    /// Length, m.
+    pub length_m: f64,
+}
+
 /// What the point check reads of a vessel.
 pub trait Span {
     /// Id in the tree file.
@@ -44,17 +55,24 @@ pub trait Span {
     fn length_m(&self) -> f64;
 }
 
-impl Span for VesselTable {
-    fn id(&self) -> u32 {
-        self.id
-    }
-    fn name(&self) -> &str {
-        &self.name
-    }
-    fn length_m(&self) -> f64 {
-        self.length_m
-    }
+/// Both vessel types carry the three fields under the same names.
+macro_rules! span {
+    ($($t:ty),*) => {$(
+        impl Span for $t {
+            fn id(&self) -> u32 {
+                self.id
+            }
+            fn name(&self) -> &str {
+                &self.name
+            }
+            fn length_m(&self) -> f64 {
+                self.length_m
+            }
+        }
+    )*};
 }
+
+span!(Vessel, VesselTable);
 
 /// The vessel `index` of `vessels`, or why it is not there.
 pub fn vessel_at<V: Span>(vessels: &[V], index: usize) -> Result<&V, PointError> {

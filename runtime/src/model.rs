@@ -8,7 +8,8 @@ use std::path::Path;
 
 use candle_core::{Device, Tensor};
 use hemopinn_export::model::Law;
-use hemopinn_export::point::{Span, check_point, vessel_at};
+pub use hemopinn_export::point::Vessel;
+use hemopinn_export::point::{check_point, vessel_at};
 use hemopinn_export::weights::ModelFile;
 
 use crate::RuntimeError;
@@ -17,29 +18,6 @@ use crate::precision::Precision;
 
 /// Points per evaluation chunk.
 const CHUNK: usize = 4096;
-
-/// A vessel of the model.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Vessel {
-    /// Id in the tree file.
-    pub id: u32,
-    /// Anatomical name.
-    pub name: String,
-    /// Length, m.
-    pub length_m: f64,
-}
-
-impl Span for Vessel {
-    fn id(&self) -> u32 {
-        self.id
-    }
-    fn name(&self) -> &str {
-        &self.name
-    }
-    fn length_m(&self) -> f64 {
-        self.length_m
-    }
-}
 
 /// u (m/s), P (Pa), A (m^2), Q (m^3/s) at a batch of points.
 #[derive(Debug, Clone, Default, PartialEq)]

@@ -11,26 +11,6 @@ use hemopinn_models::{SolverError, TreeError};
 /// Why a training-crate operation failed.
 #[derive(Debug, thiserror::Error)]
 pub enum TrainError {
-    /// A setting is outside its range.
-    #[error("{name} = {value}: {expected}")]
-    Setting {
-        /// The setting (e.g. `interior_points`, `weight cuff`).
-        name: String,
-        /// Its value.
-        value: String,
-        /// What it must be.
-        expected: String,
-    },
-    /// A name on the command line or in a file is not one of the known choices.
-    #[error("unknown {what} '{value}': expected {expected}")]
-    Unknown {
-        /// What was named (mode, precision, backend).
-        what: &'static str,
-        /// The name given.
-        value: String,
-        /// The choices.
-        expected: &'static str,
-    },
     /// The backend cannot run this problem.
     #[error("backend {backend}: {reason}")]
     Backend {
@@ -146,7 +126,8 @@ pub enum TrainError {
     /// A safetensors container could not be written.
     #[error("safetensors: {0}")]
     Safetensors(#[from] safetensors::SafeTensorError),
-    /// The inverse problem (the classical method, the posterior, the optimisers) failed.
+    /// A setting is out of range, a name is not one of the choices, or the inverse problem
+    /// (the classical method, the posterior, the optimisers) failed.
     #[error(transparent)]
     Inverse(#[from] InverseError),
     /// The tree is invalid.
@@ -208,11 +189,7 @@ pub enum RunState {
 impl TrainError {
     /// An out-of-range setting.
     pub fn setting(name: impl Into<String>, value: impl std::fmt::Display, expected: impl Into<String>) -> Self {
-        Self::Setting {
-            name: name.into(),
-            value: value.to_string(),
-            expected: expected.into(),
-        }
+        InverseError::setting(name, value, expected).into()
     }
 
     /// A read or write failure of `path`.

@@ -46,11 +46,12 @@ impl std::str::FromStr for Method {
         match s {
             "pinn" => Ok(Self::Pinn),
             "classical" => Ok(Self::Classical),
-            other => Err(TrainError::Unknown {
+            other => Err(hemopinn_inverse::InverseError::Unknown {
                 what: "method",
                 value: other.into(),
                 expected: "'pinn' or 'classical'",
-            }),
+            }
+            .into()),
         }
     }
 }

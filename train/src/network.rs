@@ -158,11 +158,12 @@ impl std::str::FromStr for Backend {
         match s {
             "flex" => Ok(Self::Flex),
             "wgpu" => Ok(Self::Wgpu),
-            other => Err(crate::TrainError::Unknown {
+            other => Err(hemopinn_inverse::InverseError::Unknown {
                 what: "backend",
                 value: other.into(),
                 expected: "'flex' or 'wgpu'",
-            }),
+            }
+            .into()),
         }
     }
 }
@@ -186,11 +187,12 @@ impl std::str::FromStr for Precision {
         match s {
             "f64" => Ok(Self::F64),
             "f32" => Ok(Self::F32),
-            other => Err(crate::TrainError::Unknown {
+            other => Err(hemopinn_inverse::InverseError::Unknown {
                 what: "precision",
                 value: other.into(),
                 expected: "'f64' or 'f32'",
-            }),
+            }
+            .into()),
         }
     }
 }

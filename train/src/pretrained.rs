@@ -52,11 +52,12 @@ impl std::str::FromStr for Init {
         match s {
             "xavier" => Ok(Self::Xavier),
             "pretrained" => Ok(Self::Pretrained),
-            other => Err(TrainError::Unknown {
+            other => Err(hemopinn_inverse::InverseError::Unknown {
                 what: "init",
                 value: other.into(),
                 expected: "'xavier' or 'pretrained'",
-            }),
+            }
+            .into()),
         }
     }
 }

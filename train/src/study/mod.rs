@@ -51,11 +51,12 @@ impl std::str::FromStr for StudyMethods {
         match s {
             "both" => Ok(Self::Both),
             "classical" => Ok(Self::Classical),
-            other => Err(TrainError::Unknown {
+            other => Err(hemopinn_inverse::InverseError::Unknown {
                 what: "methods",
                 value: other.into(),
                 expected: "'both' (PINN and classical) or 'classical'",
-            }),
+            }
+            .into()),
         }
     }
 }
