@@ -16,12 +16,14 @@ pub fn advice(e: &anyhow::Error) -> Option<String> {
                 RunState::Unfinished => format!("continue it with `hemopinn invert --resume {path}`"),
                 RunState::Finished { .. } => "ask for more iterations with --iters".into(),
                 RunState::FewerIterations { done, .. } => format!("ask for at least {done} with --iters"),
-                RunState::MixedRuns { .. } => format!("finish the checkpoint's run with `hemopinn invert --resume {path}`"),
+                RunState::MixedRuns { .. } => {
+                    format!("finish the checkpoint's run with `hemopinn invert --resume {path}`")
+                }
             })
         }
-        TrainError::PretrainedLayout { .. } => {
-            Some("regenerate it with `hemopinn pretrain` (README), or start from a random draw with --init xavier".into())
-        }
+        TrainError::PretrainedLayout { .. } => Some(
+            "regenerate it with `hemopinn pretrain` (README), or start from a random draw with --init xavier".into(),
+        ),
         _ => None,
     }
 }

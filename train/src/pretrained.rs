@@ -11,10 +11,10 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::{RunState, TrainError};
 use crate::problem::{FORMULATION, Mode, Problem, Settings};
 use crate::run_dir::RunDir;
 use crate::trainer::Schedule;
+use crate::{RunState, TrainError};
 
 /// Version of the pre-trained file's layout.
 pub const PRETRAINED_VERSION: u32 = 1;
@@ -233,7 +233,9 @@ impl Pretrained {
             return refuse("its answer is not trusted (a check failed): pre-train from a run that passes".into());
         }
         if checkpoint.settings.init != Init::Xavier {
-            return refuse("started from a pre-trained network: pre-train from a run started from a Xavier draw".into());
+            return refuse(
+                "started from a pre-trained network: pre-train from a run started from a Xavier draw".into(),
+            );
         }
         let (problem, _) = checkpoint.request().problem()?;
         let provenance = Provenance {
@@ -326,7 +328,13 @@ mod tests {
         };
         let e = old.initial_for(&clinical).unwrap_err();
         assert!(
-            matches!(&e, TrainError::PretrainedLayout { what: "formulation", .. }),
+            matches!(
+                &e,
+                TrainError::PretrainedLayout {
+                    what: "formulation",
+                    ..
+                }
+            ),
             "{e}"
         );
         let e = Pretrained::parse("{\"schema_version\": 1}", Path::new("x.json")).unwrap_err();

@@ -23,8 +23,8 @@ use std::path::PathBuf;
 
 use hemopinn_models::patient::Patient;
 use hemopinn_runtime::{Model as RuntimeModel, Precision as RuntimePrecision};
-use hemopinn_train::classical::default_max_iters;
 use hemopinn_train::TrainError;
+use hemopinn_train::classical::default_max_iters;
 use hemopinn_train::inversion::{Request, assess, invert_classical, train_pinn};
 use hemopinn_train::network::Precision;
 use hemopinn_train::pretrained::Init;

@@ -183,8 +183,13 @@ mod tests {
         std::fs::write(path.join("summary.json"), "{}").unwrap();
         let e = dir.resume(None).unwrap_err();
         assert!(
-            matches!(&e, TrainError::RunState { state: RunState::Finished { done: 750, .. }, .. })
-                && e.to_string().contains("has finished"),
+            matches!(
+                &e,
+                TrainError::RunState {
+                    state: RunState::Finished { done: 750, .. },
+                    ..
+                }
+            ) && e.to_string().contains("has finished"),
             "{e}"
         );
         // More iterations: training goes on from the settled answer, the old summary removed.

@@ -13,12 +13,12 @@ use hemopinn_export::write_json;
 use hemopinn_models::patient::scaling::Scaling;
 use serde::de::DeserializeOwned;
 
-use crate::{RunState, TrainError};
 use crate::check::ResolveTraces;
 use crate::inversion::assess;
 use crate::optim::StopReason;
 use crate::problem::Problem;
 use crate::trainer::{Record, train};
+use crate::{RunState, TrainError};
 
 mod card;
 mod checkpoint;
