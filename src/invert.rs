@@ -1,6 +1,7 @@
 //! `hemopinn invert`: the inverse solve of one patient on the truncated `reymond8` tree
-//! (`hemopinn_train::inversion`, `hemopinn_train::run_dir`), with checkpoints, `--resume` and
-//! a clean stop on Ctrl-C; this file parses, prints and plots.
+//! (`hemopinn_train::inversion::invert` into the run folder's sink,
+//! `hemopinn_train::run_dir::Folder`), with checkpoints, `--resume` and a clean stop on
+//! Ctrl-C; this file parses, prints and plots.
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -10,16 +11,15 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, Result, bail};
 use hemopinn_models::patient::Patient;
 use hemopinn_models::units::pa_to_mmhg;
+use hemopinn_train::TrainError;
 use hemopinn_train::check::{
     CUFF_SAMPLING_TOLERANCE_MMHG, MASS_TOLERANCE, PDE_RATIO_TOLERANCE, RESOLVE_TOLERANCE_MMHG,
 };
-use hemopinn_train::classical::default_max_iters;
-use hemopinn_train::inversion::{Method, Request, invert_classical};
+use hemopinn_train::inversion::self_consistent::Settled;
+use hemopinn_train::inversion::{Method, Outcome, Plan, Refine, Request, invert};
 use hemopinn_train::network::{Backend, Precision};
-use hemopinn_train::pretrained::Init;
-use hemopinn_train::problem::{Mode, Settings, Terms, Weights};
-use hemopinn_train::run_dir::{Checkpoint, Finished, RunDir, RunEnd, Summary, prepare};
-use hemopinn_train::self_consistent::{Settled, invert_classical_consistent};
+use hemopinn_train::problem::{Init, Mode, Problem, Settings, Terms, Weights};
+use hemopinn_train::run_dir::{Checkpoint, Finished, Folder, Progress, RunDir};
 use hemopinn_train::trainer::{Record, Schedule};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -106,11 +106,15 @@ pub struct Args {
     /// cSBP < 0.5 mmHg, so the answer is a solution of the full tree).
     #[arg(long)]
     tree_at_prior: bool,
+    /// Interior points per vessel of a second training when the first network fails its fit
+    /// or physics check (0: never; it starts from the first network).
+    #[arg(long, default_value_t = Refine::DEFAULT.points)]
+    refine_points: usize,
     /// Replace the run already in --out (its files are removed first).
     #[arg(long)]
     force: bool,
     /// Continue the run whose checkpoint is in this folder (its patient, mode and settings).
-    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "init", "all_iters", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct", "radial_sd", "radial", "no_radial"])]
+    #[arg(long, conflicts_with_all = ["force", "patient", "mode", "rprop", "seed", "interior_points", "precision", "backend", "method", "cuff_weight", "redraw_every", "cuff_decades", "no_cuff_projection", "adaptive_collocation", "init", "all_iters", "refine_points", "cuff_sd", "prior_sd_u", "prior_sd_rt", "prior_sd_ct", "radial_sd", "radial", "no_radial"])]
     resume: Option<PathBuf>,
 }
 
@@ -207,57 +211,113 @@ pub fn run(args: &Args) -> Result<()> {
             };
             let dir = RunDir::new(args.out.clone().expect("clap requires --out without --resume"));
             dir.claim(args.force).context("--out")?;
-            if args.method == Method::Classical {
-                return classical(&request, &dir, !args.tree_at_prior);
-            }
-            (Checkpoint::new(request), dir)
+            let refine = Refine {
+                points: args.refine_points,
+                ..Refine::DEFAULT
+            };
+            (Checkpoint::new(request, refine), dir)
         }
     };
-    let prepared = prepare(checkpoint)?;
-    let (problem, c) = (&prepared.problem, &prepared.checkpoint);
-    let p = &c.patient;
-    println!(
-        "patient {}: {:.1} y, HR {:.1} bpm, cfPWV {:.2} m/s, cuff {:.1}/{:.1} mmHg; mode {:?}; {} parameters; {} points",
-        p.id,
-        p.age_years,
-        p.heart_rate_bpm,
-        p.cfpwv_m_s,
-        p.cuff_sbp_mmhg,
-        p.cuff_dbp_mmhg,
-        c.mode,
-        problem.parameters(),
-        problem.points()
-    );
-    let e0 = problem.evaluate(&prepared.x0);
-    let mut line = format!("iteration {}: loss {:.4e} =", c.iteration, e0.loss);
-    for (name, v) in e0.terms.named() {
-        let _ = write!(line, " {name} {v:.3e}");
-    }
-    println!("{line}");
+    let request = checkpoint.request();
+    let plan = match args.method {
+        Method::Pinn => Plan {
+            refine: checkpoint.refine,
+            ..Plan::pinn(request.mode)
+        },
+        Method::Classical => Plan {
+            self_consistent: (!args.tree_at_prior).then(Settled::default),
+            ..Plan::classical(request.mode)
+        },
+    };
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
         // Only fails if a handler is already set (not in this process).
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
     }
-    let bar = ProgressBar::new(c.schedule.total() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}, eta {eta}]").expect("static template"),
-    );
-    bar.set_position(c.iteration as u64);
-    let mut on_record = |r: &Record| {
-        bar.set_position(r.iteration as u64);
-        bar.set_message(format!("{} loss {:.3e} CO {:.2} L/min", r.phase, r.loss, r.co_l_min));
+    let mut progress = Bar {
+        total: request.schedule.total(),
+        bar: None,
     };
-    let end = dir.train(prepared, args.checkpoint_every as usize, &stop, &mut on_record);
-    bar.finish_and_clear();
-    match end? {
-        RunEnd::Interrupted { iteration } => Err(Interrupted {
-            iteration,
+    let mut sink = Folder::new(&dir, checkpoint, args.checkpoint_every as usize, &stop, &mut progress);
+    let outcome = invert(&request, &plan, &mut sink);
+    let finished = sink.into_finished();
+    progress.clear();
+    match outcome {
+        Err(TrainError::Interrupted { iterations }) => Err(Interrupted {
+            iteration: iterations,
             dir: dir.path().to_path_buf(),
         }
         .into()),
-        RunEnd::Finished(f) => finished(&f, dir.path()),
+        Err(e @ TrainError::NonFinite { .. }) => Err(anyhow::Error::new(e).context(format!(
+            "{}/checkpoint.json keeps the best iterate",
+            dir.path().display()
+        ))),
+        Err(e) => Err(e.into()),
+        Ok(outcome) => match finished {
+            Some(f) if args.method == Method::Pinn => self::finished(&f, dir.path()),
+            _ => classical(&outcome, &request, &dir),
+        },
+    }
+}
+
+/// The progress of a PINN run on the terminal: the patient and the starting loss when
+/// training begins (again, after a failed first network), then a progress bar.
+struct Bar {
+    /// Iterations of the schedule.
+    total: usize,
+    bar: Option<ProgressBar>,
+}
+
+impl Bar {
+    fn clear(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+impl Progress for Bar {
+    fn started(&mut self, problem: &Problem, x0: &[f64], done: usize) {
+        if self.bar.is_some() {
+            self.clear();
+            println!(
+                "the first network failed its checks: training again with {} interior points per vessel",
+                problem.settings.interior_points
+            );
+        }
+        let p = problem.patient();
+        println!(
+            "patient {}: {:.1} y, HR {:.1} bpm, cfPWV {:.2} m/s, cuff {:.1}/{:.1} mmHg; mode {:?}; {} parameters; {} points",
+            p.id,
+            p.age_years,
+            p.heart_rate_bpm,
+            p.cfpwv_m_s,
+            p.cuff_sbp_mmhg,
+            p.cuff_dbp_mmhg,
+            problem.mode,
+            problem.parameters(),
+            problem.points()
+        );
+        let e0 = problem.evaluate(x0);
+        let mut line = format!("iteration {done}: loss {:.4e} =", e0.loss);
+        for (name, v) in e0.terms.named() {
+            let _ = write!(line, " {name} {v:.3e}");
+        }
+        println!("{line}");
+        let bar = ProgressBar::new(self.total as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}, eta {eta}]").expect("static template"),
+        );
+        bar.set_position(done as u64);
+        self.bar = Some(bar);
+    }
+
+    fn record(&mut self, r: &Record) {
+        if let Some(bar) = &self.bar {
+            bar.set_position(r.iteration as u64);
+            bar.set_message(format!("{} loss {:.3e} CO {:.2} L/min", r.phase, r.loss, r.co_l_min));
+        }
     }
 }
 
@@ -287,20 +347,10 @@ impl std::fmt::Display for Interrupted {
 
 impl std::error::Error for Interrupted {}
 
-/// The classical baseline: summary.json only.
-fn classical(request: &Request, dir: &RunDir, self_consistent: bool) -> Result<()> {
-    let iters = default_max_iters(request.mode);
-    let (fit, consistency) = if self_consistent {
-        let (fit, c) = invert_classical_consistent(request, iters, &Settled::default())?;
-        (fit, Some(c))
-    } else {
-        (invert_classical(request, iters)?, None)
-    };
-    let summary = Summary {
-        self_consistency: consistency,
-        ..Summary::of_classical(request, &fit.tree, &fit.scaling, &fit.result)
-    };
-    dir.save_summary(&summary)?;
+/// Prints a classical answer (its folder holds summary.json only).
+fn classical(outcome: &Outcome, request: &Request, dir: &RunDir) -> Result<()> {
+    let summary = &outcome.summary;
+    let c = &outcome.classical().context("a classical plan's answer")?.result;
     if let Some(c) = &summary.self_consistency {
         for (k, r) in c.refits.iter().enumerate() {
             println!("refit {}: {}", k + 1, r.describe());
@@ -319,7 +369,6 @@ fn classical(request: &Request, dir: &RunDir, self_consistent: bool) -> Result<(
             }
         );
     }
-    let c = &fit.result;
     let k = &c.clinical;
     println!(
         "classical inverse: {} forward solves in {:.1} s: CO {:.2} L/min, cSBP/cDBP {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg (target {:.1}/{:.1}); wrote {}/summary.json",
@@ -376,6 +425,14 @@ fn finished(f: &Finished, dir: &Path) -> Result<()> {
         s.patient.cuff_dbp_mmhg,
         pinn.loss.total
     );
+    if let Some(r) = &pinn.rejected {
+        println!(
+            "the first network failed its checks (fit {}, physics {}); this answer is the second training's, on {} interior points per vessel",
+            if r.fit_check.passed { "passed" } else { "failed" },
+            if r.physics_check.passed { "passed" } else { "failed" },
+            pinn.settings.interior_points
+        );
+    }
     let check = &pinn.fit_check;
     if !check.passed {
         println!(

@@ -1,12 +1,12 @@
 //! `hemopinn pretrain`: the warm start's network (`train/pretrained/reymond8.json`) from a
 //! finished, trusted `invert` run of the reference patient
-//! (`hemopinn_train::pretrained::Pretrained::from_run`); this file parses and writes.
+//! (`hemopinn_train::run_dir::RunDir::pretrained`); this file parses and writes.
 
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use hemopinn_export::write_json;
-use hemopinn_train::pretrained::{PRETRAINED_PATH, Pretrained};
+use hemopinn_train::pretrained::PRETRAINED_PATH;
 use hemopinn_train::run_dir::RunDir;
 
 /// Arguments of `pretrain`.
@@ -22,7 +22,8 @@ pub struct Args {
 
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
-    let pretrained = Pretrained::from_run(&RunDir::new(&args.from_run))
+    let pretrained = RunDir::new(&args.from_run)
+        .pretrained()
         .with_context(|| format!("--from-run {}", args.from_run.display()))?;
     write_json(&args.out, &pretrained).with_context(|| format!("--out {}", args.out.display()))?;
     println!(

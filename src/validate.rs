@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use hemopinn_train::network::Precision;
-use hemopinn_train::pretrained::Init;
+use hemopinn_train::problem::Init;
 use hemopinn_train::problem::{Mode, Settings};
 use hemopinn_train::study::report::Report;
 use hemopinn_train::study::{StudyConfig, StudyMethods, SubjectResult, load_cohort};

@@ -94,6 +94,8 @@ fn cohort_generate_refuses_a_folder_holding_another_cohort() {
             "clinical",
             "--iters",
             "2",
+            "--refine-points",
+            "0",
             "--out",
             run.to_str().unwrap(),
         ];

@@ -154,6 +154,49 @@ fn assert_no_half_written_file(dir: &Path, finished: bool) {
 }
 
 #[test]
+fn a_refined_run_resumes_as_the_denser_design_s_run_and_keeps_the_first_network_s_checks() {
+    let out = tmp("resume-refined");
+    let dir = out.to_str().unwrap();
+    let mut args = vec!["invert", "--out", dir];
+    // QUICK without its "--refine-points 0": six iterations on 8 points fail their checks.
+    args.extend(&QUICK[..8]);
+    args.extend(["--refine-points", "16"]);
+    let o = hemopinn(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("the first network failed its checks"),
+        "{}",
+        stdout(&o)
+    );
+    let s = read_json(&out.join("summary.json"));
+    let c = read_json(&out.join("checkpoint.json"));
+    assert_eq!(s["pinn"]["settings"]["interior_points"], 16);
+    assert_eq!(c["settings"]["interior_points"], 16);
+    assert_eq!(s["pinn"]["rejected"], c["refinement"]["rejected"]);
+    assert!(s["pinn"]["rejected"]["physics_check"].is_object());
+    // The history is the answer's training: six iterations.
+    assert_eq!(s["pinn"]["iterations"], 6);
+    assert_eq!(
+        std::fs::read_to_string(out.join("history.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        7
+    );
+    // More iterations: the denser design's run goes on, and is not refined again.
+    let o = hemopinn(&["invert", "--resume", dir, "--iters", "6"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stdout(&o).contains("the first network failed"), "{}", stdout(&o));
+    let again = read_json(&out.join("summary.json"));
+    assert_eq!(again["pinn"]["iterations"], 8);
+    assert_eq!(again["pinn"]["settings"]["interior_points"], 16);
+    assert_eq!(again["pinn"]["rejected"], s["pinn"]["rejected"]);
+    // The wall time counts the first network's seconds too.
+    assert!(again["total_wall_time_s"].as_f64().unwrap() > s["total_wall_time_s"].as_f64().unwrap());
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
 fn a_run_killed_at_random_points_resumes_to_the_uninterrupted_answer() {
     // Validation mode, whose resume difference RESUME_CO_TOLERANCE documents; from the
     // pre-trained network (no Rprop) with a redraw, and so a projection of lambda_u, every 10
@@ -168,6 +211,8 @@ fn a_run_killed_at_random_points_resumes_to_the_uninterrupted_answer() {
         "--all-iters",
         "--interior-points",
         "8",
+        "--refine-points",
+        "0",
         "--checkpoint-every",
         "1",
     ];

@@ -107,6 +107,43 @@ def test_invert_from_python_is_deterministic_and_reports_the_fit():
     assert physics["mass"]["worst"] > 0.005 and len(physics["resolve"]["sites"]) == 3
 
 
+def _without_times(x):
+    """A summary without its wall times and run id (what differs between two equal runs)."""
+    if isinstance(x, dict):
+        return {k: _without_times(v) for k, v in x.items() if "wall" not in k and k != "run_id"}
+    if isinstance(x, list):
+        return [_without_times(v) for v in x]
+    return x
+
+
+def test_invert_from_python_is_the_command_line_s_answer(hemopinn, tmp_path):
+    """The bindings and `hemopinn invert` run one pipeline: the same options give the same
+    summary, bit for bit (wall times and run ids aside), for a PINN trained again on a denser
+    design after its first network failed, and for the classical method."""
+    import json
+
+    runs = {
+        "pinn": (
+            dict(mode="validation", init="xavier", rprop=4, iters=8, refine_points=384),
+            ["--mode", "validation", "--init", "xavier", "--rprop", "4", "--iters", "8", "--refine-points", "384"],
+        ),
+        "classical": (
+            dict(mode="validation", method="classical", tree_at_prior=True),
+            ["--mode", "validation", "--method", "classical", "--tree-at-prior"],
+        ),
+    }
+    for name, (kwargs, args) in runs.items():
+        out = tmp_path / name
+        hemopinn("invert", *args, "--out", str(out))
+        cli = json.loads((out / "summary.json").read_text())
+        py = hemopinn_module().invert(**kwargs)
+        assert _without_times(py) == _without_times(cli), name
+        if name == "pinn":
+            # The first network (12 iterations from a Xavier draw) failed: the answer is the
+            # second training's.
+            assert "rejected" in py["pinn"] and py["pinn"]["settings"]["interior_points"] == 384
+
+
 def test_torch_training_reference_runs_and_lowers_the_loss(hemopinn, tmp_path):
     """A short torch run (the full comparison with the Rust trainer is in BENCHMARKS.md)."""
     from conftest import hemopinn_bin

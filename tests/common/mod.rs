@@ -45,8 +45,9 @@ pub fn read_json(path: &Path) -> serde_json::Value {
 }
 
 /// A short PINN schedule on the smallest design (8 interior points per vessel), in
-/// validation mode (no posterior solves at its end).
-pub const QUICK: [&str; 8] = [
+/// validation mode (no posterior solves at its end), not trained again when its checks fail
+/// (they do: six iterations are no solution).
+pub const QUICK: [&str; 10] = [
     "--mode",
     "validation",
     "--rprop",
@@ -55,6 +56,8 @@ pub const QUICK: [&str; 8] = [
     "4",
     "--interior-points",
     "8",
+    "--refine-points",
+    "0",
 ];
 
 /// The process's standard error as text.

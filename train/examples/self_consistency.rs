@@ -8,11 +8,12 @@
 use hemopinn_models::patient::Patient;
 use hemopinn_train::TrainError;
 use hemopinn_train::classical::default_max_iters;
-use hemopinn_train::inversion::{Request, invert_classical, invert_refined};
-use hemopinn_train::problem::Mode;
-use hemopinn_train::self_consistent::{
-    Answer, FullTreeCheck, SelfConsistency, Settled, classical_fixed_point, fit_point, pinn_fixed_point,
+use hemopinn_train::inversion::self_consistent::{
+    FullTreeCheck, Refittable, SelfConsistency, Settled, classical_fixed_point, fit_point, pinn_fixed_point,
 };
+use hemopinn_train::inversion::{Memory, Plan, Request, invert, invert_classical};
+use hemopinn_train::problem::Mode;
+use hemopinn_train::trainer::Unmonitored;
 
 /// The full tree at `answer` minus it, as one cell: cuff SBP/DBP, central SBP/DBP.
 fn cells(f: &FullTreeCheck) -> String {
@@ -23,14 +24,14 @@ fn cells(f: &FullTreeCheck) -> String {
 }
 
 /// The first answer and its full-tree check, as table cells.
-fn before(first: &impl Answer) -> Result<String, TrainError> {
+fn before(first: &impl Refittable) -> Result<String, TrainError> {
     let a = first.clinical();
     let f = FullTreeCheck::of(first.problem().patient(), fit_point(first.problem(), &a), &a)?;
     Ok(format!("{:.3} / {:.1} | {}", a.co_l_min, a.central.sbp_mmhg, cells(&f)))
 }
 
 /// The refits and the last answer, as table cells.
-fn after(c: &SelfConsistency, last: &impl Answer, wall_s: f64) -> String {
+fn after(c: &SelfConsistency, last: &impl Refittable, wall_s: f64) -> String {
     let b = last.clinical();
     format!(
         "{} | {:.3} / {:.1} | {} | {wall_s:.0} s",
@@ -58,7 +59,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "| {name} | classical | {was} | {} |",
             after(&c, &last, last.result.wall_s)
         );
-        let first = invert_refined(&request, 1024, true)?;
+        let first = invert(&request, &Plan::pinn(Mode::Clinical), &mut Memory(Unmonitored))?
+            .into_pinn()
+            .expect("the PINN's plan answers with a PINN");
         let was = before(&first)?;
         let (last, c) = pinn_fixed_point(first, &request.schedule, &settled)?;
         println!("| {name} | pinn | {was} | {} |", after(&c, &last, last.wall_s));

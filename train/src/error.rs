@@ -57,6 +57,12 @@ pub enum TrainError {
         /// What was kept or what to do.
         hint: String,
     },
+    /// Training was stopped (Ctrl-C, a signal, the caller's monitor) before it finished.
+    #[error("interrupted after {iterations} iterations")]
+    Interrupted {
+        /// Iterations done.
+        iterations: usize,
+    },
     /// A run folder's state does not allow the request.
     #[error("{path}: {reason}")]
     Run {

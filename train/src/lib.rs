@@ -9,12 +9,14 @@
 //! - Optimisation: the optimisers of `docs/optimisers.md` ([`optim`], from hemopinn-inverse) on
 //!   one flat f64 parameter vector; [`trainer`] runs the Rprop + SSBroyden2 schedule with a
 //!   [`trainer::Monitor`].
-//! - The pipeline: [`inversion`] inverts one patient (problem, schedule, clinical outputs, the
-//!   a posteriori [`check`], the refine-on-failed-check rule, or the [`classical`] baseline by
-//!   repeated forward solves, from hemopinn-inverse with the [`posterior`]); [`run_dir`] is a run's folder (checkpoint, typed summary,
-//!   history, waveforms, the frozen model); [`study`] is the in-silico validation study of a
-//!   cohort. [`compare`] checks a network against the forward 1-D solver; [`solver_settings`]
-//!   holds the settings of every forward solve the inverse methods make.
+//! - The pipeline: [`inversion::invert`] inverts one patient as a [`inversion::Plan`] says
+//!   (the PINN with the a posteriori [`check`] and the refine-on-failed-check rule, or the
+//!   [`classical`] baseline by repeated forward solves, from hemopinn-inverse with the
+//!   [`posterior`]; either on a self-consistent tree when asked) into a sink: [`run_dir`]'s
+//!   run folder (checkpoint, typed summary, history, waveforms, the frozen model) or memory.
+//!   [`study`] is the in-silico validation study of a cohort. [`compare`] checks a network
+//!   against the forward 1-D solver; [`solver_settings`] holds the settings of every forward
+//!   solve the inverse methods make.
 //!
 //! Errors are [`TrainError`]s, which name the item that is wrong.
 
@@ -28,7 +30,6 @@ pub mod physics;
 pub mod pretrained;
 pub mod problem;
 pub mod run_dir;
-pub mod self_consistent;
 pub mod study;
 pub mod trainer;
 

@@ -11,10 +11,9 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::problem::{FORMULATION, Mode, Problem, Settings};
-use crate::run_dir::RunDir;
+use crate::TrainError;
+use crate::problem::{FORMULATION, Init, Mode, Problem, Settings};
 use crate::trainer::Schedule;
-use crate::{RunState, TrainError};
 
 /// Version of the pre-trained file's layout.
 pub const PRETRAINED_VERSION: u32 = 1;
@@ -24,43 +23,6 @@ pub const PRETRAINED_PATH: &str = "train/pretrained/reymond8.json";
 
 /// The shipped network, embedded at build time.
 const EMBEDDED: &str = include_str!("../pretrained/reymond8.json");
-
-/// How a training run's parameters start.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Init {
-    /// Xavier network from the seed, outlet flows at their prior means.
-    #[default]
-    Xavier,
-    /// The shipped pre-trained network and its outlet flows ([`Pretrained::embedded`]).
-    Pretrained,
-}
-
-impl Init {
-    /// The name (as on the command line and in files).
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Xavier => "xavier",
-            Self::Pretrained => "pretrained",
-        }
-    }
-}
-
-impl std::str::FromStr for Init {
-    type Err = TrainError;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "xavier" => Ok(Self::Xavier),
-            "pretrained" => Ok(Self::Pretrained),
-            other => Err(hemopinn_inverse::InverseError::Unknown {
-                what: "init",
-                value: other.into(),
-                expected: "'xavier' or 'pretrained'",
-            }
-            .into()),
-        }
-    }
-}
 
 /// How the pre-trained network was made.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -202,55 +164,6 @@ impl Pretrained {
 /// The command that regenerates the shipped file (from the repository's root): the reference
 /// network is trained at the reference precision, f64.
 pub const PRETRAIN_COMMAND: &str = "hemopinn invert --mode validation --init xavier --precision f64 --out runs/pretrain && hemopinn pretrain --from-run runs/pretrain";
-
-impl Pretrained {
-    /// The network of a finished `invert` run (its checkpoint's final parameters, its
-    /// summary's checks), refused unless the run's answer is trusted and it started from
-    /// Xavier (a network pre-trained from another pre-trained one would hide where it came
-    /// from).
-    pub fn from_run(dir: &RunDir) -> Result<Self, TrainError> {
-        let checkpoint = dir.load_checkpoint()?;
-        let summary = dir.load_summary()?;
-        let refuse = |reason: String| {
-            Err(TrainError::Run {
-                path: dir.path().to_path_buf(),
-                reason,
-            })
-        };
-        let Some(pinn) = summary.pinn.as_ref() else {
-            return refuse("is a classical run: pre-train from a PINN run".into());
-        };
-        if let Some(id) = summary.run_id.as_ref().filter(|id| **id != checkpoint.run_id) {
-            return Err(TrainError::RunState {
-                path: dir.path().to_path_buf(),
-                state: RunState::MixedRuns {
-                    summary: id.clone(),
-                    checkpoint: checkpoint.run_id.clone(),
-                },
-            });
-        }
-        if !pinn.trusted {
-            return refuse("its answer is not trusted (a check failed): pre-train from a run that passes".into());
-        }
-        if checkpoint.settings.init != Init::Xavier {
-            return refuse(
-                "started from a pre-trained network: pre-train from a run started from a Xavier draw".into(),
-            );
-        }
-        let (problem, _) = checkpoint.request().problem()?;
-        let provenance = Provenance {
-            command: PRETRAIN_COMMAND.into(),
-            patient: checkpoint.patient.id.clone(),
-            mode: checkpoint.mode,
-            settings: checkpoint.settings,
-            schedule: checkpoint.schedule,
-            loss: pinn.loss.total,
-            trusted: pinn.trusted,
-            version: env!("CARGO_PKG_VERSION").into(),
-        };
-        Self::of(&problem, &checkpoint.x, provenance)
-    }
-}
 
 /// The template tree of a patient-scaled tree's id (`reymond8@default` -> `reymond8`): the
 /// layout of the parameters depends on the template, not on the patient.

@@ -14,11 +14,24 @@ use hemopinn_models::patient::Patient;
 use hemopinn_train::check::{MASS_TOLERANCE, RESOLVE_TOLERANCE_MMHG};
 use hemopinn_train::classical::{DEFAULT_MAX_ITERS, default_max_iters};
 use hemopinn_train::compare::{field_errors, forward_truth};
-use hemopinn_train::inversion::{Request, invert_classical, invert_refined};
+use hemopinn_train::inversion::{Memory, PinnAnswer, Plan, Refine, Request, invert, invert_classical};
 use hemopinn_train::network::Precision;
-use hemopinn_train::pretrained::{Init, initial_point};
+use hemopinn_train::pretrained::initial_point;
+use hemopinn_train::problem::Init;
 use hemopinn_train::problem::{LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Mode, Problem, Settings};
 use hemopinn_train::trainer::{Schedule, Unmonitored, train};
+
+/// The PINN's answer to `request` through the pipeline, refined as `refine` says.
+fn pinn(request: &Request, refine: Refine) -> PinnAnswer {
+    let plan = Plan {
+        refine,
+        ..Plan::pinn(request.mode)
+    };
+    invert(request, &plan, &mut Memory(Unmonitored))
+        .unwrap()
+        .into_pinn()
+        .unwrap()
+}
 
 /// Largest accepted relative CO difference from the classical inverse of the same tree.
 const CO_AGREEMENT: f64 = 0.01;
@@ -36,7 +49,7 @@ fn default_patient_answer_obeys_its_equations_and_agrees_with_the_classical_inve
     let mut request = Request::new(Patient::default_patient(), Mode::Validation);
     request.settings.init = Init::Xavier;
     request.schedule = Schedule::default_for(Init::Xavier);
-    let pinn = invert_refined(&request, 0, false).unwrap();
+    let pinn = pinn(&request, Refine::OFF);
     let classical = invert_classical(&request, DEFAULT_MAX_ITERS).unwrap().result;
     let a = &pinn.assessment;
     let (p, c) = (&a.clinical, &classical.clinical);
@@ -176,7 +189,7 @@ fn default_patient_clinical_answer_is_the_classical_posterior_mode() {
     // (docs/posterior.md); measured CO 3.718 / 3.720 L/min, cSBP 120.6 / 120.5 mmHg,
     // multipliers equal to 0.1% (BENCHMARKS.md).
     let request = Request::new(Patient::default_patient(), Mode::Clinical);
-    let pinn = invert_refined(&request, 0, false).unwrap();
+    let pinn = pinn(&request, Refine::OFF);
     let classical = invert_classical(&request, default_max_iters(Mode::Clinical))
         .unwrap()
         .result;
@@ -231,8 +244,20 @@ fn a_refinement_starts_from_the_first_network() {
         ssbroyden: 3,
         ..Schedule::default_for(Init::Xavier)
     };
-    let warm = invert_refined(&request, 64, true).unwrap();
-    let cold = invert_refined(&request, 64, false).unwrap();
+    let warm = pinn(
+        &request,
+        Refine {
+            points: 64,
+            from_first: true,
+        },
+    );
+    let cold = pinn(
+        &request,
+        Refine {
+            points: 64,
+            from_first: false,
+        },
+    );
     assert!(
         warm.rejected.is_some() && cold.rejected.is_some(),
         "both first fits are refined"

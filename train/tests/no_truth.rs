@@ -5,7 +5,8 @@
 
 use hemopinn_models::patient::{Known, Patient};
 use hemopinn_train::classical::default_max_iters;
-use hemopinn_train::inversion::{Request, invert_classical, train_pinn};
+use hemopinn_train::inversion::{Request, invert_classical, train_on};
+use hemopinn_train::pretrained::initial_point;
 use hemopinn_train::problem::Mode;
 use hemopinn_train::trainer::Unmonitored;
 
@@ -69,7 +70,9 @@ fn pinn_clinical_training_is_bit_identical_with_and_without_known() {
         let mut request = Request::new(patient, Mode::Clinical);
         request.schedule.rprop = 5;
         request.schedule.ssbroyden = 10;
-        let fit = train_pinn(&request, &mut Unmonitored).unwrap();
+        let (problem, scaling) = request.problem().unwrap();
+        let x0 = initial_point(&problem).unwrap();
+        let fit = train_on(problem, scaling, x0, 0, &request.schedule, &mut Unmonitored);
         (fit.problem.clinical(&fit.trained.x), fit.trained.x)
     };
     let (with, without) = (short(with_truth()), short(Patient::default_patient()));

@@ -10,11 +10,11 @@
 
 use hemopinn_models::patient::Patient;
 use hemopinn_train::classical::default_max_iters;
+use hemopinn_train::inversion::self_consistent::{
+    FULL_TREE_TOLERANCE_MMHG, FullTreeCheck, Refittable, Settled, classical_fixed_point, fit_point,
+};
 use hemopinn_train::inversion::{Request, invert_classical};
 use hemopinn_train::problem::Mode;
-use hemopinn_train::self_consistent::{
-    Answer, FULL_TREE_TOLERANCE_MMHG, FullTreeCheck, Settled, classical_fixed_point, fit_point,
-};
 
 #[test]
 fn the_classical_answer_on_its_refitted_tree_is_a_solution_of_the_full_tree() {

@@ -24,12 +24,10 @@ use std::path::PathBuf;
 use hemopinn_models::patient::Patient;
 use hemopinn_runtime::{Model as RuntimeModel, Precision as RuntimePrecision};
 use hemopinn_train::TrainError;
-use hemopinn_train::classical::default_max_iters;
-use hemopinn_train::inversion::{Request, assess, invert_classical, train_pinn};
+use hemopinn_train::inversion::self_consistent::Settled;
+use hemopinn_train::inversion::{Memory, Method, Plan, Refine, Request, invert as invert_request};
 use hemopinn_train::network::Precision;
-use hemopinn_train::pretrained::Init;
-use hemopinn_train::problem::{Mode, Settings};
-use hemopinn_train::run_dir::{Summary, TrainingFacts};
+use hemopinn_train::problem::{Init, Mode, Settings};
 use hemopinn_train::trainer::{DEFAULT_REDRAW_EVERY, Monitor, Record, Schedule};
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
@@ -224,9 +222,12 @@ impl Monitor for Interruptible {
 /// lambda_ct (as `hemopinn invert` chooses). `method` "pinn" (default) or "classical" (the
 /// baseline by repeated forward solves of the same tree; the PINN's settings are then unused).
 /// `precision` "f32" (default, as `hemopinn invert`) or "f64" (the reference) for the
-/// network and the loss.
+/// network and the loss. `refine_points`: interior points per vessel of a second training when
+/// the first network fails its checks (0: never); `tree_at_prior`: the classical method keeps
+/// the tree fitted at the prior instead of refitting it at each answer. The same pipeline as
+/// `hemopinn invert` with the same options gives the same summary.
 #[pyfunction]
-#[pyo3(signature = (patient = None, mode = None, iters = 4000, rprop = None, seed = 1, interior_points = 256, precision = "f32", init = "pretrained", all_iters = false, method = "pinn"))]
+#[pyo3(signature = (patient = None, mode = None, iters = 4000, rprop = None, seed = 1, interior_points = 256, precision = "f32", init = "pretrained", all_iters = false, method = "pinn", refine_points = Refine::DEFAULT.points, tree_at_prior = false))]
 #[allow(clippy::too_many_arguments)]
 fn invert<'py>(
     py: Python<'py>,
@@ -240,8 +241,11 @@ fn invert<'py>(
     init: &str,
     all_iters: bool,
     method: &str,
+    refine_points: usize,
+    tree_at_prior: bool,
 ) -> PyResult<Bound<'py, PyAny>> {
     let init: Init = init.parse().map_err(value_error)?;
+    let method: Method = method.parse().map_err(value_error)?;
     let patient = patient_from(py, patient)?;
     // Without a mode: clinical for a real patient, validation when the Windkessels are known.
     let mode = mode.map_or(Ok(Mode::default_for(&patient)), parse_mode)?;
@@ -257,47 +261,31 @@ fn invert<'py>(
         },
         schedule: Schedule::asked(init, rprop, Some(iters), DEFAULT_REDRAW_EVERY, all_iters),
     };
-    match method {
-        "pinn" => {}
-        "classical" => {
-            let fit = py
-                .detach(|| invert_classical(&request, default_max_iters(request.mode)))
-                .map_err(value_error)?;
-            let summary = Summary::of_classical(&request, &fit.tree, &fit.scaling, &fit.result);
-            return to_python(py, &serde_json::to_value(&summary).map_err(value_error)?);
-        }
-        other => return Err(value_error(format!("method '{other}': expected 'pinn' or 'classical'"))),
-    }
-    let mut monitor = Interruptible { interrupted: None };
-    let mut fit = train_pinn(&request, &mut monitor).map_err(train_error)?;
-    if let Some(e) = monitor.interrupted {
+    let plan = match method {
+        Method::Pinn => Plan {
+            refine: Refine {
+                points: refine_points,
+                ..Refine::DEFAULT
+            },
+            ..Plan::pinn(mode)
+        },
+        Method::Classical => Plan {
+            self_consistent: (!tree_at_prior).then(Settled::default),
+            ..Plan::classical(mode)
+        },
+    };
+    let mut sink = Memory(Interruptible { interrupted: None });
+    // Without the GIL while it runs; the monitor takes it to check for Ctrl-C.
+    let outcome = py.detach(|| invert_request(&request, &plan, &mut sink));
+    if let Some(e) = sink.0.interrupted {
         return Err(if e.is_instance_of::<PyKeyboardInterrupt>(py) {
             e
         } else {
             PyKeyboardInterrupt::new_err(e.to_string())
         });
     }
-    let trained = &mut fit.trained;
-    if !trained.loss.is_finite() {
-        return Err(value_error(format!(
-            "the loss is not finite ({}): the run diverged",
-            trained.loss
-        )));
-    }
-    let field = trained.field_check.take();
-    let assessment = assess(&fit.problem, &trained.x, field).map_err(value_error)?;
-    let facts = TrainingFacts {
-        stop_reason: trained.reason,
-        iterations: trained.records.last().map_or(0, |r| r.iteration),
-        evaluations: trained.evaluations,
-        wall_s: trained.wall_s,
-        total_wall_s: trained.wall_s,
-        run_id: None,
-        parameters: fit.problem.parameters(),
-        segments: trained.segments.clone(),
-    };
-    let summary = Summary::of_pinn(&request, &fit.problem.tree.id, &fit.scaling, &assessment, facts);
-    to_python(py, &serde_json::to_value(&summary).map_err(value_error)?)
+    let outcome = outcome.map_err(train_error)?;
+    to_python(py, &serde_json::to_value(&outcome.summary).map_err(value_error)?)
 }
 
 /// Writes the parity case of a patient (problem, parameters, and the Rust fields, loss terms,

@@ -6,7 +6,7 @@
 use std::path::PathBuf;
 
 use hemopinn_train::posterior::{Prior, PriorField};
-use hemopinn_train::pretrained::Init;
+use hemopinn_train::problem::Init;
 use hemopinn_train::problem::Mode;
 use hemopinn_train::study::report::Report;
 use hemopinn_train::study::{self, StudyConfig, StudyMethods, SubjectResult};

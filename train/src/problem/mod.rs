@@ -49,6 +49,7 @@ mod adaptive;
 mod design;
 mod evaluate;
 mod freeze;
+mod init;
 mod loss;
 mod multipliers;
 mod outputs;
@@ -68,6 +69,7 @@ pub use hemopinn_inverse::clinical::{Clinical, RadialFit, outlet_totals};
 pub use hemopinn_inverse::lambdas::{
     LAMBDA_CT_BOUNDS, LAMBDA_RT_BOUNDS, LAMBDA_U_BOUNDS, Lambdas, lambda_of, scaled_tree, theta_for,
 };
+pub use init::Init;
 use multipliers::Physical;
 pub use scales::Scales;
 use scales::prior_scales;

@@ -4,10 +4,10 @@
 use hemopinn_models::patient::scaling::SCALING_REVISION;
 use serde::{Deserialize, Serialize};
 
+use super::init::Init;
 use super::terms::Terms;
 use crate::TrainError;
 use crate::network::{Backend, Precision};
-use crate::pretrained::Init;
 use hemopinn_inverse::posterior::Prior;
 
 /// Weights of the loss terms: 1 for every residual of the equations, [`DEFAULT_CUFF_WEIGHT`]

@@ -1,16 +1,12 @@
-//! `checkpoint.json`: what a PINN run needs to continue (its request, the iterations done,
-//! the parameters, the records), and the monitor that writes it during training.
-
-use std::sync::atomic::{AtomicBool, Ordering};
+//! `checkpoint.json`: what a PINN run needs to continue (its request, its refinement rule, the
+//! iterations done, the parameters, the records).
 
 use hemopinn_models::patient::Patient;
 use serde::{Deserialize, Serialize};
 
-use super::RunDir;
-use crate::TrainError;
-use crate::inversion::Request;
+use crate::inversion::{Refine, Refinement, Request, Start};
 use crate::problem::{Mode, Settings};
-use crate::trainer::{Monitor, Record, Schedule};
+use crate::trainer::{Record, Schedule};
 
 /// Version of `checkpoint.json`. Version 1 files whose records hold the loss terms as arrays
 /// (before the terms were named) are read as well.
@@ -45,11 +41,18 @@ pub struct Checkpoint {
     /// schedule's budget was spent (false in checkpoints that predate it).
     #[serde(default)]
     pub settled: bool,
+    /// When the run trains again on a denser design (off in checkpoints that predate it).
+    #[serde(default)]
+    pub refine: Refine,
+    /// The first network's checks, once the run trains on the denser design (`settings` is
+    /// then the denser one's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refinement: Option<Refinement>,
 }
 
 impl Checkpoint {
-    /// The checkpoint of a run of `request` that has not started.
-    pub fn new(request: Request) -> Self {
+    /// The checkpoint of a run of `request`, refined as `refine` says, that has not started.
+    pub fn new(request: Request, refine: Refine) -> Self {
         Self {
             schema_version: CHECKPOINT_VERSION,
             run_id: new_run_id(),
@@ -61,6 +64,8 @@ impl Checkpoint {
             x: vec![],
             records: vec![],
             settled: false,
+            refine,
+            refinement: None,
         }
     }
 
@@ -69,15 +74,20 @@ impl Checkpoint {
         self.settled || self.iteration >= self.schedule.total()
     }
 
-    /// The schedule still to run: none once training is over.
-    pub fn remaining_schedule(&self) -> Schedule {
-        if self.settled {
-            Schedule {
-                ssbroyden: self.iteration.saturating_sub(self.schedule.rprop).max(1),
-                ..self.schedule
-            }
-        } else {
-            self.schedule
+    /// Where training continues: its parameters (none before the first iteration), the
+    /// iterations and seconds done, the run id, and the first network of a refined run.
+    pub fn start(&self) -> Start {
+        Start {
+            x: (!self.x.is_empty()).then(|| self.x.clone()),
+            done: self.iteration,
+            settled: self.settled,
+            records_before: self.records.len(),
+            earlier_wall_s: self
+                .records
+                .last()
+                .map_or_else(|| self.refinement.as_ref().map_or(0.0, |r| r.wall_s), |r| r.wall_s),
+            run_id: Some(self.run_id.clone()),
+            refinement: self.refinement.clone(),
         }
     }
 
@@ -101,66 +111,25 @@ pub fn new_run_id() -> String {
     format!("{ns:x}-{:x}", std::process::id())
 }
 
-/// Keeps the checkpoint current during training: every record is appended (its wall time
-/// counted from the run's first invocation), the parameters of every finite iterate kept,
-/// and the file written every `every` iterations and when the run is stopped (the `stop`
-/// flag, e.g. set by Ctrl-C).
-pub(super) struct Checkpointing<'a> {
-    pub(super) dir: &'a RunDir,
-    /// Wall time of the run's earlier invocations, s.
-    pub(super) earlier_wall_s: f64,
-    pub(super) every: usize,
-    pub(super) stop: &'a AtomicBool,
-    pub(super) checkpoint: Checkpoint,
-    pub(super) on_record: &'a mut dyn FnMut(&Record),
-    pub(super) error: Option<TrainError>,
-}
-
-impl Checkpointing<'_> {
-    /// Writes the checkpoint, keeping the first failure.
-    pub(super) fn save(&mut self) {
-        if let Err(e) = self.dir.save_checkpoint(&self.checkpoint) {
-            self.error.get_or_insert(e);
-        }
-    }
-}
-
-impl Monitor for Checkpointing<'_> {
-    fn iteration(&mut self, record: &Record, x: &[f64]) -> bool {
-        let record = Record {
-            wall_s: self.earlier_wall_s + record.wall_s,
-            ..record.clone()
-        };
-        (self.on_record)(&record);
-        self.checkpoint.records.push(record.clone());
-        let finite = record.loss.is_finite();
-        if finite {
-            self.checkpoint.iteration = record.iteration;
-            self.checkpoint.x = x.to_vec();
-        }
-        let stop = self.stop.load(Ordering::SeqCst);
-        if stop || (finite && record.iteration.is_multiple_of(self.every)) {
-            self.save();
-        }
-        !stop && self.error.is_none()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::RunState;
+    use crate::run_dir::RunDir;
+    use crate::{RunState, TrainError};
 
     #[test]
     fn a_settled_checkpoint_is_done_and_trains_no_further_unless_asked() {
-        let mut c = Checkpoint::new(Request::new(Patient::default_patient(), Mode::Clinical));
+        let mut c = Checkpoint::new(
+            Request::new(Patient::default_patient(), Mode::Clinical),
+            Refine::DEFAULT,
+        );
         c.iteration = 750;
         assert!(!c.training_done(), "750 of {} iterations", c.schedule.total());
-        assert_eq!(c.remaining_schedule(), c.schedule);
+        assert_eq!(c.start().schedule(&c.schedule), c.schedule);
         c.settled = true;
         assert!(c.training_done());
         // The schedule still to run ends where the run settled: the trainer trains no more.
-        let r = c.remaining_schedule();
+        let r = c.start().schedule(&c.schedule);
         assert_eq!(r.total(), 750);
         assert_eq!((r.rprop, r.redraw_every), (c.schedule.rprop, c.schedule.redraw_every));
         // A checkpoint from before the flag was kept reads as not settled.
@@ -176,7 +145,10 @@ mod tests {
         let _ = std::fs::remove_dir_all(&path);
         std::fs::create_dir_all(&path).unwrap();
         let dir = RunDir::new(&path);
-        let mut c = Checkpoint::new(Request::new(Patient::default_patient(), Mode::Clinical));
+        let mut c = Checkpoint::new(
+            Request::new(Patient::default_patient(), Mode::Clinical),
+            Refine::DEFAULT,
+        );
         c.iteration = 750;
         c.settled = true;
         dir.save_checkpoint(&c).unwrap();

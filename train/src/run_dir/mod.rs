@@ -3,61 +3,36 @@
 //! terms), `waveforms.csv` (pressure and velocity at the aortic root, the cuff and the radial
 //! site), `resolve.csv` (the forward re-solve's pressures there, against the network's) and
 //! the frozen model (`model.safetensors`, `model.onnx`, `model.f64.onnx`,
-//! `model.json`), exported from memory at the end of training. Every file is written
-//! atomically (temporary name, then rename).
+//! `model.json`). The folder stores, it does not train: the pipeline
+//! (`crate::inversion::invert`) hands [`Folder`], the run folder's sink, what to keep. Every
+//! file is written atomically (temporary name, then rename).
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
 
 use hemopinn_export::write_json;
-use hemopinn_models::patient::scaling::Scaling;
 use serde::de::DeserializeOwned;
 
 use crate::check::ResolveTraces;
-use crate::inversion::assess;
-use crate::optim::StopReason;
+use crate::inversion::{SUMMARY_VERSION, Summary};
 use crate::problem::Problem;
-use crate::trainer::{Record, train};
+use crate::trainer::Record;
 use crate::{RunState, TrainError};
 
-mod card;
 mod checkpoint;
 mod folder;
-mod summary;
+mod pretrain;
+mod sink;
 mod waveforms;
 
+use checkpoint::new_run_id;
 pub use checkpoint::{CHECKPOINT_VERSION, Checkpoint};
-use checkpoint::{Checkpointing, new_run_id};
-pub use summary::{CLINICAL_MISFIT_SDS, ClassicalRun, LossReport, PinnRun, SUMMARY_VERSION, Summary, TrainingFacts};
+pub use sink::{Folder, Progress};
 pub use waveforms::{WAVEFORM_SAMPLES, WAVEFORM_SITES, Waveforms};
 
 /// A run folder.
 #[derive(Debug, Clone)]
 pub struct RunDir {
     path: PathBuf,
-}
-
-/// A run ready to train: its problem, starting point and checkpoint.
-pub struct Prepared {
-    /// The problem of the checkpoint's request.
-    pub problem: Problem,
-    /// The scaling that made its tree.
-    pub scaling: Scaling,
-    /// Where training starts (the checkpoint's parameters, or the initial point).
-    pub x0: Vec<f64>,
-    /// The checkpoint training continues.
-    pub checkpoint: Checkpoint,
-}
-
-/// How a call of [`RunDir::train`] ended.
-pub enum RunEnd {
-    /// Stopped by the stop flag; the checkpoint holds `iteration` iterations.
-    Interrupted {
-        /// Iterations done.
-        iteration: usize,
-    },
-    /// Finished: every file is written.
-    Finished(Box<Finished>),
 }
 
 /// A finished run.
@@ -95,30 +70,6 @@ fn read_versioned<T: DeserializeOwned>(path: &Path, what: &'static str, expected
         });
     }
     serde_json::from_value(value).map_err(|e| malformed(e.to_string()))
-}
-
-/// Builds the problem of `checkpoint` and its starting point, checking that the checkpoint
-/// fits the problem. One with no iterations left trains no more: [`RunDir::train`] then
-/// finishes the run from its parameters.
-pub fn prepare(checkpoint: Checkpoint) -> Result<Prepared, TrainError> {
-    let (problem, scaling) = checkpoint.request().problem()?;
-    let x0 = if checkpoint.x.is_empty() {
-        crate::pretrained::initial_point(&problem)?
-    } else if checkpoint.x.len() == problem.parameters() {
-        checkpoint.x.clone()
-    } else {
-        return Err(TrainError::Parameters {
-            item: "the checkpoint".into(),
-            expected: problem.parameters(),
-            found: checkpoint.x.len(),
-        });
-    };
-    Ok(Prepared {
-        problem,
-        scaling,
-        x0,
-        checkpoint,
-    })
 }
 
 impl RunDir {
@@ -206,104 +157,34 @@ impl RunDir {
         Ok(write_json(&self.file("summary.json"), s)?)
     }
 
-    fn create(&self) -> Result<(), TrainError> {
-        std::fs::create_dir_all(&self.path).map_err(|e| TrainError::io(&self.path, e))
+    /// Reads the checkpoint and summary of a finished run, refusing a folder whose two files
+    /// belong to different runs.
+    pub fn load_finished(&self) -> Result<(Checkpoint, Summary), TrainError> {
+        if !self.path.is_dir() {
+            return Err(TrainError::Run {
+                path: self.path.clone(),
+                reason: "no such folder".into(),
+            });
+        }
+        let checkpoint = self.load_checkpoint()?;
+        let summary = self.load_summary()?;
+        if let Some(id) = &summary.run_id
+            && !checkpoint.run_id.is_empty()
+            && *id != checkpoint.run_id
+        {
+            return Err(TrainError::RunState {
+                path: self.path.clone(),
+                state: RunState::MixedRuns {
+                    summary: id.clone(),
+                    checkpoint: checkpoint.run_id.clone(),
+                },
+            });
+        }
+        Ok((checkpoint, summary))
     }
 
-    /// Trains a prepared run, checkpointing every `every` iterations and when `stop` is set
-    /// (then it returns [`RunEnd::Interrupted`]); `on_record` sees every iteration (a progress
-    /// bar). A finished run writes its summary, history, waveforms and frozen model.
-    pub fn train(
-        &self,
-        prepared: Prepared,
-        every: usize,
-        stop: &AtomicBool,
-        on_record: &mut dyn FnMut(&Record),
-    ) -> Result<RunEnd, TrainError> {
-        let Prepared {
-            problem,
-            scaling,
-            x0,
-            mut checkpoint,
-        } = prepared;
-        self.create()?;
-        self.remove_temporaries()?;
-        let done = checkpoint.iteration;
-        let schedule = checkpoint.remaining_schedule();
-        let was_settled = checkpoint.settled;
-        checkpoint.x = x0.clone();
-        // Wall time of the invocations before this one (the records' times run on from it).
-        let earlier_wall_s = checkpoint.records.last().map_or(0.0, |r| r.wall_s);
-        let mut monitor = Checkpointing {
-            dir: self,
-            earlier_wall_s,
-            every: every.max(1),
-            stop,
-            checkpoint,
-            on_record,
-            error: None,
-        };
-        let mut trained = train(&problem, x0, done, &schedule, &mut monitor);
-        // The final checkpoint holds the best iterate.
-        monitor.checkpoint.x = trained.x.clone();
-        if trained.reason == StopReason::Settled {
-            monitor.checkpoint.settled = true;
-        }
-        monitor.save();
-        if let Some(e) = monitor.error.take() {
-            return Err(e);
-        }
-        let checkpoint = monitor.checkpoint;
-        let stop_reason = if was_settled {
-            StopReason::Settled
-        } else {
-            trained.reason
-        };
-        match trained.reason {
-            StopReason::Interrupted => {
-                return Ok(RunEnd::Interrupted {
-                    iteration: checkpoint.iteration,
-                });
-            }
-            StopReason::NonFinite => {
-                return Err(TrainError::Run {
-                    path: self.file("checkpoint.json"),
-                    reason: format!(
-                        "the loss became non-finite after {} iterations; the best iterate (loss {:.4e}) is kept here",
-                        checkpoint.records.len(),
-                        trained.loss
-                    ),
-                });
-            }
-            _ => {}
-        }
-        let field = trained.field_check.take();
-        let assessment = assess(&problem, &trained.x, field)?;
-        let facts = TrainingFacts {
-            stop_reason,
-            iterations: checkpoint.records.len(),
-            evaluations: trained.evaluations,
-            wall_s: trained.wall_s,
-            total_wall_s: earlier_wall_s + trained.wall_s,
-            run_id: Some(checkpoint.run_id.clone()),
-            parameters: problem.parameters(),
-            segments: trained.segments.clone(),
-        };
-        let summary = Summary::of_pinn(&checkpoint.request(), &problem.tree.id, &scaling, &assessment, facts);
-        self.save_summary(&summary)?;
-        self.write_history(&checkpoint.records)?;
-        let waveforms = self.write_waveforms(&problem, &trained.x)?;
-        self.write_resolve(&assessment.resolve_traces)?;
-        // The model is exported from the parameters and summary as read back from their files,
-        // as `hemopinn export` of this folder does, so that both give the same bytes: serde_json
-        // parses a float to within one ulp of the value written, not always to it exactly.
-        self.export(&problem, &self.load_checkpoint()?.x, &self.load_summary()?, &self.path)?;
-        Ok(RunEnd::Finished(Box::new(Finished {
-            summary,
-            records: checkpoint.records,
-            waveforms,
-            resolve: assessment.resolve_traces,
-        })))
+    fn create(&self) -> Result<(), TrainError> {
+        std::fs::create_dir_all(&self.path).map_err(|e| TrainError::io(&self.path, e))
     }
 
     /// Writes `history.csv`: one row per record.
@@ -330,26 +211,7 @@ impl RunDir {
     /// Exports this finished run's frozen model into `out` again (the problem rebuilt from the
     /// checkpoint).
     pub fn export_to(&self, out: &Path) -> Result<(), TrainError> {
-        if !self.path.is_dir() {
-            return Err(TrainError::Run {
-                path: self.path.clone(),
-                reason: "no such folder".into(),
-            });
-        }
-        let checkpoint = self.load_checkpoint()?;
-        let summary = self.load_summary()?;
-        if let Some(id) = &summary.run_id
-            && !checkpoint.run_id.is_empty()
-            && *id != checkpoint.run_id
-        {
-            return Err(TrainError::RunState {
-                path: self.path.clone(),
-                state: RunState::MixedRuns {
-                    summary: id.clone(),
-                    checkpoint: checkpoint.run_id.clone(),
-                },
-            });
-        }
+        let (checkpoint, summary) = self.load_finished()?;
         let (problem, _) = checkpoint.request().problem()?;
         if checkpoint.x.len() != problem.parameters() {
             return Err(TrainError::Parameters {

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use super::{Estimate, SubjectResult};
-use crate::self_consistent::FULL_TREE_TOLERANCE_MMHG;
+use crate::inversion::self_consistent::FULL_TREE_TOLERANCE_MMHG;
 
 /// The self-consistency of one method's answers.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

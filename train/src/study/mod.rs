@@ -13,14 +13,14 @@ use serde::{Deserialize, Serialize};
 use crate::TrainError;
 use crate::check::{FitCheck, PhysicsCheck};
 use crate::classical::Classical;
-use crate::inversion::{PinnAnswer, Rejected, Request, invert_classical, invert_refined};
+use crate::inversion::self_consistent::{SelfConsistency, Settled};
+use crate::inversion::{Memory, Method, PinnAnswer, Plan, Refine, Rejected, Request, invert};
 use crate::network::Precision;
 use crate::optim::StopReason;
 use crate::posterior::{Identifiability, Prior, Uncertainty};
-use crate::pretrained::Init;
+use crate::problem::Init;
 use crate::problem::{Clinical, Mode, RadialFit, Settings};
-use crate::self_consistent::{SelfConsistency, Settled, invert_classical_consistent, invert_refined_consistent};
-use crate::trainer::Schedule;
+use crate::trainer::{Schedule, Unmonitored};
 use hemopinn_export::write_json;
 
 mod agreement;
@@ -97,7 +97,7 @@ pub struct StudyConfig {
     #[serde(default = "f64_precision")]
     pub precision: Precision,
     /// Refit the tree at each answer and invert again until it settles
-    /// ([`crate::self_consistent`]); None: the tree fitted at the prior is kept (as in
+    /// (`crate::inversion::self_consistent`); None: the tree fitted at the prior is kept (as in
     /// records that predate the choice).
     #[serde(default)]
     pub self_consistent: Option<Settled>,
@@ -124,8 +124,8 @@ impl StudyConfig {
             methods: StudyMethods::Both,
             schedule: Schedule::default_for(init),
             interior_points: Settings::default().interior_points,
-            refine_points: 1024,
-            refine_from_first: true,
+            refine_points: Refine::DEFAULT.points,
+            refine_from_first: Refine::DEFAULT.from_first,
             classical_iters: crate::classical::default_max_iters(mode),
             prior: Prior::default(),
             init,
@@ -350,17 +350,23 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
         settings: settings_of(config),
         schedule: config.schedule,
     };
-    let pinn = match (config.methods, config.self_consistent) {
-        (StudyMethods::Classical, _) => None,
-        (StudyMethods::Both, None) => {
-            let r = invert_refined(&request, config.refine_points, config.refine_from_first)?;
-            Some(Estimate::of_pinn(&r))
-        }
-        (StudyMethods::Both, Some(settled)) => {
-            let (r, c) = invert_refined_consistent(&request, config.refine_points, config.refine_from_first, &settled)?;
+    let plan = |method| Plan {
+        method,
+        refine: Refine {
+            points: config.refine_points,
+            from_first: config.refine_from_first,
+        },
+        classical_iters: config.classical_iters,
+        self_consistent: config.self_consistent,
+    };
+    let pinn = match config.methods {
+        StudyMethods::Classical => None,
+        StudyMethods::Both => {
+            let outcome = invert(&request, &plan(Method::Pinn), &mut Memory(Unmonitored))?;
+            let answer = outcome.pinn().expect("the PINN's plan answers with a PINN");
             Some(Estimate {
-                self_consistency: Some(c),
-                ..Estimate::of_pinn(&r)
+                self_consistency: outcome.summary.self_consistency.clone(),
+                ..Estimate::of_pinn(answer)
             })
         }
     };
@@ -368,17 +374,12 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
         subject: patient.id.clone(),
         reason: e.to_string(),
     };
-    let (k, consistency) = match config.self_consistent {
-        None => (
-            invert_classical(&request, config.classical_iters).map_err(in_subject)?,
-            None,
-        ),
-        Some(settled) => {
-            let (k, c) = invert_classical_consistent(&request, config.classical_iters, &settled).map_err(in_subject)?;
-            (k, Some(c))
-        }
-    };
-    let k = k.result;
+    let outcome = invert(&request, &plan(Method::Classical), &mut Memory(Unmonitored)).map_err(in_subject)?;
+    let consistency = outcome.summary.self_consistency.clone();
+    let k = &outcome
+        .classical()
+        .expect("the classical plan answers classically")
+        .result;
     Ok(SubjectResult {
         id: patient.id.clone(),
         age_years: patient.age_years,
@@ -389,7 +390,7 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
         pinn,
         classical: Estimate {
             self_consistency: consistency,
-            ..Estimate::of_classical(&k)
+            ..Estimate::of_classical(k)
         },
         forward_solves: k.forward_solves,
         classical_converged: Some(k.converged),

@@ -86,6 +86,7 @@ pub trait Monitor {
 }
 
 /// A monitor that records nothing and never stops the run.
+#[derive(Debug, Default, Clone, Copy)]
 pub struct Unmonitored;
 
 impl Monitor for Unmonitored {

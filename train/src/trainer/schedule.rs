@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::pretrained::Init;
+use crate::problem::Init;
 use crate::settle::{SETTLE, Settle};
 
 /// Default SSBroyden2 iterations between collocation redraws (measured on the default patient

@@ -67,6 +67,8 @@ def invert(
     init: str = "pretrained",
     all_iters: bool = False,
     method: str = "pinn",
+    refine_points: int = 1024,
+    tree_at_prior: bool = False,
 ) -> dict[str, Any]:
     """Inverse PINN of a patient on the patient-scaled reymond8 tree (from the shipped
     pre-trained network, ``init="pretrained"``, or a Xavier draw, ``init="xavier"``, with an
@@ -80,7 +82,12 @@ def invert(
     stop_reason, iterations, evaluations, settings, schedule, parameters, fit_check, physics_check (mass conservation, forward re-solve), trusted). Ctrl-C
     stops the run and raises KeyboardInterrupt. ``method="classical"``: the classical baseline
     instead (the same estimate by repeated forward solves of the same tree; the summary's
-    "classical" holds its solves and convergence, the PINN's settings are unused)."""
+    "classical" holds its solves and convergence, the PINN's settings are unused; it refits the
+    tree at each answer until it settles, under "self_consistency", unless ``tree_at_prior``).
+    A PINN whose first network fails its checks is trained again with ``refine_points``
+    interior points per vessel from the first network (0: never; the first one's checks are
+    under "pinn"/"rejected"). The same pipeline as ``hemopinn invert``: the same options give
+    the same summary."""
 
 def simulate(patient: PatientLike = None, tree: str = "reymond8") -> dict[str, Any]:
     """Forward 1-D solve of the patient's tree over its periodic cycle: ``tree`` "reymond8"

@@ -18,9 +18,11 @@ use hemopinn_models::solver::Solver;
 use hemopinn_models::tree::builtin::REFERENCE_FULL;
 use serde::{Deserialize, Serialize};
 
+use super::assessment::assess;
+use super::baseline::ClassicalFit;
+use super::pinn::{PinnAnswer, train_on};
 use crate::TrainError;
 use crate::classical::classical_inverse_from;
-use crate::inversion::{ClassicalFit, PinnAnswer, Request, assess, invert_classical, invert_refined, train_on};
 use crate::problem::{Clinical, Mode, Problem};
 use crate::trainer::{Schedule, Unmonitored};
 
@@ -186,7 +188,7 @@ impl FullTreeCheck {
 }
 
 /// An inverse method's answer on its problem.
-pub trait Answer: Sized {
+pub trait Refittable: Sized {
     /// The problem it answers.
     fn problem(&self) -> &Problem;
     /// Its clinical outputs.
@@ -195,7 +197,7 @@ pub trait Answer: Sized {
 
 /// Refits and re-inverts until the answer settles: `invert(problem, previous)` answers on the
 /// refitted `problem`, warm from the previous answer. Returns the last answer and the record.
-pub fn fixed_point<A: Answer>(
+pub fn fixed_point<A: Refittable>(
     first: A,
     settled: &Settled,
     mut invert: impl FnMut(Problem, &A) -> Result<A, TrainError>,
@@ -228,7 +230,7 @@ pub fn fixed_point<A: Answer>(
     ))
 }
 
-impl Answer for PinnAnswer {
+impl Refittable for PinnAnswer {
     fn problem(&self) -> &Problem {
         &self.fit.problem
     }
@@ -237,7 +239,7 @@ impl Answer for PinnAnswer {
     }
 }
 
-impl Answer for ClassicalFit {
+impl Refittable for ClassicalFit {
     fn problem(&self) -> &Problem {
         &self.problem
     }
@@ -249,15 +251,6 @@ impl Answer for ClassicalFit {
 /// Seconds of a first answer and of every refit after it.
 fn total_wall_s(first_s: f64, c: &SelfConsistency) -> f64 {
     first_s + c.refits.iter().map(|r| r.wall_s).sum::<f64>()
-}
-
-/// [`invert_classical`], then [`classical_fixed_point`].
-pub fn invert_classical_consistent(
-    request: &Request,
-    max_iters: usize,
-    settled: &Settled,
-) -> Result<(ClassicalFit, SelfConsistency), TrainError> {
-    classical_fixed_point(invert_classical(request, max_iters)?, max_iters, settled)
 }
 
 /// Refits the tree of the classical answer `first` and re-inverts (clinical mode's iteration
@@ -284,20 +277,6 @@ pub fn classical_fixed_point(
     Ok((fit, c))
 }
 
-/// [`invert_refined`], then [`pinn_fixed_point`] on the request's schedule.
-pub fn invert_refined_consistent(
-    request: &Request,
-    refine_points: usize,
-    from_first: bool,
-    settled: &Settled,
-) -> Result<(PinnAnswer, SelfConsistency), TrainError> {
-    pinn_fixed_point(
-        invert_refined(request, refine_points, from_first)?,
-        &request.schedule,
-        settled,
-    )
-}
-
 /// Refits the tree of the PINN answer `first` and retrains from the previous network on
 /// `schedule` without its Rprop warm-up (the network starts trained, as from the pre-trained
 /// network) until the answer settles. A refit's network is assessed like the first; the
@@ -311,7 +290,7 @@ pub fn pinn_fixed_point(
     let warm = Schedule { rprop: 0, ..*schedule };
     let (mut refined, c) = fixed_point(first, settled, |problem, previous| {
         let x0 = previous.fit.trained.x.clone();
-        let mut fit = train_on(problem, previous.fit.scaling.clone(), x0, &warm, &mut Unmonitored);
+        let mut fit = train_on(problem, previous.fit.scaling.clone(), x0, 0, &warm, &mut Unmonitored);
         let field = fit.trained.field_check.take();
         let started = Instant::now();
         let assessment = assess(&fit.problem, &fit.trained.x, field)?;

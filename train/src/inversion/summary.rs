@@ -7,13 +7,14 @@ use hemopinn_models::patient::scaling::Scaling;
 use hemopinn_models::solver::SolverConfig;
 use serde::{Deserialize, Serialize};
 
+use super::assessment::{Assessment, Rejected};
+use super::request::{Method, Request};
+use super::self_consistent::SelfConsistency;
 use crate::check::{CUFF_MISFIT_TOLERANCE_MMHG, FitCheck, PhysicsCheck, cuff_misfit_mmhg};
 use crate::classical::Classical;
-use crate::inversion::{Assessment, Method, Request};
 use crate::optim::StopReason;
 use crate::posterior::{Identifiability, Prior, Uncertainty, cuff_misfit_sds};
 use crate::problem::{Clinical, Mode, Settings, Terms};
-use crate::self_consistent::SelfConsistency;
 use crate::trainer::{Schedule, SegmentEnd};
 
 /// Version of `summary.json`.
@@ -122,6 +123,10 @@ pub struct PinnRun {
     /// summaries that predate it).
     #[serde(default)]
     pub segments: Vec<SegmentEnd>,
+    /// The checks of a first network that failed them, when the answer is a second training
+    /// on a denser design (`settings` is then the second's).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rejected: Option<Rejected>,
 }
 
 /// What a classical run did.
@@ -155,12 +160,14 @@ pub struct TrainingFacts {
 }
 
 impl Summary {
-    /// The summary of a PINN inversion of `request` on `tree`.
+    /// The summary of a PINN inversion of `request` on `tree` (`rejected`: the checks of a
+    /// first network trained again).
     pub fn of_pinn(
         request: &Request,
         tree: &str,
         scaling: &Scaling,
         assessment: &Assessment,
+        rejected: Option<Rejected>,
         facts: TrainingFacts,
     ) -> Self {
         Self {
@@ -190,6 +197,7 @@ impl Summary {
                 physics_check: assessment.physics_check.clone(),
                 trusted: assessment.trusted(),
                 segments: facts.segments,
+                rejected,
             }),
             classical: None,
             uncertainty: Some(assessment.uncertainty.clone()),
