@@ -1,24 +1,17 @@
-//! `hemopinn cohort generate`: the virtual cohort (Latin hypercube draws, forward solves on
-//! patient-scaled `reymond96`, patient files, `cohort.csv`, a pair plot).
+//! `hemopinn cohort`: the cohort folders (`hemopinn_cohorts`). `generate` draws and simulates
+//! the virtual cohort; `external` solves and measures PWDB's subjects; `adan56` the population
+//! on ADAN56's network. The external passes resume when run again on the same folder and stop
+//! cleanly on Ctrl-C or SIGTERM. This file parses, shows the progress and prints.
 
-use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::{Context, Result};
-use hemopinn_models::Tree;
-use hemopinn_models::cohort::{
-    CSV_HEADER, Recording, Subject, cuff_errors, draw, radial_recording, simulate, solver_config,
-};
-use hemopinn_models::patient::waveform::RadialWaveform;
+use hemopinn_cohorts::{Clinic, FolderError, MAX_SUBJECTS, OwnCohort, Progress};
+use hemopinn_models::cohort::Recording;
+use hemopinn_models::pwdb::default_data_dir;
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
-
-use hemopinn_export::write_atomic;
-use hemopinn_plot::scatter_matrix_png;
-
-/// Largest cohort one command draws (each subject is a full-tree forward solve, ~10 s).
-const MAX_SUBJECTS: usize = 10_000;
 
 /// `cohort` subcommands.
 #[derive(clap::Subcommand)]
@@ -26,10 +19,10 @@ pub enum Command {
     /// Draw and simulate a virtual cohort.
     Generate(Args),
     /// Solve and measure the external cohort: PWDB subjects, another model family.
-    External(crate::external_cmd::pwdb::Args),
+    External(PwdbArgs),
     /// Solve and measure the ADAN56 family: the population draws on ADAN56's network, a
     /// family nothing is calibrated on.
-    Adan56(crate::external_cmd::adan56::Args),
+    Adan56(Adan56Args),
 }
 
 /// Arguments of `cohort generate`.
@@ -68,155 +61,158 @@ pub struct Args {
     force: bool,
 }
 
-/// Refuses an --out that holds a cohort unless `force`, then removes that cohort's files.
-fn clear_old_cohort(out: &Path, force: bool) -> Result<()> {
-    let patients = out.join("patients");
-    let old: Vec<PathBuf> = match std::fs::read_dir(&patients) {
-        Ok(entries) => entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|x| x == "toml" || x == "csv"))
-            .collect(),
-        Err(_) => vec![],
-    };
-    let owned = [out.join("cohort.csv"), out.join("pairplot.png")];
-    if old.is_empty() && !owned.iter().any(|f| f.exists()) {
-        return Ok(());
+/// How the clinic measures each subject (the options both external cohorts take).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ClinicArgs {
+    /// SD of the cuff's seeded device error, mmHg.
+    #[arg(long, default_value_t = Clinic::default().cuff_error_sd_mmhg)]
+    cuff_error_sd: f64,
+    /// SD of the tonometer's white noise on the radial recording, mmHg.
+    #[arg(long, default_value_t = Clinic::default().radial_noise_sd_mmhg)]
+    radial_noise_sd: f64,
+    /// Seed of the device errors and recordings (and of `cohort adan56`'s population draws).
+    #[arg(long, default_value_t = Clinic::default().seed)]
+    seed: u64,
+}
+
+impl ClinicArgs {
+    fn clinic(&self) -> Clinic {
+        Clinic {
+            cuff_error_sd_mmhg: self.cuff_error_sd,
+            radial_noise_sd_mmhg: self.radial_noise_sd,
+            seed: self.seed,
+        }
     }
-    anyhow::ensure!(
-        force,
-        "--out {} already holds a cohort ({} patient files); write the new one to another folder, or pass --force to replace it",
-        out.display(),
-        old.len()
-    );
-    for f in old.iter().chain(owned.iter().filter(|f| f.exists())) {
-        std::fs::remove_file(f).with_context(|| format!("removing {} of the old cohort", f.display()))?;
+}
+
+/// Arguments of `cohort external`.
+#[derive(clap::Args)]
+pub struct PwdbArgs {
+    /// Output folder (resumed when it holds a cohort of the same settings).
+    #[arg(long)]
+    out: PathBuf,
+    /// Only the first N subjects of the cohort (every 13th PWDB subject from 1; 337 in all).
+    #[arg(long)]
+    first: Option<usize>,
+    /// How the clinic measures.
+    #[command(flatten)]
+    clinic: ClinicArgs,
+    /// The PWDB data folder (configurations, geometry, names, flow template).
+    #[arg(long)]
+    pwdb: Option<PathBuf>,
+}
+
+/// Arguments of `cohort adan56`.
+#[derive(clap::Args)]
+pub struct Adan56Args {
+    /// Output folder (resumed when it holds a cohort of the same settings).
+    #[arg(long)]
+    out: PathBuf,
+    /// Number of subjects (population draws, as `cohort generate --n`).
+    #[arg(long, default_value_t = 50)]
+    n: usize,
+    /// How the clinic measures.
+    #[command(flatten)]
+    clinic: ClinicArgs,
+}
+
+/// A progress bar over a pass's subjects.
+struct Bar(ProgressBar);
+
+impl Bar {
+    fn new() -> Self {
+        let bar = ProgressBar::new(0);
+        bar.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} subjects [{elapsed} < {eta}] {msg}")
+                .expect("static template"),
+        );
+        Self(bar)
     }
-    Ok(())
+}
+
+impl Progress for Bar {
+    fn begin(&self, todo: usize, total: usize) {
+        if todo < total {
+            println!("resuming: {} of {total} subjects already solved", total - todo);
+        }
+        self.0.set_length(todo as u64);
+    }
+    fn step(&self) {
+        self.0.inc(1);
+    }
+    fn line(&self, line: &str) {
+        self.0.println(line);
+    }
+    fn end(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
+/// A stop flag set by Ctrl-C, SIGTERM or SIGHUP.
+pub fn stop_flag() -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let set = stop.clone();
+    // Only fails if a handler is already set (not in this process).
+    let _ = ctrlc::set_handler(move || set.store(true, Ordering::SeqCst));
+    stop
+}
+
+/// The command line's fix for a cohort folder's error.
+fn advised(e: FolderError, option: &str) -> anyhow::Error {
+    match e {
+        FolderError::Occupied { .. } => anyhow::anyhow!("--out: {e}: pass --force to replace it"),
+        FolderError::Count { .. } => anyhow::anyhow!("{option}: {e}"),
+        FolderError::Cohort(_) => anyhow::Error::new(e).context("--cuff-error-sd, --radial-noise-sd"),
+        e => anyhow::Error::new(e).context("--out"),
+    }
 }
 
 /// Runs the subcommand.
 pub fn run(cmd: &Command) -> Result<()> {
-    let args = match cmd {
-        Command::Generate(args) => args,
-        Command::External(args) => return crate::external_cmd::pwdb::run(args),
-        Command::Adan56(args) => return crate::external_cmd::adan56::run(args),
-    };
-    anyhow::ensure!(args.n >= 1, "--n must be at least 1");
-    anyhow::ensure!(
-        args.n <= MAX_SUBJECTS,
-        "--n {} is more than {MAX_SUBJECTS} subjects; split the cohort over seeds",
-        args.n
-    );
-    let errors = cuff_errors(args.n, args.seed, args.cuff_error_sd).context("--cuff-error-sd")?;
-    let recording = Recording {
-        rate_hz: args.radial_rate_hz,
-        seconds: args.radial_seconds,
-        noise_sd_mmhg: args.radial_noise_sd,
-    };
-    recording
-        .validate()
-        .context("--radial-noise-sd, --radial-rate-hz, --radial-seconds")?;
-    clear_old_cohort(&args.out, args.force)?;
-    let full = Tree::named_or_file(hemopinn_models::tree::builtin::REFERENCE_FULL)?;
-    let draws = draw(args.n, args.seed);
-    let cfg = solver_config(&full);
-    let bar = ProgressBar::new(args.n as u64);
-    bar.set_style(ProgressStyle::with_template(
-        "{bar:40} {pos}/{len} subjects [{elapsed} < {eta}] {msg}",
-    )?);
-    let failures = Mutex::new(Vec::new());
-    let start = std::time::Instant::now();
-    let results: Vec<Option<(Subject, RadialWaveform, f64)>> = draws
-        .par_iter()
-        .zip(errors.par_iter())
-        .enumerate()
-        .map(|(i, (d, &error))| {
-            let t0 = std::time::Instant::now();
-            let r = simulate(&full, d, &cfg, error)
-                .map_err(|e| e.to_string())
-                .and_then(|s| {
-                    let w = radial_recording(&s.solution, &recording, args.seed, i)
-                        .ok_or_else(|| "the full tree has no radial site".to_string())?;
-                    w.validate(
-                        &s.patient.id,
-                        s.patient.period_s(),
-                        (s.patient.cuff_sbp_mmhg, s.patient.cuff_dbp_mmhg),
-                    )
-                    .map_err(|e| e.to_string())?;
-                    Ok((s, w))
-                });
-            bar.inc(1);
-            match r {
-                Ok((s, w)) => Some((s, w, t0.elapsed().as_secs_f64())),
-                Err(e) => {
-                    bar.println(format!("{}: failed, skipped: {e}", d.id));
-                    failures
-                        .lock()
-                        .expect("no panics while holding the lock")
-                        .push((d.id.clone(), e));
-                    None
-                }
-            }
-        })
-        .collect();
-    bar.finish_and_clear();
-    let wall = start.elapsed().as_secs_f64();
-    let dir = args.out.join("patients");
-    let mut csv = format!("{CSV_HEADER}\n");
-    let (mut age, mut pwv, mut co, mut csbp) = (vec![], vec![], vec![], vec![]);
-    for (d, r) in draws.iter().zip(&results) {
-        let Some((s, w, secs)) = r else {
-            writeln!(csv, "{}", d.failed_csv_row())?;
-            continue;
-        };
-        let p = &s.patient;
-        let file = format!("{}_radial.csv", p.id);
-        write_atomic(&dir.join(&file), w.to_csv().as_bytes())?;
-        let with_file = hemopinn_models::patient::Patient {
-            radial_waveform: Some(RadialWaveform {
-                file: Some(file),
-                ..Default::default()
-            }),
-            ..p.clone()
-        };
-        write_atomic(&dir.join(format!("{}.toml", p.id)), with_file.to_toml().as_bytes())?;
-        writeln!(csv, "{}", s.csv_row(*secs))?;
-        age.push(p.age_years);
-        pwv.push(p.cfpwv_m_s);
-        co.push(s.metrics.co_l_min);
-        csbp.push(s.metrics.central.sbp_mmhg);
+    match cmd {
+        Command::Generate(args) => generate(args),
+        Command::External(args) => {
+            let data = args.pwdb.clone().unwrap_or_else(default_data_dir);
+            let stop = stop_flag();
+            let p = hemopinn_cohorts::pwdb(&args.out, args.first, &args.clinic.clinic(), &data, &Bar::new(), &stop)
+                .map_err(|e| advised(e, "--first"))?;
+            println!("external cohort: {p}; wrote {}", args.out.display());
+            Ok(())
+        }
+        Command::Adan56(args) => {
+            anyhow::ensure!(
+                (1..=MAX_SUBJECTS).contains(&args.n),
+                "--n {}: must be 1 to {MAX_SUBJECTS}",
+                args.n
+            );
+            let stop = stop_flag();
+            let p = hemopinn_cohorts::adan56(&args.out, args.n, &args.clinic.clinic(), &Bar::new(), &stop)
+                .map_err(|e| advised(e, "--n"))?;
+            println!("ADAN56 cohort: {p}; wrote {}", args.out.display());
+            Ok(())
+        }
     }
-    write_atomic(&args.out.join("cohort.csv"), csv.as_bytes())?;
-    if !age.is_empty() {
-        scatter_matrix_png(
-            &args.out.join("pairplot.png"),
-            &format!(
-                "virtual cohort (n = {}, seed {}, cuff error SD {} mmHg, radial noise SD {} mmHg)",
-                age.len(),
-                args.seed,
-                args.cuff_error_sd,
-                args.radial_noise_sd
-            ),
-            &[
-                ("age [y]", &age),
-                ("cfPWV [m/s]", &pwv),
-                ("CO [L/min]", &co),
-                ("cSBP [mmHg]", &csbp),
-            ],
-        )
-        .context("writing the pair plot")?;
-    }
-    let failures = failures.into_inner().expect("lock not poisoned");
+}
+
+/// `cohort generate`.
+fn generate(args: &Args) -> Result<()> {
+    let c = OwnCohort {
+        n: args.n,
+        seed: args.seed,
+        cuff_error_sd_mmhg: args.cuff_error_sd,
+        recording: Recording {
+            rate_hz: args.radial_rate_hz,
+            seconds: args.radial_seconds,
+            noise_sd_mmhg: args.radial_noise_sd,
+        },
+        force: args.force,
+    };
+    let g = hemopinn_cohorts::generate(&args.out, &c, &Bar::new())
+        .map_err(|e| advised(e, "--n"))
+        .context("cohort generate")?;
     println!(
-        "cohort: {} of {} subjects simulated in {:.1} s ({} threads); wrote {}/{{cohort.csv, pairplot.png, patients/}}",
-        age.len(),
-        args.n,
-        wall,
-        rayon::current_num_threads(),
+        "wrote {}/{{cohort.csv, pairplot.png, patients/}}: cohort of {g}",
         args.out.display()
     );
-    for (id, e) in &failures {
-        println!("  failed: {id}: {e}");
-    }
     Ok(())
 }

@@ -2,11 +2,11 @@
 //! one point, the waveform at a site over cycles, a vessel's space-time grid, or the clinical
 //! summary; CSV (default) or JSON on stdout.
 
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use hemopinn_runtime::{Fields, Model, Precision, clinical};
+use hemopinn_runtime::table::{card_text, table};
+use hemopinn_runtime::{Model, Precision, clinical};
 
 /// Most samples per cycle (a --grid is 101 times as many points).
 const MAX_SAMPLES: usize = 100_000;
@@ -57,51 +57,6 @@ pub struct Args {
     format: Option<String>,
 }
 
-/// The points and fields as CSV or JSON, vessels by their ids.
-fn table(model: &Model, points: &[(usize, f64, f64)], f: &Fields, json: bool) -> Result<String> {
-    let id = |v: usize| model.vessels()[v].id;
-    if json {
-        return Ok(serde_json::to_string_pretty(&serde_json::json!({
-            "vessel_id": points.iter().map(|p| id(p.0)).collect::<Vec<_>>(),
-            "x_m": points.iter().map(|p| p.1).collect::<Vec<_>>(),
-            "t_s": points.iter().map(|p| p.2).collect::<Vec<_>>(),
-            "u_m_s": f.u, "p_pa": f.p, "a_m2": f.a, "q_m3_s": f.q,
-        }))?);
-    }
-    let mut s = String::from("vessel_id,x_m,t_s,u_m_s,p_pa,a_m2,q_m3_s\n");
-    for (i, &(v, x, t)) in points.iter().enumerate() {
-        writeln!(s, "{},{x},{t},{},{},{},{}", id(v), f.u[i], f.p[i], f.a[i], f.q[i])?;
-    }
-    Ok(s)
-}
-
-/// The summary for people: what this device computes from the frozen network, then the
-/// training run's card.
-fn card_text(model: &Model, summary: &serde_json::Value) -> String {
-    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
-    let (c, q) = (&summary["central"], &summary["cuff"]);
-    let mut s = format!(
-        "model              {} (tree {})\n\
-         evaluated here     CO {:.2} L/min (root-flow integral), central {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg, HR {:.0} bpm\n",
-        model.metadata().get("patient_id").map_or("?", String::as_str),
-        model.metadata().get("tree_id").map_or("?", String::as_str),
-        f(&summary["co_root_flow_l_min"]),
-        f(&c["sbp_mmhg"]),
-        f(&c["dbp_mmhg"]),
-        f(&q["sbp_mmhg"]),
-        f(&q["dbp_mmhg"]),
-        f(&summary["hr_bpm"]),
-    );
-    match model.card() {
-        Some(card) => s.push_str(&card.text()),
-        None => s.push_str(
-            "this model carries no card (exported before schema 1.2, or not by a training run): \
-             re-export its run with `hemopinn export --run DIR --out DIR` to see its intervals and checks\n",
-        ),
-    }
-    s
-}
-
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
     let precision = if args.precision == "f32" {
@@ -148,7 +103,7 @@ pub fn run(args: &Args) -> Result<()> {
         if args.grid {
             let (xs, ts, f) = clinical::grid(&model, v, 101, args.samples)?;
             let pts: Vec<_> = xs.iter().zip(&ts).map(|(&x, &t)| (v, x, t)).collect();
-            print!("{}", table(&model, &pts, &f, json)?);
+            print!("{}", table(&model, &pts, &f, json));
             return Ok(());
         }
         match (args.x, args.t) {
@@ -164,6 +119,6 @@ pub fn run(args: &Args) -> Result<()> {
         points.iter().map(|p| p.2).collect(),
     );
     let f = model.evaluate(&v, &x, &t)?;
-    print!("{}", table(&model, &points, &f, json)?);
+    print!("{}", table(&model, &points, &f, json));
     Ok(())
 }

@@ -9,7 +9,6 @@ use hemopinn_models::linear::LinearNetwork;
 use hemopinn_models::tree::builtin::REFERENCE_FULL;
 
 use hemopinn_export::write_atomic;
-use hemopinn_plot::{Panel, Series, panels_png};
 
 /// Arguments of `impedance`.
 #[derive(clap::Args)]
@@ -52,34 +51,7 @@ pub fn run(args: &Args) -> Result<()> {
         ph.push(z.arg());
     }
     write_atomic(&args.out.join("impedance.csv"), csv.as_bytes())?;
-    let name = &tree.vessels[v].name;
-    panels_png(
-        &args.out.join("impedance.png"),
-        &[
-            Panel {
-                title: format!("{}: input impedance at the root of {name}", tree.id),
-                x_label: "f [Hz]".into(),
-                y_label: "|Z| [Pa s/m^3]".into(),
-                series: vec![Series {
-                    dashed_as: None,
-                    label: "modulus".into(),
-                    x: &f,
-                    y: m,
-                }],
-            },
-            Panel {
-                title: "phase".into(),
-                x_label: "f [Hz]".into(),
-                y_label: "phase [rad]".into(),
-                series: vec![Series {
-                    dashed_as: None,
-                    label: "phase".into(),
-                    x: &f,
-                    y: ph,
-                }],
-            },
-        ],
-    )?;
+    hemopinn_report::impedance_png(&tree, v, &f, m, ph, &args.out.join("impedance.png"))?;
     println!("wrote {}/{{impedance.csv, impedance.png}}", args.out.display());
     Ok(())
 }

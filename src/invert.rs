@@ -3,28 +3,20 @@
 //! `hemopinn_train::run_dir::Folder`), with checkpoints, `--resume` and a clean stop on
 //! Ctrl-C; this file parses, prints and plots.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
 use hemopinn_models::patient::Patient;
-use hemopinn_models::units::pa_to_mmhg;
 use hemopinn_train::TrainError;
-use hemopinn_train::check::{
-    CUFF_SAMPLING_TOLERANCE_MMHG, MASS_TOLERANCE, PDE_RATIO_TOLERANCE, RESOLVE_TOLERANCE_MMHG,
-};
 use hemopinn_train::inversion::self_consistent::Settled;
-use hemopinn_train::inversion::{Method, Outcome, Plan, Refine, Request, invert};
+use hemopinn_train::inversion::{Method, Outcome, Plan, Refine, Request, Summary, invert};
 use hemopinn_train::network::{Backend, Precision};
-use hemopinn_train::problem::{Init, Mode, Problem, Settings, Terms, Weights};
+use hemopinn_train::problem::{Init, Mode, Problem, Settings, Weights};
 use hemopinn_train::run_dir::{Checkpoint, Finished, Folder, Progress, RunDir};
 use hemopinn_train::trainer::{Record, Schedule};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::prior_args::PriorArgs;
-use hemopinn_plot::{Panel, Series, panels_png};
 
 /// Arguments of `invert`.
 #[derive(clap::Args)]
@@ -145,32 +137,12 @@ pub fn run(args: &Args) -> Result<()> {
             let c = RunDir::new(dir)
                 .resume(args.iters.map(|n| n as usize))
                 .context("--resume")?;
-            let s = c.schedule;
             let told = if args.iters.is_some() {
                 "as asked by --iters"
             } else {
                 "its own schedule"
             };
-            if c.training_done() {
-                let done = if c.settled {
-                    format!("the answer settled after {} iterations", c.iteration)
-                } else {
-                    format!("{} of {} iterations", c.iteration, s.total())
-                };
-                println!(
-                    "resuming {}: training is complete ({done}) but the run was stopped before its summary was written; finishing it",
-                    dir.display(),
-                );
-            } else {
-                println!(
-                    "resuming {}: {} of {} iterations done ({} Rprop + {} SSBroyden2, {told})",
-                    dir.display(),
-                    c.iteration,
-                    s.total(),
-                    s.rprop,
-                    s.ssbroyden
-                );
-            }
+            println!("resuming {}: {}", dir.display(), c.progress(told));
             (c, RunDir::new(args.out.clone().unwrap_or_else(|| dir.clone())))
         }
         None => {
@@ -229,12 +201,7 @@ pub fn run(args: &Args) -> Result<()> {
             ..Plan::classical(request.mode)
         },
     };
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // Only fails if a handler is already set (not in this process).
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    let stop = crate::cohort_cmd::stop_flag();
     let mut progress = Bar {
         total: request.schedule.total(),
         bar: None,
@@ -244,11 +211,10 @@ pub fn run(args: &Args) -> Result<()> {
     let finished = sink.into_finished();
     progress.clear();
     match outcome {
-        Err(TrainError::Interrupted { iterations }) => Err(Interrupted {
-            iteration: iterations,
-            dir: dir.path().to_path_buf(),
-        }
-        .into()),
+        Err(e @ TrainError::Interrupted { .. }) => Err(anyhow::Error::new(e).context(format!(
+            "checkpoint written; resume with: hemopinn invert --resume {}",
+            dir.path().display()
+        ))),
         Err(e @ TrainError::NonFinite { .. }) => Err(anyhow::Error::new(e).context(format!(
             "{}/checkpoint.json keeps the best iterate",
             dir.path().display()
@@ -256,7 +222,7 @@ pub fn run(args: &Args) -> Result<()> {
         Err(e) => Err(e.into()),
         Ok(outcome) => match finished {
             Some(f) if args.method == Method::Pinn => self::finished(&f, dir.path()),
-            _ => classical(&outcome, &request, &dir),
+            _ => classical(&outcome, &dir),
         },
     }
 }
@@ -286,25 +252,9 @@ impl Progress for Bar {
                 problem.settings.interior_points
             );
         }
-        let p = problem.patient();
-        println!(
-            "patient {}: {:.1} y, HR {:.1} bpm, cfPWV {:.2} m/s, cuff {:.1}/{:.1} mmHg; mode {:?}; {} parameters; {} points",
-            p.id,
-            p.age_years,
-            p.heart_rate_bpm,
-            p.cfpwv_m_s,
-            p.cuff_sbp_mmhg,
-            p.cuff_dbp_mmhg,
-            problem.mode,
-            problem.parameters(),
-            problem.points()
-        );
-        let e0 = problem.evaluate(x0);
-        let mut line = format!("iteration {done}: loss {:.4e} =", e0.loss);
-        for (name, v) in e0.terms.named() {
-            let _ = write!(line, " {name} {v:.3e}");
+        for line in problem.describe_start(x0, done) {
+            println!("{line}");
         }
-        println!("{line}");
         let bar = ProgressBar::new(self.total as u64);
         bar.set_style(
             ProgressStyle::with_template("{bar:30} {pos}/{len} {msg} [{elapsed}, eta {eta}]").expect("static template"),
@@ -321,78 +271,24 @@ impl Progress for Bar {
     }
 }
 
-/// A run stopped by Ctrl-C, SIGTERM or SIGHUP after checkpointing: the process exits with
-/// [`Interrupted::EXIT_CODE`] so that scripts and schedulers see the run is unfinished.
-#[derive(Debug)]
-pub struct Interrupted {
-    iteration: usize,
-    dir: PathBuf,
-}
-
-impl Interrupted {
-    /// Exit status of an interrupted run (128 + SIGINT, the shells' convention).
-    pub const EXIT_CODE: i32 = 130;
-}
-
-impl std::fmt::Display for Interrupted {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "interrupted after {} iterations (checkpoint written); resume with: hemopinn invert --resume {}",
-            self.iteration,
-            self.dir.display()
-        )
-    }
-}
-
-impl std::error::Error for Interrupted {}
-
 /// Prints a classical answer (its folder holds summary.json only).
-fn classical(outcome: &Outcome, request: &Request, dir: &RunDir) -> Result<()> {
-    let summary = &outcome.summary;
-    let c = &outcome.classical().context("a classical plan's answer")?.result;
-    if let Some(c) = &summary.self_consistency {
-        for (k, r) in c.refits.iter().enumerate() {
-            println!("refit {}: {}", k + 1, r.describe());
-        }
-        let f = &c.full_tree;
-        println!(
-            "the full tree at the answer minus the answer: cuff {:+.2}/{:+.2}, central {:+.2}/{:+.2} mmHg{}",
-            f.cuff_sbp_mmhg,
-            f.cuff_dbp_mmhg,
-            f.central_sbp_mmhg,
-            f.central_dbp_mmhg,
-            if c.settled {
-                ""
-            } else {
-                " (WARNING: the answer had not settled when the refits ran out)"
-            }
-        );
-    }
-    let k = &c.clinical;
-    println!(
-        "classical inverse: {} forward solves in {:.1} s: CO {:.2} L/min, cSBP/cDBP {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg (target {:.1}/{:.1}); wrote {}/summary.json",
-        c.forward_solves,
-        c.wall_s,
-        k.co_l_min,
-        k.central.sbp_mmhg,
-        k.central.dbp_mmhg,
-        k.cuff.sbp_mmhg,
-        k.cuff.dbp_mmhg,
-        request.patient.cuff_sbp_mmhg,
-        request.patient.cuff_dbp_mmhg,
-        dir.path().display()
-    );
-    if let Some(u) = &summary.uncertainty {
-        println!("{}", u.describe());
-    }
-    if let Some(w) = summary.cuff_misfit_warning() {
-        println!("WARNING: {w}{}", prior_options(summary.mode));
-    }
-    if !c.converged {
-        println!("WARNING: the optimiser stopped at its iteration budget before meeting its tolerance");
-    }
+fn classical(outcome: &Outcome, dir: &RunDir) -> Result<()> {
+    print_summary(&outcome.summary);
+    println!("wrote {}/summary.json", dir.path().display());
     Ok(())
+}
+
+/// Prints a summary in words, with the options that act on its warnings.
+fn print_summary(s: &Summary) {
+    for line in s.describe() {
+        println!("{line}");
+    }
+    if let Some(w) = s.cuff_misfit_warning() {
+        println!("WARNING: {w}{}", prior_options(s.mode));
+    }
+    if let Some(p) = s.pinn.as_ref().filter(|p| !p.fit_check.passed) {
+        println!("(more points: --interior-points {})", 4 * p.settings.interior_points);
+    }
 }
 
 /// The options that widen the prior, after a clinical answer's misfit warning.
@@ -405,179 +301,12 @@ fn prior_options(mode: Mode) -> &'static str {
 
 /// Plots and prints a finished PINN run.
 fn finished(f: &Finished, dir: &Path) -> Result<()> {
-    plot_convergence(&f.records, &dir.join("convergence.png"))?;
-    plot_waveforms(f, &dir.join("waveforms.png"))?;
-    let s = &f.summary;
-    let pinn = s.pinn.as_ref().expect("a PINN run's summary");
-    let c = &s.clinical;
-    println!(
-        "{} iterations ({:?}) in {:.1} s: CO {:.2} L/min (SV {:.1} ml), cSBP/cDBP {:.1}/{:.1} mmHg, cuff {:.1}/{:.1} mmHg (target {:.1}/{:.1}), loss {:.3e}",
-        pinn.iterations,
-        pinn.stop_reason,
-        s.wall_time_s,
-        c.co_l_min,
-        c.sv_ml,
-        c.central.sbp_mmhg,
-        c.central.dbp_mmhg,
-        c.cuff.sbp_mmhg,
-        c.cuff.dbp_mmhg,
-        s.patient.cuff_sbp_mmhg,
-        s.patient.cuff_dbp_mmhg,
-        pinn.loss.total
-    );
-    if let Some(r) = &pinn.rejected {
-        println!(
-            "the first network failed its checks (fit {}, physics {}); this answer is the second training's, on {} interior points per vessel",
-            if r.fit_check.passed { "passed" } else { "failed" },
-            if r.physics_check.passed { "passed" } else { "failed" },
-            pinn.settings.interior_points
-        );
-    }
-    let check = &pinn.fit_check;
-    if !check.passed {
-        println!(
-            "warning: fit check failed: the dense cuff trace peaks {:.1} mmHg away from its training times (limit {CUFF_SAMPLING_TOLERANCE_MMHG}), \
-             the held-out PDE residual is {:.1}x the training one (limit {PDE_RATIO_TOLERANCE}): the network may fit its collocation \
-             points but not the equations between them; rerun with more points (e.g. --interior-points {})",
-            check.cuff_sampling_mmhg,
-            check.pde_ratio,
-            4 * pinn.settings.interior_points
-        );
-    }
-    let what = match s.mode {
-        Mode::Clinical => "the posterior mode's balance of the cuff's error against the prior",
-        _ => "what the physical solution nearest to the reading leaves",
-    };
-    println!(
-        "cuff misfit {:.1} mmHg (the model's cuff {:.1}/{:.1} against the reading {:.1}/{:.1}: {what})",
-        check.cuff_misfit_mmhg, c.cuff.sbp_mmhg, c.cuff.dbp_mmhg, s.patient.cuff_sbp_mmhg, s.patient.cuff_dbp_mmhg
-    );
-    if let Some(r) = &c.radial {
-        println!(
-            "radial beat misfit RMS {:.2} mmHg (the network's radial trace, calibrated to the cuff, against the recorded beat; delay {:.3} s)",
-            r.rms_mmhg, r.delay_s
-        );
-    }
-    if let Some(u) = &s.uncertainty {
-        println!("{}", u.describe());
-    }
-    if let Some(w) = s.cuff_misfit_warning() {
-        println!("WARNING: {w}{}", prior_options(s.mode));
-    }
-    let physics = &pinn.physics_check;
-    println!(
-        "physics check: mean flow conserved to {:.2}% (worst at {}; limit {:.1}%), forward re-solve at the inferred parameters RMS {} mmHg (limit {RESOLVE_TOLERANCE_MMHG}), cSBP {:+.1} mmHg against it; its misfit RMS {:.2} mmHg (in clinical mode the whole posterior in cuff mmHg), best neighbour {:.2} ({})",
-        100.0 * physics.mass.worst,
-        physics.mass.worst_at,
-        100.0 * MASS_TOLERANCE,
-        physics.resolve.rms_by_site(),
-        physics.resolve.csbp_difference_mmhg,
-        physics.optimality.misfit_rms_mmhg,
-        physics.optimality.best_neighbour_rms_mmhg,
-        physics.optimality.best_neighbour
-    );
-    if !physics.passed {
-        println!(
-            "WARNING: physics check failed: this answer is not a solution of the model's equations ({}); do not use it",
-            physics.failures()
-        );
-    }
+    hemopinn_report::convergence_png(&f.records, &dir.join("convergence.png"))?;
+    hemopinn_report::waveforms_png(f, &dir.join("waveforms.png"))?;
+    print_summary(&f.summary);
     println!(
         "wrote {}/{{summary.json, history.csv, waveforms.csv, resolve.csv, convergence.png, waveforms.png, checkpoint.json, model.safetensors, model.onnx, model.f64.onnx, model.json}}",
         dir.display()
     );
     Ok(())
-}
-
-fn plot_convergence(records: &[Record], path: &Path) -> Result<()> {
-    let it: Vec<f64> = records.iter().map(|r| r.iteration as f64).collect();
-    let log = |f: &dyn Fn(&Record) -> f64| records.iter().map(|r| f(r).max(1e-30).log10()).collect::<Vec<_>>();
-    let mut series = vec![Series {
-        dashed_as: None,
-        label: "total".into(),
-        x: &it,
-        y: log(&|r| r.loss),
-    }];
-    for (k, name) in Terms::<f64>::NAMES.iter().enumerate() {
-        if records.iter().any(|r| r.terms.into_array()[k] > 0.0) {
-            series.push(Series {
-                dashed_as: None,
-                label: (*name).into(),
-                x: &it,
-                y: log(&|r| r.terms.into_array()[k]),
-            });
-        }
-    }
-    let co = Series {
-        dashed_as: None,
-        label: "CO".into(),
-        x: &it,
-        y: records.iter().map(|r| r.co_l_min).collect(),
-    };
-    Ok(panels_png(
-        path,
-        &[
-            Panel {
-                title: "Loss terms".into(),
-                x_label: "iteration".into(),
-                y_label: "log10 loss".into(),
-                series,
-            },
-            Panel {
-                title: "Cardiac output".into(),
-                x_label: "iteration".into(),
-                y_label: "CO, L/min".into(),
-                series: vec![co],
-            },
-        ],
-    )?)
-}
-
-/// Pressure and velocity over one cycle at the sites of `waveforms.csv`, with the forward
-/// re-solve's pressure at its sites dashed (on top of the PINN's when the PINN is physical).
-fn plot_waveforms(f: &Finished, path: &Path) -> Result<()> {
-    let w = &f.waveforms;
-    if w.sites.is_empty() {
-        bail!("no waveform sites to plot");
-    }
-    let series = |k: usize, scale: fn(f64) -> f64| {
-        w.sites
-            .iter()
-            .map(|(site, v)| Series {
-                label: (*site).into(),
-                x: &w.times,
-                y: v.iter().map(|f| scale(f[k])).collect(),
-                dashed_as: None,
-            })
-            .collect::<Vec<_>>()
-    };
-    let mut pressure = series(1, pa_to_mmhg);
-    let r = &f.resolve;
-    for (site, forward, _) in &r.sites {
-        if let Some(k) = w.sites.iter().position(|(s, _)| s == site) {
-            pressure.push(Series {
-                label: format!("{site} (forward re-solve)"),
-                x: &r.times,
-                y: forward.iter().map(|&p| pa_to_mmhg(p)).collect(),
-                dashed_as: Some(k),
-            });
-        }
-    }
-    Ok(panels_png(
-        path,
-        &[
-            Panel {
-                title: "Pressure (PINN solid, forward solver at the PINN's parameters dashed)".into(),
-                x_label: "t, s".into(),
-                y_label: "P, mmHg".into(),
-                series: pressure,
-            },
-            Panel {
-                title: "Velocity (PINN)".into(),
-                x_label: "t, s".into(),
-                y_label: "u, m/s".into(),
-                series: series(0, |u| u),
-            },
-        ],
-    )?)
 }

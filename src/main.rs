@@ -7,7 +7,6 @@ mod advice;
 mod cohort_cmd;
 mod eval;
 mod export_cmd;
-mod external_cmd;
 mod impedance;
 mod invert;
 mod parity_cmd;
@@ -91,11 +90,12 @@ fn main() {
             Some(fix) => eprintln!("error: {e:#}; {fix}"),
             None => eprintln!("error: {e:#}"),
         }
-        let code = if e.is::<invert::Interrupted>() {
-            invert::Interrupted::EXIT_CODE
-        } else {
-            1
-        };
+        // A run stopped by Ctrl-C, SIGTERM or SIGHUP after checkpointing exits with 130 (128 +
+        // SIGINT, the shells' convention), so that scripts and schedulers see it is unfinished.
+        let interrupted = e
+            .chain()
+            .any(|c| matches!(c.downcast_ref(), Some(hemopinn_train::TrainError::Interrupted { .. })));
+        let code = if interrupted { 130 } else { 1 };
         std::process::exit(code);
     }
 }

@@ -1,24 +1,16 @@
 //! `hemopinn simulate`: forward solve, waveforms CSV, summary JSON and a pressure/flow plot.
 
-use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
+use hemopinn_export::{write_atomic, write_json};
 use hemopinn_models::Tree;
-use hemopinn_models::metrics::ClinicalMetrics;
-use hemopinn_models::patient::scaling::{Scaling, patient_tree, patient_tree_known};
-use hemopinn_models::patient::{Known, Patient};
-use hemopinn_models::solver::{GridMode, JunctionPressure, Solution, Solver, SolverConfig};
+use hemopinn_models::patient::Patient;
+use hemopinn_models::solver::{GridMode, JunctionPressure, SolveReport, Solver, SolverConfig, waveforms_csv};
 use hemopinn_models::tree::builtin::{REFERENCE_FULL, REFERENCE_TRUNCATED};
-use hemopinn_models::units::{m3s_to_mls, pa_to_mmhg};
-use hemopinn_train::problem::scaled_tree;
-use hemopinn_train::problem::{Lambdas, Mode};
+use hemopinn_train::inversion::scaled_for;
 use hemopinn_train::run_dir::RunDir;
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Serialize;
-
-use hemopinn_export::{write_atomic, write_json};
-use hemopinn_plot::{Panel, Series, panels_png};
 
 /// Arguments of `simulate`.
 #[derive(clap::Args)]
@@ -76,49 +68,15 @@ enum Junction {
     Total,
 }
 
-#[derive(Serialize)]
-struct Summary<'a> {
-    tree: &'a str,
-    patient: Option<&'a Patient>,
-    scaling: Option<&'a Scaling>,
-    /// The solver settings that made it.
-    solver: &'a SolverConfig,
-    metrics: ClinicalMetrics,
-    cycles: usize,
-    periodicity_rms_mmhg: f64,
-    dt_s: f64,
-    steps_per_cycle: usize,
-    cells: usize,
-    cell_updates: u64,
-    wall_time_s: f64,
-    ns_per_cell_update: f64,
-    inflow_volume_ml: f64,
-    outflow_volume_ml: f64,
-}
-
 /// Runs the subcommand.
 pub fn run(args: &Args) -> Result<()> {
-    // A clinical run's multipliers act on the lumped outlets of the tree scaled at the prior
-    // (as its physics check re-solves it); a patient file's `[known]` ones on the full tree's
-    // terminals before truncation (as the cohort's truth).
-    let mut lumped: Option<Lambdas> = None;
-    let mut run_solver: Option<SolverConfig> = None;
+    let mut lumped = None;
+    let mut run_solver = None;
     let (tree_id, patient_file) = match &args.from_run {
         Some(dir) => {
             let summary = RunDir::new(dir).load_summary().context("--from-run")?;
-            run_solver = Some(summary.forward_solver.clone());
-            let mut patient = summary.patient.clone();
+            let at = summary.at_answer();
             let l = summary.clinical.lambdas;
-            if summary.mode == Mode::Clinical {
-                lumped = Some(l);
-            }
-            patient.known = Some(Known {
-                sv_ml: Some(summary.clinical.sv_ml),
-                co_l_min: None,
-                lambda_rt: Some(l.rt),
-                lambda_ct: Some(l.ct),
-                ..patient.known.unwrap_or_default()
-            });
             println!(
                 "run {}: {} on {}, inferred SV {:.2} ml, lambda_RT {:.4}, lambda_CT {:.4}",
                 dir.display(),
@@ -128,10 +86,8 @@ pub fn run(args: &Args) -> Result<()> {
                 l.rt,
                 l.ct
             );
-            // A patient-scaled tree is named `base@patient`: the run's base tree is scaled
-            // to its patient again below.
-            let base = summary.tree.split('@').next().unwrap_or(&summary.tree).to_string();
-            (base, Some(patient))
+            (lumped, run_solver) = (at.lumped, Some(at.solver));
+            (at.base_tree, Some(at.patient))
         }
         None => (args.tree.clone(), None),
     };
@@ -151,15 +107,8 @@ pub fn run(args: &Args) -> Result<()> {
             (None, Some(path)) => Patient::load(path)?,
             (None, None) => Patient::default_patient(),
         };
-        let full = Tree::named_or_file(REFERENCE_FULL)?;
         let (sv, (lrt, lct)) = (patient.known_sv_ml(), patient.known_lambdas());
-        let (tree, scaling) = match lumped {
-            Some(l) => {
-                let (prior, scaling) = patient_tree(&full, &base, &patient, 1.0, 1.0, None)?;
-                (scaled_tree(&prior, l), scaling)
-            }
-            None => patient_tree_known(&full, &base, &patient)?,
-        };
+        let (tree, scaling) = scaled_for(&base, &patient, lumped)?;
         println!(
             "patient {}: {:.1} y, HR {:.1} bpm, cfPWV {:.2} m/s -> stiffness x{:.3}, resistance x{:.3}, SV {:.1} ml, lambda_RT {lrt:.4}, lambda_CT {lct:.4}",
             patient.id,
@@ -200,26 +149,9 @@ pub fn run(args: &Args) -> Result<()> {
     });
     bar.finish_and_clear();
     let sol = solution?;
-    let metrics = ClinicalMetrics::of(&tree, &sol);
-    write_waveforms(&tree, &sol, &args.out.join("waveforms.csv"))?;
-    plot_pressures(&tree, &sol, &args.out.join("pressure_flow.png"))?;
-    let summary = Summary {
-        tree: &tree.id,
-        patient: patient.as_ref(),
-        scaling: scaling.as_ref(),
-        solver: &cfg,
-        cycles: sol.cycles,
-        periodicity_rms_mmhg: sol.rms_mmhg,
-        dt_s: sol.dt_s,
-        steps_per_cycle: sol.steps_per_cycle,
-        cells: sol.total_cells(),
-        cell_updates: sol.cell_updates,
-        wall_time_s: sol.wall_time_s,
-        ns_per_cell_update: sol.wall_time_s * 1e9 / sol.cell_updates as f64,
-        inflow_volume_ml: sol.budget.inflow_m3 * 1e6,
-        outflow_volume_ml: sol.budget.windkessel_m3.iter().sum::<f64>() * 1e6,
-        metrics,
-    };
+    write_atomic(&args.out.join("waveforms.csv"), waveforms_csv(&tree, &sol).as_bytes())?;
+    hemopinn_report::pressure_flow_png(&tree, &sol, &args.out.join("pressure_flow.png"))?;
+    let summary = SolveReport::of(&tree, patient.as_ref(), scaling.as_ref(), &cfg, &sol);
     write_json(&args.out.join("summary.json"), &summary)?;
     let m = &summary.metrics;
     println!(
@@ -241,71 +173,4 @@ pub fn run(args: &Args) -> Result<()> {
         args.out.display()
     );
     Ok(())
-}
-
-/// Long-format CSV: one row per (vessel, site, sample).
-fn write_waveforms(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Result<()> {
-    let mut s = String::from("vessel_id,vessel_name,site,xi,t_s,p_mmhg,q_ml_s,u_m_s,a_m2\n");
-    for (probe, trace) in sol.probes.iter().zip(&sol.traces) {
-        let v = &tree.vessels[probe.vessel];
-        let name = v.name.replace(',', ";");
-        for (i, t) in sol.time_s.iter().enumerate() {
-            let (p, q, a) = (trace.p_pa[i], trace.q_m3_s[i], trace.a_m2[i]);
-            writeln!(
-                s,
-                "{},{},{},{},{:.6},{:.4},{:.5},{:.5},{:.6e}",
-                v.id,
-                name,
-                probe.label,
-                probe.xi,
-                t,
-                pa_to_mmhg(p),
-                m3s_to_mls(q),
-                q / a,
-                a
-            )?;
-        }
-    }
-    Ok(write_atomic(path, s.as_bytes())?)
-}
-
-fn plot_pressures(tree: &Tree, sol: &Solution, path: &std::path::Path) -> Result<()> {
-    let root = sol.trace(tree.inlet_vessel, 0.0).expect("inlet is recorded");
-    let mut pressure = vec![Series {
-        dashed_as: None,
-        label: "aortic root".into(),
-        x: &sol.time_s,
-        y: root.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect(),
-    }];
-    if let Some(c) = sol.trace_labelled("cuff") {
-        pressure.push(Series {
-            dashed_as: None,
-            label: "cuff site (brachial)".into(),
-            x: &sol.time_s,
-            y: c.p_pa.iter().map(|&p| pa_to_mmhg(p)).collect(),
-        });
-    }
-    let flow = vec![Series {
-        dashed_as: None,
-        label: "aortic root".into(),
-        x: &sol.time_s,
-        y: root.q_m3_s.iter().map(|&q| m3s_to_mls(q)).collect(),
-    }];
-    Ok(panels_png(
-        path,
-        &[
-            Panel {
-                title: format!("{}: pressure", tree.id),
-                x_label: "t [s]".into(),
-                y_label: "P [mmHg]".into(),
-                series: pressure,
-            },
-            Panel {
-                title: "flow".into(),
-                x_label: "t [s]".into(),
-                y_label: "Q [ml/s]".into(),
-                series: flow,
-            },
-        ],
-    )?)
 }

@@ -134,6 +134,7 @@ pub fn run(args: &Args) -> Result<()> {
         report = report.with_truth(truth.trim());
     }
     report.write(&args.out)?;
+    hemopinn_report::study_figures(&report.per_subject, &args.out)?;
     let pinn = report.pinn.as_ref().map_or(String::new(), |p| {
         format!("PINN r(CO) {:.4}, r(cSBP) {:.4}; ", p.co.pearson_r, p.csbp.pearson_r)
     });

@@ -157,8 +157,9 @@ fn assert_no_half_written_file(dir: &Path, finished: bool) {
 fn a_refined_run_resumes_as_the_denser_design_s_run_and_keeps_the_first_network_s_checks() {
     let out = tmp("resume-refined");
     let dir = out.to_str().unwrap();
-    let mut args = vec!["invert", "--out", dir];
-    // QUICK without its "--refine-points 0": six iterations on 8 points fail their checks.
+    let mut args = vec!["invert", "--init", "xavier", "--out", dir];
+    // QUICK without its "--refine-points 0": six iterations from a Xavier draw on 8 points fail
+    // their checks.
     args.extend(&QUICK[..8]);
     args.extend(["--refine-points", "16"]);
     let o = hemopinn(&args);

@@ -12,6 +12,7 @@ mod forward;
 mod mlp;
 pub mod model;
 mod precision;
+pub mod table;
 pub mod tanh;
 
 pub use error::RuntimeError;

@@ -148,9 +148,6 @@ pub enum TrainError {
     /// Writing the frozen model failed.
     #[error(transparent)]
     Export(#[from] ExportError),
-    /// A study's plot could not be drawn or written.
-    #[error(transparent)]
-    Plot(#[from] hemopinn_plot::PlotError),
 }
 
 /// What a run folder holds when a request does not fit it. The front ends add their own fix

@@ -20,6 +20,7 @@ mod law;
 mod local_steps;
 mod network;
 mod periodic;
+mod report;
 mod solution;
 mod state;
 mod step;
@@ -30,6 +31,7 @@ mod windkessel;
 
 pub use config::{InitialState, JunctionPressure, SolverConfig};
 pub use grid::{GridMode, VesselGrid};
+pub use report::{SolveReport, waveforms_csv};
 pub use solution::{CycleReport, Probe, Solution, Trace, VolumeBudget};
 
 use crate::SolverError;

@@ -59,7 +59,7 @@ pub struct Rejected {
 }
 
 /// Assesses the network of `problem` at `x`, with the field checks of `x` when they were made
-/// already (by the settled stop, [`Trained::field_check`]: the re-solve is then not solved
+/// already (by the settled stop, [`crate::trainer::Trained::field_check`]: the re-solve is then not solved
 /// again).
 pub fn assess(problem: &Problem, x: &[f64], field: Option<FieldCheck>) -> Result<Assessment, TrainError> {
     let clinical = problem.clinical(x);

@@ -9,8 +9,10 @@
 //! the Python bindings.
 
 mod assessment;
+mod at_answer;
 mod baseline;
 mod card;
+mod describe;
 mod outcome;
 mod pinn;
 mod pipeline;
@@ -20,6 +22,7 @@ mod sink;
 mod summary;
 
 pub use assessment::{Assessment, Rejected, assess};
+pub use at_answer::{AtAnswer, scaled_for};
 pub use baseline::{ClassicalFit, invert_classical};
 pub use outcome::{Answer, Outcome};
 pub use pinn::{PinnAnswer, PinnFit, train_on};

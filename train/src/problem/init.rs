@@ -12,7 +12,7 @@ pub enum Init {
     /// Xavier network from the seed, outlet flows at their prior means.
     #[default]
     Xavier,
-    /// The shipped pre-trained network and its outlet flows ([`Pretrained::embedded`]).
+    /// The shipped pre-trained network and its outlet flows ([`crate::pretrained::Pretrained::embedded`]).
     Pretrained,
 }
 

@@ -46,6 +46,7 @@ use crate::TrainError;
 use crate::network::{Shape, device_for};
 
 mod adaptive;
+mod describe;
 mod design;
 mod evaluate;
 mod freeze;

@@ -91,6 +91,26 @@ impl Checkpoint {
         }
     }
 
+    /// Where the run stands, in words (`schedule_from`: where its schedule came from).
+    pub fn progress(&self, schedule_from: &str) -> String {
+        let s = self.schedule;
+        if !self.training_done() {
+            return format!(
+                "{} of {} iterations done ({} Rprop + {} SSBroyden2, {schedule_from})",
+                self.iteration,
+                s.total(),
+                s.rprop,
+                s.ssbroyden
+            );
+        }
+        let done = if self.settled {
+            format!("the answer settled after {} iterations", self.iteration)
+        } else {
+            format!("{} of {} iterations", self.iteration, s.total())
+        };
+        format!("training is complete ({done}) but the run was stopped before its summary was written; finishing it")
+    }
+
     /// The request the run carries out.
     pub fn request(&self) -> Request {
         Request {

@@ -1,5 +1,5 @@
 //! How self-consistent a method's answers are over a study: the refits each took and how far
-//! the full tree at each answer is from the answer ([`crate::self_consistent`]).
+//! the full tree at each answer is from the answer ([`crate::inversion::self_consistent`]).
 
 use serde::Serialize;
 

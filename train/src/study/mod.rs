@@ -27,7 +27,6 @@ mod agreement;
 pub mod consistency;
 pub mod coverage;
 mod markdown;
-mod plots;
 pub mod report;
 pub mod widths;
 

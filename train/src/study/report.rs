@@ -183,11 +183,13 @@ impl Report {
         }
     }
 
-    /// Writes `validation.json`, `VALIDATION.md`, `correlation.png` and `bland_altman.png`
-    /// into `out`, each atomically.
+    /// Writes `validation.json` and `VALIDATION.md` into `out`, each atomically (the figures,
+    /// `correlation.png` and `bland_altman.png`, are hemopinn-report's `study_figures`).
     pub fn write(&self, out: &Path) -> Result<(), TrainError> {
         write_json(&out.join("validation.json"), self)?;
-        hemopinn_export::write_atomic(&out.join("VALIDATION.md"), self.markdown().as_bytes())?;
-        super::plots::write(&self.per_subject, out)
+        Ok(hemopinn_export::write_atomic(
+            &out.join("VALIDATION.md"),
+            self.markdown().as_bytes(),
+        )?)
     }
 }

@@ -1,53 +1,58 @@
-//! The external cohorts' commands, `hemopinn cohort external` (PWDB, [`pwdb`]) and
-//! `hemopinn cohort adan56` ([`adan56`]), and what they share: each subject's patient file,
-//! radial recording and record are written as it is solved, a stopped run (Ctrl-C, SIGTERM) is
-//! resumed by running the same command again, and a folder made with other settings is
-//! refused.
+//! The external cohorts' folders, PWDB's ([`pwdb`]) and ADAN56's ([`adan56`]), and what they
+//! share: each subject's patient file, radial recording and record are written as it is
+//! solved; a stopped pass is resumed by running it again on the same folder, and a folder made
+//! with other settings is refused ([`FolderError::OtherSettings`]).
 
 pub mod adan56;
 pub mod pwdb;
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use anyhow::{Context, Result};
+use hemopinn_export::{write_atomic, write_json};
 use hemopinn_models::cohort::Recording;
 use hemopinn_models::external::{Measured, Measurement};
+use hemopinn_models::patient::Patient;
 use hemopinn_models::patient::waveform::RadialWaveform;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use hemopinn_export::{write_atomic, write_json};
+use crate::{FolderError, Progress};
 
-/// How the clinic measures each subject (the options both external cohorts take).
-#[derive(Debug, Clone, clap::Args)]
-pub struct ClinicArgs {
+/// How the clinic measures each subject (both external cohorts take it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clinic {
     /// SD of the cuff's seeded device error, mmHg.
-    #[arg(long, default_value_t = 5.0)]
-    cuff_error_sd: f64,
+    pub cuff_error_sd_mmhg: f64,
     /// SD of the tonometer's white noise on the radial recording, mmHg.
-    #[arg(long, default_value_t = 1.0)]
-    radial_noise_sd: f64,
-    /// Seed of the device errors and recordings (and of `cohort adan56`'s population draws).
-    #[arg(long, default_value_t = 1)]
-    seed: u64,
+    pub radial_noise_sd_mmhg: f64,
+    /// Seed of the device errors and recordings (and of ADAN56's population draws).
+    pub seed: u64,
 }
 
-impl ClinicArgs {
+impl Default for Clinic {
+    fn default() -> Self {
+        Self {
+            cuff_error_sd_mmhg: 5.0,
+            radial_noise_sd_mmhg: 1.0,
+            seed: 1,
+        }
+    }
+}
+
+impl Clinic {
     /// The measurement, its recording checked.
-    fn measurement(&self) -> Result<Measurement> {
+    pub fn measurement(&self) -> Result<Measurement, FolderError> {
         let m = Measurement {
-            cuff_error_sd_mmhg: self.cuff_error_sd,
+            cuff_error_sd_mmhg: self.cuff_error_sd_mmhg,
             recording: Recording {
-                noise_sd_mmhg: self.radial_noise_sd,
+                noise_sd_mmhg: self.radial_noise_sd_mmhg,
                 ..Recording::default()
             },
             seed: self.seed,
         };
-        m.recording.validate().context("--radial-noise-sd")?;
+        m.recording.validate()?;
         Ok(m)
     }
 
@@ -55,7 +60,34 @@ impl ClinicArgs {
     fn described(&self) -> String {
         format!(
             "measured as a clinic would (cuff device error SD {} mmHg, cfPWV foot to foot, tonometer noise SD {} mmHg)",
-            self.cuff_error_sd, self.radial_noise_sd
+            self.cuff_error_sd_mmhg, self.radial_noise_sd_mmhg
+        )
+    }
+}
+
+/// What a pass over an external cohort did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pass {
+    /// Subjects in the folder solved (this pass and earlier ones).
+    pub solved: usize,
+    /// Subjects whose solve failed (recorded).
+    pub failed: usize,
+    /// Subjects still to do.
+    pub missing: usize,
+    /// Subjects this pass found solved already.
+    pub already: usize,
+    /// Seconds of this pass.
+    pub wall_s: f64,
+    /// Threads it ran on.
+    pub threads: usize,
+}
+
+impl std::fmt::Display for Pass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} subjects solved, {} failed, {} still to do ({:.1} s, {} threads)",
+            self.solved, self.failed, self.missing, self.wall_s, self.threads
         )
     }
 }
@@ -146,36 +178,40 @@ impl Truth {
 }
 
 /// Writes settings.json, or checks that the folder's equal `settings`.
-fn claim(out: &Path, settings: &Settings) -> Result<()> {
+fn claim(out: &Path, settings: &Settings) -> Result<(), FolderError> {
     let path = out.join("settings.json");
     if let Ok(text) = std::fs::read_to_string(&path) {
-        let old: Settings = serde_json::from_str(&text).with_context(|| format!("reading {}", path.display()))?;
-        anyhow::ensure!(
-            &old == settings,
-            "--out {} holds an external cohort made with other settings ({}); write this one to another folder, \
-             or rerun with that folder's settings to resume it",
-            out.display(),
-            text.trim()
-        );
+        let old: Settings = serde_json::from_str(&text).map_err(|e| FolderError::Format {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
+        if &old != settings {
+            return Err(FolderError::OtherSettings {
+                path: out.into(),
+                found: text.trim().into(),
+            });
+        }
         return Ok(());
     }
-    std::fs::create_dir_all(out.join("records")).with_context(|| format!("creating {}", out.display()))?;
+    let records = out.join("records");
+    std::fs::create_dir_all(&records).map_err(|e| FolderError::io(records, e))?;
     Ok(write_json(&path, settings)?)
 }
 
 /// Writes a cohort folder's `TRUTH.txt` (what its subjects are), creating `patients/`.
-fn write_truth(dir: &Path, truth: &str) -> Result<()> {
-    std::fs::create_dir_all(dir.join("patients")).with_context(|| format!("creating {}", dir.display()))?;
+fn write_truth(dir: &Path, truth: &str) -> Result<(), FolderError> {
+    let patients = dir.join("patients");
+    std::fs::create_dir_all(&patients).map_err(|e| FolderError::io(patients, e))?;
     Ok(write_atomic(&dir.join("TRUTH.txt"), format!("{truth}\n").as_bytes())?)
 }
 
 /// Writes a measured subject's patient file and radial recording into cohort folder `dir`.
-fn write_patient(dir: &Path, m: &Measured) -> Result<()> {
+fn write_patient(dir: &Path, m: &Measured) -> Result<(), FolderError> {
     let dir = dir.join("patients");
     let id = &m.patient.id;
     let file = format!("{id}_radial.csv");
     write_atomic(&dir.join(&file), m.radial.to_csv().as_bytes())?;
-    let patient = hemopinn_models::patient::Patient {
+    let patient = Patient {
         radial_waveform: Some(RadialWaveform {
             file: Some(file),
             ..Default::default()
@@ -188,68 +224,30 @@ fn write_patient(dir: &Path, m: &Measured) -> Result<()> {
     )?)
 }
 
-/// A finished or interrupted pass over the subjects.
-struct Run {
-    stopped: bool,
-    start: Instant,
-}
-
-impl Run {
-    /// Says what the folder holds; an error if the pass was interrupted.
-    fn finish(self, what: &str, ok: usize, failed: usize, missing: usize, out: &Path) -> Result<()> {
-        println!(
-            "{what}: {ok} subjects solved, {failed} failed, {missing} still to do ({:.1} s, {} threads); wrote {}",
-            self.start.elapsed().as_secs_f64(),
-            rayon::current_num_threads(),
-            out.display()
-        );
-        anyhow::ensure!(!self.stopped, "interrupted: run the same command again to resume");
-        Ok(())
-    }
-}
-
-/// Solves the subjects `todo` of a cohort of `total` in parallel with a progress bar, until
-/// done or Ctrl-C / SIGTERM. `solve(number, start)` writes the subject's files and returns
-/// a line to print (a failure it recorded) or None.
+/// Solves the subjects `todo` of a cohort of `total` in parallel until done or `stop` is set.
+/// `solve(number, start)` writes the subject's files and returns a line to show (a failure it
+/// recorded) or None. Returns the seconds the pass took.
 fn solve_all(
-    out: &Path,
     total: usize,
     todo: &[u32],
-    solve: impl Fn(u32, Instant) -> Result<Option<String>> + Sync,
-) -> Result<Run> {
-    if todo.len() < total {
-        println!(
-            "resuming {}: {} of {total} subjects already solved",
-            out.display(),
-            total - todo.len(),
-        );
-    }
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // Only fails if a handler is already set (not in this process).
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
-    let bar = ProgressBar::new(todo.len() as u64);
-    bar.set_style(ProgressStyle::with_template(
-        "{bar:40} {pos}/{len} subjects [{elapsed} < {eta}] {msg}",
-    )?);
+    progress: &dyn Progress,
+    stop: &AtomicBool,
+    solve: impl Fn(u32, Instant) -> Result<Option<String>, FolderError> + Sync,
+) -> Result<f64, FolderError> {
+    progress.begin(todo.len(), total);
     let start = Instant::now();
-    todo.par_iter().try_for_each(|&n| -> Result<()> {
+    todo.par_iter().try_for_each(|&n| -> Result<(), FolderError> {
         if stop.load(Ordering::SeqCst) {
             return Ok(());
         }
         if let Some(line) = solve(n, Instant::now())? {
-            bar.println(line);
+            progress.line(&line);
         }
-        bar.inc(1);
+        progress.step();
         Ok(())
     })?;
-    bar.finish_and_clear();
-    Ok(Run {
-        stopped: stop.load(Ordering::SeqCst),
-        start,
-    })
+    progress.end();
+    Ok(start.elapsed().as_secs_f64())
 }
 
 /// Rebuilds a cohort's CSV from its records at `paths` (in order; a missing one is still to
@@ -259,7 +257,7 @@ fn write_records_csv<R: serde::de::DeserializeOwned>(
     header: &str,
     paths: impl Iterator<Item = PathBuf>,
     row: impl Fn(&R) -> (String, bool),
-) -> Result<(usize, usize, usize)> {
+) -> Result<(usize, usize, usize), FolderError> {
     let mut csv = format!("{header}\n");
     let (mut ok, mut failed, mut missing) = (0, 0, 0);
     for path in paths {
@@ -267,7 +265,10 @@ fn write_records_csv<R: serde::de::DeserializeOwned>(
             missing += 1;
             continue;
         };
-        let r: R = serde_json::from_str(&text).with_context(|| format!("reading {}", path.display()))?;
+        let r: R = serde_json::from_str(&text).map_err(|e| FolderError::Format {
+            path: path.clone(),
+            message: e.to_string(),
+        })?;
         let (line, solved) = row(&r);
         if solved {
             ok += 1;
@@ -279,4 +280,25 @@ fn write_records_csv<R: serde::de::DeserializeOwned>(
     }
     write_atomic(csv_path, csv.as_bytes())?;
     Ok((ok, failed, missing))
+}
+
+/// The pass's figures, refusing an interrupted one ([`FolderError::Interrupted`]) after its
+/// CSV is written.
+fn finish(
+    (solved, failed, missing): (usize, usize, usize),
+    already: usize,
+    wall_s: f64,
+    stop: &AtomicBool,
+) -> Result<Pass, FolderError> {
+    if stop.load(Ordering::SeqCst) && missing > 0 {
+        return Err(FolderError::Interrupted { missing });
+    }
+    Ok(Pass {
+        solved,
+        failed,
+        missing,
+        already,
+        wall_s,
+        threads: rayon::current_num_threads(),
+    })
 }

@@ -1,40 +1,26 @@
-//! `hemopinn cohort adan56`: the ADAN56 family ([`hemopinn_models::adan56`]), the own
-//! cohort's population draws on ADAN56's network, resumable ([`super`]). Nothing is
-//! calibrated on it: every subject is held out.
+//! The ADAN56 family ([`hemopinn_models::adan56`]): the virtual cohort's population draws on
+//! ADAN56's network, resumable ([`super`]). Nothing is calibrated on it: every subject is
+//! held out.
 //!
-//! Layout of `--out`: `settings.json`; `held_out/patients/` (a cohort folder `hemopinn
+//! Layout of the folder: `settings.json`; `held_out/patients/` (a cohort folder `hemopinn
 //! validate --cohort` takes); `records/adan56_NNN.json`; and `adan56.csv`, one row per
-//! subject, rebuilt from the records at the end of every run.
+//! subject, rebuilt from the records at the end of every pass.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
-use anyhow::{Context, Result};
+use hemopinn_export::write_json;
 use hemopinn_models::adan56::{Adan56Subject, Family, subject_id};
 use hemopinn_models::cohort::{cuff_errors, draw};
 use serde::{Deserialize, Serialize};
 
-use super::{Outcome, Settings, Truth, claim, solve_all, write_patient, write_records_csv, write_truth};
-use hemopinn_export::write_json;
+use super::{
+    Clinic, Outcome, Pass, Settings, Truth, claim, finish, solve_all, write_patient, write_records_csv, write_truth,
+};
+use crate::{FolderError, MAX_SUBJECTS, Progress};
 
 /// Version of `settings.json` and the records.
 const SCHEMA: u32 = 1;
-
-/// Most subjects one command draws.
-const MAX_SUBJECTS: usize = 10_000;
-
-/// Arguments of `cohort adan56`.
-#[derive(clap::Args)]
-pub struct Args {
-    /// Output folder (resumed when it holds a cohort of the same settings).
-    #[arg(long)]
-    out: PathBuf,
-    /// Number of subjects (population draws, as `cohort generate --n`).
-    #[arg(long, default_value_t = 50)]
-    n: usize,
-    /// How the clinic measures.
-    #[command(flatten)]
-    clinic: super::ClinicArgs,
-}
 
 /// A solved subject's draw, network factors, truth and measurements.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -114,68 +100,73 @@ fn record_path(out: &Path, number: u32) -> PathBuf {
         .join(format!("{}.json", subject_id(number as usize)))
 }
 
-/// Runs the subcommand.
-pub fn run(args: &Args) -> Result<()> {
-    anyhow::ensure!(
-        (1..=MAX_SUBJECTS).contains(&args.n),
-        "--n {}: must be 1 to {MAX_SUBJECTS}",
-        args.n
-    );
-    let measurement = args.clinic.measurement()?;
-    let errors = cuff_errors(args.n, args.clinic.seed, args.clinic.cuff_error_sd).context("--cuff-error-sd")?;
+/// Solves and measures `n` population draws (`clinic`'s seed) on ADAN56's network into `out`,
+/// resuming a folder of the same settings, until done or `stop` is set.
+pub fn adan56(
+    out: &Path,
+    n: usize,
+    clinic: &Clinic,
+    progress: &dyn Progress,
+    stop: &AtomicBool,
+) -> Result<Pass, FolderError> {
+    if !(1..=MAX_SUBJECTS).contains(&n) {
+        return Err(FolderError::Count {
+            what: "subjects",
+            value: n,
+            min: 1,
+            max: MAX_SUBJECTS,
+        });
+    }
+    let measurement = clinic.measurement()?;
+    let errors = cuff_errors(n, clinic.seed, clinic.cuff_error_sd_mmhg)?;
     let settings = Settings {
         schema: SCHEMA,
         family: "adan56".into(),
         stride: None,
-        subjects: Some(args.n),
+        subjects: Some(n),
         measurement,
     };
-    claim(&args.out, &settings)?;
-    let dir = args.out.join("held_out");
+    claim(out, &settings)?;
+    let dir = out.join("held_out");
     let truth = format!(
         "the ADAN56 family (Boileau et al. 2015's benchmark network, 77 segments), held out: the population draws of \
-         `cohort generate --n {} --seed {}` each on ADAN56's own anatomy, wall law and inflow shape, forward-solved, {}",
-        args.n,
-        args.clinic.seed,
-        args.clinic.described()
+         `cohort generate --n {n} --seed {}` each on ADAN56's own anatomy, wall law and inflow shape, forward-solved, {}",
+        clinic.seed,
+        clinic.described()
     );
     write_truth(&dir, &truth)?;
-    let draws = draw(args.n, args.clinic.seed);
-    let numbers: Vec<u32> = (1..=args.n as u32).collect();
+    let draws = draw(n, clinic.seed);
+    let numbers: Vec<u32> = (1..=n as u32).collect();
     let todo: Vec<u32> = numbers
         .iter()
         .copied()
-        .filter(|&n| !record_path(&args.out, n).exists())
+        .filter(|&k| !record_path(out, k).exists())
         .collect();
-    let family = if todo.is_empty() {
-        None
-    } else {
-        Some(Family::new().context("the published ADAN56 network")?)
-    };
-    let run = solve_all(&args.out, numbers.len(), &todo, |n, t0| {
+    let family = if todo.is_empty() { None } else { Some(Family::new()?) };
+    let wall_s = solve_all(numbers.len(), &todo, progress, stop, |k, t0| {
         let family = family.as_ref().expect("made when a subject is to do");
-        let i = n as usize - 1;
-        match family.simulate(n as usize, &draws[i], &measurement, errors[i]) {
+        let i = k as usize - 1;
+        match family.simulate(k as usize, &draws[i], &measurement, errors[i]) {
             Ok(s) => {
                 write_patient(&dir, &s.measured)?;
-                write_json(&record_path(&args.out, n), &Record::of(&s, t0.elapsed().as_secs_f64()))?;
+                write_json(&record_path(out, k), &Record::of(&s, t0.elapsed().as_secs_f64()))?;
                 Ok(None)
             }
             Err(e) => {
                 let r = Record {
-                    number: n,
+                    number: k,
                     outcome: Outcome::Failed(e.to_string()),
                 };
-                write_json(&record_path(&args.out, n), &r)?;
-                Ok(Some(format!("{}: failed, recorded: {e}", subject_id(n as usize))))
+                write_json(&record_path(out, k), &r)?;
+                Ok(Some(format!("{}: failed, recorded: {e}", subject_id(k as usize))))
             }
         }
     })?;
-    let (ok, failed, missing) = write_records_csv(
-        &args.out.join("adan56.csv"),
+    let counts = write_records_csv(
+        &out.join("adan56.csv"),
         &Record::header(),
-        numbers.iter().map(|&n| record_path(&args.out, n)),
+        numbers.iter().map(|&k| record_path(out, k)),
         |r: &Record| (r.csv_row(), matches!(r.outcome, Outcome::Solved(_))),
     )?;
-    run.finish("ADAN56 cohort", ok, failed, missing, &args.out)
+    finish(counts, numbers.len() - todo.len(), wall_s, stop)
 }

@@ -1,41 +1,27 @@
-//! `hemopinn cohort external`: the external cohort of PWDB subjects
-//! ([`hemopinn_models::external`]), resumable ([`super`]).
+//! The external cohort of PWDB subjects ([`hemopinn_models::external`]), resumable
+//! ([`super`]).
 //!
-//! Layout of `--out`: `settings.json`; `calibration/patients/` and `held_out/patients/` (each
-//! a cohort folder `hemopinn validate --cohort` takes); `records/pwdb_NNNN.json`; and
-//! `external.csv`, one row per subject, rebuilt from the records at the end of every run.
+//! Layout of the folder: `settings.json`; `calibration/patients/` and `held_out/patients/`
+//! (each a cohort folder `hemopinn validate --cohort` takes); `records/pwdb_NNNN.json`; and
+//! `external.csv`, one row per subject, rebuilt from the records at the end of every pass.
 
 use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
 
-use anyhow::{Context, Result};
+use hemopinn_export::write_json;
 use hemopinn_models::cohort::cuff_errors;
 use hemopinn_models::external::{ExternalSubject, simulate, subject_id};
-use hemopinn_models::pwdb::{Half, SUBJECT_STRIDE, SUBJECTS, cohort_subjects, default_data_dir};
+use hemopinn_models::pwdb::{Half, SUBJECT_STRIDE, SUBJECTS, cohort_subjects};
 use serde::{Deserialize, Serialize};
 
-use super::{Outcome, Settings, Truth, claim, solve_all, write_patient, write_records_csv, write_truth};
-use hemopinn_export::write_json;
+use super::{
+    Clinic, Outcome, Pass, Settings, Truth, claim, finish, solve_all, write_patient, write_records_csv, write_truth,
+};
+use crate::{FolderError, Progress};
 
 /// Version of `settings.json` and the records (2: the radial recordings calibrated to the
 /// cuff).
 const SCHEMA: u32 = 2;
-
-/// Arguments of `cohort external`.
-#[derive(clap::Args)]
-pub struct Args {
-    /// Output folder (resumed when it holds a cohort of the same settings).
-    #[arg(long)]
-    out: PathBuf,
-    /// Only the first N subjects of the cohort (every 13th PWDB subject from 1; 337 in all).
-    #[arg(long)]
-    first: Option<usize>,
-    /// How the clinic measures.
-    #[command(flatten)]
-    clinic: super::ClinicArgs,
-    /// The PWDB data folder (configurations, geometry, names, flow template).
-    #[arg(long)]
-    pwdb: Option<PathBuf>,
-}
 
 /// One subject's line of `external.csv`: what was measured, or why it could not be.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -107,19 +93,26 @@ fn record_path(out: &Path, number: u32) -> PathBuf {
 }
 
 /// Writes one solved subject's patient file, recording and record.
-fn write_subject(out: &Path, s: &ExternalSubject, solve_s: f64) -> Result<()> {
+fn write_subject(out: &Path, s: &ExternalSubject, solve_s: f64) -> Result<(), FolderError> {
     write_patient(&out.join(s.half.name()), &s.measured)?;
     Ok(write_json(&record_path(out, s.config.number), &Record::of(s, solve_s))?)
 }
 
-/// Runs the subcommand.
-pub fn run(args: &Args) -> Result<()> {
-    let data = args.pwdb.clone().unwrap_or_else(default_data_dir);
-    let measurement = args.clinic.measurement()?;
+/// Solves and measures PWDB's subjects (every 13th from 1; the first `first` of them when
+/// given) from the data folder `data` into `out`, resuming a folder of the same settings,
+/// until done or `stop` is set.
+pub fn pwdb(
+    out: &Path,
+    first: Option<usize>,
+    clinic: &Clinic,
+    data: &Path,
+    progress: &dyn Progress,
+    stop: &AtomicBool,
+) -> Result<Pass, FolderError> {
+    let measurement = clinic.measurement()?;
     // One error per PWDB subject number, so a subject's reading does not depend on which
     // others are in the run.
-    let errors =
-        cuff_errors(SUBJECTS as usize, args.clinic.seed, args.clinic.cuff_error_sd).context("--cuff-error-sd")?;
+    let errors = cuff_errors(SUBJECTS as usize, clinic.seed, clinic.cuff_error_sd_mmhg)?;
     let settings = Settings {
         schema: SCHEMA,
         family: "pwdb".into(),
@@ -128,44 +121,50 @@ pub fn run(args: &Args) -> Result<()> {
         measurement,
     };
     let mut subjects = cohort_subjects();
-    if let Some(n) = args.first {
-        anyhow::ensure!(n >= 1, "--first must be at least 1");
+    if let Some(n) = first {
+        if n == 0 || n > subjects.len() {
+            return Err(FolderError::Count {
+                what: "first subjects",
+                value: n,
+                min: 1,
+                max: subjects.len(),
+            });
+        }
         subjects.truncate(n);
     }
-    claim(&args.out, &settings)?;
+    claim(out, &settings)?;
     for half in [Half::Calibration, Half::HeldOut] {
         let truth = format!(
             "the {} half of the external cohort: PWDB subjects (Charlton et al. 2019), each forward-solved on its own 116-artery \
              network, {}",
             half.name().replace('_', "-"),
-            args.clinic.described()
+            clinic.described()
         );
-        write_truth(&args.out.join(half.name()), &truth)?;
+        write_truth(&out.join(half.name()), &truth)?;
     }
     let todo: Vec<u32> = subjects
         .iter()
         .copied()
-        .filter(|&n| !record_path(&args.out, n).exists())
+        .filter(|&n| !record_path(out, n).exists())
         .collect();
-    let run = solve_all(&args.out, subjects.len(), &todo, |n, t0| {
-        match simulate(&data, n, &measurement, errors[n as usize - 1]) {
-            Ok(s) => write_subject(&args.out, &s, t0.elapsed().as_secs_f64())?,
+    let wall_s = solve_all(subjects.len(), &todo, progress, stop, |n, t0| {
+        match simulate(data, n, &measurement, errors[n as usize - 1]) {
+            Ok(s) => write_subject(out, &s, t0.elapsed().as_secs_f64())?,
             Err(e) => {
                 let r = Record {
                     number: n,
                     half: Half::of(n),
                     outcome: Outcome::Failed(e.to_string()),
                 };
-                write_json(&record_path(&args.out, n), &r)?;
+                write_json(&record_path(out, n), &r)?;
                 return Ok(Some(format!("{}: failed, recorded: {e}", subject_id(n))));
             }
         }
         Ok(None)
     })?;
-    let rows = subjects.iter().map(|&n| record_path(&args.out, n));
-    let (ok, failed, missing) =
-        write_records_csv(&args.out.join("external.csv"), &Record::header(), rows, |r: &Record| {
-            (r.csv_row(), matches!(r.outcome, Outcome::Solved(_)))
-        })?;
-    run.finish("external cohort", ok, failed, missing, &args.out)
+    let rows = subjects.iter().map(|&n| record_path(out, n));
+    let counts = write_records_csv(&out.join("external.csv"), &Record::header(), rows, |r: &Record| {
+        (r.csv_row(), matches!(r.outcome, Outcome::Solved(_)))
+    })?;
+    finish(counts, subjects.len() - todo.len(), wall_s, stop)
 }

@@ -4,13 +4,11 @@
 
 use std::path::Path;
 
-use hemopinn_plot::{ScatterPanel, scatter_png};
-
-use super::{Agreement, Estimate, SubjectResult};
-use crate::TrainError;
+use hemopinn_plot::{Result, ScatterPanel, scatter_png};
+use hemopinn_train::study::{Agreement, Estimate, SubjectResult};
 
 /// Writes `correlation.png` and `bland_altman.png` into `out`.
-pub fn write(results: &[SubjectResult], out: &Path) -> Result<(), TrainError> {
+pub fn study_figures(results: &[SubjectResult], out: &Path) -> Result<()> {
     type Get = fn(&Estimate) -> f64;
     type Truth = fn(&SubjectResult) -> f64;
     let quantities: [(&str, Get, Truth); 2] = [
