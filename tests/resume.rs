@@ -165,7 +165,7 @@ fn a_refined_run_resumes_as_the_denser_design_s_run_and_keeps_the_first_network_
     let o = hemopinn(&args);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
-        stdout(&o).contains("the first network failed its checks"),
+        stdout(&o).contains("failed its checks: training again"),
         "{}",
         stdout(&o)
     );
@@ -187,7 +187,7 @@ fn a_refined_run_resumes_as_the_denser_design_s_run_and_keeps_the_first_network_
     // More iterations: the denser design's run goes on, and is not refined again.
     let o = hemopinn(&["invert", "--resume", dir, "--iters", "6"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(!stdout(&o).contains("the first network failed"), "{}", stdout(&o));
+    assert!(!stdout(&o).contains("training again"), "{}", stdout(&o));
     let again = read_json(&out.join("summary.json"));
     assert_eq!(again["pinn"]["iterations"], 8);
     assert_eq!(again["pinn"]["settings"]["interior_points"], 16);

@@ -152,16 +152,19 @@ fn pinn<S: Sink>(request: &Request, plan: &Plan, sink: &mut S) -> Result<Outcome
             },
             ..request.clone()
         };
+        // The first network's seconds: its earlier invocations', this one's training and its
+        // assessment.
+        let earlier_s = first.facts.total_wall_s - first.facts.wall_s;
         let refinement = Refinement {
             rejected: first.answer.assessment.rejected(),
-            wall_s: first.answer.wall_s,
+            wall_s: earlier_s + first.answer.wall_s,
         };
         let x0 = plan.refine.from_first.then(|| first.answer.fit.trained.x.clone());
         sink.refining(&denser, x0.as_deref(), &refinement)?;
         let (problem, scaling) = denser.problem()?;
         let start = Start {
             x: x0,
-            earlier_wall_s: first.facts.total_wall_s,
+            earlier_wall_s: refinement.wall_s,
             run_id: first.facts.run_id.clone(),
             refinement: Some(refinement),
             ..Start::default()

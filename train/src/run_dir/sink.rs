@@ -134,8 +134,9 @@ impl Sink for Folder<'_> {
     }
 
     fn refining(&mut self, denser: &Request, x0: Option<&[f64]>, first: &Refinement) -> Result<(), TrainError> {
-        // The run goes on as the denser design's, from the first network's seconds.
+        // The run goes on as the denser design's, its clock from the first network's seconds.
         let refine = self.checkpoint.refine;
+        self.earlier_wall_s = first.wall_s;
         self.checkpoint = Checkpoint {
             run_id: self.checkpoint.run_id.clone(),
             x: x0.map(<[f64]>::to_vec).unwrap_or_default(),
