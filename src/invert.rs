@@ -273,8 +273,9 @@ impl Progress for Bar {
 
 /// Prints a classical answer (its folder holds summary.json only).
 fn classical(outcome: &Outcome, dir: &RunDir) -> Result<()> {
+    hemopinn_report::write_run_page(&outcome.summary, dir.path())?;
     print_summary(&outcome.summary);
-    println!("wrote {}/summary.json", dir.path().display());
+    println!("wrote {}/{{summary.json, report.html}}", dir.path().display());
     Ok(())
 }
 
@@ -303,9 +304,10 @@ fn prior_options(mode: Mode) -> &'static str {
 fn finished(f: &Finished, dir: &Path) -> Result<()> {
     hemopinn_report::convergence_png(&f.records, &dir.join("convergence.png"))?;
     hemopinn_report::waveforms_png(f, &dir.join("waveforms.png"))?;
+    hemopinn_report::write_run_page(&f.summary, dir)?;
     print_summary(&f.summary);
     println!(
-        "wrote {}/{{summary.json, history.csv, waveforms.csv, resolve.csv, convergence.png, waveforms.png, checkpoint.json, model.safetensors, model.onnx, model.f64.onnx, model.json}}",
+        "wrote {}/{{summary.json, report.html, history.csv, waveforms.csv, resolve.csv, convergence.png, waveforms.png, checkpoint.json, model.safetensors, model.onnx, model.f64.onnx, model.json}}",
         dir.display()
     );
     Ok(())

@@ -18,11 +18,14 @@ mod validate;
 
 use clap::{Parser, Subcommand};
 
+/// The version and the commit the binary was built from (`build.rs`).
+const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (commit ", env!("HEMOPINN_COMMIT"), ")");
+
 /// Command line.
 #[derive(Parser)]
 #[command(
     name = "hemopinn",
-    version,
+    version = VERSION,
     about = "Central haemodynamics from a brachial cuff reading"
 )]
 struct Cli {

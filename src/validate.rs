@@ -135,11 +135,12 @@ pub fn run(args: &Args) -> Result<()> {
     }
     report.write(&args.out)?;
     hemopinn_report::study_figures(&report.per_subject, &args.out)?;
+    hemopinn_report::write_study_page(&report, &args.out)?;
     let pinn = report.pinn.as_ref().map_or(String::new(), |p| {
         format!("PINN r(CO) {:.4}, r(cSBP) {:.4}; ", p.co.pearson_r, p.csbp.pearson_r)
     });
     println!(
-        "{} subjects in {:.1} s: {pinn}classical r(CO) {:.4}, r(cSBP) {:.4}; wrote {}/{{VALIDATION.md, validation.json, correlation.png, bland_altman.png, subjects/}}",
+        "{} subjects in {:.1} s: {pinn}classical r(CO) {:.4}, r(cSBP) {:.4}; wrote {}/{{VALIDATION.md, report.html, validation.json, correlation.png, bland_altman.png, subjects/}}",
         report.subjects,
         report.total_wall_s,
         report.classical.co.pearson_r,

@@ -165,9 +165,22 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
         "convergence.png",
         "waveforms.png",
         "checkpoint.json",
+        "report.html",
     ] {
         assert!(out.join(f).exists(), "{f} missing");
     }
+    // The report page stands alone: both figures inline, every check with its figure, the
+    // verdict (six iterations from a Xavier draw are not trusted).
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    assert_eq!(page.matches("data:image/png;base64,").count(), 2, "two figures inline");
+    assert!(
+        page.contains("forward re-solve") && page.contains("NOT TRUSTED"),
+        "{page}"
+    );
+    assert!(
+        !page.contains("src=\"http") && !page.contains("<script"),
+        "no external resource"
+    );
     let read = |f: &str| -> serde_json::Value {
         serde_json::from_str(&std::fs::read_to_string(out.join(f)).unwrap()).unwrap()
     };

@@ -80,7 +80,31 @@ pub struct Series<'a> {
     pub dashed_as: Option<usize>,
 }
 
-/// A panel: title, axis labels and curves.
+/// Points drawn as filled circles in the colour of the panel's series at an index.
+pub struct Marker {
+    /// Legend label.
+    pub label: String,
+    /// The points.
+    pub points: Vec<(f64, f64)>,
+    /// The series whose colour they take.
+    pub colour_of: usize,
+}
+
+/// A horizontal band between two y values across the panel, translucent, in the colour of the
+/// panel's series at an index.
+pub struct Band {
+    /// Legend label.
+    pub label: String,
+    /// Its lower edge.
+    pub low: f64,
+    /// Its upper edge.
+    pub high: f64,
+    /// The series whose colour it takes.
+    pub colour_of: usize,
+}
+
+/// A panel: title, axis labels, curves, and any markers and bands.
+#[derive(Default)]
 pub struct Panel<'a> {
     /// Caption.
     pub title: String,
@@ -90,6 +114,10 @@ pub struct Panel<'a> {
     pub y_label: String,
     /// Curves.
     pub series: Vec<Series<'a>>,
+    /// Points marked on them.
+    pub markers: Vec<Marker>,
+    /// Horizontal bands behind them.
+    pub bands: Vec<Band>,
 }
 
 /// Draws panels stacked vertically into a PNG written atomically to `path`.
@@ -109,6 +137,12 @@ pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
                     y1 = y1.max(y);
                 }
             }
+            for &(_, y) in panel.markers.iter().flat_map(|m| &m.points) {
+                (y0, y1) = (y0.min(y), y1.max(y));
+            }
+            for b in &panel.bands {
+                (y0, y1) = (y0.min(b.low), y1.max(b.high));
+            }
             let pad = 0.05 * (y1 - y0).max(1e-12);
             let mut chart = ChartBuilder::on(area)
                 .caption(&panel.title, ("sans-serif", 20))
@@ -122,6 +156,16 @@ pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
                 .y_desc(&panel.y_label)
                 .label_style(("sans-serif", 14))
                 .draw()?;
+            for b in &panel.bands {
+                let color = colors[b.colour_of % colors.len()];
+                chart
+                    .draw_series(std::iter::once(Rectangle::new(
+                        [(x0, b.low), (x1, b.high)],
+                        color.mix(0.15).filled(),
+                    )))?
+                    .label(b.label.clone())
+                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 20, y + 5)], color.mix(0.15).filled()));
+            }
             for (i, s) in panel.series.iter().enumerate() {
                 let points = s.x.iter().copied().zip(s.y.iter().copied());
                 match s.dashed_as {
@@ -142,6 +186,13 @@ pub fn panels_png(path: &Path, panels: &[Panel]) -> Result<()> {
                             });
                     }
                 }
+            }
+            for m in &panel.markers {
+                let color = colors[m.colour_of % colors.len()];
+                chart
+                    .draw_series(m.points.iter().map(|&p| Circle::new(p, 6, color.filled())))?
+                    .label(m.label.clone())
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 6, color.filled()));
             }
             chart
                 .configure_series_labels()

@@ -30,10 +30,10 @@ def test_fields_match_onnxruntime(dtype, onnx_file, tol):
     vessel, x, t = random_points(model, 5000, seed=4)
     ours = model.evaluate(vessel, x, t)
     np_dtype = np.float64 if dtype == torch.float64 else np.float32
-    session = ort.InferenceSession(str(TINY / onnx_file))
-    theirs = session.run(None, {"vessel": vessel.astype(np.int64), "x": x.astype(np_dtype), "t": t.astype(np_dtype)})
+    ort_model = ort.InferenceSession(str(TINY / onnx_file))
+    theirs = ort_model.run(None, {"vessel": vessel.astype(np.int64), "x": x.astype(np_dtype), "t": t.astype(np_dtype)})
     errors = {}
-    for out, value in zip(session.get_outputs(), theirs):
+    for out, value in zip(ort_model.get_outputs(), theirs):
         diff = np.abs(ours[out.name].numpy().astype(np.float64) - value)
         i = int(diff.argmax())
         errors[out.name] = diff[i] / np.abs(value).max()

@@ -40,12 +40,14 @@ pub fn pressure_flow_png(tree: &Tree, sol: &Solution, path: &Path) -> Result<()>
                 x_label: "t [s]".into(),
                 y_label: "P [mmHg]".into(),
                 series: pressure,
+                ..Panel::default()
             },
             Panel {
                 title: "flow".into(),
                 x_label: "t [s]".into(),
                 y_label: "Q [ml/s]".into(),
                 series: flow,
+                ..Panel::default()
             },
         ],
     )
@@ -68,6 +70,7 @@ pub fn impedance_png(tree: &Tree, vessel: usize, f: &[f64], m: Vec<f64>, ph: Vec
                     x: f,
                     y: m,
                 }],
+                ..Panel::default()
             },
             Panel {
                 title: "phase".into(),
@@ -79,6 +82,7 @@ pub fn impedance_png(tree: &Tree, vessel: usize, f: &[f64], m: Vec<f64>, ph: Vec
                     x: f,
                     y: ph,
                 }],
+                ..Panel::default()
             },
         ],
     )

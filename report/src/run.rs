@@ -1,10 +1,11 @@
 //! A PINN run's figures: `convergence.png` ([`convergence_png`]) and `waveforms.png`
-//! ([`waveforms_png`]).
+//! ([`waveforms_png`]: the fields, the forward re-solve, the cuff reading and the central
+//! pressure's 90% interval).
 
 use std::path::Path;
 
 use hemopinn_models::units::pa_to_mmhg;
-use hemopinn_plot::{Panel, PlotError, Result, Series, panels_png};
+use hemopinn_plot::{Band, Marker, Panel, PlotError, Result, Series, panels_png};
 use hemopinn_train::problem::Terms;
 use hemopinn_train::run_dir::Finished;
 use hemopinn_train::trainer::Record;
@@ -43,12 +44,14 @@ pub fn convergence_png(records: &[Record], path: &Path) -> Result<()> {
                 x_label: "iteration".into(),
                 y_label: "log10 loss".into(),
                 series,
+                ..Panel::default()
             },
             Panel {
                 title: "Cardiac output".into(),
                 x_label: "iteration".into(),
                 y_label: "CO, L/min".into(),
                 series: vec![co],
+                ..Panel::default()
             },
         ],
     )
@@ -95,13 +98,51 @@ pub fn waveforms_png(f: &Finished, path: &Path) -> Result<()> {
                 x_label: "t, s".into(),
                 y_label: "P, mmHg".into(),
                 series: pressure,
+                markers: reading(f).into_iter().collect(),
+                bands: central_band(f).into_iter().collect(),
             },
             Panel {
                 title: "Velocity (PINN)".into(),
                 x_label: "t, s".into(),
                 y_label: "u, m/s".into(),
                 series: series(0, |u| u),
+                ..Panel::default()
             },
         ],
     )
+}
+
+/// The cuff reading as two markers on the cuff trace: SBP at the trace's peak, DBP at its foot.
+fn reading(f: &Finished) -> Option<Marker> {
+    let w = &f.waveforms;
+    let k = w.sites.iter().position(|(s, _)| *s == "cuff")?;
+    let p: Vec<f64> = w.sites[k].1.iter().map(|v| pa_to_mmhg(v[1])).collect();
+    let at = |better: fn(f64, f64) -> bool| (0..p.len()).reduce(|a, b| if better(p[b], p[a]) { b } else { a });
+    let (peak, foot) = (at(|a, b| a > b)?, at(|a, b| a < b)?);
+    let patient = &f.summary.patient;
+    Some(Marker {
+        label: format!(
+            "cuff reading {:.0}/{:.0} mmHg",
+            patient.cuff_sbp_mmhg, patient.cuff_dbp_mmhg
+        ),
+        points: vec![
+            (w.times[peak], patient.cuff_sbp_mmhg),
+            (w.times[foot], patient.cuff_dbp_mmhg),
+        ],
+        colour_of: k,
+    })
+}
+
+/// The 90% credible interval of central SBP as a band, in the aortic root's colour, when the
+/// posterior gives one (clinical mode).
+fn central_band(f: &Finished) -> Option<Band> {
+    let u = f.summary.uncertainty.as_ref()?;
+    let k = f.waveforms.sites.iter().position(|(s, _)| *s == "aortic_root")?;
+    let i = &u.central_sbp_mmhg;
+    (i.high > i.low).then(|| Band {
+        label: format!("central SBP 90% interval {:.0}-{:.0} mmHg", i.low, i.high),
+        low: i.low,
+        high: i.high,
+        colour_of: k,
+    })
 }

@@ -19,7 +19,7 @@ from safetensors import safe_open
 TOL = {"f32": 1e-5, "f64": 1e-12}
 
 
-def session(path):
+def ort_model(path):
     opts = ort.SessionOptions()
     opts.intra_op_num_threads = 1
     return ort.InferenceSession(str(path), opts, providers=["CPUExecutionProvider"])
@@ -34,7 +34,7 @@ def main(d: Path) -> int:
         model = onnx.load(str(d / name))
         onnx.checker.check_model(model, full_check=True)
         print(f"{name}: onnx.checker full_check passed (opset {model.opset_import[0].version}, IR {model.ir_version})")
-        out = session(d / name).run(
+        out = ort_model(d / name).run(
             None, {"vessel": vessel, "x": np.array(pts["x"], dtype=dt), "t": np.array(pts["t"], dtype=dt)}
         )
         for field, got in zip(("u", "P", "A", "Q"), out):
@@ -58,7 +58,7 @@ def main(d: Path) -> int:
             [0.0, 1.0, -1.0, np.nextafter(1.0, 2.0), np.nextafter(1.0, 0.0), 1e308, -1e308],
         ]
     )
-    y = session(d / "atan.f64.onnx").run(None, {"z": z})[0]
+    y = ort_model(d / "atan.f64.onnx").run(None, {"z": z})[0]
     want = np.arctan(z)
     nz = want != 0
     rel = np.abs(y[nz] - want[nz]) / np.abs(want[nz])

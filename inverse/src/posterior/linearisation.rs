@@ -7,7 +7,7 @@
 //! still solved in full at the answer (hemopinn-train's `check::PhysicsCheck`).
 //!
 //! Secant (Broyden) updates were tried first, one or two solves in place of four (issue 19,
-//! session 27): at the projection's fixed point the prior pulls the multipliers along the
+//! 2026-12-22): at the projection's fixed point the prior pulls the multipliers along the
 //! direction the cuff leaves free, so an error of J there moves the answer, and a Jacobian
 //! carried by secants from the prior's centre moved CO 0.4-0.65% away from the classical
 //! answer on the stiff subjects 001, 013 and 037 (0.0-0.35% with a Jacobian at the point;

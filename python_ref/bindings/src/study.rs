@@ -206,5 +206,6 @@ pub fn study_report<'py>(
     let report = Report::new(results, &config, workers, wall_s);
     report.write(&out).map_err(value_error)?;
     hemopinn_report::study_figures(&report.per_subject, &out).map_err(value_error)?;
+    hemopinn_report::write_study_page(&report, &out).map_err(value_error)?;
     to_py(py, &report)
 }

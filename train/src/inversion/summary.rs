@@ -31,6 +31,9 @@ pub const CLINICAL_MISFIT_SDS: f64 = 2.447_746_830_680_816;
 pub struct Summary {
     /// Format version ([`SUMMARY_VERSION`]).
     pub schema_version: u32,
+    /// The hemopinn version that made it (absent in summaries written before it was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub version: Option<String>,
     /// The run's id (a PINN run's is its checkpoint's); absent in summaries written before
     /// it was kept.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -172,6 +175,7 @@ impl Summary {
     ) -> Self {
         Self {
             schema_version: SUMMARY_VERSION,
+            version: Some(env!("CARGO_PKG_VERSION").into()),
             run_id: facts.run_id,
             cuff_misfit_mmhg: Some(assessment.fit_check.cuff_misfit_mmhg),
             patient: request.patient.clone(),
@@ -285,6 +289,7 @@ impl Summary {
         let p = &request.patient;
         Self {
             schema_version: SUMMARY_VERSION,
+            version: Some(env!("CARGO_PKG_VERSION").into()),
             run_id: None,
             cuff_misfit_mmhg: Some(cuff_misfit_mmhg(&c.clinical.cuff, (p.cuff_sbp_mmhg, p.cuff_dbp_mmhg))),
             patient: request.patient.clone(),

@@ -5,9 +5,10 @@ use super::RunDir;
 use crate::{RunState, TrainError};
 
 /// The files of a run folder besides the exported model ([`hemopinn_export::FILES`]).
-const RUN_FILES: [&str; 7] = [
+const RUN_FILES: [&str; 8] = [
     "checkpoint.json",
     "summary.json",
+    "report.html",
     "history.csv",
     "waveforms.csv",
     "resolve.csv",
