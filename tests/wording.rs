@@ -1,14 +1,19 @@
-//! The repository speaks of the product only: no text file names a development "session"
-//! (a version, a date or a commit says when). onnxruntime's `InferenceSession` and
-//! `SessionOptions` and pytest's `scope="session"` are other things of the same name.
+//! The repository speaks of the product only: no text file names a period of its development
+//! by the word below (a version, a date or a commit says when). onnxruntime's inference and
+//! options types and pytest's fixture scope of that name are other things; the word and those
+//! names are built from pieces, so that this file holds none of them.
 
 use std::path::{Path, PathBuf};
 
 /// The word looked for.
-const WORD: &str = "session";
+const WORD: &str = concat!("ses", "sion");
 
 /// Uses of the word that name something else.
-const ALLOWED: [&str; 3] = ["InferenceSession", "SessionOptions", "scope=\"session\""];
+const ALLOWED: [&str; 3] = [
+    concat!("Inference", "Ses", "sion"),
+    concat!("Ses", "sion", "Options"),
+    concat!("scope=\"", "ses", "sion", "\""),
+];
 
 /// The repository's tracked files (`git ls-files`), or, without git, every file under the
 /// root but build outputs and hidden folders.
@@ -48,7 +53,7 @@ fn files(root: &Path) -> Vec<PathBuf> {
 }
 
 #[test]
-fn no_text_file_names_a_development_session() {
+fn no_text_file_names_a_development_period_by_the_word() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut found = vec![];
     let files = files(root);
@@ -59,10 +64,6 @@ fn no_text_file_names_a_development_session() {
         root.display()
     );
     for path in files {
-        // This file names the word to look for.
-        if path.ends_with("tests/wording.rs") {
-            continue;
-        }
         // Binary files (figures, models) are not text.
         let Ok(text) = std::fs::read_to_string(&path) else {
             continue;

@@ -18,7 +18,7 @@ pub use external::adan56::adan56;
 pub use external::pwdb::pwdb;
 pub use external::{Clinic, Pass};
 pub use own::{Generated, OwnCohort, generate};
-pub use progress::{Progress, Silent};
+pub use progress::Progress;
 
 /// Most subjects one cohort draws (each is a full-tree forward solve, about 10 s).
 pub const MAX_SUBJECTS: usize = 10_000;

@@ -1,5 +1,4 @@
-//! What a caller sees of a pass over a cohort's subjects ([`Progress`]: a progress bar, or
-//! nothing).
+//! What a caller sees of a pass over a cohort's subjects ([`Progress`]: a progress bar).
 
 /// Receives the progress of a pass; the subjects are solved in parallel, so it is shared.
 pub trait Progress: Sync {
@@ -11,15 +10,4 @@ pub trait Progress: Sync {
     fn line(&self, line: &str);
     /// The pass is over.
     fn end(&self);
-}
-
-/// Shows nothing.
-#[derive(Debug, Default, Clone, Copy)]
-pub struct Silent;
-
-impl Progress for Silent {
-    fn begin(&self, _: usize, _: usize) {}
-    fn step(&self) {}
-    fn line(&self, _: &str) {}
-    fn end(&self) {}
 }

@@ -3,7 +3,6 @@
 
 use super::baseline::ClassicalFit;
 use super::pinn::PinnAnswer;
-use super::self_consistent::SelfConsistency;
 use super::summary::Summary;
 
 /// The answer of one method.
@@ -45,10 +44,5 @@ impl Outcome {
             Answer::Pinn(a) => Some(*a),
             Answer::Classical(_) => None,
         }
-    }
-
-    /// How the answer settled on a self-consistent tree (none on the prior's).
-    pub fn self_consistency(&self) -> Option<&SelfConsistency> {
-        self.summary.self_consistency.as_ref()
     }
 }

@@ -57,11 +57,6 @@ impl<'a> Folder<'a> {
         }
     }
 
-    /// The request the folder's run carries out.
-    pub fn request(&self) -> Request {
-        self.checkpoint.request()
-    }
-
     /// The finished run's files, once the pipeline has handed over its answer.
     pub fn into_finished(self) -> Option<Finished> {
         self.finished
