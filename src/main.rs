@@ -39,7 +39,8 @@ enum Command {
     Invert(invert::Args),
     /// Evaluate an exported model (model.safetensors) with the candle runtime.
     Eval(eval::Args),
-    /// Export a finished `invert` run as model.safetensors, model.onnx and model.json.
+    /// Export a finished `invert` run as model.safetensors, model.onnx and model.json, or as a
+    /// C99 kernel (`--format c`).
     Export(export_cmd::Args),
     /// In-silico validation study of a cohort: PINN and classical inverse against the truth.
     Validate(validate::Args),

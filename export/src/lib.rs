@@ -8,6 +8,8 @@
 //! (`evaluate`), the reference of every format. Light on purpose: no burn, no candle; without
 //! default features, no protobuf and no models crate (what the edge runtime takes).
 
+#[cfg(feature = "c")]
+pub mod c_kernel;
 pub mod card;
 mod error;
 #[cfg(feature = "evaluate")]

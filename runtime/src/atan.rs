@@ -21,8 +21,10 @@ impl CustomOp1 for Atan {
 
     fn cpu_fwd(&self, storage: &CpuStorage, layout: &Layout) -> Result<(CpuStorage, Shape)> {
         let out = match storage {
-            CpuStorage::F64(d) => CpuStorage::F64(map(d, layout, f64::atan)?),
-            CpuStorage::F32(d) => CpuStorage::F32(map(d, layout, f32::atan)?),
+            // The `libm` crate's, in f64 (rounded once for f32): the platforms' own atan differ
+            // by an ulp (glibc against wasi-libc), one implementation gives the same bits.
+            CpuStorage::F64(d) => CpuStorage::F64(map(d, layout, libm::atan)?),
+            CpuStorage::F32(d) => CpuStorage::F32(map(d, layout, |v| libm::atan(f64::from(v)) as f32)?),
             _ => candle_core::bail!("atan: only f32 and f64 are supported"),
         };
         Ok((out, layout.shape().clone()))

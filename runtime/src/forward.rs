@@ -6,6 +6,7 @@ use candle_core::{DType, Tensor};
 
 use crate::atan::Atan;
 use crate::model::{Fields, Model};
+use crate::precision::Precision;
 
 impl Model {
     /// u, P, A, Q at points already checked by `evaluate`.
@@ -16,16 +17,8 @@ impl Model {
         let g = |k: usize| self.tables[k].index_select(&idx, 0);
         let (len, r0, slope, inv_k, u_off, u_scale, emb) = (g(0)?, g(1)?, g(2)?, g(3)?, g(4)?, g(5)?, g(6)?);
         let xt = Tensor::from_slice(x, n, dev)?.to_dtype(dt)?;
-        let tt = Tensor::from_slice(t, (n, 1), dev)?.to_dtype(dt)?;
         let xi = xt.div(&len)?;
-        let w = 2.0 * std::f64::consts::PI / self.period_s;
-        let kw: Vec<f64> = (1..=self.harmonics).map(|k| k as f64 * w).collect();
-        let kw = Tensor::from_vec(kw, (1, self.harmonics), dev)?.to_dtype(dt)?;
-        let phase = tt.broadcast_mul(&kw)?;
-        let h = Tensor::cat(
-            &[phase.cos()?, phase.sin()?, xi.reshape((n, 1))?, emb.reshape((n, 1))?],
-            1,
-        )?;
+        let h = Tensor::cat(&[self.trig(t)?, xi.reshape((n, 1))?, emb.reshape((n, 1))?], 1)?;
         let h = h.contiguous()?.apply_op1_no_bwd(&self.mlp)?;
         let uh = h.narrow(1, 0, 1)?.reshape(n)?;
         let ph = h.narrow(1, 1, 1)?.reshape(n)?;
@@ -47,5 +40,28 @@ impl Model {
             a: v(area)?,
             q: v(q)?,
         })
+    }
+
+    /// cos(k w t) and sin(k w t), k = 1..M, per point ([n, 2M] in the model's precision): the
+    /// phase in that precision, its cos and sin by the `libm` crate in f64, rounded once. The
+    /// platforms' own libm functions differ by an ulp (glibc against WebAssembly's wasi-libc,
+    /// in f32 and in f64), which moved u by up to 1.3e-6 of its largest value in f32; one
+    /// implementation everywhere gives the same bits (`docs/edge.md`).
+    fn trig(&self, t: &[f64]) -> candle_core::Result<Tensor> {
+        let m = self.harmonics;
+        let w = 2.0 * std::f64::consts::PI / self.period_s;
+        let kw: Vec<f64> = (1..=m).map(|k| k as f64 * w).collect();
+        let mut out = vec![0.0; t.len() * 2 * m];
+        for (row, &t) in out.chunks_exact_mut(2 * m).zip(t) {
+            for (k, &kw) in kw.iter().enumerate() {
+                let phase = match self.precision {
+                    Precision::F32 => f64::from(t as f32 * kw as f32),
+                    Precision::F64 => t * kw,
+                };
+                row[k] = libm::cos(phase);
+                row[m + k] = libm::sin(phase);
+            }
+        }
+        Tensor::from_vec(out, (t.len(), 2 * m), &self.device)?.to_dtype(self.precision.dtype())
     }
 }

@@ -16,5 +16,6 @@ pub mod table;
 pub mod tanh;
 
 pub use error::RuntimeError;
+pub use mlp::KERNEL_VARIABLE;
 pub use model::{Fields, Model};
 pub use precision::Precision;

@@ -10,12 +10,13 @@
 //! accumulated at once, sharing each load of the inputs. With AVX2 and FMA (detected at run
 //! time, no `-C target-cpu` needed) the same code is compiled a second time with fused
 //! multiply-adds, and f32 layers use the intrinsics kernel of `mlp/avx2.rs`, whose
-//! accumulators stay in registers.
+//! accumulators stay in registers. ARM64 runs the fused code (its multiply-adds are native),
+//! in the same order: its fields are the same bits as x86-64's (`docs/edge.md`).
 
 use candle_core::{CpuStorage, CustomOp1, Layout, Result, Shape};
 
 use crate::precision::Precision;
-use crate::tanh::{tanh_f32, tanh_f64};
+use crate::tanh::{tanh_f32, tanh_f32_fused, tanh_f64};
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
@@ -118,6 +119,8 @@ impl Mlp {
 trait Lane: Copy + Default + std::ops::Mul<Output = Self> + std::ops::Add<Output = Self> {
     fn fused(self, a: Self, b: Self) -> Self;
     fn activation(self) -> Self;
+    /// The activation of the fused kernel.
+    fn activation_fused(self) -> Self;
     /// One layer on a block (the portable kernel unless a type has a faster one).
     #[inline(always)]
     fn layer<const FMA: bool>(d: &Dense<Self>, input: &[[Self; LANES]], out: &mut [[Self; LANES]], last: bool) {
@@ -135,11 +138,14 @@ impl Lane for f32 {
         tanh_f32(self)
     }
     #[inline(always)]
+    fn activation_fused(self) -> Self {
+        tanh_f32_fused(self)
+    }
+    #[inline(always)]
     fn layer<const FMA: bool>(d: &Dense<Self>, input: &[[Self; LANES]], out: &mut [[Self; LANES]], last: bool) {
         #[cfg(target_arch = "x86_64")]
-        if FMA {
-            // SAFETY: the FMA kernel runs only inside `network_fma`, which is called only where
-            // AVX2 and FMA were detected.
+        if FMA && native_fma() {
+            // SAFETY: AVX2 and FMA were detected on this CPU (`native_fma`).
             return unsafe { avx2::layer(d, input, out, last) };
         }
         layer::<Self, FMA>(d, input, out, last)
@@ -153,6 +159,11 @@ impl Lane for f64 {
     }
     #[inline(always)]
     fn activation(self) -> Self {
+        tanh_f64(self)
+    }
+    /// The f64 tanh is the same in both kernels (the AVX2 kernel compiles it unfused).
+    #[inline(always)]
+    fn activation_fused(self) -> Self {
         tanh_f64(self)
     }
 }
@@ -186,7 +197,13 @@ fn layer<T: Lane, const FMA: bool>(d: &Dense<T>, input: &[[T; LANES]], out: &mut
         }
         for (o, a) in og.iter_mut().zip(&acc) {
             for (o, &a) in o.iter_mut().zip(a) {
-                *o = if last { a } else { a.activation() };
+                *o = if last {
+                    a
+                } else if FMA {
+                    a.activation_fused()
+                } else {
+                    a.activation()
+                };
             }
         }
     }
@@ -229,16 +246,50 @@ unsafe fn network_fma<T: Lane>(layers: &[Dense<T>], x: &[T], y: &mut [T], d_in: 
     network::<T, true>(layers, x, y, d_in, d_out)
 }
 
-/// The network with the best kernel this CPU runs.
+/// The variable that picks the network's kernel: unset, the fastest this CPU runs; `portable`,
+/// plain multiply-adds (what WebAssembly runs by default); `fused`, fused multiply-adds in
+/// software where the CPU has none (about 10x slower on WebAssembly). The same kernel gives
+/// the same bits on x86-64, ARM64 and WebAssembly (`docs/edge.md`).
+pub const KERNEL_VARIABLE: &str = "HEMOPINN_RUNTIME_KERNEL";
+
+/// Whether this CPU has fused multiply-adds the kernel can use: x86-64 with AVX2 and FMA
+/// (detected at run time), ARM64 always (part of the architecture).
+fn native_fma() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        cfg!(target_arch = "aarch64")
+    }
+}
+
+/// Whether the fused kernel runs: [`KERNEL_VARIABLE`]'s choice, else where the CPU fuses
+/// natively (read once).
+fn fused_kernel() -> bool {
+    static FUSED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *FUSED.get_or_init(|| match std::env::var(KERNEL_VARIABLE).as_deref() {
+        Ok("portable") => false,
+        Ok("fused") => true,
+        _ => native_fma(),
+    })
+}
+
+/// The network with the kernel [`fused_kernel`] picks.
 fn run<T: Lane>(layers: &[Dense<T>], x: &[T], d_in: usize, d_out: usize) -> Vec<T> {
     let mut y = vec![T::default(); x.len() / d_in * d_out];
+    if !fused_kernel() {
+        network::<T, false>(layers, x, &mut y, d_in, d_out);
+        return y;
+    }
     #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
-        // SAFETY: both features were detected on this CPU just above.
+    if native_fma() {
+        // SAFETY: both features were detected on this CPU (`native_fma`).
         unsafe { network_fma(layers, x, &mut y, d_in, d_out) };
         return y;
     }
-    network::<T, false>(layers, x, &mut y, d_in, d_out);
+    network::<T, true>(layers, x, &mut y, d_in, d_out);
     y
 }
 
@@ -328,6 +379,39 @@ mod tests {
                 (*a as f64 - b).abs() <= 1e-5 && (*p as f64 - b).abs() <= 1e-5,
                 "{a} {p} against {b}"
             );
+        }
+    }
+
+    /// What ARM64 runs in f32 (the generic code with fused multiply-adds and the fused tanh) is
+    /// the AVX2 intrinsics kernel's bits, layer by layer: ARM64 and x86-64 agree.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_generic_fused_f32_layer_is_the_avx2_kernels_bits() {
+        if !(std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")) {
+            eprintln!("this CPU has no AVX2+FMA: nothing to compare");
+            return;
+        }
+        let (inputs, outputs) = (9usize, 8usize);
+        let w: Vec<f64> = (0..inputs * outputs)
+            .map(|k| ((k * 37 % 101) as f64 - 50.0) / 9.0)
+            .collect();
+        let b: Vec<f64> = (0..outputs).map(|k| k as f64 / 3.0 - 1.0).collect();
+        let d = Dense::new(inputs, outputs, &w, &b, inputs, |v| v as f32);
+        let mut input = vec![[0.0f32; LANES]; inputs];
+        for (k, row) in input.iter_mut().enumerate() {
+            for (p, v) in row.iter_mut().enumerate() {
+                *v = ((k * LANES + p) as f32 * 0.618_034).sin() * 1.7;
+            }
+        }
+        for last in [false, true] {
+            let mut generic = vec![[0.0f32; LANES]; outputs];
+            let mut intrinsics = generic.clone();
+            layer::<f32, true>(&d, &input, &mut generic, last);
+            // SAFETY: both features were detected above.
+            unsafe { avx2::layer(&d, &input, &mut intrinsics, last) };
+            for (g, i) in generic.iter().flatten().zip(intrinsics.iter().flatten()) {
+                assert_eq!(g.to_bits(), i.to_bits(), "{g} against {i} (last layer: {last})");
+            }
         }
     }
 }

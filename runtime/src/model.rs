@@ -54,18 +54,26 @@ pub struct Model {
 }
 
 impl Model {
-    /// Loads `path` (memory-mapped) for evaluation in `precision`.
+    /// Loads `path` for evaluation in `precision`: memory-mapped on Unix and Windows, read
+    /// into memory elsewhere (WebAssembly/WASI has no memory maps).
     pub fn load(path: &Path, precision: Precision) -> Result<Self, RuntimeError> {
         let io = |source| RuntimeError::Io {
             path: path.to_path_buf(),
             source,
         };
-        let file = std::fs::File::open(path).map_err(io)?;
-        // SAFETY: the map is read-only and lives only while this function parses it. hemopinn
-        // writes model files by rename, so a concurrent export replaces the file instead of
-        // changing the mapped bytes.
-        let mmap = unsafe { memmap2::Mmap::map(&file) }.map_err(io)?;
-        Self::from_bytes(&mmap, precision)
+        #[cfg(any(unix, windows))]
+        {
+            let file = std::fs::File::open(path).map_err(io)?;
+            // SAFETY: the map is read-only and lives only while this function parses it.
+            // hemopinn writes model files by rename, so a concurrent export replaces the file
+            // instead of changing the mapped bytes.
+            let mmap = unsafe { memmap2::Mmap::map(&file) }.map_err(io)?;
+            Self::from_bytes(&mmap, precision)
+        }
+        #[cfg(not(any(unix, windows)))]
+        {
+            Self::from_bytes(&std::fs::read(path).map_err(io)?, precision)
+        }
     }
 
     /// Parses a model from the bytes of a `model.safetensors` file.

@@ -40,6 +40,17 @@ pub fn tanh_f32(x: f32) -> f32 {
     p / q
 }
 
+/// [`tanh_f32`] with fused multiply-adds in the polynomials, as the AVX2 kernel's 8-lane tanh
+/// (`mlp/avx2.rs`): the same bits where the CPU fuses natively (ARM64).
+#[inline(always)]
+pub fn tanh_f32_fused(x: f32) -> f32 {
+    let x = x.clamp(-CLAMP, CLAMP);
+    let x2 = x * x;
+    let p = ALPHA[..6].iter().rev().fold(ALPHA[6], |p, &c| p.mul_add(x2, c));
+    let q = BETA[..3].iter().rev().fold(BETA[3], |q, &c| q.mul_add(x2, c));
+    p * x / q
+}
+
 /// Odd Taylor coefficients of tanh: x, x^3, ..., x^21 (2^2n (2^2n - 1) B_2n / (2n)!).
 const SERIES: [f64; 11] = [
     1.0,
@@ -120,12 +131,14 @@ mod tests {
         for k in -200_000..=200_000 {
             let x = k as f32 * 1e-4;
             let want = (x as f64).tanh();
-            let got = tanh_f32(x) as f64;
-            worst = worst.max((got - want).abs() / want.abs().max(1e-30));
+            for got in [tanh_f32(x), tanh_f32_fused(x)] {
+                worst = worst.max((got as f64 - want).abs() / want.abs().max(1e-30));
+            }
         }
         assert!(worst < 1e-6, "worst relative error {worst:e}");
         assert!((tanh_f32(50.0) - 1.0).abs() <= 2e-7 && (tanh_f32(-1e30) + 1.0).abs() <= 2e-7);
         assert_eq!(tanh_f32(0.0), 0.0);
+        assert_eq!(tanh_f32_fused(0.0), 0.0);
     }
 
     #[test]

@@ -9,7 +9,7 @@
 
 use std::path::{Path, PathBuf};
 
-use hemopinn_export::write_json;
+use hemopinn_export::{FrozenModel, write_json};
 use serde::de::DeserializeOwned;
 
 use crate::check::ResolveTraces;
@@ -199,18 +199,14 @@ impl RunDir {
     }
 
     /// Writes the frozen network of `problem` at `x`, with `summary` and its card in its
-    /// metadata, into
-    /// `out` (`model.safetensors`, `model.onnx`, `model.f64.onnx`, `model.json`).
+    /// metadata, into `out` (`model.safetensors`, `model.onnx`, `model.f64.onnx`, `model.json`).
     pub fn export(&self, problem: &Problem, x: &[f64], summary: &Summary, out: &Path) -> Result<(), TrainError> {
-        let meta = serde_json::to_value(summary).expect("a summary serialises to JSON");
-        let mut model = problem.freeze(x, meta);
-        model.card = summary.card();
-        Ok(hemopinn_export::write_all(out, &model)?)
+        Ok(hemopinn_export::write_all(out, &freeze(problem, x, summary))?)
     }
 
-    /// Exports this finished run's frozen model into `out` again (the problem rebuilt from the
-    /// checkpoint).
-    pub fn export_to(&self, out: &Path) -> Result<(), TrainError> {
+    /// This finished run's frozen model (the problem rebuilt from the checkpoint), as
+    /// [`RunDir::export`] writes it.
+    pub fn frozen(&self) -> Result<FrozenModel, TrainError> {
         let (checkpoint, summary) = self.load_finished()?;
         let (problem, _) = checkpoint.request().problem()?;
         if checkpoint.x.len() != problem.parameters() {
@@ -220,6 +216,14 @@ impl RunDir {
                 found: checkpoint.x.len(),
             });
         }
-        self.export(&problem, &checkpoint.x, &summary, out)
+        Ok(freeze(&problem, &checkpoint.x, &summary))
     }
+}
+
+/// The frozen network of `problem` at `x`, with `summary` and its card in its metadata.
+fn freeze(problem: &Problem, x: &[f64], summary: &Summary) -> FrozenModel {
+    let meta = serde_json::to_value(summary).expect("a summary serialises to JSON");
+    let mut model = problem.freeze(x, meta);
+    model.card = summary.card();
+    model
 }
