@@ -250,6 +250,28 @@ fn invert_writes_outputs_checkpoints_and_resumes() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(e["co_root_flow_l_min"].as_f64().unwrap() > 0.0 && e["cuff"]["sbp_mmhg"].as_f64().unwrap() > 0.0);
+    // The C kernel from the run and from its model file: the same two files.
+    let (c_run, c_model) = (tmp("export-c-run"), tmp("export-c-model"));
+    for (flag, source, folder) in [("--run", dir, &c_run), ("--model", m, &c_model)] {
+        let o = hemopinn(&[
+            "export",
+            flag,
+            source,
+            "--format",
+            "c",
+            "--out",
+            folder.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for f in ["hemopinn_model.h", "hemopinn_model.c"] {
+        let text = std::fs::read_to_string(c_run.join(f)).unwrap();
+        assert_eq!(text, std::fs::read_to_string(c_model.join(f)).unwrap(), "{f}");
+        assert!(
+            text.contains("hemopinn_summary_f32"),
+            "{f}: the run's model has the summary's sites"
+        );
+    }
     // The model card travels in the file: the run's estimates next to their 90% intervals and
     // every check with its figure, as in summary.json and model.json; trusted only if all pass.
     let card = &e["card"];
@@ -457,6 +479,21 @@ fn export_of_a_missing_or_unfinished_run_is_a_clear_error() {
         String::from_utf8_lossy(&o.stderr).contains("checkpoint"),
         "{}",
         String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(!target.exists(), "nothing is written on failure");
+    let o = hemopinn(&[
+        "export",
+        "--model",
+        "/nonexistent/model.safetensors",
+        "--format",
+        "c",
+        "--out",
+        target.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("--model /nonexistent/model.safetensors"),
+        "{err}"
     );
     assert!(!target.exists(), "nothing is written on failure");
 }
