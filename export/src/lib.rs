@@ -22,6 +22,7 @@ pub mod model;
 #[cfg(feature = "onnx")]
 pub mod onnx;
 pub mod point;
+pub mod summary;
 pub mod tables;
 mod validate;
 pub mod weights;

@@ -1,15 +1,12 @@
 //! What a user wants from a frozen model: the waveform at a site over one cycle, a vessel's
 //! space-time field on a grid, and the clinical summary computed from the fields.
 
+// Pa per mmHg, the models crate's (a test holds them equal), so that the runtime's summary and
+// the training summary agree digit for digit.
+use hemopinn_export::summary::PA_PER_MMHG;
 use serde_json::json;
 
 use crate::{Fields, Model, RuntimeError};
-
-/// Pa per mmHg as the models crate defines it (`hemopinn_models::units::PA_PER_MMHG`: 13.5951
-/// g/cm^3 x 9.80665 m/s^2 x 1 mm; a test holds them equal), so that the runtime's summary and
-/// the training summary agree digit for digit. Not taken from there: the runtime does not
-/// depend on the models crate.
-const PA_PER_MMHG: f64 = 133.322_387_415;
 
 /// Uniform times over one cycle, s.
 pub fn cycle_times(model: &Model, samples: usize) -> Vec<f64> {
@@ -43,10 +40,8 @@ pub fn grid(model: &Model, vessel: usize, nx: usize, nt: usize) -> Result<(Vec<f
     Ok((xs, ts, f))
 }
 
-/// Fewest samples per cycle [`summary`] accepts: 10 ms apart at 60 bpm, so that the sampled
-/// maximum and minimum and the rectangle-rule SV are those of the waveform (with 1-8 samples
-/// the SV came out at a third of the true one).
-pub const MIN_SUMMARY_SAMPLES: usize = 100;
+/// Fewest samples per cycle [`summary`] accepts (`hemopinn_export::summary`).
+pub use hemopinn_export::summary::MIN_SUMMARY_SAMPLES;
 
 /// CO, SV, central (aortic root) and cuff SBP/DBP/MAP from the fields, as JSON (mmHg, L/min,
 /// ml), from `samples` (at least [`MIN_SUMMARY_SAMPLES`]) times over the cycle. CO and SV are

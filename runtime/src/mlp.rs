@@ -248,7 +248,7 @@ unsafe fn network_fma<T: Lane>(layers: &[Dense<T>], x: &[T], y: &mut [T], d_in: 
 
 /// The variable that picks the network's kernel: unset, the fastest this CPU runs; `portable`,
 /// plain multiply-adds (what WebAssembly runs by default); `fused`, fused multiply-adds in
-/// software where the CPU has none (about 10x slower on WebAssembly). The same kernel gives
+/// software where the CPU has none (3-5x slower on WebAssembly, BENCHMARKS.md). The same kernel gives
 /// the same bits on x86-64, ARM64 and WebAssembly (`docs/edge.md`).
 pub const KERNEL_VARIABLE: &str = "HEMOPINN_RUNTIME_KERNEL";
 

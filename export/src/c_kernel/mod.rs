@@ -22,12 +22,9 @@ use crate::{ExportError, weights, write_atomic};
 /// The files of a C export.
 pub const C_FILES: [&str; 2] = ["hemopinn_model.h", "hemopinn_model.c"];
 
-/// Fewest samples per cycle the kernel's summary accepts (as the candle runtime's
-/// `MIN_SUMMARY_SAMPLES`, which a test holds equal).
-pub const MIN_SUMMARY_SAMPLES: usize = 100;
-
-/// The sites the clinical summary reads; without both the kernel has no summary functions.
-pub const SUMMARY_SITES: [&str; 2] = ["aortic_root", "cuff"];
+/// The summary's fewest samples and sites, as the candle runtime's (without both sites the
+/// kernel has no summary functions).
+pub use crate::summary::{MIN_SUMMARY_SAMPLES, SUMMARY_SITES};
 
 /// The two files' text.
 #[derive(Debug, Clone, PartialEq, Eq)]

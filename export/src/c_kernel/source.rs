@@ -10,6 +10,7 @@ use std::fmt::Write;
 
 use super::Kernel;
 use super::literal::Real;
+use crate::summary::PA_PER_MMHG;
 
 /// The evaluation of one precision. `@T@` is the type, `@S@` the names' suffix, `@M@` the
 /// `math.h` suffix.
@@ -234,16 +235,4 @@ fn tables(k: &Kernel, real: Real) -> String {
         let _ = writeln!(c, "static const {t} {name}_{s} = {};", real.literal(v));
     }
     c
-}
-
-/// Pa per mmHg, as the models crate and the candle runtime define it (13.5951 g/cm^3 x 9.80665
-/// m/s^2 x 1 mm; the runtime's tests hold the three equal).
-pub(super) const PA_PER_MMHG: f64 = 133.322_387_415;
-
-#[cfg(all(test, feature = "evaluate"))]
-mod tests {
-    #[test]
-    fn mmhg_is_the_models_crates() {
-        assert_eq!(super::PA_PER_MMHG, hemopinn_models::units::PA_PER_MMHG);
-    }
 }
