@@ -17,6 +17,7 @@ use crate::physics::Wall;
 pub(super) type Interior = Vec<Vec<(f64, f64)>>;
 
 /// Per-point constant tensors of the batch.
+#[derive(Clone)]
 pub(super) struct Batch {
     pub(super) inputs: Inputs,
     pub(super) points: Points,

@@ -11,7 +11,7 @@ use burn::tensor::Tensor;
 use super::Problem;
 use super::design::Batch;
 use super::terms::Terms;
-use crate::network::{Net, tensor, values};
+use crate::network::{Net, Outputs, tensor, values};
 
 /// Loss value, its terms (unweighted) and the gradient.
 #[derive(Debug, Clone)]
@@ -46,10 +46,54 @@ impl Problem {
         let np = self.shape.parameters();
         let prec = self.settings.precision;
         let net = Net::new(&self.shape, &x[..np], &self.device, prec);
-        let extra = (self.extra_len > 0)
-            .then(|| tensor(x[np..].to_vec(), [self.extra_len, 1], &self.device, prec).require_grad());
+        let extra = self.extra_leaf(x);
         let out = net.forward(&b.inputs);
-        let residuals = self.residuals(b, &out, extra.as_ref());
+        let share = self.share(b, &out, extra.as_ref());
+        let mut values_out = [0.0; 7];
+        for (i, term) in share.terms.iter().enumerate() {
+            if let Some(t) = term {
+                values_out[i] = values(t.clone())[0];
+            }
+        }
+        let loss = values(share.total.clone())[0];
+        let grads = share.total.backward();
+        let mut gradient = net.gradient(&grads);
+        gradient.extend(self.extra_gradient(extra.as_ref(), &grads));
+        Evaluation {
+            loss,
+            terms: Terms::from_array(values_out),
+            gradient,
+        }
+    }
+
+    /// The tracked tensor of the parameters after the network's (physics thetas and outlet
+    /// flow coefficients), none when there are none.
+    pub(super) fn extra_leaf(&self, x: &[f64]) -> Option<Tensor<2>> {
+        let np = self.shape.parameters();
+        (self.extra_len > 0).then(|| {
+            tensor(
+                x[np..].to_vec(),
+                [self.extra_len, 1],
+                &self.device,
+                self.settings.precision,
+            )
+            .require_grad()
+        })
+    }
+
+    /// The gradient of the parameters after the network's from `grads`.
+    pub(super) fn extra_gradient(&self, extra: Option<&Tensor<2>>, grads: &burn::tensor::Gradients) -> Vec<f64> {
+        extra.map_or_else(Vec::new, |e| {
+            let dims = e.dims();
+            e.grad(grads).map(values).unwrap_or_else(|| vec![0.0; dims[0]])
+        })
+    }
+
+    /// The share of batch `b` in the loss as tensors, from the network's outputs `out` there:
+    /// the weighted total and each term's (unweighted) share, none where `b` holds no rows
+    /// of the term.
+    pub(super) fn share(&self, b: &Batch, out: &Outputs, extra: Option<&Tensor<2>>) -> Share {
+        let residuals = self.residuals(b, out, extra);
         // The PDE terms' rows are split between the halves; every other term lies in one.
         let pde_rows = Terms {
             momentum: Some(self.batch.n_interior),
@@ -58,7 +102,7 @@ impl Problem {
         };
         let weights = self.settings.weights.into_array();
         let mut total: Option<Tensor<1>> = None;
-        let mut values_out = [0.0; 7];
+        let mut terms: [Option<Tensor<1>>; 7] = Default::default();
         for (i, (r, rows)) in residuals
             .into_array()
             .into_iter()
@@ -69,25 +113,24 @@ impl Problem {
             let [own_rows, cols] = r.dims();
             let count = rows.unwrap_or(own_rows) * cols;
             let sq = r.square().sum().mul_scalar(1.0 / count as f64);
-            values_out[i] = values(sq.clone())[0];
+            terms[i] = Some(sq.clone());
             let weighted = sq.mul_scalar(weights[i]);
             total = Some(match total {
                 Some(s) => s + weighted,
                 None => weighted,
             });
         }
-        let total = total.expect("each half holds the rows of some term");
-        let loss = values(total.clone())[0];
-        let grads = total.backward();
-        let mut gradient = net.gradient(&grads);
-        if let Some(e) = &extra {
-            let dims = e.dims();
-            gradient.extend(e.grad(&grads).map(values).unwrap_or_else(|| vec![0.0; dims[0]]));
-        }
-        Evaluation {
-            loss,
-            terms: Terms::from_array(values_out),
-            gradient,
+        Share {
+            total: total.expect("each half holds the rows of some term"),
+            terms,
         }
     }
+}
+
+/// A batch's share in the loss as tensors ([`Problem::share`]).
+pub(super) struct Share {
+    /// The weighted sum of the terms' shares.
+    pub(super) total: Tensor<1>,
+    /// Each term's unweighted share, in [`Terms`]' order; none where the batch has no rows.
+    pub(super) terms: [Option<Tensor<1>>; 7],
 }

@@ -61,6 +61,7 @@ mod settings;
 mod terms;
 #[cfg(test)]
 mod tests;
+mod together;
 
 pub use adaptive::{ADAPTIVE_POOL_FACTOR, ADAPTIVE_UNIFORM_SHARE};
 use design::{Batch, Interior, build_batch, latin_interior};
@@ -101,6 +102,7 @@ struct NodePlan {
 }
 
 /// The PINN problem of one patient.
+#[derive(Clone)]
 pub struct Problem {
     /// The patient-scaled truncated tree (its inflow is the template at lambda_u = 1).
     pub tree: Tree,

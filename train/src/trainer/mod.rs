@@ -19,6 +19,7 @@
 //! sizes, SSBroyden2's inverse Hessian = I): the parameters and the iteration count carry
 //! over, the curvature model does not (a 2.8k x 2.8k matrix per checkpoint is 63 MB).
 
+mod batcher;
 mod objective;
 mod record;
 mod run;
@@ -27,6 +28,7 @@ mod schedule;
 mod tests;
 
 pub use crate::settle::{SETTLE, SegmentEnd, Settle};
+pub use batcher::{BatchCounts, Batcher, Evaluator, Member};
 pub use record::{Monitor, Phase, Record, Unmonitored};
-pub use run::{SELECTION_DENSITY, Trained, train};
+pub use run::{SELECTION_DENSITY, Trained, train, train_with};
 pub use schedule::{DEFAULT_ADAPTIVE, DEFAULT_CUFF_DECADES, DEFAULT_REDRAW_EVERY, Schedule, XAVIER_RPROP};

@@ -1,8 +1,10 @@
 //! The problem as an optimiser objective: the loss and its gradient on the current design, the
 //! held parameters masked, and a [`Record`] of every accepted iterate for the [`Monitor`].
 
+use std::sync::Arc;
 use std::time::Instant;
 
+use super::batcher::Member;
 use super::record::{Monitor, Phase, Record};
 use crate::optim::Objective;
 use crate::problem::{Problem, Terms};
@@ -11,7 +13,9 @@ use crate::problem::{Problem, Terms};
 pub(super) struct RecordingObjective<'a> {
     pub(super) problem: &'a Problem,
     /// The current segment's design when it is not the problem's own.
-    pub(super) segment: Option<Problem>,
+    pub(super) segment: Option<Arc<Problem>>,
+    /// With a batcher: this training's place in it and the problem shared with it.
+    pub(super) shared: Option<(Member, Arc<Problem>)>,
     pub(super) monitor: &'a mut dyn Monitor,
     pub(super) phase: Phase,
     /// Parameters held fixed (gradient masked): the projected multipliers' thetas.
@@ -27,13 +31,16 @@ pub(super) struct RecordingObjective<'a> {
 impl RecordingObjective<'_> {
     /// The design being trained on.
     pub(super) fn design(&self) -> &Problem {
-        self.segment.as_ref().unwrap_or(self.problem)
+        self.segment.as_deref().unwrap_or(self.problem)
     }
 }
 
 impl Objective for RecordingObjective<'_> {
     fn value_and_gradient(&mut self, x: &[f64], g: &mut [f64]) -> f64 {
-        let e = self.design().evaluate(x);
+        let e = match &self.shared {
+            Some((member, problem)) => member.evaluate(self.segment.as_ref().unwrap_or(problem), x),
+            None => self.design().evaluate(x),
+        };
         g.copy_from_slice(&e.gradient);
         if self.phase == Phase::Rprop {
             // The warm-up fits the fields at the prior lambdas: Rprop's sign steps would drive

@@ -2,8 +2,10 @@
 //! (each one projected onto the data's fit at its start, trained on its own design, and its
 //! best iterate put up for selection and for the settled stop), then the answer.
 
+use std::sync::Arc;
 use std::time::Instant;
 
+use super::batcher::Evaluator;
 use super::objective::RecordingObjective;
 use super::record::{Monitor, Phase, Record};
 use super::schedule::Schedule;
@@ -49,7 +51,20 @@ pub struct Trained {
 /// answer is the segment-best iterate with the lowest loss on an independent dense design
 /// (the training losses of different designs are not comparable).
 pub fn train(problem: &Problem, x0: Vec<f64>, done: usize, schedule: &Schedule, monitor: &mut dyn Monitor) -> Trained {
-    let mut run = Run::new(problem, x0, done, schedule, monitor);
+    train_with(problem, x0, done, schedule, monitor, &Evaluator::Alone)
+}
+
+/// [`train`] with the loss evaluated as `evaluator` says: with a batcher, together with the
+/// other trainings that share it (on the CPU backend the same result, to the bit).
+pub fn train_with(
+    problem: &Problem,
+    x0: Vec<f64>,
+    done: usize,
+    schedule: &Schedule,
+    monitor: &mut dyn Monitor,
+    evaluator: &Evaluator,
+) -> Trained {
+    let mut run = Run::new(problem, x0, done, schedule, monitor, evaluator);
     run.warm_up();
     run.start_segments();
     for end in run.segment_ends() {
@@ -109,6 +124,7 @@ impl<'a> Run<'a> {
         done: usize,
         schedule: &'a Schedule,
         monitor: &'a mut dyn Monitor,
+        evaluator: &Evaluator,
     ) -> Self {
         let redraws = schedule.redraw_points();
         // Selection among segment-best iterates, on a design independent of every training one.
@@ -123,6 +139,10 @@ impl<'a> Run<'a> {
             objective: RecordingObjective {
                 problem,
                 segment: None,
+                shared: match evaluator {
+                    Evaluator::Alone => None,
+                    Evaluator::Together(batcher) => Some((batcher.join(), Arc::new(problem.clone()))),
+                },
                 monitor,
                 phase: Phase::Rprop,
                 held: 0..0,
@@ -214,7 +234,7 @@ impl<'a> Run<'a> {
             }
         }
         let k = self.redraws.iter().filter(|&&r| r <= from).count();
-        self.objective.segment = self.design(k, &self.x);
+        self.objective.segment = self.design(k, &self.x).map(Arc::new);
         let (out, carried) =
             SsBroyden::default().run_from(&mut self.objective, &self.x, end - from, self.carried.take());
         self.reason = out.reason;

@@ -262,3 +262,51 @@ fn a_schedule_recorded_without_its_rule_reads_as_the_rule_it_ran_with() {
     assert_eq!(old.settle, crate::settle::SETTLE_STRICT);
     assert_ne!(old, schedule, "records of the two rules are not mixed");
 }
+
+/// Three trainings on three threads sharing one batcher (two patients, two modes, segmented
+/// with projections) end where each ends alone, to the bit, and their evaluations were
+/// batched.
+#[test]
+fn trainings_sharing_a_batcher_end_where_each_ends_alone() {
+    let older = Patient {
+        id: "older".into(),
+        age_years: 67.0,
+        cuff_sbp_mmhg: 152.0,
+        cuff_dbp_mmhg: 78.0,
+        ..Patient::default_patient()
+    };
+    let settings = small(Weights::splat(1.0)).settings;
+    let problems: Vec<Problem> = [
+        (Patient::default_patient(), Mode::Validation),
+        (older.clone(), Mode::Validation),
+        (older, Mode::Clinical),
+    ]
+    .into_iter()
+    .map(|(patient, mode)| Problem::for_patient(&patient, mode, settings).unwrap().0)
+    .collect();
+    let alone: Vec<Trained> = problems
+        .iter()
+        .map(|p| train(p, p.initial(), 0, &SEGMENTED, &mut Unmonitored))
+        .collect();
+    let evaluator = Evaluator::together();
+    let together: Vec<Trained> = std::thread::scope(|scope| {
+        let runs: Vec<_> = problems
+            .iter()
+            .map(|p| {
+                let evaluator = &evaluator;
+                scope.spawn(move || train_with(p, p.initial(), 0, &SEGMENTED, &mut Unmonitored, evaluator))
+            })
+            .collect();
+        runs.into_iter().map(|r| r.join().unwrap()).collect()
+    });
+    for (a, t) in alone.iter().zip(&together) {
+        assert_eq!(a.x, t.x);
+        assert_eq!(a.loss.to_bits(), t.loss.to_bits());
+        assert_eq!(a.evaluations, t.evaluations);
+    }
+    let counts = evaluator.counts().unwrap();
+    let evaluations: usize = together.iter().map(|t| t.evaluations).sum();
+    // The batcher saw every training evaluation (the selection's are made directly).
+    assert_eq!(counts.evaluations, evaluations);
+    assert!(counts.largest >= 2, "no two evaluations shared a batch: {counts:?}");
+}

@@ -11,6 +11,10 @@
 
 use burn::tensor::{DType, Device, FloatDType, Tensor, TensorData};
 
+pub mod batched;
+
+pub use batched::Nets;
+
 /// Network shape.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shape {
@@ -79,7 +83,7 @@ const TANH_CLAMP: f64 = 20.0;
 /// of 22 (f64), 7 instead of 17 (f32) (`cargo bench -p hemopinn-train --bench network`).
 /// Exact to rounding: against libm's tanh the absolute error is at most 1.5 ulp of 1 (3.3e-16
 /// in f64, 1.8e-7 in f32, over z in [-25, 25]).
-fn tanh(z: Tensor<2>) -> Tensor<2> {
+fn tanh<const D: usize>(z: Tensor<D>) -> Tensor<D> {
     z.clamp(-TANH_CLAMP, TANH_CLAMP)
         .mul_scalar(2.0)
         .exp()
@@ -87,6 +91,27 @@ fn tanh(z: Tensor<2>) -> Tensor<2> {
         .recip()
         .mul_scalar(-2.0)
         .add_scalar(1.0)
+}
+
+/// The layers on the network's input and its two tangent directions (value, d/dx, d/dt of
+/// the input features): for z = a W + b, a' = tanh z, s = 1 - a'^2, each tangent t becomes
+/// (t W) * s; the output layer is affine. Rank 2 is one network on N x F inputs, rank 3 is P
+/// networks at once, each on its own N x F block ([`batched`]): the same operations, so each
+/// network's rows come out the same either way.
+fn layers<const D: usize>(weights: &[Tensor<D>], biases: &[Tensor<D>], input: [Tensor<D>; 3]) -> [Tensor<D>; 3] {
+    let [mut a, mut tx, mut tt] = input;
+    let last = weights.len() - 1;
+    for (l, (w, b)) in weights.iter().zip(biases).enumerate() {
+        let z = a.matmul(w.clone()) + b.clone();
+        if l == last {
+            return [z, tx.matmul(w.clone()), tt.matmul(w.clone())];
+        }
+        a = tanh(z);
+        let s = a.clone().mul(a.clone()).neg().add_scalar(1.0);
+        tx = tx.matmul(w.clone()).mul(s.clone());
+        tt = tt.matmul(w.clone()).mul(s);
+    }
+    unreachable!("the network has an output layer")
 }
 
 /// Network outputs at the points: raw outputs (u_hat, p_hat) and their x and t derivatives.
@@ -217,7 +242,7 @@ impl Precision {
 }
 
 /// A constant tensor of the given precision from f64 values.
-pub fn tensor(values: Vec<f64>, shape: [usize; 2], device: &Device, precision: Precision) -> Tensor<2> {
+pub fn tensor<const D: usize>(values: Vec<f64>, shape: [usize; D], device: &Device, precision: Precision) -> Tensor<D> {
     let data = match precision {
         Precision::F64 => TensorData::new(values, shape),
         Precision::F32 => TensorData::new(values.into_iter().map(|v| v as f32).collect::<Vec<f32>>(), shape),
@@ -343,25 +368,16 @@ impl Net {
         let n = x.len();
         let e = x.onehot.clone().matmul(self.embedding.clone());
         let zero = Tensor::<2>::zeros([n, 1], (&x.features.device(), x.precision.dtype()));
-        let mut a = Tensor::cat(vec![x.features.clone(), e], 1);
-        let mut tx = Tensor::cat(vec![x.d_dx.clone(), zero.clone()], 1);
-        let mut tt = Tensor::cat(vec![x.d_dt.clone(), zero], 1);
-        let last = self.weights.len() - 1;
-        for (l, (w, b)) in self.weights.iter().zip(&self.biases).enumerate() {
-            let z = a.matmul(w.clone()) + b.clone();
-            if l == last {
-                return Outputs {
-                    value: z,
-                    d_dx: tx.matmul(w.clone()),
-                    d_dt: tt.matmul(w.clone()),
-                };
-            }
-            a = tanh(z);
-            let s = a.clone().mul(a.clone()).neg().add_scalar(1.0);
-            tx = tx.matmul(w.clone()).mul(s.clone());
-            tt = tt.matmul(w.clone()).mul(s);
-        }
-        unreachable!("the network has an output layer")
+        let [value, d_dx, d_dt] = layers(
+            &self.weights,
+            &self.biases,
+            [
+                Tensor::cat(vec![x.features.clone(), e], 1),
+                Tensor::cat(vec![x.d_dx.clone(), zero.clone()], 1),
+                Tensor::cat(vec![x.d_dt.clone(), zero], 1),
+            ],
+        );
+        Outputs { value, d_dx, d_dt }
     }
 
     /// The gradient of the last backward pass, flattened like the parameter vector.
