@@ -7,12 +7,12 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use hemopinn_train::network::Precision;
+use hemopinn_train::network::{Backend, Precision};
 use hemopinn_train::problem::Init;
 use hemopinn_train::problem::{Mode, Settings};
 use hemopinn_train::study::report::Report;
 use hemopinn_train::study::{StudyConfig, StudyMethods, SubjectResult, load_cohort};
-use hemopinn_train::trainer::Schedule;
+use hemopinn_train::trainer::{Evaluator, Schedule};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::prior_args::PriorArgs;
@@ -42,8 +42,13 @@ pub struct Args {
     methods: StudyMethods,
     /// Subjects solved at once (a PINN uses two cores when they are free: `--jobs 1` on a
     /// 2-core machine).
-    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=256))]
+    #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..=256), conflicts_with = "batch")]
     jobs: u64,
+    /// Solve this many subjects at once with their PINN trainings evaluated as one batch (one
+    /// batched network over the P patients: what fills a GPU, `--backend wgpu`); each answer
+    /// is the one it has alone, to the bit on the CPU backend.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=1024))]
+    batch: Option<u64>,
     /// Most optimiser iterations of the classical baseline per subject (Brent in validation
     /// mode: one forward solve each; Gauss-Newton steps in clinical mode: seven solves, two at
     /// a time) [default: 60 in validation mode, 20 in clinical mode].
@@ -71,6 +76,10 @@ pub struct Args {
     /// Tensor precision of each PINN's network and loss: f32 (speed) or f64 (the reference).
     #[arg(long, default_value_t = Settings::default().precision)]
     precision: Precision,
+    /// Tensor backend of the PINNs: flex (CPU) or wgpu (GPU, f32 only; a build with
+    /// `--features wgpu`).
+    #[arg(long, default_value = "flex")]
+    backend: Backend,
     /// Keep each subject's tree fitted at the prior (by default both methods refit it at
     /// their answer and invert again until CO moves < 0.5% and cSBP < 0.5 mmHg).
     #[arg(long)]
@@ -105,6 +114,7 @@ pub fn run(args: &Args) -> Result<()> {
         init: args.init,
         use_radial: args.prior.use_radial(),
         precision: args.precision,
+        backend: args.backend,
         self_consistent: if args.tree_at_prior {
             None
         } else {
@@ -125,10 +135,17 @@ pub fn run(args: &Args) -> Result<()> {
             bar.set_message(format!("last: {} CO {:.2} vs {:.2}", r.id, e.co_l_min, r.true_co_l_min));
         }
     };
-    let jobs = args.jobs as usize;
-    let results = hemopinn_train::study::run(&patients, &config, jobs, &args.out.join("subjects"), &on_subject);
+    let (jobs, evaluator) = match args.batch {
+        Some(p) => (p as usize, Evaluator::together()),
+        None => (args.jobs as usize, Evaluator::Alone),
+    };
+    let subjects = args.out.join("subjects");
+    let results = hemopinn_train::study::run(&patients, &config, jobs, &evaluator, &subjects, &on_subject);
     bar.finish_and_clear();
     let mut report = Report::new(results?, &config, jobs, start.elapsed().as_secs_f64());
+    if let Some(counts) = evaluator.counts() {
+        report = report.with_batches(counts);
+    }
     // A cohort folder may say where its truth comes from (`hemopinn cohort external` does).
     if let Ok(truth) = std::fs::read_to_string(args.cohort.join("TRUTH.txt")) {
         report = report.with_truth(truth.trim());

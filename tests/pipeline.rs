@@ -11,10 +11,11 @@ use common::{hemopinn, read_json, stderr, tmp};
 use hemopinn_models::patient::{Known, Patient};
 use hemopinn_train::classical::default_max_iters;
 use hemopinn_train::inversion::{Memory, Method, Outcome, Plan, Refine, Request, invert};
+use hemopinn_train::network::Backend;
 use hemopinn_train::posterior::Prior;
 use hemopinn_train::problem::{Init, Mode, Settings};
 use hemopinn_train::study::{Estimate, StudyConfig, StudyMethods, subject};
-use hemopinn_train::trainer::{DEFAULT_REDRAW_EVERY, Schedule, Unmonitored};
+use hemopinn_train::trainer::{DEFAULT_REDRAW_EVERY, Evaluator, Schedule, Unmonitored};
 use serde_json::Value;
 
 /// Interior points per vessel of the second training (a short Xavier run fails its checks).
@@ -170,8 +171,9 @@ fn the_command_line_the_study_and_the_pipeline_in_memory_give_one_answer() {
         use_radial: false,
         precision: Settings::default().precision,
         self_consistent: None,
+        backend: Backend::Flex,
     };
-    let study = subject(&patient, &config).unwrap();
+    let study = subject(&patient, &config, &Evaluator::Alone).unwrap();
     assert_same(
         "PINN: study against memory",
         &json(study.pinn.as_ref().unwrap()),

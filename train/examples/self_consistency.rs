@@ -13,7 +13,7 @@ use hemopinn_train::inversion::self_consistent::{
 };
 use hemopinn_train::inversion::{Memory, Plan, Request, invert, invert_classical};
 use hemopinn_train::problem::Mode;
-use hemopinn_train::trainer::Unmonitored;
+use hemopinn_train::trainer::{Evaluator, Unmonitored};
 
 /// The full tree at `answer` minus it, as one cell: cuff SBP/DBP, central SBP/DBP.
 fn cells(f: &FullTreeCheck) -> String {
@@ -63,7 +63,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             .into_pinn()
             .expect("the PINN's plan answers with a PINN");
         let was = before(&first)?;
-        let (last, c) = pinn_fixed_point(first, &request.schedule, &settled)?;
+        let (last, c) = pinn_fixed_point(first, &request.schedule, &settled, &Evaluator::Alone)?;
         println!("| {name} | pinn | {was} | {} |", after(&c, &last, last.wall_s));
     }
     Ok(())

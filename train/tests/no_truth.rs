@@ -8,7 +8,7 @@ use hemopinn_train::classical::default_max_iters;
 use hemopinn_train::inversion::{Request, invert_classical, train_on};
 use hemopinn_train::pretrained::initial_point;
 use hemopinn_train::problem::Mode;
-use hemopinn_train::trainer::Unmonitored;
+use hemopinn_train::trainer::{Evaluator, Unmonitored};
 
 /// The default patient with `[known]` values far from its prior (SV 40% above it, resistance
 /// halved, compliance doubled).
@@ -72,7 +72,15 @@ fn pinn_clinical_training_is_bit_identical_with_and_without_known() {
         request.schedule.ssbroyden = 10;
         let (problem, scaling) = request.problem().unwrap();
         let x0 = initial_point(&problem).unwrap();
-        let fit = train_on(problem, scaling, x0, 0, &request.schedule, &mut Unmonitored);
+        let fit = train_on(
+            problem,
+            scaling,
+            x0,
+            0,
+            &request.schedule,
+            &mut Unmonitored,
+            &Evaluator::Alone,
+        );
         (fit.problem.clinical(&fit.trained.x), fit.trained.x)
     };
     let (with, without) = (short(with_truth()), short(Patient::default_patient()));

@@ -325,6 +325,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(study::study_patients, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_finished, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_subject, m)?)?;
+    m.add_function(wrap_pyfunction!(study::study_together, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_write_record, m)?)?;
     m.add_function(wrap_pyfunction!(study::study_report, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

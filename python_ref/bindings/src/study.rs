@@ -5,12 +5,13 @@
 
 use std::path::PathBuf;
 
+use hemopinn_models::patient::Patient;
 use hemopinn_train::posterior::{Prior, PriorField};
 use hemopinn_train::problem::Init;
 use hemopinn_train::problem::Mode;
 use hemopinn_train::study::report::Report;
 use hemopinn_train::study::{self, StudyConfig, StudyMethods, SubjectResult};
-use hemopinn_train::trainer::Schedule;
+use hemopinn_train::trainer::{Evaluator, Schedule};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 
@@ -158,9 +159,47 @@ pub fn study_subject<'py>(
         .build()
         .map_err(value_error)?;
     let record = py
-        .detach(|| pool.install(|| study::subject(&patient, &config)))
+        .detach(|| pool.install(|| study::subject(&patient, &config, &Evaluator::Alone)))
         .map_err(value_error)?;
     to_py(py, &record)
+}
+
+/// Inverts `patients` at once with the study's methods, one thread each, their PINN
+/// trainings' losses evaluated as one batch (`hemopinn validate --batch`), on `threads`
+/// threads of compute (a Ray task's cores), and returns their records in order: each the same
+/// as `study_subject`'s for its patient (wall times aside). A subject that fails fails the
+/// call, naming it.
+#[pyfunction]
+#[pyo3(signature = (patients, config, threads = 1))]
+pub fn study_together<'py>(
+    py: Python<'py>,
+    patients: &Bound<'py, PyList>,
+    config: &Bound<'py, PyAny>,
+    threads: usize,
+) -> PyResult<Bound<'py, PyList>> {
+    if threads == 0 {
+        return Err(value_error("threads = 0: a batch needs at least one thread"));
+    }
+    let patients: Vec<Patient> = patients
+        .iter()
+        .map(|p| patient_from(py, Some(&p)))
+        .collect::<PyResult<_>>()?;
+    if patients.is_empty() {
+        return Err(value_error("patients is empty: a batch needs at least one patient"));
+    }
+    let config: StudyConfig = from_python(py, config, "study config")?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(value_error)?;
+    let records = py
+        .detach(|| pool.install(|| study::together(&patients, &config)))
+        .map_err(value_error)?;
+    let out = PyList::empty(py);
+    for r in &records {
+        out.append(to_py(py, r)?)?;
+    }
+    Ok(out)
 }
 
 /// Writes a record (a dict as `study_subject` returns it) to `subjects_dir/ID.json`

@@ -26,7 +26,7 @@ pub use at_answer::{AtAnswer, scaled_for};
 pub use baseline::{ClassicalFit, invert_classical};
 pub use outcome::{Answer, Outcome};
 pub use pinn::{PinnAnswer, PinnFit, train_on};
-pub use pipeline::{Plan, Refine, invert};
+pub use pipeline::{Plan, Refine, invert, invert_with};
 pub use request::{Method, Request};
 pub use sink::{Memory, Refinement, Sink, Start};
 pub use summary::{CLINICAL_MISFIT_SDS, ClassicalRun, LossReport, PinnRun, SUMMARY_VERSION, Summary, TrainingFacts};

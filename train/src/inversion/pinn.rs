@@ -6,7 +6,7 @@ use hemopinn_models::patient::scaling::Scaling;
 
 use super::assessment::{Assessment, Rejected};
 use crate::problem::Problem;
-use crate::trainer::{Monitor, Schedule, Trained, train};
+use crate::trainer::{Evaluator, Monitor, Schedule, Trained, train_with};
 
 /// A network trained for a request.
 pub struct PinnFit {
@@ -21,7 +21,7 @@ pub struct PinnFit {
 }
 
 /// Trains `problem`'s PINN from `x0` on `schedule`, `done` of its iterations having been run
-/// already (0 for a fresh start).
+/// already (0 for a fresh start), its loss evaluated as `evaluator` says.
 pub fn train_on(
     problem: Problem,
     scaling: Scaling,
@@ -29,9 +29,10 @@ pub fn train_on(
     done: usize,
     schedule: &Schedule,
     monitor: &mut dyn Monitor,
+    evaluator: &Evaluator,
 ) -> PinnFit {
     let start = Instant::now();
-    let trained = train(&problem, x0, done, schedule, monitor);
+    let trained = train_with(&problem, x0, done, schedule, monitor, evaluator);
     PinnFit {
         problem,
         scaling,

@@ -22,6 +22,7 @@ use crate::classical::default_max_iters;
 use crate::optim::StopReason;
 use crate::pretrained::initial_point;
 use crate::problem::{Mode, Problem, Settings};
+use crate::trainer::Evaluator;
 
 /// When a PINN whose first network fails its checks is trained again on a denser design.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -95,8 +96,20 @@ impl Plan {
 /// by the sink is [`TrainError::Interrupted`], one whose loss became non-finite
 /// [`TrainError::NonFinite`]; in both the sink has seen the training end.
 pub fn invert<S: Sink>(request: &Request, plan: &Plan, sink: &mut S) -> Result<Outcome, TrainError> {
+    invert_with(request, plan, sink, &Evaluator::Alone)
+}
+
+/// [`invert`] with every PINN training's loss evaluated as `evaluator` says (with a batcher,
+/// together with the other inversions that share it; on the CPU backend the same outcome, to
+/// the bit).
+pub fn invert_with<S: Sink>(
+    request: &Request,
+    plan: &Plan,
+    sink: &mut S,
+    evaluator: &Evaluator,
+) -> Result<Outcome, TrainError> {
     let outcome = match plan.method {
-        Method::Pinn => pinn(request, plan, sink)?,
+        Method::Pinn => pinn(request, plan, sink, evaluator)?,
         Method::Classical => classical(request, plan)?,
     };
     sink.finished(&outcome)?;
@@ -130,7 +143,7 @@ struct Stage {
 
 /// The PINN: trained from the sink's start, trained again on a denser design when its first
 /// network fails a check (once), refitted when the plan asks.
-fn pinn<S: Sink>(request: &Request, plan: &Plan, sink: &mut S) -> Result<Outcome, TrainError> {
+fn pinn<S: Sink>(request: &Request, plan: &Plan, sink: &mut S, evaluator: &Evaluator) -> Result<Outcome, TrainError> {
     if plan.self_consistent.is_some() && !sink.keeps_refitted_trees() {
         return Err(TrainError::setting(
             "self-consistent tree",
@@ -141,7 +154,7 @@ fn pinn<S: Sink>(request: &Request, plan: &Plan, sink: &mut S) -> Result<Outcome
     let (problem, scaling) = request.problem()?;
     let start = sink.start(&problem)?;
     let refined_already = start.refinement.is_some();
-    let first = stage(request, problem, scaling, start, sink)?;
+    let first = stage(request, problem, scaling, start, sink, evaluator)?;
     let (request, stage) = if first.answer.assessment.trusted() || plan.refine.points == 0 || refined_already {
         (request.clone(), first)
     } else {
@@ -169,13 +182,13 @@ fn pinn<S: Sink>(request: &Request, plan: &Plan, sink: &mut S) -> Result<Outcome
             refinement: Some(refinement),
             ..Start::default()
         };
-        let second = stage(&denser, problem, scaling, start, sink)?;
+        let second = stage(&denser, problem, scaling, start, sink, evaluator)?;
         (denser, second)
     };
     let Stage { answer, facts } = stage;
     let (answer, consistency) = match &plan.self_consistent {
         Some(settled) => {
-            let (a, c) = pinn_fixed_point(answer, &request.schedule, settled)?;
+            let (a, c) = pinn_fixed_point(answer, &request.schedule, settled, evaluator)?;
             (a, Some(c))
         }
         None => (answer, None),
@@ -204,6 +217,7 @@ fn stage<S: Sink>(
     scaling: Scaling,
     start: Start,
     sink: &mut S,
+    evaluator: &Evaluator,
 ) -> Result<Stage, TrainError> {
     let x0 = match start.x.clone() {
         Some(x) if x.len() == problem.parameters() => x,
@@ -218,7 +232,7 @@ fn stage<S: Sink>(
     };
     sink.started(&problem, &x0, start.done);
     let schedule = start.schedule(&request.schedule);
-    let mut fit = train_on(problem, scaling, x0, start.done, &schedule, sink);
+    let mut fit = train_on(problem, scaling, x0, start.done, &schedule, sink, evaluator);
     sink.trained(&fit.trained)?;
     let trained = &fit.trained;
     // Iterations done: the last finite record's (a non-finite iterate is not kept).

@@ -24,7 +24,7 @@ use super::pinn::{PinnAnswer, train_on};
 use crate::TrainError;
 use crate::classical::classical_inverse_from;
 use crate::problem::{Clinical, Mode, Problem};
-use crate::trainer::{Schedule, Unmonitored};
+use crate::trainer::{Evaluator, Schedule, Unmonitored};
 
 /// Largest relative CO change of a settled refit.
 pub const CO_TOLERANCE: f64 = 0.005;
@@ -285,12 +285,21 @@ pub fn pinn_fixed_point(
     first: PinnAnswer,
     schedule: &Schedule,
     settled: &Settled,
+    evaluator: &Evaluator,
 ) -> Result<(PinnAnswer, SelfConsistency), TrainError> {
     let first_s = first.wall_s;
     let warm = Schedule { rprop: 0, ..*schedule };
     let (mut refined, c) = fixed_point(first, settled, |problem, previous| {
         let x0 = previous.fit.trained.x.clone();
-        let mut fit = train_on(problem, previous.fit.scaling.clone(), x0, 0, &warm, &mut Unmonitored);
+        let mut fit = train_on(
+            problem,
+            previous.fit.scaling.clone(),
+            x0,
+            0,
+            &warm,
+            &mut Unmonitored,
+            evaluator,
+        );
         let field = fit.trained.field_check.take();
         let started = Instant::now();
         let assessment = assess(&fit.problem, &fit.trained.x, field)?;

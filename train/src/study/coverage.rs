@@ -169,6 +169,7 @@ mod tests {
             use_radial: true,
             precision: crate::network::Precision::F64,
             self_consistent: None,
+            backend: Default::default(),
         };
         let report = Report::new(results, &config, 1, 3.0);
         assert!(report.pinn.is_none() && report.pinn_minus_classical.is_none());

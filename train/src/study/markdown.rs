@@ -307,11 +307,20 @@ impl Report {
     /// The sentence on how this invocation's wall time relates to the subjects' records.
     fn invocation(&self) -> String {
         let reused = self.per_subject.iter().filter(|r| r.reused).count();
-        let jobs = if self.jobs == 1 {
+        let mut jobs = if self.jobs == 1 {
             "1 job".to_string()
         } else {
             format!("{} jobs", self.jobs)
         };
+        if let Some(b) = &self.batched {
+            jobs += &format!(
+                "; the PINN trainings batched: {} evaluations in {} batches, {:.1} a batch on average, at most {}",
+                b.evaluations,
+                b.batches,
+                b.mean_batch(),
+                b.largest
+            );
+        }
         let wall_s = self.total_wall_s;
         if reused == 0 {
             format!("Wall time {wall_s:.1} s ({jobs}).")

@@ -14,13 +14,13 @@ use crate::TrainError;
 use crate::check::{FitCheck, PhysicsCheck};
 use crate::classical::Classical;
 use crate::inversion::self_consistent::{SelfConsistency, Settled};
-use crate::inversion::{Memory, Method, PinnAnswer, Plan, Refine, Rejected, Request, invert};
-use crate::network::Precision;
+use crate::inversion::{Memory, Method, PinnAnswer, Plan, Refine, Rejected, Request, invert, invert_with};
+use crate::network::{Backend, Precision};
 use crate::optim::StopReason;
 use crate::posterior::{Identifiability, Prior, Uncertainty};
 use crate::problem::Init;
 use crate::problem::{Clinical, Mode, RadialFit, Settings};
-use crate::trainer::{Schedule, Unmonitored};
+use crate::trainer::{Evaluator, Schedule, Unmonitored};
 use hemopinn_export::write_json;
 
 mod agreement;
@@ -100,6 +100,10 @@ pub struct StudyConfig {
     /// records that predate the choice).
     #[serde(default)]
     pub self_consistent: Option<Settled>,
+    /// Where the PINN's tensors live: flex (CPU) or wgpu (GPU; flex in records that predate
+    /// the choice).
+    #[serde(default)]
+    pub backend: Backend,
 }
 
 fn yes() -> bool {
@@ -131,6 +135,7 @@ impl StudyConfig {
             use_radial: false,
             precision: Settings::default().precision,
             self_consistent: Some(Settled::default()),
+            backend: Backend::Flex,
         }
     }
 }
@@ -326,8 +331,9 @@ pub fn load_cohort(cohort: &Path) -> Result<Vec<Patient>, TrainError> {
 /// The version written into every record.
 const VERSION: &str = env!("CARGO_PKG_VERSION");
 
-/// Inverts one subject with the study's methods.
-pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult, TrainError> {
+/// Inverts one subject with the study's methods, its PINN trainings' losses evaluated as
+/// `evaluator` says.
+pub fn subject(patient: &Patient, config: &StudyConfig, evaluator: &Evaluator) -> Result<SubjectResult, TrainError> {
     let missing = |reason: &str| TrainError::Subject {
         subject: patient.id.clone(),
         reason: reason.into(),
@@ -361,7 +367,7 @@ pub fn subject(patient: &Patient, config: &StudyConfig) -> Result<SubjectResult,
     let pinn = match config.methods {
         StudyMethods::Classical => None,
         StudyMethods::Both => {
-            let outcome = invert(&request, &plan(Method::Pinn), &mut Memory(Unmonitored))?;
+            let outcome = invert_with(&request, &plan(Method::Pinn), &mut Memory(Unmonitored), evaluator)?;
             let answer = outcome.pinn().expect("the PINN's plan answers with a PINN");
             Some(Estimate {
                 self_consistency: outcome.summary.self_consistency.clone(),
@@ -409,6 +415,7 @@ fn settings_of(config: &StudyConfig) -> Settings {
         prior: config.prior,
         init: config.init,
         precision: config.precision,
+        backend: config.backend,
         ..Settings::default()
     }
 }
@@ -459,13 +466,16 @@ pub fn write_record(subjects_dir: &Path, record: &SubjectResult) -> Result<PathB
     Ok(path)
 }
 
-/// Runs the study of `patients`, `jobs` subjects at a time, reading finished subjects from
-/// and writing new ones to `subjects_dir/ID.json`; `on_subject` sees each subject as it
-/// finishes (a progress bar). Results are in the patients' order.
+/// Runs the study of `patients`, `jobs` subjects at a time, their PINN trainings' losses
+/// evaluated as `evaluator` says (with a batcher: the trainings of the subjects in flight
+/// evaluated as one batch), reading finished subjects from and writing new ones to
+/// `subjects_dir/ID.json`; `on_subject` sees each subject as it finishes (a progress bar).
+/// Results are in the patients' order.
 pub fn run(
     patients: &[Patient],
     config: &StudyConfig,
     jobs: usize,
+    evaluator: &Evaluator,
     subjects_dir: &Path,
     on_subject: &(dyn Fn(&SubjectResult) + Sync),
 ) -> Result<Vec<SubjectResult>, TrainError> {
@@ -476,7 +486,7 @@ pub fn run(
         let r = match finished(p, config, subjects_dir)? {
             Some(done) => done,
             None => {
-                let r = subject(p, config)?;
+                let r = subject(p, config, evaluator)?;
                 write_record(subjects_dir, &r)?;
                 r
             }
@@ -484,9 +494,24 @@ pub fn run(
         on_subject(&r);
         Ok(r)
     };
+    each(patients, jobs, one).into_iter().collect()
+}
+
+/// Inverts `patients` at once, one thread each, their PINN trainings' losses evaluated as one
+/// batch (the Ray driver's task: records are the caller's to write). The records are those
+/// of [`subject`] alone, to the bit on the CPU backend (wall times aside).
+pub fn together(patients: &[Patient], config: &StudyConfig) -> Result<Vec<SubjectResult>, TrainError> {
+    let evaluator = Evaluator::together();
+    each(patients, patients.len(), |p| subject(p, config, &evaluator))
+        .into_iter()
+        .collect()
+}
+
+/// `one` of every patient, on `jobs` threads of their own taking the next patient as they
+/// finish one; results in the patients' order.
+fn each<T: Send>(patients: &[Patient], jobs: usize, one: impl Fn(&Patient) -> T + Sync) -> Vec<T> {
     let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots: Vec<std::sync::Mutex<Option<Result<SubjectResult, TrainError>>>> =
-        patients.iter().map(|_| std::sync::Mutex::new(None)).collect();
+    let slots: Vec<std::sync::Mutex<Option<T>>> = patients.iter().map(|_| std::sync::Mutex::new(None)).collect();
     std::thread::scope(|scope| {
         for _ in 0..jobs.clamp(1, patients.len().max(1)) {
             scope.spawn(|| {

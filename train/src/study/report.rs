@@ -11,7 +11,7 @@ use super::widths::Widths;
 use super::{Agreement, Estimate, StudyConfig, StudyMethods, SubjectResult};
 use crate::TrainError;
 use crate::problem::Mode;
-use crate::trainer::Schedule;
+use crate::trainer::{BatchCounts, Schedule};
 use hemopinn_export::write_json;
 
 /// The truth of a virtual cohort made by `hemopinn cohort generate`.
@@ -100,6 +100,9 @@ pub struct Report {
     pub total_wall_s: f64,
     /// Threads of this invocation.
     pub jobs: usize,
+    /// How this invocation's PINN trainings were batched (none: each on its own).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub batched: Option<BatchCounts>,
     /// Every subject.
     pub per_subject: Vec<SubjectResult>,
 }
@@ -170,7 +173,16 @@ impl Report {
             classical_recorded: results.iter().filter(|r| r.classical_converged.is_some()).count(),
             total_wall_s,
             jobs,
+            batched: None,
             per_subject: results,
+        }
+    }
+
+    /// The report with the batcher's counts of this invocation's trainings.
+    pub fn with_batches(self, counts: BatchCounts) -> Self {
+        Self {
+            batched: Some(counts),
+            ..self
         }
     }
 

@@ -46,7 +46,7 @@ impl Evaluator {
 }
 
 /// How the batcher's evaluations were grouped.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BatchCounts {
     /// Batches evaluated.
     pub batches: usize,
