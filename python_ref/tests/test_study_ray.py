@@ -1,7 +1,8 @@
 """The Ray study driver (``hemopinn.study``, issue 21) on a local Ray instance of 2 CPUs: four
 subjects with a short schedule give the records of ``hemopinn validate`` on the same subjects
 and settings (wall times aside); a worker killed mid-run loses no finished subject, Ray's retry
-completes the study, and a rerun recomputes nothing."""
+completes the study, and a rerun recomputes nothing. Batched (``validate --batch``, Ray's
+``batch``), the records are the same."""
 
 from __future__ import annotations
 
@@ -118,6 +119,23 @@ def test_a_ray_study_gives_the_records_of_validate_survives_a_killed_worker_and_
     again = study.run(cohort, ray_out, config, num_cpus=2, progress=None)
     assert again["computed"] == [] and sorted(again["reused"]) == sorted(cli)
     assert {p.name: p.stat().st_mtime_ns for p in (ray_out / "subjects").glob("*.json")} == mtimes
+
+    # Batched (issue 55): `hemopinn validate --batch 4` (the four PINN trainings evaluated as one
+    # batch) and a Ray study of two tasks of two subjects give the same records.
+    cli_batch, ray_batch = tmp_path / "validate_batch", tmp_path / "ray_batch"
+    t0 = time.monotonic()
+    hemopinn("validate", "--cohort", str(cohort), "--out", str(cli_batch), "--batch", "4", *CLI_SHORT)
+    batch_s = time.monotonic() - t0
+    t0 = time.monotonic()
+    study.run(cohort, ray_batch, config, num_cpus=2, progress=None, batch=2)
+    ray_batch_s = time.monotonic() - t0
+    record(f"batched: hemopinn validate --batch 4 {batch_s:.1f} s, Ray batch=2 on 2 CPUs {ray_batch_s:.1f} s")
+    assert "batched" in json.loads((cli_batch / "validation.json").read_text())
+    for folder in (cli_batch, ray_batch):
+        got = _records(folder)
+        assert sorted(got) == sorted(cli), folder
+        for sid in cli:
+            assert _without_wall_times(got[sid]) == _without_wall_times(cli[sid]), (folder, sid)
 
 
 def test_a_ray_study_refuses_records_of_other_settings(hemopinn, tmp_path):

@@ -98,6 +98,63 @@ fn wgpu_loss_terms_and_gradient_agree_with_flex_f32() {
     assert!(grad_rel <= GRADIENT_TOLERANCE, "gradients differ by {grad_rel:.2e}");
 }
 
+/// Three patients' loss evaluated as one batch on wgpu (issue 55) against each one's wgpu
+/// evaluation alone and its flex f32 evaluation alone, within the tolerances above.
+#[test]
+fn a_wgpu_batch_of_three_agrees_with_each_problem_alone() {
+    let (measured, _, _) = measured();
+    let patients = [
+        measured.clone(),
+        Patient {
+            id: "older".into(),
+            age_years: 67.0,
+            cuff_sbp_mmhg: 152.0,
+            cuff_dbp_mmhg: 78.0,
+            ..measured.clone()
+        },
+        Patient {
+            id: "younger".into(),
+            age_years: 28.0,
+            heart_rate_bpm: 72.0,
+            ..measured
+        },
+    ];
+    let build = |backend| -> Vec<Problem> {
+        patients
+            .iter()
+            .map(|p| Problem::for_patient(p, Mode::Clinical, settings(backend)).unwrap().0)
+            .collect()
+    };
+    let (flex, gpu) = (build(Backend::Flex), build(Backend::Wgpu));
+    let xs: Vec<Vec<f64>> = flex.iter().map(|p| initial_point(p).unwrap()).collect();
+    let jobs: Vec<(&Problem, &[f64])> = gpu.iter().zip(&xs).map(|(p, x)| (p, x.as_slice())).collect();
+    let start = std::time::Instant::now();
+    let together = Problem::evaluate_together(&jobs);
+    let batch_s = start.elapsed().as_secs_f64();
+    let norm = |v: &[f64]| v.iter().map(|g| g * g).sum::<f64>().sqrt();
+    let gap = |a: &hemopinn_train::problem::Evaluation, b: &hemopinn_train::problem::Evaluation| {
+        let diff: Vec<f64> = a.gradient.iter().zip(&b.gradient).map(|(p, q)| p - q).collect();
+        ((a.loss - b.loss).abs() / a.loss, norm(&diff) / norm(&a.gradient))
+    };
+    println!("wgpu batch of 3: {batch_s:.2} s (first batched evaluation: shader compiles)");
+    for (((f, g), x), t) in flex.iter().zip(&gpu).zip(&xs).zip(&together) {
+        let (alone, cpu) = (g.evaluate(x), f.evaluate(x));
+        let (loss_own, grad_own) = gap(&alone, t);
+        let (loss_cpu, grad_cpu) = gap(&cpu, t);
+        println!(
+            "  {}: against wgpu alone loss {loss_own:.2e}, gradient {grad_own:.2e} (same bits: {}); against flex f32 loss {loss_cpu:.2e}, gradient {grad_cpu:.2e}",
+            g.patient_id,
+            alone.gradient == t.gradient && alone.loss == t.loss
+        );
+        for (rel, what) in [(loss_own, "loss vs wgpu alone"), (loss_cpu, "loss vs flex")] {
+            assert!(rel <= TERM_TOLERANCE, "{}: {what} {rel:.2e}", g.patient_id);
+        }
+        for (rel, what) in [(grad_own, "gradient vs wgpu alone"), (grad_cpu, "gradient vs flex")] {
+            assert!(rel <= GRADIENT_TOLERANCE, "{}: {what} {rel:.2e}", g.patient_id);
+        }
+    }
+}
+
 #[test]
 fn a_short_wgpu_inverse_reaches_the_flex_f32_cardiac_output() {
     let (_, _, co_true) = measured();

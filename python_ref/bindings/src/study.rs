@@ -167,8 +167,8 @@ pub fn study_subject<'py>(
 /// Inverts `patients` at once with the study's methods, one thread each, their PINN
 /// trainings' losses evaluated as one batch (`hemopinn validate --batch`), on `threads`
 /// threads of compute (a Ray task's cores), and returns their records in order: each the same
-/// as `study_subject`'s for its patient (wall times aside). A subject that fails fails the
-/// call, naming it.
+/// as `study_subject`'s for its patient (wall times aside), or for a subject that failed
+/// `{"id": ID, "error": MESSAGE}`.
 #[pyfunction]
 #[pyo3(signature = (patients, config, threads = 1))]
 pub fn study_together<'py>(
@@ -192,12 +192,13 @@ pub fn study_together<'py>(
         .num_threads(threads)
         .build()
         .map_err(value_error)?;
-    let records = py
-        .detach(|| pool.install(|| study::together(&patients, &config)))
-        .map_err(value_error)?;
+    let records = py.detach(|| pool.install(|| study::together(&patients, &config)));
     let out = PyList::empty(py);
-    for r in &records {
-        out.append(to_py(py, r)?)?;
+    for (p, r) in patients.iter().zip(&records) {
+        match r {
+            Ok(record) => out.append(to_py(py, record)?)?,
+            Err(e) => out.append(to_py(py, &serde_json::json!({"id": p.id, "error": e.to_string()}))?)?,
+        }
     }
     Ok(out)
 }

@@ -498,13 +498,12 @@ pub fn run(
 }
 
 /// Inverts `patients` at once, one thread each, their PINN trainings' losses evaluated as one
-/// batch (the Ray driver's task: records are the caller's to write). The records are those
-/// of [`subject`] alone, to the bit on the CPU backend (wall times aside).
-pub fn together(patients: &[Patient], config: &StudyConfig) -> Result<Vec<SubjectResult>, TrainError> {
+/// batch (the Ray driver's task: records are the caller's to write). Each record is the one
+/// [`subject`] makes alone, to the bit on the CPU backend (wall times aside); results in the
+/// patients' order.
+pub fn together(patients: &[Patient], config: &StudyConfig) -> Vec<Result<SubjectResult, TrainError>> {
     let evaluator = Evaluator::together();
     each(patients, patients.len(), |p| subject(p, config, &evaluator))
-        .into_iter()
-        .collect()
 }
 
 /// `one` of every patient, on `jobs` threads of their own taking the next patient as they

@@ -158,6 +158,12 @@ def study_subject(patient: PatientLike, config: dict[str, Any], threads: int = 1
     returns its record (``hemopinn validate``'s ``subjects/ID.json`` for the same settings,
     wall times aside). Releases the GIL; does not watch for Ctrl-C."""
 
+def study_together(patients: list[PatientLike], config: dict[str, Any], threads: int = 1) -> list[dict[str, Any]]:
+    """Inverts the patients at once, one thread each, their PINN trainings' losses evaluated as
+    one batch, on ``threads`` threads of compute; returns their records in order (each the
+    same as ``study_subject``'s, wall times aside), ``{"id": ID, "error": MESSAGE}`` for a
+    subject that failed. Releases the GIL; does not watch for Ctrl-C."""
+
 def study_write_record(subjects_dir: str | PathLike[str], record: dict[str, Any]) -> str:
     """Writes a record to ``subjects_dir/ID.json`` atomically; returns the path."""
 

@@ -3,7 +3,9 @@
     python -m hemopinn.study --cohort DIR --out DIR [--address auto|ray://HOST:PORT] [options]
 
 Every subject not yet finished is one Ray task (one CPU; the Rust inverse runs on one thread
-inside it) that returns the subject's record; the driver writes each record to
+inside it) that returns the subject's record, or with ``--batch P`` every P subjects are one
+task whose PINN trainings are evaluated as one batch (``hemopinn validate --batch``; the
+records are the same); the driver writes each record to
 ``OUT/subjects/ID.json`` as it arrives, so an interrupted study loses only the subjects in
 flight, and a rerun with the same settings skips the finished ones (records of other settings
 are refused, never mixed). A task whose worker dies is retried by Ray (``--max-retries``).
@@ -35,6 +37,12 @@ def _subject(patient: dict[str, Any], config: dict[str, Any]) -> dict[str, Any]:
     return _native.study_subject(patient, config, threads=1)
 
 
+def _batch(patients: list[dict[str, Any]], config: dict[str, Any]) -> list[dict[str, Any]]:
+    """The records of subjects inverted together on one thread of compute (the body of a
+    batched Ray task); a failed subject's entry is ``{"id": ID, "error": MESSAGE}``."""
+    return _native.study_together(patients, config, threads=1)
+
+
 def run(
     cohort: str | Path,
     out: str | Path,
@@ -43,6 +51,7 @@ def run(
     num_cpus: int | None = None,
     max_retries: int = 3,
     progress: Progress | None = print,
+    batch: int = 1,
 ) -> dict[str, Any]:
     """Runs the study of ``cohort`` with ``config`` (from ``hemopinn.study_config``) into
     ``out`` and returns the report (``validation.json``) as a dict, with "computed" and
@@ -51,9 +60,12 @@ def run(
     ``address``: None starts a local Ray instance with ``num_cpus`` CPUs (all when None) unless
     Ray is already initialised in this process; otherwise "auto" or "ray://HOST:PORT". Raises
     RuntimeError naming every subject that failed (the others' records are written).
+    ``batch``: subjects a task inverts together (1: one subject a task).
     """
     import ray
 
+    if batch < 1:
+        raise ValueError(f"batch = {batch}: must be at least 1")
     say = progress or (lambda _msg: None)
     start = time.monotonic()
     patients = _native.study_patients(cohort)
@@ -89,26 +101,39 @@ def run(
                 ray.init(address=address, logging_level="warning")
         try:
             workers = int(ray.cluster_resources().get("CPU", 0))
-            task = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)(_subject)
-            pending.update({task.remote(p, config): p["id"] for p in todo})
+            remote = ray.remote(num_cpus=1, max_retries=max_retries, retry_exceptions=False)
+            if batch == 1:
+                task = remote(_subject)
+                pending.update({task.remote(p, config): [p["id"]] for p in todo})
+            else:
+                task = remote(_batch)
+                chunks = [todo[i : i + batch] for i in range(0, len(todo), batch)]
+                pending.update({task.remote(c, config): [p["id"] for p in c] for c in chunks})
             while pending:
                 ready, _ = ray.wait(list(pending), num_returns=1)
                 for ref in ready:
-                    sid = pending.pop(ref)
+                    sids = pending.pop(ref)
                     try:
-                        record = ray.get(ref)
+                        got = ray.get(ref)
                     except Exception as e:  # a subject's error or a task out of retries
                         text = str(e).strip()
-                        failed[sid] = text.splitlines()[-1] if text else repr(e)
-                        say(f"{sid}: FAILED: {failed[sid]}")
+                        for sid in sids:
+                            failed[sid] = text.splitlines()[-1] if text else repr(e)
+                            say(f"{sid}: FAILED: {failed[sid]}")
                         continue
-                    _native.study_write_record(subjects_dir, record)
-                    records[sid] = record
-                    estimate = record.get("pinn") or record["classical"]
-                    say(
-                        f"{len(records)}/{len(patients)} {sid}: CO {estimate['co_l_min']:.2f} "
-                        f"vs {record['true_co_l_min']:.2f} L/min"
-                    )
+                    for record in got if batch > 1 else [got]:
+                        sid = record["id"]
+                        if "error" in record:
+                            failed[sid] = record["error"]
+                            say(f"{sid}: FAILED: {failed[sid]}")
+                            continue
+                        _native.study_write_record(subjects_dir, record)
+                        records[sid] = record
+                        estimate = record.get("pinn") or record["classical"]
+                        say(
+                            f"{len(records)}/{len(patients)} {sid}: CO {estimate['co_l_min']:.2f} "
+                            f"vs {record['true_co_l_min']:.2f} L/min"
+                        )
         except KeyboardInterrupt:
             for ref in pending:
                 ray.cancel(ref, force=True)
@@ -141,6 +166,7 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--address", default=None, help="an existing cluster: 'auto' or 'ray://HOST:PORT' (default: a local instance)")
     ap.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local instance (default: all cores)")
     ap.add_argument("--max-retries", type=int, default=3, help="retries of a task whose worker died (default 3)")
+    ap.add_argument("--batch", type=int, default=1, help="subjects a task inverts together, their PINN trainings as one batch (default 1)")
     ap.add_argument("--mode", default="validation", choices=["validation", "clinical"])
     ap.add_argument("--iters", type=int, default=4000, help="SSBroyden2 iterations per subject (default 4000)")
     ap.add_argument("--rprop", type=int, default=None, help="Rprop warm-up iterations (default: 0 pretrained, 100 xavier)")
@@ -180,7 +206,7 @@ def main(argv: list[str] | None = None) -> int:
     # SIGTERM (a scheduler stopping the job) ends the study like Ctrl-C: finished records stay.
     signal.signal(signal.SIGTERM, signal.default_int_handler)
     try:
-        report = run(args.cohort, args.out, config, args.address, args.num_cpus, args.max_retries)
+        report = run(args.cohort, args.out, config, args.address, args.num_cpus, args.max_retries, batch=args.batch)
     except KeyboardInterrupt:
         return 130
     except (ValueError, RuntimeError) as e:
