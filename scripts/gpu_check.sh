@@ -4,7 +4,8 @@
 #
 #   bash scripts/gpu_check.sh build [BIN]      # here: builds with --features wgpu, stages
 #                                              # hemopinn and the batch bench in BIN (gpu_bin/)
-#   bash scripts/gpu_check.sh run [BIN] [OUT]  # on the GPU machine, BIN carried there
+#                                              # and BIN.tar.xz (19 MB: what a device carries)
+#   tar -xJf gpu_bin.tar.xz && bash scripts/gpu_check.sh run [BIN] [OUT]   # on the GPU machine
 #
 # `run` prints, and writes to OUT (default $OUT, else gpu_check_out/):
 #   1. the GPU (nvidia-smi) and, sampled every 200 ms all through, its peak memory;
@@ -38,8 +39,9 @@ for line in sys.stdin:
     cp "$CARGO_TARGET_DIR/release/hemopinn" "$bin/hemopinn"
     cp "$bench" "$bin/batch"
     strip "$bin/hemopinn" "$bin/batch" 2>/dev/null || true
-    ls -l "$bin"
-    echo "gpu_check: staged in $bin; carry it to the GPU machine and run: bash scripts/gpu_check.sh run $bin"
+    tar -cJf "$bin.tar.xz" -C "$(dirname "$bin")" "$(basename "$bin")"
+    ls -l "$bin" "$bin.tar.xz"
+    echo "gpu_check: staged in $bin and $bin.tar.xz; on the GPU machine: tar -xJf $(basename "$bin").tar.xz && bash scripts/gpu_check.sh run $(basename "$bin")"
     ;;
 run)
     out="$(realpath -m "${3:-${OUT:-gpu_check_out}}")"
@@ -48,6 +50,7 @@ run)
     for b in hemopinn batch; do
         [ -x "$bin/$b" ] || { echo "gpu_check: $bin/$b is missing: run 'bash scripts/gpu_check.sh build' first" >&2; exit 1; }
     done
+    export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-/tmp}"
     log="$out/gpu_check.txt"
     exec > >(tee "$log") 2>&1
     echo "== 1. the GPU"
@@ -78,7 +81,7 @@ for b in ("wgpu", "flex"):
     it = p.get("iterations") or 0
     wall = s.get("wall_time_s") or 0.0
     print(f"{b}: CO {c['co_l_min']:.4f} L/min, cSBP {c['central']['sbp_mmhg']:.2f} mmHg, "
-          f"{it} iterations in {wall:.1f} s ({1e3 * wall / max(it, 1):.1f} ms an iteration)")
+          f"{it} iterations in {wall:.1f} s ({1e3 * wall / max(it, 1):.1f} ms an iteration, the checks included)")
 PY
     echo "== 4. 50 subjects, clinical mode, batched on the GPU"
     rm -rf "$out/cohort" "$out/study_gpu"

@@ -37,13 +37,25 @@ fn validate_quick(cohort: &std::path::Path, out: &std::path::Path, extra: &[&str
 }
 
 #[test]
-fn a_study_in_forward_mode_an_unknown_precision_and_an_unknown_method_are_clear_errors() {
+fn a_study_in_forward_mode_an_unknown_precision_backend_or_method_and_a_bad_batch_are_clear_errors() {
     let out = tmp("validate-forward");
     let dir = out.to_str().unwrap();
-    let cases: [(&[&str], &str); 3] = [
+    let cases: [(&[&str], &str); 6] = [
         (
             &["validate", "--cohort", dir, "--mode", "forward", "--out", dir],
             "use 'validation' or 'clinical'",
+        ),
+        (
+            &["validate", "--cohort", dir, "--batch", "0", "--out", dir],
+            "0 is not in 1..=1024",
+        ),
+        (
+            &["validate", "--cohort", dir, "--jobs", "2", "--batch", "4", "--out", dir],
+            "'--jobs <JOBS>' cannot be used with '--batch <BATCH>'",
+        ),
+        (
+            &["validate", "--cohort", dir, "--backend", "cuda", "--out", dir],
+            "unknown backend 'cuda'",
         ),
         (
             &["validate", "--cohort", dir, "--precision", "f16", "--out", dir],

@@ -188,11 +188,9 @@ pub fn study_together<'py>(
         return Err(value_error("patients is empty: a batch needs at least one patient"));
     }
     let config: StudyConfig = from_python(py, config, "study config")?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
+    let records = py
+        .detach(|| study::together(&patients, &config, threads))
         .map_err(value_error)?;
-    let records = py.detach(|| pool.install(|| study::together(&patients, &config)));
     let out = PyList::empty(py);
     for (p, r) in patients.iter().zip(&records) {
         match r {

@@ -498,12 +498,23 @@ pub fn run(
 }
 
 /// Inverts `patients` at once, one thread each, their PINN trainings' losses evaluated as one
-/// batch (the Ray driver's task: records are the caller's to write). Each record is the one
-/// [`subject`] makes alone, to the bit on the CPU backend (wall times aside); results in the
-/// patients' order.
-pub fn together(patients: &[Patient], config: &StudyConfig) -> Vec<Result<SubjectResult, TrainError>> {
+/// batch, the work inside the subjects (the loss halves, the forward solves) on a pool of
+/// `threads` threads (the Ray driver's task: records are the caller's to write). Each record
+/// is the one [`subject`] makes alone, to the bit on the CPU backend (wall times aside);
+/// results in the patients' order.
+pub fn together(
+    patients: &[Patient],
+    config: &StudyConfig,
+    threads: usize,
+) -> Result<Vec<Result<SubjectResult, TrainError>>, TrainError> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| TrainError::setting("threads", threads, format!("no thread pool of that size: {e}")))?;
     let evaluator = Evaluator::together();
-    each(patients, patients.len(), |p| subject(p, config, &evaluator))
+    Ok(each(patients, patients.len(), |p| {
+        pool.install(|| subject(p, config, &evaluator))
+    }))
 }
 
 /// `one` of every patient, on `jobs` threads of their own taking the next patient as they

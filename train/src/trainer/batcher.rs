@@ -4,8 +4,9 @@
 //! graph) and hands each its own result back.
 //!
 //! A batch goes as soon as every training that has joined is waiting on one, or when the
-//! oldest request has waited as long as the last batch took to evaluate (a training busy
-//! with a forward solve of its own does not hold the others up for longer). The thread whose
+//! oldest request has waited as long as the last batch took to evaluate, counted from its
+//! arrival or from the end of the batch it arrived during (a training busy with a forward
+//! solve of its own does not hold the others up for longer). The thread whose
 //! request completes the batch, or whose wait runs out, evaluates it; the others sleep. Which
 //! requests share a batch depends on timing, not on the results: on the CPU backend each
 //! problem's evaluation together with others is its evaluation alone, to the bit, so a
@@ -164,6 +165,12 @@ impl Batcher {
                 let n = batch.len();
                 s.done.extend(batch.iter().map(|p| p.ticket).zip(evaluations));
                 s.last = took;
+                // Requests that came in during this batch wait from now: the trainings that
+                // get their results back now are about to ask again, and should share the
+                // next batch rather than follow it.
+                if !s.pending.is_empty() {
+                    s.oldest = Some(Instant::now());
+                }
                 let c = &mut s.counts;
                 c.batches += 1;
                 c.evaluations += n;
