@@ -227,3 +227,15 @@ def test_study_config_takes_the_model_form_term():
     for bad in (-0.1, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="model_amplification_sd"):
             hemopinn.study_config(mode="clinical", model_amplification_sd=bad)
+
+
+def test_a_batch_without_threads_or_patients_is_refused(tmp_path):
+    config = hemopinn.study_config(mode="clinical")
+    with pytest.raises(ValueError, match="threads = 0"):
+        hemopinn.study_together([PATIENT], config, threads=0)
+    with pytest.raises(ValueError, match="patients is empty"):
+        hemopinn.study_together([], config)
+    from hemopinn import study
+
+    with pytest.raises(ValueError, match="batch = 0: must be at least 1"):
+        study.run(tmp_path / "cohort", tmp_path / "out", config, batch=0, progress=None)

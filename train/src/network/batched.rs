@@ -13,7 +13,6 @@ pub struct Nets {
     weights: Vec<Tensor<3>>,
     biases: Vec<Tensor<3>>,
     embedding: Tensor<3>,
-    shape: Shape,
     count: usize,
 }
 
@@ -43,7 +42,6 @@ impl Nets {
             weights,
             biases,
             embedding,
-            shape: *shape,
             count: p,
         }
     }
@@ -94,12 +92,13 @@ impl Nets {
         blocks.push(grab(&self.embedding));
         (0..p)
             .map(|k| {
-                let mut g = Vec::with_capacity(self.shape.parameters());
-                for block in &blocks {
-                    let len = block.len() / p;
-                    g.extend_from_slice(&block[k * len..(k + 1) * len]);
-                }
-                g
+                blocks
+                    .iter()
+                    .flat_map(|block| {
+                        let len = block.len() / p;
+                        block[k * len..(k + 1) * len].iter().copied()
+                    })
+                    .collect()
             })
             .collect()
     }

@@ -29,14 +29,7 @@ impl Problem {
     pub fn evaluate(&self, x: &[f64]) -> Evaluation {
         let [first, rest] = &self.halves;
         let (a, b) = rayon::join(|| self.evaluate_rows(first, x), || self.evaluate_rows(rest, x));
-        let (ta, tb) = (a.terms.into_array(), b.terms.into_array());
-        let terms = Terms::from_array(std::array::from_fn(|i| ta[i] + tb[i]));
-        let gradient = a.gradient.iter().zip(&b.gradient).map(|(p, q)| p + q).collect();
-        Evaluation {
-            loss: a.loss + b.loss,
-            terms,
-            gradient,
-        }
+        a.plus(b)
     }
 
     /// The share of batch `b` (one of the halves) in the loss, its terms and the gradient:
@@ -49,21 +42,11 @@ impl Problem {
         let extra = self.extra_leaf(x);
         let out = net.forward(&b.inputs);
         let share = self.share(b, &out, extra.as_ref());
-        let mut values_out = [0.0; 7];
-        for (i, term) in share.terms.iter().enumerate() {
-            if let Some(t) = term {
-                values_out[i] = values(t.clone())[0];
-            }
-        }
-        let loss = values(share.total.clone())[0];
+        let [(loss, terms)] = read(std::slice::from_ref(&share)).try_into().expect("one share read");
         let grads = share.total.backward();
         let mut gradient = net.gradient(&grads);
         gradient.extend(self.extra_gradient(extra.as_ref(), &grads));
-        Evaluation {
-            loss,
-            terms: Terms::from_array(values_out),
-            gradient,
-        }
+        Evaluation { loss, terms, gradient }
     }
 
     /// The tracked tensor of the parameters after the network's (physics thetas and outlet
@@ -125,6 +108,39 @@ impl Problem {
             terms,
         }
     }
+}
+
+impl Evaluation {
+    /// The evaluation of two parts of one batch that together hold each row once (the
+    /// halves): their losses, terms and gradients added.
+    pub(super) fn plus(self, other: Evaluation) -> Evaluation {
+        let (ta, tb) = (self.terms.into_array(), other.terms.into_array());
+        Evaluation {
+            loss: self.loss + other.loss,
+            terms: Terms::from_array(std::array::from_fn(|i| ta[i] + tb[i])),
+            gradient: self.gradient.iter().zip(&other.gradient).map(|(p, q)| p + q).collect(),
+        }
+    }
+}
+
+/// Each share's weighted total and unweighted terms (0 where the share has none), read from
+/// the device in one transfer.
+pub(super) fn read(shares: &[Share]) -> Vec<(f64, Terms<f64>)> {
+    let scalars: Vec<Tensor<1>> = shares
+        .iter()
+        .flat_map(|s| std::iter::once(&s.total).chain(s.terms.iter().flatten()))
+        .map(|t| t.clone().detach())
+        .collect();
+    let mut read = values(Tensor::cat(scalars, 0)).into_iter();
+    let mut next = || read.next().expect("one value per tensor read");
+    shares
+        .iter()
+        .map(|s| {
+            let loss = next();
+            let terms = s.terms.each_ref().map(|t| if t.is_some() { next() } else { 0.0 });
+            (loss, Terms::from_array(terms))
+        })
+        .collect()
 }
 
 /// A batch's share in the loss as tensors ([`Problem::share`]).

@@ -7,9 +7,9 @@
 
 use burn::tensor::Tensor;
 
-use super::evaluate::{Evaluation, Share};
-use super::{Problem, Terms};
-use crate::network::{Nets, values};
+use super::Problem;
+use super::evaluate::{Evaluation, Share, read};
+use crate::network::Nets;
 
 impl Problem {
     /// The loss, terms and gradient of each `(problem, x)` of `jobs`, as
@@ -50,17 +50,7 @@ impl Problem {
 /// shares added.
 fn evaluate_group(jobs: &[(&Problem, &[f64])]) -> Vec<Evaluation> {
     let (a, b) = rayon::join(|| evaluate_half(jobs, 0), || evaluate_half(jobs, 1));
-    a.into_iter()
-        .zip(b)
-        .map(|(a, b)| {
-            let (ta, tb) = (a.terms.into_array(), b.terms.into_array());
-            Evaluation {
-                loss: a.loss + b.loss,
-                terms: Terms::from_array(std::array::from_fn(|i| ta[i] + tb[i])),
-                gradient: a.gradient.iter().zip(&b.gradient).map(|(p, q)| p + q).collect(),
-            }
-        })
-        .collect()
+    a.into_iter().zip(b).map(|(a, b)| a.plus(b)).collect()
 }
 
 /// Every job's share of half `h` of its design: one batched network over the jobs, the sum
@@ -80,42 +70,20 @@ fn evaluate_half(jobs: &[(&Problem, &[f64])], h: usize) -> Vec<Evaluation> {
         .zip(&extras)
         .map(|(((p, _), out), extra)| p.share(&p.halves[h], out, extra.as_ref()))
         .collect();
-    let present: Vec<[bool; 7]> = shares.iter().map(|s| s.terms.each_ref().map(Option::is_some)).collect();
-    // Each job's total, then its present terms, as one tensor: one read for all the values.
-    let scalars: Vec<Tensor<1>> = shares
-        .iter()
-        .flat_map(|s| std::iter::once(&s.total).chain(s.terms.iter().flatten()))
-        .map(|t| t.clone().detach())
-        .collect();
-    let read = values(Tensor::cat(scalars, 0));
+    let read_back = read(&shares);
     let total = shares
         .into_iter()
         .map(|s| s.total)
         .reduce(|a, b| a + b)
         .expect("at least one job");
     let grads = total.backward();
-    let mut gradients = nets.gradients(&grads).into_iter();
-    let mut at = 0;
     jobs.iter()
         .zip(&extras)
-        .zip(present)
-        .map(|(((p, _), extra), present)| {
-            let loss = read[at];
-            at += 1;
-            let mut terms = [0.0; 7];
-            for (i, here) in present.into_iter().enumerate() {
-                if here {
-                    terms[i] = read[at];
-                    at += 1;
-                }
-            }
-            let mut gradient = gradients.next().expect("one gradient per job");
+        .zip(nets.gradients(&grads))
+        .zip(read_back)
+        .map(|((((p, _), extra), mut gradient), (loss, terms))| {
             gradient.extend(p.extra_gradient(extra.as_ref(), &grads));
-            Evaluation {
-                loss,
-                terms: Terms::from_array(terms),
-                gradient,
-            }
+            Evaluation { loss, terms, gradient }
         })
         .collect()
 }

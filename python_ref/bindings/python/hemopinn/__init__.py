@@ -18,6 +18,7 @@ from ._native import (
     study_patients,
     study_report,
     study_subject,
+    study_together,
     study_write_record,
 )
 
@@ -33,5 +34,6 @@ __all__ = [
     "study_patients",
     "study_report",
     "study_subject",
+    "study_together",
     "study_write_record",
 ]
